@@ -1,0 +1,5 @@
+add_subdirectory(core)
+add_subdirectory(ik)
+if(KIN_BUILD_SERVICE)
+  add_subdirectory(service)
+endif()

@@ -1,0 +1,22 @@
+# kin_lib: the kinematics library. Eigen + Abseil (+ urdfdom for the importer); no protobuf, no gRPC.
+add_library(kin_lib
+  kinematics/configuration.cc
+  kinematics/forward_kinematics.cc
+  kinematics/jacobian.cc
+  kinematics/model.cc
+  kinematics/samples.cc
+  kinematics/skeleton.cc
+  kinematics/urdf.cc
+  kinematics/workspace.cc
+)
+# The IK methods (one file each) add their sources to kin_lib from their own folder.
+add_subdirectory(kinematics/ik)
+target_include_directories(kin_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kin_lib
+  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
+         absl::flat_hash_map absl::time
+  PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge)
+if(KIN_NO_MALLOC_CHECK)
+  target_compile_definitions(kin_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+endif()
+set_target_properties(kin_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,281 @@
+#include "kinematics/configuration.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace kin {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Quaternions are stored (w, x, y, z) in q.
+inline Eigen::Quaterniond LoadQuat(const double* p) {
+  return Eigen::Quaterniond(p[0], p[1], p[2], p[3]);
+}
+inline void StoreQuat(const Eigen::Quaterniond& quat, double* p) {
+  p[0] = quat.w(); p[1] = quat.x(); p[2] = quat.y(); p[3] = quat.z();
+}
+
+// exp: rotation vector -> unit quaternion.
+Eigen::Quaterniond ExpQuat(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-8) {
+    Eigen::Quaterniond quat(1.0, 0.5 * w.x(), 0.5 * w.y(), 0.5 * w.z());
+    return quat.normalized();
+  }
+  const double s = std::sin(0.5 * angle) / angle;
+  return Eigen::Quaterniond(std::cos(0.5 * angle), s * w.x(), s * w.y(), s * w.z());
+}
+
+// log: unit quaternion -> rotation vector of angle in [0, pi] (shortest arc).
+Eigen::Vector3d LogQuat(Eigen::Quaterniond quat) {
+  if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+  const Eigen::Vector3d v = quat.vec();
+  const double vn = v.norm();
+  if (vn < 1e-12) return 2.0 * v / std::max(quat.w(), 1e-300);
+  const double angle = 2.0 * std::atan2(vn, quat.w());
+  return (angle / vn) * v;
+}
+
+double WrapAngle(double a) {
+  a = std::remainder(a, 2.0 * kPi);
+  return a;
+}
+
+bool Clamp3(const Model& m, int v, Eigen::Vector3d& x) {
+  bool changed = false;
+  for (int k = 0; k < 3; ++k) {
+    const double c = std::clamp(x[k], m.lower[v + k], m.upper[v + k]);
+    if (c != x[k]) { x[k] = c; changed = true; }
+  }
+  return changed;
+}
+
+bool HasLimits3(const Model& m, int v) {
+  for (int k = 0; k < 3; ++k) {
+    if (std::isfinite(m.lower[v + k]) || std::isfinite(m.upper[v + k])) return true;
+  }
+  return false;
+}
+
+Eigen::Quaterniond RandomQuat(Rng& rng) {
+  // Shoemake's uniform sampling of SO(3).
+  const double u1 = rng.Uniform01(), u2 = rng.Uniform01(), u3 = rng.Uniform01();
+  const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
+  Eigen::Quaterniond quat(a * std::sin(2 * kPi * u2), a * std::cos(2 * kPi * u2),
+                          b * std::sin(2 * kPi * u3), b * std::cos(2 * kPi * u3));
+  if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+  return quat;
+}
+
+double BoundedOr(Rng& rng, double lo, double hi, double dlo, double dhi) {
+  const double l = std::isfinite(lo) ? lo : (std::isfinite(hi) ? std::min(hi, dlo) : dlo);
+  const double h = std::isfinite(hi) ? hi : (std::isfinite(lo) ? std::max(lo, dhi) : dhi);
+  return rng.Uniform(l, h);
+}
+
+// Rotation part of a ball/free joint: clamp its rotation vector per component.
+bool ClampRotation(const Model& m, int v, double* quat_storage) {
+  if (!HasLimits3(m, v)) return false;
+  Eigen::Vector3d w = LogQuat(LoadQuat(quat_storage).normalized());
+  if (!Clamp3(m, v, w)) return false;
+  StoreQuat(ExpQuat(w), quat_storage);
+  return true;
+}
+
+}  // namespace
+
+double Rng::Normal() {
+  double u1 = Uniform01();
+  while (u1 <= 0.0) u1 = Uniform01();
+  const double u2 = Uniform01();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2 * kPi * u2);
+}
+
+Eigen::VectorXd NeutralConfiguration(const Model& model) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nq);
+  for (int f : model.actuated_frames) {
+    if (model.joint_type[f] == JointType::kBall) q[model.idx_q[f]] = 1.0;
+    if (model.joint_type[f] == JointType::kFree) q[model.idx_q[f] + 3] = 1.0;
+  }
+  return q;
+}
+
+Eigen::VectorXd MidRangeConfiguration(const Model& model) {
+  Eigen::VectorXd q = NeutralConfiguration(model);
+  for (int f : model.actuated_frames) {
+    const JointType t = model.joint_type[f];
+    if (t != JointType::kRevolute && t != JointType::kPrismatic) continue;
+    const int v = model.idx_v[f];
+    const double lo = model.lower[v], hi = model.upper[v];
+    if (std::isfinite(lo) && std::isfinite(hi)) {
+      q[model.idx_q[f]] = 0.5 * (lo + hi);
+    } else if (std::isfinite(lo)) {
+      q[model.idx_q[f]] = std::max(0.0, lo);
+    } else if (std::isfinite(hi)) {
+      q[model.idx_q[f]] = std::min(0.0, hi);
+    }
+  }
+  return q;
+}
+
+void RandomConfiguration(const Model& model, Rng& rng, Eigen::Ref<Eigen::VectorXd> q) {
+  for (int f : model.actuated_frames) {
+    const int iq = model.idx_q[f], v = model.idx_v[f];
+    switch (model.joint_type[f]) {
+      case JointType::kFixed:
+        break;
+      case JointType::kRevolute:
+        q[iq] = BoundedOr(rng, model.lower[v], model.upper[v], -kPi, kPi);
+        break;
+      case JointType::kPrismatic:
+        q[iq] = BoundedOr(rng, model.lower[v], model.upper[v], -1.0, 1.0);
+        break;
+      case JointType::kBall:
+        StoreQuat(RandomQuat(rng), q.data() + iq);
+        ClampRotation(model, v, q.data() + iq);
+        break;
+      case JointType::kFree:
+        for (int k = 0; k < 3; ++k) {
+          q[iq + k] = BoundedOr(rng, model.lower[v + k], model.upper[v + k], -1.0, 1.0);
+        }
+        StoreQuat(RandomQuat(rng), q.data() + iq + 3);
+        ClampRotation(model, v + 3, q.data() + iq + 3);
+        break;
+    }
+  }
+}
+
+Eigen::VectorXd RandomConfiguration(const Model& model, Rng& rng) {
+  Eigen::VectorXd q = NeutralConfiguration(model);
+  RandomConfiguration(model, rng, q);
+  return q;
+}
+
+void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+               const Eigen::Ref<const Eigen::VectorXd>& dq, Eigen::Ref<Eigen::VectorXd> q_out) {
+  for (int f : model.actuated_frames) {
+    const int iq = model.idx_q[f], v = model.idx_v[f];
+    switch (model.joint_type[f]) {
+      case JointType::kFixed:
+        break;
+      case JointType::kRevolute:
+      case JointType::kPrismatic:
+        q_out[iq] = q[iq] + dq[v];
+        break;
+      case JointType::kBall: {
+        const Eigen::Quaterniond r = LoadQuat(q.data() + iq) * ExpQuat(dq.segment<3>(v));
+        StoreQuat(r.normalized(), q_out.data() + iq);
+        break;
+      }
+      case JointType::kFree: {
+        for (int k = 0; k < 3; ++k) q_out[iq + k] = q[iq + k] + dq[v + k];
+        const Eigen::Quaterniond r = LoadQuat(q.data() + iq + 3) * ExpQuat(dq.segment<3>(v + 3));
+        StoreQuat(r.normalized(), q_out.data() + iq + 3);
+        break;
+      }
+    }
+  }
+}
+
+void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
+                const Eigen::Ref<const Eigen::VectorXd>& q1, Eigen::Ref<Eigen::VectorXd> dq) {
+  for (int f : model.actuated_frames) {
+    const int iq = model.idx_q[f], v = model.idx_v[f];
+    switch (model.joint_type[f]) {
+      case JointType::kFixed:
+        break;
+      case JointType::kRevolute: {
+        const double d = q1[iq] - q0[iq];
+        const bool unbounded = !std::isfinite(model.lower[v]) && !std::isfinite(model.upper[v]);
+        dq[v] = unbounded ? WrapAngle(d) : d;
+        break;
+      }
+      case JointType::kPrismatic:
+        dq[v] = q1[iq] - q0[iq];
+        break;
+      case JointType::kBall:
+        dq.segment<3>(v) =
+            LogQuat(LoadQuat(q0.data() + iq).normalized().conjugate() * LoadQuat(q1.data() + iq).normalized());
+        break;
+      case JointType::kFree:
+        for (int k = 0; k < 3; ++k) dq[v + k] = q1[iq + k] - q0[iq + k];
+        dq.segment<3>(v + 3) = LogQuat(LoadQuat(q0.data() + iq + 3).normalized().conjugate() *
+                                       LoadQuat(q1.data() + iq + 3).normalized());
+        break;
+    }
+  }
+}
+
+bool ClampToLimits(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {
+  bool changed = false;
+  for (int f : model.actuated_frames) {
+    const int iq = model.idx_q[f], v = model.idx_v[f];
+    switch (model.joint_type[f]) {
+      case JointType::kFixed:
+        break;
+      case JointType::kRevolute:
+      case JointType::kPrismatic: {
+        const double c = std::clamp(q[iq], model.lower[v], model.upper[v]);
+        if (c != q[iq]) { q[iq] = c; changed = true; }
+        break;
+      }
+      case JointType::kBall:
+        changed |= ClampRotation(model, v, q.data() + iq);
+        break;
+      case JointType::kFree: {
+        for (int k = 0; k < 3; ++k) {
+          const double c = std::clamp(q[iq + k], model.lower[v + k], model.upper[v + k]);
+          if (c != q[iq + k]) { q[iq + k] = c; changed = true; }
+        }
+        changed |= ClampRotation(model, v + 3, q.data() + iq + 3);
+        break;
+      }
+    }
+  }
+  return changed;
+}
+
+bool WithinLimits(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                  double tolerance) {
+  auto in = [&](double x, int v) {
+    return x >= model.lower[v] - tolerance && x <= model.upper[v] + tolerance;
+  };
+  for (int f : model.actuated_frames) {
+    const int iq = model.idx_q[f], v = model.idx_v[f];
+    switch (model.joint_type[f]) {
+      case JointType::kFixed:
+        break;
+      case JointType::kRevolute:
+      case JointType::kPrismatic:
+        if (!in(q[iq], v)) return false;
+        break;
+      case JointType::kBall:
+      case JointType::kFree: {
+        const bool free = model.joint_type[f] == JointType::kFree;
+        if (free) {
+          for (int k = 0; k < 3; ++k) if (!in(q[iq + k], v + k)) return false;
+        }
+        const int vr = free ? v + 3 : v;
+        if (!HasLimits3(model, vr)) break;
+        const Eigen::Vector3d w = LogQuat(LoadQuat(q.data() + iq + (free ? 3 : 0)).normalized());
+        for (int k = 0; k < 3; ++k) if (!in(w[k], vr + k)) return false;
+        break;
+      }
+    }
+  }
+  return true;
+}
+
+void NormalizeQuaternions(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {
+  for (int f : model.actuated_frames) {
+    const JointType t = model.joint_type[f];
+    if (t != JointType::kBall && t != JointType::kFree) continue;
+    double* p = q.data() + model.idx_q[f] + (t == JointType::kFree ? 3 : 0);
+    Eigen::Quaterniond quat = LoadQuat(p).normalized();
+    if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+    StoreQuat(quat, p);
+  }
+}
+
+}  // namespace kin

@@ -1,0 +1,67 @@
+// File: kinematics/forward_kinematics.h
+//
+// Forward kinematics: the pose of frames for a configuration q, as the product of the
+// homogeneous transforms from the root (the lecture's 0T1 1T2 ... n-1Tn). Poses are expressed in
+// the world (root) frame, or in any chosen reference frame ("changer l'origine de la chaîne").
+
+#ifndef KINEMATICS_FORWARD_KINEMATICS_H_
+#define KINEMATICS_FORWARD_KINEMATICS_H_
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "kinematics/model.h"
+#include "kinematics/pose.h"
+#include "kinematics/workspace.h"
+
+namespace kin {
+
+// CheckConfiguration
+//
+// OK when q has model.nq finite values and every ball / free quaternion has a norm within
+// `tolerance` of 1. Otherwise kInvalidArgument naming the index, the joint and the value.
+[[nodiscard]] absl::Status CheckConfiguration(const Model& model,
+                                              const Eigen::Ref<const Eigen::VectorXd>& q,
+                                              double tolerance = 1e-6);
+
+// ForwardKinematics
+//
+// Computes the world pose of every frame into ws.world_T_frame. Quaternions in q are used
+// after normalization (they are checked to be unit within 1e-6 first). kInvalidArgument for a
+// bad q (see CheckConfiguration). Does not allocate.
+[[nodiscard]] absl::Status ForwardKinematics(const Model& model, Workspace& ws,
+                                             const Eigen::Ref<const Eigen::VectorXd>& q);
+
+// ComputeFramePose
+//
+// reference_T_frame for configuration q. kInvalidArgument for a bad q, kOutOfRange for a frame
+// index outside the model.
+[[nodiscard]] absl::StatusOr<Pose> ComputeFramePose(const Model& model, Workspace& ws,
+                                                    const Eigen::Ref<const Eigen::VectorXd>& q,
+                                                    FrameIndex frame,
+                                                    FrameIndex reference = kRootFrame);
+
+// ForwardKinematicsBatch
+//
+// For each column k of `configurations` (nq x N) and each frame f of `frames` (all frames, in
+// model order, when empty), writes reference_T_f into (*poses)[k * F + j], F the number of
+// frames asked for. `poses` is resized (the only allocation). Errors as ForwardKinematics,
+// with the column named.
+[[nodiscard]] absl::Status ForwardKinematicsBatch(
+    const Model& model, Workspace& ws, const Eigen::Ref<const Eigen::MatrixXd>& configurations,
+    absl::Span<const FrameIndex> frames, FrameIndex reference, std::vector<Pose>* poses);
+
+namespace internal {
+// FK without any check of q (callers guarantee size and unit quaternions). Hot path of IK.
+void ForwardKinematicsUnchecked(const Model& model, Workspace& ws, const double* q);
+// Motion of one joint: joint_T_child for the joint of frame i given the model's q.
+Pose JointMotion(const Model& model, int i, const double* q);
+}  // namespace internal
+
+}  // namespace kin
+
+#endif  // KINEMATICS_FORWARD_KINEMATICS_H_

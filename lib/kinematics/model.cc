@@ -1,0 +1,145 @@
+#include "kinematics/model.h"
+
+#include <limits>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+
+namespace kin {
+
+absl::StatusOr<FrameIndex> Model::FindFrame(absl::string_view name) const {
+  auto it = frame_by_name.find(name);
+  if (it == frame_by_name.end()) {
+    return absl::NotFoundError(absl::StrCat("frame '", name, "' is not in skeleton '",
+                                            skeleton.name, "'"));
+  }
+  return FrameIndex(it->second);
+}
+
+absl::StatusOr<FrameIndex> Model::FindJoint(absl::string_view name) const {
+  auto it = joint_frame_by_name.find(name);
+  if (it != joint_frame_by_name.end()) return FrameIndex(it->second);
+  auto f = frame_by_name.find(name);
+  if (f != frame_by_name.end() && f->second != 0) return FrameIndex(f->second);
+  return absl::NotFoundError(absl::StrCat("joint '", name, "' is not in skeleton '",
+                                          skeleton.name, "'"));
+}
+
+size_t Model::MemoryBytes() const {
+  size_t bytes = sizeof(Model);
+  const size_t n = frame_names.size();
+  for (const auto& s : frame_names) bytes += s.capacity() * 3 + 96;  // names, joint names, maps
+  bytes += n * (sizeof(int32_t) * 4 + sizeof(Pose) + sizeof(Eigen::Vector3d) + 2 +
+                sizeof(double) * 2);
+  bytes += static_cast<size_t>(nv) * (sizeof(int32_t) + 2 * sizeof(double) + 32);
+  bytes += n * (sizeof(FrameSpec) + 64);
+  return bytes;
+}
+
+absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& skeleton,
+                                                             const ValidationOptions& options) {
+  if (absl::Status s = ValidateSkeleton(skeleton, options); !s.ok()) return s;
+  const int n = static_cast<int>(skeleton.frames.size());
+
+  // Depth-first order from the root, children in input order: parents before children and
+  // each chain contiguous in memory.
+  absl::flat_hash_map<std::string, int> input_index;
+  for (int i = 0; i < n; ++i) input_index.emplace(skeleton.frames[i].name, i);
+  std::vector<std::vector<int>> children(n);
+  int root = 0;
+  for (int i = 0; i < n; ++i) {
+    const FrameSpec& f = skeleton.frames[i];
+    if (f.parent.empty()) {
+      root = i;
+    } else {
+      children[input_index.at(f.parent)].push_back(i);
+    }
+  }
+  std::vector<int> order;
+  order.reserve(n);
+  std::vector<int> stack = {root};
+  while (!stack.empty()) {
+    const int i = stack.back();
+    stack.pop_back();
+    order.push_back(i);
+    for (auto it = children[i].rbegin(); it != children[i].rend(); ++it) stack.push_back(*it);
+  }
+
+  auto model = std::make_shared<Model>();
+  Model& m = *model;
+  m.skeleton.name = skeleton.name;
+  m.skeleton.frames.reserve(n);
+  m.frame_names.reserve(n);
+  absl::flat_hash_map<std::string, int> model_index;
+  for (int k = 0; k < n; ++k) {
+    FrameSpec f = skeleton.frames[order[k]];
+    if (!f.parent.empty() && f.joint_name.empty()) f.joint_name = f.name;
+    f.orientation.normalize();
+    const bool scalar = f.type == JointType::kRevolute || f.type == JointType::kPrismatic;
+    if (scalar) {
+      f.axis.normalize();
+    } else {
+      f.axis = Eigen::Vector3d::UnitZ();  // unused by this joint type
+    }
+    model_index.emplace(f.name, k);
+    m.frame_names.push_back(f.name);
+    m.joint_names.push_back(f.joint_name);
+    m.parent.push_back(f.parent.empty() ? -1 : model_index.at(f.parent));
+    m.joint_type.push_back(f.type);
+    Pose placement;
+    placement.rotation = f.orientation.toRotationMatrix();
+    placement.translation = f.position;
+    m.parent_T_joint.push_back(placement);
+    m.axis.push_back(f.axis);
+    AxisKind kind = AxisKind::kGeneral;
+    if (scalar) {
+      if (f.axis == Eigen::Vector3d::UnitX()) kind = AxisKind::kX;
+      if (f.axis == Eigen::Vector3d::UnitY()) kind = AxisKind::kY;
+      if (f.axis == Eigen::Vector3d::UnitZ()) kind = AxisKind::kZ;
+    }
+    m.axis_kind.push_back(kind);
+    m.frame_by_name.emplace(f.name, k);
+    if (!f.parent.empty()) m.joint_frame_by_name.emplace(f.joint_name, k);
+    m.skeleton.frames.push_back(std::move(f));
+  }
+
+  // Configuration layout: non-mimic joints in model order, then mimics share their leader's.
+  m.idx_q.assign(n, -1);
+  m.idx_v.assign(n, -1);
+  m.mimic_leader.assign(n, -1);
+  m.mimic_multiplier.assign(n, 1.0);
+  m.mimic_offset.assign(n, 0.0);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> lower, upper;
+  for (int k = 0; k < n; ++k) {
+    const FrameSpec& f = m.skeleton.frames[k];
+    if (f.mimic || f.type == JointType::kFixed) continue;
+    m.idx_q[k] = m.nq;
+    m.idx_v[k] = m.nv;
+    const int nv = JointNv(f.type);
+    for (int d = 0; d < nv; ++d) {
+      m.dof_frame.push_back(k);
+      lower.push_back(f.lower.empty() ? -kInf : f.lower[d]);
+      upper.push_back(f.upper.empty() ? kInf : f.upper[d]);
+    }
+    m.nq += JointNq(f.type);
+    m.nv += nv;
+    m.dof_joint_names.push_back(f.joint_name);
+    m.actuated_frames.push_back(k);
+  }
+  for (int k = 0; k < n; ++k) {
+    const FrameSpec& f = m.skeleton.frames[k];
+    if (!f.mimic) continue;
+    const int leader = m.joint_frame_by_name.at(f.mimic->leader);
+    m.mimic_leader[k] = leader;
+    m.mimic_multiplier[k] = f.mimic->multiplier;
+    m.mimic_offset[k] = f.mimic->offset;
+    m.idx_q[k] = m.idx_q[leader];
+    m.idx_v[k] = m.idx_v[leader];
+  }
+  m.lower = Eigen::Map<const Eigen::VectorXd>(lower.data(), lower.size());
+  m.upper = Eigen::Map<const Eigen::VectorXd>(upper.data(), upper.size());
+  return std::shared_ptr<const Model>(std::move(model));
+}
+
+}  // namespace kin

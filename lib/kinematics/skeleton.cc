@@ -1,0 +1,205 @@
+#include "kinematics/skeleton.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace kin {
+
+int JointNq(JointType type) {
+  switch (type) {
+    case JointType::kFixed: return 0;
+    case JointType::kRevolute: return 1;
+    case JointType::kPrismatic: return 1;
+    case JointType::kBall: return 4;
+    case JointType::kFree: return 7;
+  }
+  return 0;
+}
+
+int JointNv(JointType type) {
+  switch (type) {
+    case JointType::kFixed: return 0;
+    case JointType::kRevolute: return 1;
+    case JointType::kPrismatic: return 1;
+    case JointType::kBall: return 3;
+    case JointType::kFree: return 6;
+  }
+  return 0;
+}
+
+const char* JointTypeName(JointType type) {
+  switch (type) {
+    case JointType::kFixed: return "fixed";
+    case JointType::kRevolute: return "revolute";
+    case JointType::kPrismatic: return "prismatic";
+    case JointType::kBall: return "ball";
+    case JointType::kFree: return "free";
+  }
+  return "unknown";
+}
+
+namespace {
+
+absl::Status Invalid(const FrameSpec& f, absl::string_view field, absl::string_view what) {
+  return absl::InvalidArgumentError(
+      absl::StrCat("frame '", f.name, "': ", field, " ", what));
+}
+
+std::string Num(double v) { return absl::StrFormat("%.17g", v); }
+
+absl::Status CheckFinite(const FrameSpec& f, absl::string_view field, const double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) {
+      return Invalid(f, absl::StrCat(field, "[", i, "]"), absl::StrCat("= ", Num(v[i]), " is not finite"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+bool IsScalar(JointType t) { return t == JointType::kRevolute || t == JointType::kPrismatic; }
+
+}  // namespace
+
+absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions& options) {
+  const int n = static_cast<int>(skeleton.frames.size());
+  if (n == 0) return absl::InvalidArgumentError("skeleton.frames is empty: a skeleton needs a root frame");
+  if (n - 1 > options.max_joints) {
+    return absl::InvalidArgumentError(absl::StrCat("skeleton.frames: ", n - 1,
+                                                   " joints exceed the maximum of ",
+                                                   options.max_joints));
+  }
+  absl::flat_hash_map<std::string, int> by_name;
+  absl::flat_hash_map<std::string, int> by_joint;
+  by_name.reserve(n);
+  int root = -1;
+  for (int i = 0; i < n; ++i) {
+    const FrameSpec& f = skeleton.frames[i];
+    if (f.name.empty()) {
+      return absl::InvalidArgumentError(absl::StrCat("skeleton.frames[", i, "].name is empty"));
+    }
+    if (!by_name.emplace(f.name, i).second) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("skeleton.frames[", i, "].name '", f.name, "' is a duplicate frame name"));
+    }
+    if (f.parent.empty()) {
+      if (root >= 0) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "frames '", skeleton.frames[root].name, "' and '", f.name,
+            "' both have no parent: a skeleton has exactly one root"));
+      }
+      root = i;
+      if (f.type != JointType::kFixed) {
+        return Invalid(f, "type", absl::StrCat("= ", JointTypeName(f.type),
+                                               ": the root frame has no joint (must be fixed)"));
+      }
+    }
+  }
+  if (root < 0) {
+    return absl::InvalidArgumentError(
+        "skeleton has no root: every frame has a parent (exactly one frame must have an empty "
+        "parent)");
+  }
+  for (int i = 0; i < n; ++i) {
+    const FrameSpec& f = skeleton.frames[i];
+    if (f.parent.empty()) continue;
+    if (!by_name.contains(f.parent)) {
+      return Invalid(f, "parent", absl::StrCat("'", f.parent, "' is not a frame of the skeleton"));
+    }
+    if (f.parent == f.name) return Invalid(f, "parent", "is the frame itself (a cycle)");
+    const std::string& jn = f.joint_name.empty() ? f.name : f.joint_name;
+    if (!by_joint.emplace(jn, i).second) {
+      return Invalid(f, "joint_name", absl::StrCat("'", jn, "' is a duplicate joint name"));
+    }
+    if (auto s = CheckFinite(f, "position", f.position.data(), 3); !s.ok()) return s;
+    if (auto s = CheckFinite(f, "orientation", f.orientation.coeffs().data(), 4); !s.ok()) return s;
+    const double qn = f.orientation.norm();
+    if (std::abs(qn - 1.0) > options.unit_quaternion_tolerance) {
+      return Invalid(f, "orientation", absl::StrCat("has norm ", Num(qn),
+                                                    ": must be a unit quaternion"));
+    }
+    if (IsScalar(f.type)) {
+      if (auto s = CheckFinite(f, "axis", f.axis.data(), 3); !s.ok()) return s;
+      if (f.axis.norm() < 1e-12) {
+        return Invalid(f, "axis", absl::StrFormat("= (%g, %g, %g) is zero", f.axis.x(),
+                                                  f.axis.y(), f.axis.z()));
+      }
+    }
+    const size_t nv = JointNv(f.type);
+    if (f.lower.size() != f.upper.size() || (!f.lower.empty() && f.lower.size() != nv)) {
+      return Invalid(f, "lower/upper",
+                     absl::StrCat("have sizes ", f.lower.size(), "/", f.upper.size(),
+                                  ": a ", JointTypeName(f.type), " joint takes 0 or ", nv,
+                                  " limits each"));
+    }
+    if (auto s = CheckFinite(f, "lower", f.lower.data(), f.lower.size()); !s.ok()) return s;
+    if (auto s = CheckFinite(f, "upper", f.upper.data(), f.upper.size()); !s.ok()) return s;
+    for (size_t k = 0; k < f.lower.size(); ++k) {
+      if (f.lower[k] > f.upper[k]) {
+        return Invalid(f, absl::StrCat("lower[", k, "]"),
+                       absl::StrCat("= ", Num(f.lower[k]), " is greater than upper[", k, "] = ",
+                                    Num(f.upper[k])));
+      }
+    }
+    if (f.mimic) {
+      if (!IsScalar(f.type)) {
+        return Invalid(f, "mimic", absl::StrCat("is set on a ", JointTypeName(f.type),
+                                                " joint: only revolute and prismatic joints mimic"));
+      }
+      if (!std::isfinite(f.mimic->multiplier)) {
+        return Invalid(f, "mimic.multiplier", absl::StrCat("= ", Num(f.mimic->multiplier), " is not finite"));
+      }
+      if (!std::isfinite(f.mimic->offset)) {
+        return Invalid(f, "mimic.offset", absl::StrCat("= ", Num(f.mimic->offset), " is not finite"));
+      }
+    }
+  }
+  // Mimic leaders (needs the full joint-name map).
+  for (int i = 0; i < n; ++i) {
+    const FrameSpec& f = skeleton.frames[i];
+    if (f.parent.empty() || !f.mimic) continue;
+    auto it = by_joint.find(f.mimic->leader);
+    if (it == by_joint.end()) {
+      return Invalid(f, "mimic.leader", absl::StrCat("'", f.mimic->leader, "' is not a joint of the skeleton"));
+    }
+    const FrameSpec& leader = skeleton.frames[it->second];
+    if (it->second == i) return Invalid(f, "mimic.leader", "is the joint itself");
+    if (leader.mimic) {
+      return Invalid(f, "mimic.leader", absl::StrCat("'", f.mimic->leader,
+                                                     "' is itself a mimic joint"));
+    }
+    if (!IsScalar(leader.type)) {
+      return Invalid(f, "mimic.leader", absl::StrCat("'", f.mimic->leader, "' is a ",
+                                                     JointTypeName(leader.type),
+                                                     " joint: a leader must be revolute or prismatic"));
+    }
+  }
+  // Cycles: walk up from every frame; a walk longer than n frames is a cycle. Memoized via
+  // depth so the whole check is O(n).
+  std::vector<int> state(n, 0);  // 0 unvisited, 1 on the current path, 2 reaches the root
+  std::vector<int> path;
+  for (int i = 0; i < n; ++i) {
+    int cur = i;
+    path.clear();
+    while (state[cur] == 0) {
+      state[cur] = 1;
+      path.push_back(cur);
+      const FrameSpec& f = skeleton.frames[cur];
+      if (f.parent.empty()) break;
+      cur = by_name.at(f.parent);
+    }
+    if (state[cur] == 1 && !skeleton.frames[cur].parent.empty()) {
+      return Invalid(skeleton.frames[cur], "parent",
+                     absl::StrCat("'", skeleton.frames[cur].parent,
+                                  "' closes a cycle: the frames do not form a tree"));
+    }
+    for (int p : path) state[p] = 2;
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace kin

@@ -1,0 +1,109 @@
+// File: kinematics/skeleton.h
+//
+// The plain, user-facing description of an articulated body: a tree of named frames (bones,
+// links), each non-root frame hanging from its parent by a joint. A `Skeleton` is what users
+// write, importers (URDF, BVH) produce and the service receives; it is validated and compiled
+// into an immutable `Model` (model.h) before any computation.
+//
+// Units: metres and radians. Rest placements are expressed in the parent frame.
+
+#ifndef KINEMATICS_SKELETON_H_
+#define KINEMATICS_SKELETON_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/status.h"
+
+namespace kin {
+
+// JointType
+//
+// The closed set of joints. Number of configuration values (nq) and of velocity / tangent
+// values (nv) of each:
+//   kFixed      nq 0, nv 0   rigid attachment (tool points, end sites)
+//   kRevolute   nq 1, nv 1   rotation about `axis` (the lecture's pin), radians
+//   kPrismatic  nq 1, nv 1   translation along `axis`, metres
+//   kBall       nq 4, nv 3   any rotation, a unit quaternion (w, x, y, z)
+//   kFree       nq 7, nv 6   position (x, y, z) in the joint frame, then a unit quaternion
+//                            (w, x, y, z): a floating root
+enum class JointType { kFixed, kRevolute, kPrismatic, kBall, kFree };
+
+// Number of configuration values of a joint of type `type`.
+int JointNq(JointType type);
+// Number of degrees of freedom (tangent-space size) of a joint of type `type`.
+int JointNv(JointType type);
+// "fixed", "revolute", ... as used in messages.
+const char* JointTypeName(JointType type);
+
+// Mimic
+//
+// URDF-style coupling: this joint's value is `multiplier * leader + offset` and it adds no
+// degree of freedom. Only revolute and prismatic joints may mimic, and only a revolute or
+// prismatic leader that is not itself a mimic.
+struct Mimic {
+  std::string leader;  // joint name of the leader
+  double multiplier = 1.0;
+  double offset = 0.0;  // radians or metres, as the joint
+};
+
+// FrameSpec
+//
+// One frame of the skeleton. The root frame has an empty `parent` and no joint (its type must
+// be kFixed); it is the world frame of all poses. For the others:
+//   parent_T_child(q) = Translation(position) * Rotation(orientation) * JointMotion(q)
+// where JointMotion is a rotation about / translation along `axis` (expressed in the joint
+// frame, i.e. after the rest placement) or the ball / free motion.
+struct FrameSpec {
+  std::string name;
+  std::string parent;  // empty for the root
+  // Name of the joint that attaches this frame to its parent (URDF's joint name). Empty means
+  // "the frame's name". Joint names are unique among joints.
+  std::string joint_name;
+  JointType type = JointType::kFixed;
+  // Rest placement of the joint frame in the parent frame.
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();                 // metres
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    // unit quaternion
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // revolute / prismatic only; any length > 0
+  // Limits per degree of freedom, each of size JointNv(type), or both empty (unbounded, e.g.
+  // URDF's continuous joint). Revolute: radians; prismatic: metres; ball: bounds on each
+  // component of the rotation vector log(rotation) in radians; free: position (3, metres) then
+  // rotation vector (3, radians).
+  std::vector<double> lower;
+  std::vector<double> upper;
+  std::optional<Mimic> mimic;
+};
+
+// Skeleton
+//
+// A whole body. Frame order is free (parents may come after their children); compilation
+// sorts parents before children.
+struct Skeleton {
+  std::string name;
+  std::vector<FrameSpec> frames;
+};
+
+// ValidationOptions
+struct ValidationOptions {
+  int max_joints = 4096;  // maximum number of non-root frames
+  // Allowed deviation of a quaternion's norm from 1.
+  double unit_quaternion_tolerance = 1e-6;
+};
+
+// ValidateSkeleton
+//
+// Checks every rule a skeleton must follow. Returns kInvalidArgument, with a message naming the
+// frame, the field and the bad value, for: empty or duplicate names, unknown parent, a cycle,
+// zero or several roots, a non-finite number anywhere, a zero axis, a quaternion whose norm is
+// off 1 by more than the tolerance, limits of the wrong size or lower > upper, a mimic on a
+// joint that cannot mimic, a missing leader or a leader that is itself a mimic or not scalar,
+// and more joints than `options.max_joints`.
+[[nodiscard]] absl::Status ValidateSkeleton(const Skeleton& skeleton,
+                                            const ValidationOptions& options = {});
+
+}  // namespace kin
+
+#endif  // KINEMATICS_SKELETON_H_

@@ -1,0 +1,6 @@
+include(GoogleTest)
+add_subdirectory(core)
+add_subdirectory(ik)
+if(KIN_BUILD_SERVICE)
+  add_subdirectory(integration)
+endif()
