@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# deps.sh PROFILE — installs the Debian 12 packages the project needs, only when missing.
+#   serve: what building and running the server needs
+#   test:  serve + the test oracles (Orocos KDL), GoogleTest, Google Benchmark, Python gRPC
+#   fuzz:  test + clang-14 with libFuzzer
+# Must run as root (or with sudo available) on Debian 12.
+set -euo pipefail
+profile=${1:-test}
+
+serve_pkgs=(g++ cmake ninja-build pkg-config libeigen3-dev libabsl-dev liburdfdom-dev
+            libconsole-bridge-dev libgrpc++-dev libprotobuf-dev protobuf-compiler
+            protobuf-compiler-grpc libssl-dev)
+test_pkgs=(libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev libkdl-parser-dev
+           python3-grpcio python3-grpc-tools python3-protobuf openssl procps)
+fuzz_pkgs=(clang-14 libclang-rt-14-dev libfuzzer-14-dev)
+
+pkgs=("${serve_pkgs[@]}")
+case "$profile" in
+  serve) ;;
+  test) pkgs+=("${test_pkgs[@]}") ;;
+  fuzz) pkgs+=("${test_pkgs[@]}" "${fuzz_pkgs[@]}") ;;
+  *) echo "deps.sh: unknown profile '$profile' (serve, test, fuzz)" >&2; exit 2 ;;
+esac
+
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "deps.sh: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO=sudo
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get -o DPkg::Lock::Timeout=600 update -qq
+$SUDO apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${missing[@]}"
