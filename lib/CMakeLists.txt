@@ -1,5 +1,6 @@
 # kin_lib: the kinematics library. Eigen + Abseil (+ urdfdom for the importer); no protobuf, no gRPC.
 add_library(kin_lib
+  kinematics/bvh.cc
   kinematics/configuration.cc
   kinematics/forward_kinematics.cc
   kinematics/jacobian.cc
