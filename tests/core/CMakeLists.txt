@@ -1,0 +1,59 @@
+# Core tests of lib/kinematics: closed forms from the lecture, finite differences, Orocos KDL,
+# validation, configuration utilities, threads, and allocation checks.
+
+find_package(Threads REQUIRED)
+set(KIN_CORE_TEST_DEFINITIONS KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
+
+# kin-test-core: everything that runs against the regular kin_lib.
+add_executable(kin-test-core
+  configuration_test.cc
+  jacobian_fd_test.cc
+  kdl_compare_test.cc
+  lecture_test.cc
+  threads_test.cc
+  urdf_test.cc
+  validation_test.cc
+)
+target_include_directories(kin-test-core PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(kin-test-core PRIVATE ${KIN_CORE_TEST_DEFINITIONS})
+target_link_libraries(kin-test-core PRIVATE kin_lib kin_kdl_peer urdfdom::urdfdom_model
+                      absl::strings GTest::gtest_main Threads::Threads)
+gtest_discover_tests(kin-test-core DISCOVERY_TIMEOUT 60)
+
+# kin-test-core-alloc: replaces global operator new/delete with counting versions and asserts
+# that FK and the Jacobian allocate nothing after warm-up (covers every allocation, Eigen's and
+# std's, in the library as built for everyone).
+add_executable(kin-test-core-alloc no_allocation_test.cc)
+target_include_directories(kin-test-core-alloc PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(kin-test-core-alloc PRIVATE ${KIN_CORE_TEST_DEFINITIONS})
+target_link_libraries(kin-test-core-alloc PRIVATE kin_lib GTest::gtest_main)
+gtest_discover_tests(kin-test-core-alloc DISCOVERY_TIMEOUT 60)
+
+# kin-test-core-eigen-nomalloc: Eigen's own check. EIGEN_RUNTIME_NO_MALLOC must be defined in
+# the library code too, so the FK / Jacobian sources are compiled here a second time with it
+# (not linked against kin_lib, to keep one definition of everything).
+if(NOT KIN_NO_MALLOC_CHECK)
+  add_library(kin_core_nomalloc_lib STATIC
+    ${PROJECT_SOURCE_DIR}/lib/kinematics/configuration.cc
+    ${PROJECT_SOURCE_DIR}/lib/kinematics/forward_kinematics.cc
+    ${PROJECT_SOURCE_DIR}/lib/kinematics/jacobian.cc
+    ${PROJECT_SOURCE_DIR}/lib/kinematics/model.cc
+    ${PROJECT_SOURCE_DIR}/lib/kinematics/samples.cc
+    ${PROJECT_SOURCE_DIR}/lib/kinematics/skeleton.cc
+    ${PROJECT_SOURCE_DIR}/lib/kinematics/workspace.cc
+  )
+  target_include_directories(kin_core_nomalloc_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib)
+  target_compile_definitions(kin_core_nomalloc_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  target_link_libraries(kin_core_nomalloc_lib
+    PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
+           absl::flat_hash_map absl::time)
+  set(KIN_NOMALLOC_LIB kin_core_nomalloc_lib)
+else()
+  set(KIN_NOMALLOC_LIB kin_lib)  # the whole build already has EIGEN_RUNTIME_NO_MALLOC
+endif()
+add_executable(kin-test-core-eigen-nomalloc eigen_no_malloc_test.cc)
+target_include_directories(kin-test-core-eigen-nomalloc PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(kin-test-core-eigen-nomalloc PRIVATE ${KIN_CORE_TEST_DEFINITIONS}
+                           EIGEN_RUNTIME_NO_MALLOC)
+target_link_libraries(kin-test-core-eigen-nomalloc PRIVATE ${KIN_NOMALLOC_LIB} GTest::gtest_main)
+gtest_discover_tests(kin-test-core-eigen-nomalloc DISCOVERY_TIMEOUT 60)
