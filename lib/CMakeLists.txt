@@ -3,6 +3,7 @@ add_library(kin_lib
   kinematics/bvh.cc
   kinematics/configuration.cc
   kinematics/forward_kinematics.cc
+  kinematics/interpolation.cc
   kinematics/jacobian.cc
   kinematics/model.cc
   kinematics/samples.cc

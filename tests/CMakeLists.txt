@@ -1,6 +1,7 @@
 include(GoogleTest)
 add_subdirectory(core)
 add_subdirectory(ik)
+add_subdirectory(anim)
 if(KIN_BUILD_SERVICE)
   add_subdirectory(integration)
 endif()

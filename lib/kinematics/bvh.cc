@@ -28,14 +28,16 @@ class Tokenizer {
       ++pos_;
     }
     if (pos_ >= text_.size()) {
+      // At the end of the file, point at the last line that had content.
       token->text = {};
-      token->line = line_;
+      token->line = last_line_;
       return false;
     }
     const size_t start = pos_;
     while (pos_ < text_.size() && !IsSpace(text_[pos_])) ++pos_;
     token->text = text_.substr(start, pos_ - start);
     token->line = line_;
+    last_line_ = line_;
     return true;
   }
   int line() const { return line_; }
@@ -45,6 +47,7 @@ class Tokenizer {
   absl::string_view text_;
   size_t pos_ = 0;
   int line_ = 1;
+  int last_line_ = 1;
 };
 
 absl::Status Error(int line, absl::string_view what) {

@@ -1,5 +1,7 @@
 #include "kinematics/configuration.h"
 
+#include "kinematics/rotation.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -14,27 +16,6 @@ inline Eigen::Quaterniond LoadQuat(const double* p) {
 }
 inline void StoreQuat(const Eigen::Quaterniond& quat, double* p) {
   p[0] = quat.w(); p[1] = quat.x(); p[2] = quat.y(); p[3] = quat.z();
-}
-
-// exp: rotation vector -> unit quaternion.
-Eigen::Quaterniond ExpQuat(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  if (angle < 1e-8) {
-    Eigen::Quaterniond quat(1.0, 0.5 * w.x(), 0.5 * w.y(), 0.5 * w.z());
-    return quat.normalized();
-  }
-  const double s = std::sin(0.5 * angle) / angle;
-  return Eigen::Quaterniond(std::cos(0.5 * angle), s * w.x(), s * w.y(), s * w.z());
-}
-
-// log: unit quaternion -> rotation vector of angle in [0, pi] (shortest arc).
-Eigen::Vector3d LogQuat(Eigen::Quaterniond quat) {
-  if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
-  const Eigen::Vector3d v = quat.vec();
-  const double vn = v.norm();
-  if (vn < 1e-12) return 2.0 * v / std::max(quat.w(), 1e-300);
-  const double angle = 2.0 * std::atan2(vn, quat.w());
-  return (angle / vn) * v;
 }
 
 double WrapAngle(double a) {
@@ -77,9 +58,9 @@ double BoundedOr(Rng& rng, double lo, double hi, double dlo, double dhi) {
 // Rotation part of a ball/free joint: clamp its rotation vector per component.
 bool ClampRotation(const Model& m, int v, double* quat_storage) {
   if (!HasLimits3(m, v)) return false;
-  Eigen::Vector3d w = LogQuat(LoadQuat(quat_storage).normalized());
+  Eigen::Vector3d w = QuatLog(LoadQuat(quat_storage).normalized());
   if (!Clamp3(m, v, w)) return false;
-  StoreQuat(ExpQuat(w), quat_storage);
+  StoreQuat(QuatExp(w), quat_storage);
   return true;
 }
 
@@ -164,13 +145,13 @@ void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
         q_out[iq] = q[iq] + dq[v];
         break;
       case JointType::kBall: {
-        const Eigen::Quaterniond r = LoadQuat(q.data() + iq) * ExpQuat(dq.segment<3>(v));
+        const Eigen::Quaterniond r = LoadQuat(q.data() + iq) * QuatExp(dq.segment<3>(v));
         StoreQuat(r.normalized(), q_out.data() + iq);
         break;
       }
       case JointType::kFree: {
         for (int k = 0; k < 3; ++k) q_out[iq + k] = q[iq + k] + dq[v + k];
-        const Eigen::Quaterniond r = LoadQuat(q.data() + iq + 3) * ExpQuat(dq.segment<3>(v + 3));
+        const Eigen::Quaterniond r = LoadQuat(q.data() + iq + 3) * QuatExp(dq.segment<3>(v + 3));
         StoreQuat(r.normalized(), q_out.data() + iq + 3);
         break;
       }
@@ -196,11 +177,11 @@ void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
         break;
       case JointType::kBall:
         dq.segment<3>(v) =
-            LogQuat(LoadQuat(q0.data() + iq).normalized().conjugate() * LoadQuat(q1.data() + iq).normalized());
+            QuatLog(LoadQuat(q0.data() + iq).normalized().conjugate() * LoadQuat(q1.data() + iq).normalized());
         break;
       case JointType::kFree:
         for (int k = 0; k < 3; ++k) dq[v + k] = q1[iq + k] - q0[iq + k];
-        dq.segment<3>(v + 3) = LogQuat(LoadQuat(q0.data() + iq + 3).normalized().conjugate() *
+        dq.segment<3>(v + 3) = QuatLog(LoadQuat(q0.data() + iq + 3).normalized().conjugate() *
                                        LoadQuat(q1.data() + iq + 3).normalized());
         break;
     }
@@ -258,7 +239,7 @@ bool WithinLimits(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q
         }
         const int vr = free ? v + 3 : v;
         if (!HasLimits3(model, vr)) break;
-        const Eigen::Vector3d w = LogQuat(LoadQuat(q.data() + iq + (free ? 3 : 0)).normalized());
+        const Eigen::Vector3d w = QuatLog(LoadQuat(q.data() + iq + (free ? 3 : 0)).normalized());
         for (int k = 0; k < 3; ++k) if (!in(w[k], vr + k)) return false;
         break;
       }

@@ -1,0 +1,247 @@
+#include "kinematics/interpolation.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "kinematics/configuration.h"
+#include "kinematics/forward_kinematics.h"
+#include "kinematics/rotation.h"
+
+namespace kin {
+namespace {
+
+// Natural cubic spline through (t_i, y_i): second derivatives at the knots (zero at both ends),
+// by the Thomas algorithm on the tridiagonal system.
+std::vector<double> SplineSecondDerivatives(const std::vector<double>& t,
+                                            const std::vector<double>& y) {
+  const size_t n = t.size();
+  std::vector<double> m(n, 0.0);
+  if (n < 3) return m;
+  std::vector<double> c(n, 0.0), d(n, 0.0);
+  for (size_t i = 1; i + 1 < n; ++i) {
+    const double h0 = t[i] - t[i - 1], h1 = t[i + 1] - t[i];
+    const double a = h0 / 6.0, b = (h0 + h1) / 3.0, cc = h1 / 6.0;
+    const double r = (y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0;
+    const double denom = b - a * c[i - 1];
+    c[i] = cc / denom;
+    d[i] = (r - a * d[i - 1]) / denom;
+  }
+  for (size_t i = n - 2; i >= 1; --i) {
+    m[i] = d[i] - c[i] * m[i + 1];
+    if (i == 1) break;
+  }
+  return m;
+}
+
+struct ScalarSample {
+  double value, velocity, acceleration;
+};
+
+ScalarSample EvalScalar(const std::vector<double>& t, const std::vector<double>& y,
+                        const std::vector<double>& m, size_t seg, double time, bool cubic) {
+  const double h = t[seg + 1] - t[seg];
+  const double a = t[seg + 1] - time, b = time - t[seg];
+  if (!cubic) {
+    const double slope = (y[seg + 1] - y[seg]) / h;
+    return {y[seg] + slope * b, slope, 0.0};
+  }
+  const double m0 = m[seg], m1 = m[seg + 1];
+  const double value = m0 * a * a * a / (6 * h) + m1 * b * b * b / (6 * h) +
+                       (y[seg] / h - m0 * h / 6) * a + (y[seg + 1] / h - m1 * h / 6) * b;
+  const double velocity = -m0 * a * a / (2 * h) + m1 * b * b / (2 * h) -
+                          (y[seg] / h - m0 * h / 6) + (y[seg + 1] / h - m1 * h / 6);
+  const double acceleration = m0 * a / h + m1 * b / h;
+  return {value, velocity, acceleration};
+}
+
+Eigen::Quaterniond Slerp(const Eigen::Quaterniond& q0, const Eigen::Quaterniond& q1, double u) {
+  return q0 * QuatExp(u * QuatLog(q0.conjugate() * q1));
+}
+
+// One rotational track: keys made sign-continuous, squad control points.
+struct RotationTrack {
+  std::vector<Eigen::Quaterniond> keys;
+  std::vector<Eigen::Quaterniond> controls;  // squad only
+};
+
+Eigen::Quaterniond EvalRotation(const RotationTrack& track, size_t seg, double u, bool squad) {
+  const Eigen::Quaterniond& q0 = track.keys[seg];
+  const Eigen::Quaterniond& q1 = track.keys[seg + 1];
+  if (!squad) return Slerp(q0, q1, u);
+  return Slerp(Slerp(q0, q1, u), Slerp(track.controls[seg], track.controls[seg + 1], u),
+               2 * u * (1 - u));
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<double>> SampleTimes(double start, double end, double rate_hz,
+                                                int max_samples) {
+  if (!std::isfinite(start) || !std::isfinite(end)) {
+    return absl::InvalidArgumentError(absl::StrCat("sample interval [", start, ", ", end, "] is not finite"));
+  }
+  if (!(rate_hz > 0) || !std::isfinite(rate_hz)) {
+    return absl::InvalidArgumentError(absl::StrCat("rate_hz = ", rate_hz, " must be a finite number > 0"));
+  }
+  if (end < start) {
+    return absl::InvalidArgumentError(absl::StrCat("end time ", end, " is before start time ", start));
+  }
+  const double count = std::floor((end - start) * rate_hz + 1e-9) + 1;
+  if (count > max_samples) {
+    return absl::InvalidArgumentError(absl::StrCat("rate_hz = ", rate_hz, " over ", end - start,
+                                                   " s gives ", count, " samples, more than ",
+                                                   max_samples));
+  }
+  std::vector<double> times;
+  times.reserve(static_cast<size_t>(count) + 1);
+  for (int i = 0; i < static_cast<int>(count); ++i) times.push_back(start + i / rate_hz);
+  if (times.back() < end - 1e-12) times.push_back(end);
+  times.back() = std::min(times.back(), end);
+  return times;
+}
+
+absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<const Keyframe> keys,
+                                                absl::Span<const double> times,
+                                                const InterpolationOptions& options) {
+  if (keys.empty()) return absl::InvalidArgumentError("keyframes is empty: at least one key is needed");
+  for (size_t k = 0; k < keys.size(); ++k) {
+    if (!std::isfinite(keys[k].time)) {
+      return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].time = ", keys[k].time, " is not finite"));
+    }
+    if (k > 0 && !(keys[k].time > keys[k - 1].time)) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "keyframes[%d].time = %g is not after keyframes[%d].time = %g: key times must increase",
+          k, keys[k].time, k - 1, keys[k - 1].time));
+    }
+    if (absl::Status s = CheckConfiguration(model, keys[k].q); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].", s.message()));
+    }
+  }
+  const double t_first = keys.front().time, t_last = keys.back().time;
+  for (size_t i = 0; i < times.size(); ++i) {
+    if (!std::isfinite(times[i]) || times[i] < t_first || times[i] > t_last) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "times[%d] = %g is outside the keyframes' span [%g, %g]", i, times[i], t_first, t_last));
+    }
+  }
+  const size_t n_keys = keys.size(), n = times.size();
+  std::vector<double> kt(n_keys);
+  for (size_t k = 0; k < n_keys; ++k) kt[k] = keys[k].time;
+  const bool cubic = options.scalar == ScalarInterpolation::kCubic;
+  const bool squad = options.rotation == RotationInterpolation::kSquad;
+
+  Trajectory out;
+  out.times.assign(times.begin(), times.end());
+  out.positions.resize(model.nq, n);
+  out.velocities.setZero(model.nv, n);
+  out.accelerations.setZero(model.nv, n);
+  // Segment of each sample.
+  std::vector<size_t> seg(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    if (n_keys == 1) break;
+    const auto it = std::upper_bound(kt.begin(), kt.end(), times[i]);
+    size_t s = static_cast<size_t>(it - kt.begin());
+    seg[i] = std::min(s == 0 ? 0 : s - 1, n_keys - 2);
+  }
+
+  // Scalar tracks: (q index, v index).
+  auto scalar_track = [&](int iq, int v) {
+    std::vector<double> y(n_keys);
+    for (size_t k = 0; k < n_keys; ++k) y[k] = keys[k].q[iq];
+    const std::vector<double> m = cubic ? SplineSecondDerivatives(kt, y) : std::vector<double>(n_keys, 0.0);
+    for (size_t i = 0; i < n; ++i) {
+      if (n_keys == 1) { out.positions(iq, i) = y[0]; continue; }
+      const ScalarSample s = EvalScalar(kt, y, m, seg[i], times[i], cubic);
+      out.positions(iq, i) = s.value;
+      out.velocities(v, i) = s.velocity;
+      out.accelerations(v, i) = s.acceleration;
+    }
+  };
+  auto rotation_track = [&](int iq, int v) {
+    RotationTrack track;
+    for (size_t k = 0; k < n_keys; ++k) {
+      const double* p = keys[k].q.data() + iq;
+      Eigen::Quaterniond quat(p[0], p[1], p[2], p[3]);
+      quat.normalize();
+      if (k > 0 && track.keys.back().dot(quat) < 0) quat.coeffs() = -quat.coeffs();
+      track.keys.push_back(quat);
+    }
+    if (squad) {
+      for (size_t k = 0; k < n_keys; ++k) {
+        if (k == 0 || k + 1 == n_keys) { track.controls.push_back(track.keys[k]); continue; }
+        const Eigen::Quaterniond inv = track.keys[k].conjugate();
+        const Eigen::Vector3d w = QuatLog(inv * track.keys[k + 1]) + QuatLog(inv * track.keys[k - 1]);
+        track.controls.push_back(track.keys[k] * QuatExp(-0.25 * w));
+      }
+    }
+    for (size_t i = 0; i < n; ++i) {
+      Eigen::Quaterniond quat = track.keys[0];
+      if (n_keys > 1) {
+        const size_t s = seg[i];
+        const double h = kt[s + 1] - kt[s];
+        const double u = (times[i] - kt[s]) / h;
+        quat = EvalRotation(track, s, u, squad);
+        if (!squad) {
+          out.velocities.col(i).segment<3>(v) =
+              QuatLog(track.keys[s].conjugate() * track.keys[s + 1]) / h;
+        } else {
+          // Squad has no simple closed-form derivative: central differences in the segment's
+          // parameter (one-sided at its ends), local angular velocity and acceleration.
+          const double du = 1e-4;
+          const double ua = std::max(0.0, u - du), ub = std::min(1.0, u + du);
+          const Eigen::Quaterniond qa = EvalRotation(track, s, ua, true);
+          const Eigen::Quaterniond qb = EvalRotation(track, s, ub, true);
+          out.velocities.col(i).segment<3>(v) = QuatLog(qa.conjugate() * qb) / ((ub - ua) * h);
+          const double uc = std::clamp(u, du, 1.0 - du);
+          const Eigen::Quaterniond q_m = EvalRotation(track, s, uc - du, true);
+          const Eigen::Quaterniond q_0 = EvalRotation(track, s, uc, true);
+          const Eigen::Quaterniond q_p = EvalRotation(track, s, uc + du, true);
+          const Eigen::Vector3d w1 = QuatLog(q_m.conjugate() * q_0) / (du * h);
+          const Eigen::Vector3d w2 = QuatLog(q_0.conjugate() * q_p) / (du * h);
+          out.accelerations.col(i).segment<3>(v) = (w2 - w1) / (du * h);
+        }
+      }
+      if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+      out.positions(iq, i) = quat.w();
+      out.positions(iq + 1, i) = quat.x();
+      out.positions(iq + 2, i) = quat.y();
+      out.positions(iq + 3, i) = quat.z();
+    }
+  };
+
+  for (int f : model.actuated_frames) {
+    const int iq = model.idx_q[f], v = model.idx_v[f];
+    switch (model.joint_type[f]) {
+      case JointType::kFixed: break;
+      case JointType::kRevolute:
+      case JointType::kPrismatic: scalar_track(iq, v); break;
+      case JointType::kBall: rotation_track(iq, v); break;
+      case JointType::kFree:
+        for (int k = 0; k < 3; ++k) scalar_track(iq + k, v + k);
+        rotation_track(iq + 3, v + 3);
+        break;
+    }
+  }
+
+  // Limits: count every (sample, DOF) outside, clamp when asked.
+  for (size_t i = 0; i < n; ++i) {
+    for (int f : model.actuated_frames) {
+      const JointType t = model.joint_type[f];
+      if (t != JointType::kRevolute && t != JointType::kPrismatic) continue;
+      const int iq = model.idx_q[f], v = model.idx_v[f];
+      const double x = out.positions(iq, i);
+      if (x < model.lower[v] || x > model.upper[v]) {
+        if (out.limit_violations++ == 0) {
+          out.first_violation = absl::StrFormat(
+              "joint '%s' = %.9g at t = %g s is outside [%g, %g]", model.joint_names[f], x,
+              times[i], model.lower[v], model.upper[v]);
+        }
+      }
+    }
+    if (options.clamp_to_limits) ClampToLimits(model, out.positions.col(i));
+  }
+  return out;
+}
+
+}  // namespace kin
