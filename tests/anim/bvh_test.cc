@@ -192,7 +192,6 @@ TEST_P(BvhMalformedTest, GivesItsLineNumber) {
   EXPECT_THAT(std::string(clip.status().message()), HasSubstr(m.message)) << m.what;
 }
 
-constexpr char kHead[] = "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n";
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, BvhMalformedTest,
