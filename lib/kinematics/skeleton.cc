@@ -136,8 +136,18 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
                                   ": a ", JointTypeName(f.type), " joint takes 0 or ", nv,
                                   " limits each"));
     }
-    if (auto s = CheckFinite(f, "lower", f.lower.data(), f.lower.size()); !s.ok()) return s;
-    if (auto s = CheckFinite(f, "upper", f.upper.data(), f.upper.size()); !s.ok()) return s;
+    // One-sided limits: lower may be -inf and upper +inf; NaN and the other infinities are
+    // errors.
+    for (size_t k = 0; k < f.lower.size(); ++k) {
+      if (std::isnan(f.lower[k]) || f.lower[k] == HUGE_VAL) {
+        return Invalid(f, absl::StrCat("lower[", k, "]"),
+                       absl::StrCat("= ", Num(f.lower[k]), " is not a number or -inf"));
+      }
+      if (std::isnan(f.upper[k]) || f.upper[k] == -HUGE_VAL) {
+        return Invalid(f, absl::StrCat("upper[", k, "]"),
+                       absl::StrCat("= ", Num(f.upper[k]), " is not a number or +inf"));
+      }
+    }
     for (size_t k = 0; k < f.lower.size(); ++k) {
       if (f.lower[k] > f.upper[k]) {
         return Invalid(f, absl::StrCat("lower[", k, "]"),

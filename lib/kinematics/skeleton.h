@@ -71,7 +71,8 @@ struct FrameSpec {
   // Limits per degree of freedom, each of size JointNv(type), or both empty (unbounded, e.g.
   // URDF's continuous joint). Revolute: radians; prismatic: metres; ball: bounds on each
   // component of the rotation vector log(rotation) in radians; free: position (3, metres) then
-  // rotation vector (3, radians).
+  // rotation vector (3, radians). A lower bound may be -inf and an upper bound +inf (one-sided
+  // limits); NaN, lower = +inf and upper = -inf are invalid.
   std::vector<double> lower;
   std::vector<double> upper;
   std::optional<Mimic> mimic;
@@ -98,7 +99,7 @@ struct ValidationOptions {
 // Checks every rule a skeleton must follow. Returns kInvalidArgument, with a message naming the
 // frame, the field and the bad value, for: empty or duplicate names, unknown parent, a cycle,
 // zero or several roots, a non-finite number anywhere, a zero axis, a quaternion whose norm is
-// off 1 by more than the tolerance, limits of the wrong size or lower > upper, a mimic on a
+// off 1 by more than the tolerance, limits of the wrong size, NaN, or lower > upper, a mimic on a
 // joint that cannot mimic, a missing leader or a leader that is itself a mimic or not scalar,
 // and more joints than `options.max_joints`.
 [[nodiscard]] absl::Status ValidateSkeleton(const Skeleton& skeleton,
