@@ -1,0 +1,154 @@
+// File: server/convert.cc
+
+#include "server/convert.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "kinematics/urdf.h"
+
+namespace kin::server {
+namespace {
+
+Eigen::Vector3d FromProto(const v1::Vector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
+void ToProto(const Eigen::Vector3d& v, v1::Vector3* out) {
+  out->set_x(v.x());
+  out->set_y(v.y());
+  out->set_z(v.z());
+}
+
+}  // namespace
+
+v1::JointType JointTypeToProto(JointType type) {
+  switch (type) {
+    case JointType::kFixed: return v1::JOINT_TYPE_FIXED;
+    case JointType::kRevolute: return v1::JOINT_TYPE_REVOLUTE;
+    case JointType::kPrismatic: return v1::JOINT_TYPE_PRISMATIC;
+    case JointType::kBall: return v1::JOINT_TYPE_BALL;
+    case JointType::kFree: return v1::JOINT_TYPE_FREE;
+  }
+  return v1::JOINT_TYPE_UNSPECIFIED;
+}
+
+absl::StatusOr<Skeleton> SkeletonFromProto(const v1::Skeleton& proto, absl::string_view field) {
+  Skeleton skeleton;
+  skeleton.name = proto.name();
+  if (proto.frames_size() == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".frames: empty, a skeleton needs at "
+                                                          "least a root frame"));
+  }
+  skeleton.frames.reserve(proto.frames_size());
+  for (int i = 0; i < proto.frames_size(); ++i) {
+    const v1::Frame& f = proto.frames(i);
+    const std::string where = absl::StrCat(field, ".frames[", i, "] ('", f.name(), "')");
+    FrameSpec spec;
+    spec.name = f.name();
+    spec.parent = f.parent();
+    spec.joint_name = f.joint_name();
+    switch (f.type()) {
+      case v1::JOINT_TYPE_UNSPECIFIED:
+        if (!f.parent().empty()) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              where, ".type: JOINT_TYPE_UNSPECIFIED (0) is only allowed on the root frame"));
+        }
+        spec.type = JointType::kFixed;
+        break;
+      case v1::JOINT_TYPE_FIXED: spec.type = JointType::kFixed; break;
+      case v1::JOINT_TYPE_REVOLUTE: spec.type = JointType::kRevolute; break;
+      case v1::JOINT_TYPE_PRISMATIC: spec.type = JointType::kPrismatic; break;
+      case v1::JOINT_TYPE_BALL: spec.type = JointType::kBall; break;
+      case v1::JOINT_TYPE_FREE: spec.type = JointType::kFree; break;
+      default:
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ".type: unknown joint type value ", static_cast<int>(f.type())));
+    }
+    if (f.has_position()) spec.position = FromProto(f.position());
+    if (f.has_orientation()) {
+      const v1::Quaternion& q = f.orientation();
+      spec.orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+    }
+    if (f.has_axis()) spec.axis = FromProto(f.axis());
+    spec.lower.assign(f.lower().begin(), f.lower().end());
+    spec.upper.assign(f.upper().begin(), f.upper().end());
+    if (f.has_mimic()) {
+      Mimic m;
+      m.leader = f.mimic().leader();
+      m.multiplier = f.mimic().multiplier();
+      m.offset = f.mimic().offset();
+      spec.mimic = m;
+    }
+    skeleton.frames.push_back(std::move(spec));
+  }
+  return skeleton;
+}
+
+absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
+                                            absl::string_view field) {
+  switch (source.kind_case()) {
+    case v1::SkeletonSource::kSkeleton:
+      return SkeletonFromProto(source.skeleton(), absl::StrCat(field, ".skeleton"));
+    case v1::SkeletonSource::kUrdf: {
+      if (source.urdf().empty()) {
+        return absl::InvalidArgumentError(absl::StrCat(field, ".urdf: empty text"));
+      }
+      absl::StatusOr<Skeleton> skeleton = SkeletonFromUrdf(source.urdf());
+      if (!skeleton.ok()) {
+        return absl::Status(skeleton.status().code(),
+                            absl::StrCat(field, ".urdf: ", skeleton.status().message()));
+      }
+      return skeleton;
+    }
+    case v1::SkeletonSource::KIND_NOT_SET:
+      break;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat(field, ": no skeleton given (set 'skeleton' or 'urdf')"));
+}
+
+void SkeletonToProto(const Skeleton& skeleton, v1::Skeleton* proto) {
+  proto->Clear();
+  proto->set_name(skeleton.name);
+  for (const FrameSpec& spec : skeleton.frames) {
+    v1::Frame* f = proto->add_frames();
+    f->set_name(spec.name);
+    f->set_parent(spec.parent);
+    f->set_joint_name(spec.joint_name);
+    f->set_type(JointTypeToProto(spec.type));
+    ToProto(spec.position, f->mutable_position());
+    v1::Quaternion* q = f->mutable_orientation();
+    q->set_w(spec.orientation.w());
+    q->set_x(spec.orientation.x());
+    q->set_y(spec.orientation.y());
+    q->set_z(spec.orientation.z());
+    ToProto(spec.axis, f->mutable_axis());
+    for (double v : spec.lower) f->add_lower(v);
+    for (double v : spec.upper) f->add_upper(v);
+    if (spec.mimic.has_value()) {
+      v1::Mimic* m = f->mutable_mimic();
+      m->set_leader(spec.mimic->leader);
+      m->set_multiplier(spec.mimic->multiplier);
+      m->set_offset(spec.mimic->offset);
+    }
+  }
+}
+
+void FillSkeletonInfo(const Model& model, const std::string& skeleton_id, v1::SkeletonInfo* info) {
+  info->Clear();
+  info->set_skeleton_id(skeleton_id);
+  info->set_name(model.skeleton.name);
+  info->set_nq(model.nq);
+  info->set_nv(model.nv);
+  for (const std::string& name : model.frame_names) info->add_frame_names(name);
+  for (int32_t frame : model.actuated_frames) {
+    info->add_joint_names(model.joint_names[frame]);
+    info->add_joint_q_index(model.idx_q[frame]);
+    info->add_joint_types(JointTypeToProto(model.joint_type[frame]));
+  }
+  for (int i = 0; i < model.nv; ++i) {
+    info->add_lower(model.lower[i]);
+    info->add_upper(model.upper[i]);
+  }
+}
+
+}  // namespace kin::server

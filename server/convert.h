@@ -1,0 +1,53 @@
+// File: server/convert.h
+//
+// proto <-> library conversions for skeletons and skeleton descriptions. The library knows
+// nothing of protobuf; this file is where the two meet (IK conversions live in ik_convert.h).
+// Every error is kInvalidArgument naming the proto field (e.g. "skeleton.frames[3].type") and
+// the bad value.
+
+#ifndef KINEMATICS_SERVER_CONVERT_H_
+#define KINEMATICS_SERVER_CONVERT_H_
+
+#include <string>
+#include "absl/strings/string_view.h"
+
+#include "absl/status/statusor.h"
+#include "kinematics/model.h"
+#include "kinematics/skeleton.h"
+#include "kinematics/v1/kinematics.pb.h"
+
+namespace kin::server {
+
+namespace v1 = ::kinematics::v1;
+
+// SkeletonFromProto
+//
+// The library skeleton described by `proto`; `field` prefixes error messages. Only the enum
+// and presence rules are checked here; ValidateSkeleton (run by CompileSkeleton) checks the
+// rest.
+[[nodiscard]] absl::StatusOr<Skeleton> SkeletonFromProto(const v1::Skeleton& proto,
+                                                         absl::string_view field);
+
+// SkeletonFromSource
+//
+// A skeleton from a message or from URDF text. kInvalidArgument for an empty source or bad
+// URDF.
+[[nodiscard]] absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
+                                                          absl::string_view field);
+
+// SkeletonToProto
+//
+// The message form of `skeleton` (orientation and axis always set).
+void SkeletonToProto(const Skeleton& skeleton, v1::Skeleton* proto);
+
+// FillSkeletonInfo
+//
+// Names, sizes, configuration layout and limits of `model`, registered under `skeleton_id`.
+void FillSkeletonInfo(const Model& model, const std::string& skeleton_id, v1::SkeletonInfo* info);
+
+// JointTypeToProto / JointTypeFromProto
+v1::JointType JointTypeToProto(JointType type);
+
+}  // namespace kin::server
+
+#endif  // KINEMATICS_SERVER_CONVERT_H_

@@ -1,0 +1,50 @@
+// File: server/cpu_pool.h
+//
+// A fixed pool of worker threads for the service's CPU work (IK, batch FK, skeleton
+// compilation), so that gRPC's own threads stay free to move bytes. FIFO, unbounded queue;
+// Shutdown() runs what is queued, then joins.
+
+#ifndef KINEMATICS_SERVER_CPU_POOL_H_
+#define KINEMATICS_SERVER_CPU_POOL_H_
+
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace kin::server {
+
+class CpuPool {
+ public:
+  explicit CpuPool(int num_threads);
+  ~CpuPool();
+  CpuPool(const CpuPool&) = delete;
+  CpuPool& operator=(const CpuPool&) = delete;
+
+  // Submit
+  //
+  // Runs `task` on a worker. After Shutdown() the task runs inline on the caller.
+  void Submit(std::function<void()> task);
+
+  // Shutdown
+  //
+  // Finishes the queued tasks and joins the workers. Idempotent.
+  void Shutdown();
+
+  int num_threads() const { return static_cast<int>(threads_.size()); }
+
+ private:
+  void Loop();
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> queue_;
+  bool stopping_ = false;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace kin::server
+
+#endif  // KINEMATICS_SERVER_CPU_POOL_H_

@@ -1,0 +1,76 @@
+// File: server/ik_bridge.h
+//
+// The server's side of inverse kinematics: the per-request IK scratch kept in the skeleton
+// cache's pools, and the proto <-> library conversion of IK options, targets and results.
+// Errors are kInvalidArgument naming the proto field and value ("problems[2].targets[0].frame").
+
+#ifndef KINEMATICS_SERVER_IK_BRIDGE_H_
+#define KINEMATICS_SERVER_IK_BRIDGE_H_
+
+#include "absl/strings/string_view.h"
+
+#include "absl/status/status.h"
+#include "absl/time/time.h"
+#include "google/protobuf/repeated_field.h"
+#include "kinematics/ik/ik.h"
+#include "kinematics/ik/ik_workspace.h"
+#include "kinematics/model.h"
+#include "kinematics/v1/kinematics.pb.h"
+
+namespace kin::server {
+
+namespace v1 = ::kinematics::v1;
+
+// IkScratch
+//
+// Solver memory for one IK request on one Model: the library's IkWorkspace and a request
+// object whose vectors and strings are reused from call to call.
+struct IkScratch {
+  explicit IkScratch(const Model& model) : ws(model) {}
+  IkWorkspace ws;
+  IkRequest request;
+};
+
+// IkLimits: the server's bounds on IK work.
+struct IkLimits {
+  double default_timeout_ms = 50.0;
+  double max_timeout_ms = 10000.0;
+  // Restarts of a session step when the caller leaves max_restarts at 0 (the session's
+  // nearest-to-seed continuity keeps restarting until this or the budget).
+  int session_default_max_restarts = 4;
+};
+
+// IkOptionsFromProto
+//
+// Fills every option of `request` (not seed, targets or deadline) from `options`; `session`
+// selects the session defaults (continuity NEAREST_TO_SEED). `*budget` receives the time
+// budget per solve. `field` prefixes messages.
+[[nodiscard]] absl::Status IkOptionsFromProto(const v1::IkOptions& options, bool session,
+                                              const IkLimits& limits, absl::string_view field,
+                                              IkRequest* request, absl::Duration* budget);
+
+// IkTargetsFromProto
+//
+// Replaces request->targets with `targets`. kInvalidArgument when empty, when a target has
+// neither position nor orientation, or for a non-finite value.
+[[nodiscard]] absl::Status IkTargetsFromProto(
+    const google::protobuf::RepeatedPtrField<v1::IkTarget>& targets, absl::string_view field,
+    IkRequest* request);
+
+// SeedFromProto
+//
+// request->seed from `seed` (empty: mid-range, left to the library). kInvalidArgument for a
+// wrong size.
+[[nodiscard]] absl::Status SeedFromProto(const Model& model,
+                                         const google::protobuf::RepeatedField<double>& seed,
+                                         absl::string_view field, IkRequest* request);
+
+// IkResultToProto
+void IkResultToProto(const IkResult& result, v1::IkResult* proto);
+
+// IkMethodToProto
+v1::IkMethod IkMethodToProto(IkMethod method);
+
+}  // namespace kin::server
+
+#endif  // KINEMATICS_SERVER_IK_BRIDGE_H_

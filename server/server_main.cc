@@ -1,0 +1,271 @@
+// File: server/server_main.cc
+//
+// kinematics-server: the Kinematics gRPC service with the standard health service and server
+// reflection. Options are absl flags (--help lists them). SIGTERM / SIGINT: stop accepting,
+// let calls in flight finish within --grace_period_ms, exit 0.
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <google/protobuf/util/json_util.h>
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/security/server_credentials.h>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
+#include "kinematics/samples.h"
+#include "server/log.h"
+#include "server/service.h"
+
+ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
+          "Address to listen on (host:port; port 0 picks a free port, see --port_file).");
+ABSL_FLAG(std::string, port_file, "",
+          "If set, the port actually bound is written to this file once the server serves.");
+ABSL_FLAG(int, threads, 0, "CPU worker threads for heavy calls (0: the number of cores).");
+ABSL_FLAG(int, max_skeletons, 1024, "Maximum number of cached skeletons (LRU beyond).");
+ABSL_FLAG(int, max_cache_mb, 256, "Maximum approximate memory of the skeleton cache, MiB.");
+ABSL_FLAG(int, max_dof, 512, "Maximum degrees of freedom of a skeleton (RESOURCE_EXHAUSTED).");
+ABSL_FLAG(int, max_frames, 4096, "Maximum number of frames of a skeleton (INVALID_ARGUMENT).");
+ABSL_FLAG(int, max_batch, 1 << 20,
+          "Maximum configurations per ForwardKinematics call and problems per SolveIk call.");
+ABSL_FLAG(int, max_message_mb, 64, "Maximum request and response size, MiB.");
+ABSL_FLAG(double, max_ik_timeout_ms, 10000, "Maximum IK time budget a request may ask for, ms.");
+ABSL_FLAG(double, default_ik_timeout_ms, 50, "IK time budget when a request gives none, ms.");
+ABSL_FLAG(int, max_sessions, 1024, "Maximum concurrent IkSession streams.");
+ABSL_FLAG(std::vector<std::string>, skeleton, {},
+          "Comma-separated skeleton files to preload: .urdf (URDF), .bvh (BVH) or .json (a "
+          "kinematics.v1.Skeleton in protobuf's JSON mapping).");
+ABSL_FLAG(bool, preload_samples, true,
+          "Preload the built-in samples: planar_2link (the lecture's 2-link arm), "
+          "planar_3link, ur5 (DH) and iiwa14 (DH).");
+ABSL_FLAG(int, grace_period_ms, 5000,
+          "On SIGTERM / SIGINT, time given to calls in flight before they are cancelled.");
+ABSL_FLAG(std::string, offload, "auto",
+          "Where handlers run: auto (heavy calls on the CPU pool, cheap ones inline on gRPC's "
+          "threads), always (all on the pool), never (all inline).");
+ABSL_FLAG(std::string, tls_cert, "", "PEM server certificate chain; with --tls_key enables TLS.");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
+ABSL_FLAG(std::string, tls_client_ca, "",
+          "PEM CA bundle; when set, clients must present a certificate it signed (mutual TLS).");
+ABSL_FLAG(bool, log_errors, true, "Log one line per failed call.");
+ABSL_FLAG(int, keepalive_time_ms, 30000, "Server keepalive ping interval on idle connections.");
+
+namespace {
+
+using kin::server::LogLine;
+namespace v1 = ::kinematics::v1;
+
+absl::StatusOr<std::string> ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat("cannot read file '", path, "'"));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path) {
+  absl::StatusOr<std::string> text = ReadFile(path);
+  if (!text.ok()) return text.status();
+  v1::SkeletonSource source;
+  if (absl::EndsWithIgnoreCase(path, ".urdf") || absl::EndsWithIgnoreCase(path, ".xml")) {
+    source.set_urdf(*std::move(text));
+  } else if (absl::EndsWithIgnoreCase(path, ".bvh")) {
+    source.set_bvh(*std::move(text));
+  } else if (absl::EndsWithIgnoreCase(path, ".json")) {
+    google::protobuf::util::Status s =
+        google::protobuf::util::JsonStringToMessage(*text, source.mutable_skeleton());
+    if (!s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, ": not a kinematics.v1.Skeleton in JSON: ", s.message().as_string()));
+    }
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": unknown skeleton file type (expected .urdf, .bvh or .json)"));
+  }
+  return source;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "kinematics-server: FK, Jacobian and IK over gRPC (package kinematics.v1).");
+  absl::ParseCommandLine(argc, argv);
+
+  // Block the stop signals in every thread (threads inherit the mask); main waits for them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  kin::server::ServiceOptions options;
+  options.max_dof = absl::GetFlag(FLAGS_max_dof);
+  options.max_frames = absl::GetFlag(FLAGS_max_frames);
+  options.max_batch = absl::GetFlag(FLAGS_max_batch);
+  options.max_message_bytes = static_cast<size_t>(absl::GetFlag(FLAGS_max_message_mb)) << 20;
+  options.max_sessions = absl::GetFlag(FLAGS_max_sessions);
+  options.ik.max_timeout_ms = absl::GetFlag(FLAGS_max_ik_timeout_ms);
+  options.ik.default_timeout_ms =
+      std::min(absl::GetFlag(FLAGS_default_ik_timeout_ms), options.ik.max_timeout_ms);
+  options.log_errors = absl::GetFlag(FLAGS_log_errors);
+  const std::string offload = absl::GetFlag(FLAGS_offload);
+  if (offload == "auto") {
+    options.offload = kin::server::Offload::kAuto;
+  } else if (offload == "always") {
+    options.offload = kin::server::Offload::kAlways;
+  } else if (offload == "never") {
+    options.offload = kin::server::Offload::kNever;
+  } else {
+    LogLine(absl::StrCat("error: --offload=", offload, " is not auto, always or never"));
+    return 2;
+  }
+  int threads = absl::GetFlag(FLAGS_threads);
+  if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
+
+  kin::server::CacheOptions cache_options;
+  cache_options.max_entries = std::max(1, absl::GetFlag(FLAGS_max_skeletons));
+  cache_options.max_bytes = static_cast<size_t>(std::max(1, absl::GetFlag(FLAGS_max_cache_mb)))
+                            << 20;
+  cache_options.max_idle_scratch = static_cast<size_t>(threads) * 2;
+  kin::server::SkeletonCache cache(cache_options);
+  kin::server::CpuPool pool(threads);
+  kin::server::KinematicsService service(&cache, &pool, options);
+
+  std::shared_ptr<grpc::ServerCredentials> credentials;
+  const std::string tls_cert = absl::GetFlag(FLAGS_tls_cert);
+  const std::string tls_key = absl::GetFlag(FLAGS_tls_key);
+  const std::string tls_client_ca = absl::GetFlag(FLAGS_tls_client_ca);
+  if (!tls_cert.empty() || !tls_key.empty()) {
+    absl::StatusOr<std::string> cert = ReadFile(tls_cert);
+    absl::StatusOr<std::string> key = ReadFile(tls_key);
+    if (!cert.ok() || !key.ok()) {
+      LogLine(absl::StrCat("error: --tls_cert / --tls_key: ",
+                           !cert.ok() ? cert.status().message() : key.status().message()));
+      return 1;
+    }
+    grpc::SslServerCredentialsOptions ssl(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
+    ssl.pem_key_cert_pairs.push_back({*key, *cert});
+    if (!tls_client_ca.empty()) {
+      absl::StatusOr<std::string> ca = ReadFile(tls_client_ca);
+      if (!ca.ok()) {
+        LogLine(absl::StrCat("error: --tls_client_ca: ", ca.status().message()));
+        return 1;
+      }
+      ssl.pem_root_certs = *ca;
+      ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+    }
+    credentials = grpc::SslServerCredentials(ssl);
+  } else {
+    credentials = grpc::InsecureServerCredentials();
+  }
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  const std::string listen = absl::GetFlag(FLAGS_listen);
+  builder.AddListeningPort(listen, credentials, &port);
+  builder.RegisterService(&service);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
+  builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, absl::GetFlag(FLAGS_keepalive_time_ms));
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  // Accept client keepalive pings as often as every 10 s without data.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 2);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    LogLine(absl::StrCat("error: cannot listen on ", listen));
+    return 1;
+  }
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  health->SetServingStatus(false);
+
+  // Preload.
+  std::vector<std::string> preloaded;
+  kin::server::KinematicsCore& core = service.core();
+  std::string demo_id;
+  if (absl::GetFlag(FLAGS_preload_samples)) {
+    const std::pair<const char*, kin::Skeleton> samples[] = {
+        {"planar_2link", kin::samples::PlanarTwoLink()},
+        {"planar_3link", kin::samples::PlanarThreeLink()},
+        {"ur5", kin::samples::Ur5Dh()},
+        {"iiwa14", kin::samples::Iiwa14Dh()},
+    };
+    for (const auto& [label, skeleton] : samples) {
+      bool already = false;
+      absl::StatusOr<kin::server::EntryPtr> entry =
+          core.RegisterSkeleton(skeleton, absl::StrCat("sample ", label), &already);
+      if (!entry.ok()) {
+        LogLine(absl::StrCat("error: preloading sample ", label, ": ", entry.status().message()));
+        return 1;
+      }
+      if (demo_id.empty()) demo_id = (*entry)->id();
+      preloaded.push_back(absl::StrCat(label, "=", (*entry)->id()));
+      LogLine(absl::StrCat("preloaded sample ", label, " '", (*entry)->model().skeleton.name,
+                           "' nq=", (*entry)->model().nq, " id ", (*entry)->id()));
+    }
+  }
+  for (const std::string& path : absl::GetFlag(FLAGS_skeleton)) {
+    absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(path);
+    absl::StatusOr<kin::server::EntryPtr> entry = source.status();
+    if (source.ok()) {
+      bool already = false;
+      entry = core.Register(*source, absl::StrCat("--skeleton=", path), &already);
+    }
+    if (!entry.ok()) {
+      LogLine(absl::StrCat("error: preloading ", path, ": ", entry.status().message()));
+      return 1;
+    }
+    LogLine(absl::StrCat("preloaded ", path, " '", (*entry)->model().skeleton.name,
+                         "' nq=", (*entry)->model().nq, " id ", (*entry)->id()));
+  }
+  health->SetServingStatus(true);
+
+  const std::string port_file = absl::GetFlag(FLAGS_port_file);
+  if (!port_file.empty()) {
+    const std::string tmp = port_file + ".tmp";
+    { std::ofstream(tmp) << port << "\n"; }
+    std::rename(tmp.c_str(), port_file.c_str());
+  }
+  std::string host = listen.substr(0, listen.rfind(':'));
+  LogLine(absl::StrCat(
+      "serving kinematics.v1.Kinematics on ", host, ":", port, " (", tls_cert.empty() ? "plaintext" : tls_client_ca.empty() ? "TLS" : "mutual TLS",
+      ", ", threads, " CPU threads, offload=", offload, ", ", cache_options.max_entries,
+      " skeletons / ", cache_options.max_bytes >> 20, " MiB cache); try: kinematics-cli --server=",
+      host, ":", port, " fk --skeleton_id=", demo_id.empty() ? "<id>" : demo_id,
+      " --q='[0.5,0.5]'"));
+
+  int signal_number = 0;
+  sigwait(&stop_signals, &signal_number);
+  const int grace_ms = absl::GetFlag(FLAGS_grace_period_ms);
+  LogLine(absl::StrCat("stopping on signal ", signal_number, " (grace period ", grace_ms, " ms)"));
+  const absl::Time start = absl::Now();
+  health->SetServingStatus(false);
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(grace_ms));
+  pool.Shutdown();
+  server->Wait();
+  const kin::server::CacheStats stats = cache.stats();
+  LogLine(absl::StrCat("stopped after ", absl::FormatDuration(absl::Now() - start), "; cache: ",
+                       stats.entries, " skeletons, ", stats.compiles, " compiled, ",
+                       stats.evictions, " evicted, ", stats.hits, " hits, ", stats.misses,
+                       " misses"));
+  return 0;
+}

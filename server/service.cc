@@ -1,0 +1,616 @@
+// File: server/service.cc
+
+#include "server/service.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "absl/container/inlined_vector.h"
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "kinematics/bvh.h"
+#include "kinematics/configuration.h"
+#include "kinematics/forward_kinematics.h"
+#include "kinematics/jacobian.h"
+#include "server/convert.h"
+#include "server/log.h"
+#include "server/status_mapping.h"
+
+namespace kin::server {
+namespace {
+
+// Prefixes `field` to a library status, keeping its code.
+absl::Status Prefixed(const absl::Status& s, absl::string_view field) {
+  if (s.ok()) return s;
+  return absl::Status(s.code(), absl::StrCat(field, ": ", s.message()));
+}
+
+absl::StatusOr<FrameIndex> LookupFrame(const Model& model, const std::string& name,
+                                       absl::string_view field) {
+  auto it = model.frame_by_name.find(name);
+  if (it == model.frame_by_name.end()) {
+    return absl::NotFoundError(absl::StrCat(field, ": '", name, "' is not a frame of skeleton '",
+                                            model.skeleton.name, "'"));
+  }
+  return FrameIndex(it->second);
+}
+
+int PoseSize(v1::PoseLayout layout) { return layout == v1::POSE_LAYOUT_MATRIX_4X4 ? 16 : 7; }
+
+// Writes reference_T_frame in the layout of `pose_size` values.
+inline void WritePose(const Pose& p, int pose_size, double* out) {
+  if (pose_size == 7) {
+    out[0] = p.translation.x();
+    out[1] = p.translation.y();
+    out[2] = p.translation.z();
+    Eigen::Quaterniond q(p.rotation);
+    if (q.w() < 0) q.coeffs() = -q.coeffs();
+    out[3] = q.w();
+    out[4] = q.x();
+    out[5] = q.y();
+    out[6] = q.z();
+    return;
+  }
+  for (int r = 0; r < 3; ++r) {
+    out[4 * r + 0] = p.rotation(r, 0);
+    out[4 * r + 1] = p.rotation(r, 1);
+    out[4 * r + 2] = p.rotation(r, 2);
+    out[4 * r + 3] = p.translation[r];
+  }
+  out[12] = 0.0;
+  out[13] = 0.0;
+  out[14] = 0.0;
+  out[15] = 1.0;
+}
+
+std::string SourceKey(const v1::SkeletonSource& source) {
+  std::string bytes;
+  {
+    google::protobuf::io::StringOutputStream stream(&bytes);
+    google::protobuf::io::CodedOutputStream coded(&stream);
+    coded.SetSerializationDeterministic(true);
+    source.SerializeToCodedStream(&coded);
+  }
+  return Sha256Hex(bytes);
+}
+
+}  // namespace
+
+absl::Status CallContext::Check(absl::string_view what) const {
+  if (Cancelled()) return absl::CancelledError(absl::StrCat(what, ": the call was cancelled"));
+  if (deadline != absl::InfiniteFuture() && absl::Now() >= deadline) {
+    return absl::DeadlineExceededError(
+        absl::StrCat(what, ": the call's deadline passed before the work was done"));
+  }
+  return absl::OkStatus();
+}
+
+CallContext MakeCallContext(const grpc::CallbackServerContext* ctx) {
+  CallContext cc;
+  cc.grpc_context = ctx;
+  const auto deadline = ctx->deadline();
+  const auto now = std::chrono::system_clock::now();
+  // gRPC reports "no deadline" as a far-future time point.
+  if (deadline < now + std::chrono::hours(24 * 365)) {
+    cc.deadline = absl::FromChrono(deadline);
+  }
+  return cc;
+}
+
+// ---------------------------------------------------------------------------------------------
+// KinematicsCore
+// ---------------------------------------------------------------------------------------------
+
+absl::StatusOr<EntryPtr> KinematicsCore::RegisterSkeleton(const Skeleton& skeleton,
+                                                          absl::string_view field, bool* already) {
+  ValidationOptions validation;
+  validation.max_joints = options_.max_frames;
+  absl::StatusOr<std::shared_ptr<const Model>> model = CompileSkeleton(skeleton, validation);
+  if (!model.ok()) return Prefixed(model.status(), field);
+  if ((*model)->nv > options_.max_dof) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        field, ": skeleton '", skeleton.name, "' has ", (*model)->nv,
+        " degrees of freedom, more than the server's limit --max_dof = ", options_.max_dof));
+  }
+  return cache_->Insert(*std::move(model), /*source_key=*/"", already);
+}
+
+absl::StatusOr<EntryPtr> KinematicsCore::Register(const v1::SkeletonSource& source,
+                                                  absl::string_view field, bool* already) {
+  const std::string key = SourceKey(source);
+  if (EntryPtr entry = cache_->FindBySource(key)) {
+    *already = true;
+    return entry;
+  }
+  Skeleton skeleton;
+  if (source.kind_case() == v1::SkeletonSource::kBvh) {
+    if (!std::isfinite(source.bvh_scale()) || source.bvh_scale() < 0) {
+      return absl::InvalidArgumentError(absl::StrCat(field, ".bvh_scale: ", source.bvh_scale(),
+                                                     " must be finite and >= 0 (0: 1)"));
+    }
+    BvhOptions bvh_options;
+    bvh_options.scale = source.bvh_scale() == 0 ? 1.0 : source.bvh_scale();
+    bvh_options.max_joints = options_.max_frames;
+    absl::StatusOr<BvhClip> clip = ParseBvh(source.bvh(), bvh_options);
+    if (!clip.ok()) return Prefixed(clip.status(), absl::StrCat(field, ".bvh"));
+    skeleton = std::move(clip->skeleton);
+  } else {
+    absl::StatusOr<Skeleton> parsed = SkeletonFromSource(source, field);
+    if (!parsed.ok()) return parsed.status();
+    skeleton = *std::move(parsed);
+  }
+  ValidationOptions validation;
+  validation.max_joints = options_.max_frames;
+  absl::StatusOr<std::shared_ptr<const Model>> model = CompileSkeleton(skeleton, validation);
+  if (!model.ok()) return Prefixed(model.status(), field);
+  if ((*model)->nv > options_.max_dof) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        field, ": skeleton '", skeleton.name, "' has ", (*model)->nv,
+        " degrees of freedom, more than the server's limit --max_dof = ", options_.max_dof));
+  }
+  return cache_->Insert(*std::move(model), key, already);
+}
+
+template <typename Request>
+absl::StatusOr<EntryPtr> KinematicsCore::Resolve(const Request& req) {
+  if (req.has_inline_skeleton()) {
+    bool already = false;
+    return Register(req.inline_skeleton(), "inline_skeleton", &already);
+  }
+  if (req.skeleton_id().empty()) {
+    return absl::InvalidArgumentError(
+        "skeleton_id: empty; give a registered skeleton_id or an inline_skeleton");
+  }
+  return cache_->Find(req.skeleton_id());
+}
+
+absl::Status KinematicsCore::RegisterSkeleton(const v1::RegisterSkeletonRequest& req,
+                                              v1::RegisterSkeletonResponse* resp,
+                                              const CallContext& /*cc*/) {
+  if (!req.has_source()) {
+    return absl::InvalidArgumentError("source: not set; give a skeleton, urdf or bvh");
+  }
+  bool already = false;
+  absl::StatusOr<EntryPtr> entry = Register(req.source(), "source", &already);
+  if (!entry.ok()) return entry.status();
+  FillSkeletonInfo((*entry)->model(), (*entry)->id(), resp->mutable_info());
+  resp->set_already_registered(already);
+  return absl::OkStatus();
+}
+
+absl::Status KinematicsCore::GetSkeleton(const v1::GetSkeletonRequest& req,
+                                         v1::GetSkeletonResponse* resp, const CallContext& /*cc*/) {
+  if (req.skeleton_id().empty()) return absl::InvalidArgumentError("skeleton_id: empty");
+  absl::StatusOr<EntryPtr> entry = cache_->Find(req.skeleton_id());
+  if (!entry.ok()) return entry.status();
+  SkeletonToProto((*entry)->model().skeleton, resp->mutable_skeleton());
+  FillSkeletonInfo((*entry)->model(), (*entry)->id(), resp->mutable_info());
+  return absl::OkStatus();
+}
+
+absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsRequest& req,
+                                               v1::ForwardKinematicsResponse* resp,
+                                               const CallContext& cc) {
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+  if (!entry_or.ok()) return entry_or.status();
+  const EntryPtr entry = *std::move(entry_or);
+  const Model& model = entry->model();
+  const int nq = model.nq;
+  const int values = req.configurations_size();
+  int64_t n = 0;
+  if (nq == 0) {
+    if (values != 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "configurations: ", values, " values given but skeleton '", model.skeleton.name,
+          "' has nq = 0 (give none)"));
+    }
+    n = 1;
+  } else {
+    if (values == 0 || values % nq != 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "configurations: ", values, " values is not a positive multiple of nq = ", nq,
+          " (skeleton '", model.skeleton.name, "')"));
+    }
+    n = values / nq;
+  }
+  if (n > options_.max_batch) {
+    return absl::ResourceExhaustedError(absl::StrCat("configurations: ", n,
+                                                     " configurations, more than the server's "
+                                                     "limit --max_batch = ",
+                                                     options_.max_batch));
+  }
+  switch (req.layout()) {
+    case v1::POSE_LAYOUT_UNSPECIFIED:
+    case v1::POSE_LAYOUT_POSITION_QUATERNION:
+    case v1::POSE_LAYOUT_MATRIX_4X4:
+      break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("layout: unknown PoseLayout value ", static_cast<int>(req.layout())));
+  }
+  absl::InlinedVector<FrameIndex, 8> frames;
+  if (req.frames().empty()) {
+    frames.reserve(model.num_frames());
+    for (int i = 0; i < model.num_frames(); ++i) frames.push_back(FrameIndex(i));
+  } else {
+    for (int i = 0; i < req.frames_size(); ++i) {
+      absl::StatusOr<FrameIndex> f =
+          LookupFrame(model, req.frames(i), absl::StrCat("frames[", i, "]"));
+      if (!f.ok()) return f.status();
+      frames.push_back(*f);
+    }
+  }
+  FrameIndex reference = kRootFrame;
+  if (!req.reference_frame().empty()) {
+    absl::StatusOr<FrameIndex> f = LookupFrame(model, req.reference_frame(), "reference_frame");
+    if (!f.ok()) return f.status();
+    reference = *f;
+  }
+  const int pose_size = PoseSize(req.layout());
+  const int64_t num_frames = static_cast<int64_t>(frames.size());
+  const int64_t out_values = n * num_frames * pose_size;
+  if (out_values * static_cast<int64_t>(sizeof(double)) >
+      static_cast<int64_t>(options_.max_message_bytes)) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "configurations: the answer (", n, " configurations x ", num_frames, " frames x ",
+        pose_size, " values) would exceed the server's message limit --max_message_mb = ",
+        options_.max_message_bytes >> 20, "; ask for fewer frames or split the batch"));
+  }
+  google::protobuf::RepeatedField<double>* poses = resp->mutable_poses();
+  poses->Resize(static_cast<int>(out_values), 0.0);
+  double* out = poses->mutable_data();
+  const double* q = req.configurations().data();
+
+  SkeletonEntry::Lease lease = entry->Acquire();
+  Workspace& ws = lease->ws;
+  constexpr int64_t kCheckEvery = 4096;
+  for (int64_t k = 0; k < n; ++k) {
+    if (k % kCheckEvery == kCheckEvery - 1) {
+      if (absl::Status s = cc.Check("ForwardKinematics"); !s.ok()) return s;
+    }
+    absl::Status s =
+        kin::ForwardKinematics(model, ws, Eigen::Map<const Eigen::VectorXd>(q + k * nq, nq));
+    if (!s.ok()) {
+      return Prefixed(s, absl::StrCat("configurations[", k, "] (values ", k * nq, "..",
+                                      k * nq + nq - 1, ")"));
+    }
+    if (reference == kRootFrame) {
+      for (const FrameIndex f : frames) {
+        WritePose(ws.world_T_frame[f.value], pose_size, out);
+        out += pose_size;
+      }
+    } else {
+      const Pose reference_T_world = ws.world_T_frame[reference.value].Inverse();
+      for (const FrameIndex f : frames) {
+        WritePose(reference_T_world * ws.world_T_frame[f.value], pose_size, out);
+        out += pose_size;
+      }
+    }
+  }
+  for (const FrameIndex f : frames) resp->add_frames(model.frame_names[f.value]);
+  resp->set_num_configurations(static_cast<int32_t>(n));
+  resp->set_pose_size(pose_size);
+  resp->set_skeleton_id(entry->id());
+  return absl::OkStatus();
+}
+
+absl::Status KinematicsCore::ComputeJacobian(const v1::ComputeJacobianRequest& req,
+                                             v1::ComputeJacobianResponse* resp,
+                                             const CallContext& /*cc*/) {
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+  if (!entry_or.ok()) return entry_or.status();
+  const EntryPtr entry = *std::move(entry_or);
+  const Model& model = entry->model();
+  if (req.configuration_size() != model.nq) {
+    return absl::InvalidArgumentError(absl::StrCat("configuration: ", req.configuration_size(),
+                                                   " values, expected nq = ", model.nq,
+                                                   " (skeleton '", model.skeleton.name, "')"));
+  }
+  if (req.frame().empty()) return absl::InvalidArgumentError("frame: empty, name a frame");
+  absl::StatusOr<FrameIndex> frame = LookupFrame(model, req.frame(), "frame");
+  if (!frame.ok()) return frame.status();
+  FrameIndex expressed_in = kRootFrame;
+  if (!req.expressed_in().empty()) {
+    absl::StatusOr<FrameIndex> f = LookupFrame(model, req.expressed_in(), "expressed_in");
+    if (!f.ok()) return f.status();
+    expressed_in = *f;
+  }
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  if (req.has_point()) {
+    point = Eigen::Vector3d(req.point().x(), req.point().y(), req.point().z());
+    if (!point.allFinite()) {
+      return absl::InvalidArgumentError(absl::StrCat("point: non-finite value (", point.x(),
+                                                     ", ", point.y(), ", ", point.z(), ")"));
+    }
+  }
+  SkeletonEntry::Lease lease = entry->Acquire();
+  absl::Status s = kin::ComputeJacobian(
+      model, lease->ws,
+      Eigen::Map<const Eigen::VectorXd>(req.configuration().data(), model.nq), *frame, point,
+      expressed_in, lease->jacobian);
+  if (!s.ok()) return Prefixed(s, "configuration");
+  const int nv = model.nv;
+  resp->set_rows(6);
+  resp->set_cols(nv);
+  google::protobuf::RepeatedField<double>* j = resp->mutable_jacobian();
+  j->Resize(6 * nv, 0.0);
+  double* out = j->mutable_data();
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < nv; ++c) *out++ = lease->jacobian(r, c);
+  }
+  resp->set_skeleton_id(entry->id());
+  return absl::OkStatus();
+}
+
+absl::StatusOr<absl::Time> KinematicsCore::IkDeadline(absl::Duration budget,
+                                                      const CallContext& cc) const {
+  const absl::Time now = absl::Now();
+  absl::Time deadline = now + budget;
+  if (cc.deadline != absl::InfiniteFuture()) {
+    const absl::Duration remaining = cc.deadline - now;
+    if (remaining <= absl::ZeroDuration()) {
+      return absl::DeadlineExceededError("the call's deadline passed before IK could start");
+    }
+    // Leave time to send the answer: 10% of what remains, at most 2 ms.
+    const absl::Duration margin = std::min(remaining / 10, absl::Milliseconds(2));
+    deadline = std::min(deadline, cc.deadline - margin);
+  }
+  return deadline;
+}
+
+absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkResponse* resp,
+                                     const CallContext& cc) {
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+  if (!entry_or.ok()) return entry_or.status();
+  const EntryPtr entry = *std::move(entry_or);
+  const Model& model = entry->model();
+  if (req.problems().empty()) {
+    return absl::InvalidArgumentError("problems: empty, give at least one IK problem");
+  }
+  if (req.problems_size() > options_.max_batch) {
+    return absl::ResourceExhaustedError(absl::StrCat("problems: ", req.problems_size(),
+                                                     " problems, more than the server's limit "
+                                                     "--max_batch = ",
+                                                     options_.max_batch));
+  }
+  SkeletonEntry::Lease lease = entry->Acquire();
+  IkRequest& ik = lease->ik.request;
+  absl::Duration budget;
+  if (absl::Status s =
+          IkOptionsFromProto(req.options(), /*session=*/false, options_.ik, "options", &ik, &budget);
+      !s.ok())
+    return s;
+  for (int i = 0; i < req.problems_size(); ++i) {
+    const v1::IkProblem& problem = req.problems(i);
+    const std::string field = absl::StrCat("problems[", i, "]");
+    if (absl::Status s = SeedFromProto(model, problem.seed(), absl::StrCat(field, ".seed"), &ik);
+        !s.ok())
+      return s;
+    if (absl::Status s = IkTargetsFromProto(problem.targets(), absl::StrCat(field, ".targets"), &ik);
+        !s.ok())
+      return s;
+    absl::StatusOr<absl::Time> deadline = IkDeadline(budget, cc);
+    if (!deadline.ok()) return Prefixed(deadline.status(), field);
+    if (cc.Cancelled()) return absl::CancelledError(absl::StrCat(field, ": call cancelled"));
+    ik.deadline = *deadline;
+    absl::StatusOr<IkResult> result = kin::SolveIk(model, lease->ik.ws, ik);
+    if (!result.ok()) return Prefixed(result.status(), field);
+    IkResultToProto(*result, resp->add_results());
+  }
+  resp->set_skeleton_id(entry->id());
+  return absl::OkStatus();
+}
+
+absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
+                                             v1::IkSessionResponse* resp,
+                                             const CallContext& cc) {
+  const ServiceOptions& options = core_->options_;
+  if (req.kind_case() == v1::IkSessionRequest::kOpen) {
+    if (is_open()) {
+      return absl::FailedPreconditionError("open: the session is already open; send targets");
+    }
+    const v1::IkSessionOpen& open = req.open();
+    absl::StatusOr<EntryPtr> entry = core_->Resolve(open);
+    if (!entry.ok()) return Prefixed(entry.status(), "open");
+    SkeletonEntry::Lease lease = (*entry)->Acquire();
+    IkRequest& ik = lease->ik.request;
+    if (absl::Status s =
+            IkOptionsFromProto(open.options(), /*session=*/true, options.ik, "open.options", &ik,
+                               &budget_);
+        !s.ok())
+      return s;
+    const Model& model = (*entry)->model();
+    if (absl::Status s = SeedFromProto(model, open.seed(), "open.seed", &ik); !s.ok()) return s;
+    q_ = ik.seed.size() == 0 ? MidRangeConfiguration(model) : ik.seed;
+    if (ik.seed.size() != 0) {
+      if (absl::Status s = CheckConfiguration(model, q_); !s.ok()) return Prefixed(s, "open.seed");
+    }
+    entry_ = *std::move(entry);
+    lease_.emplace(std::move(lease));
+    FillSkeletonInfo(model, entry_->id(), resp->mutable_opened());
+    return absl::OkStatus();
+  }
+  if (req.kind_case() != v1::IkSessionRequest::kTargets) {
+    return absl::InvalidArgumentError("kind: neither open nor targets is set");
+  }
+  if (!is_open()) {
+    return absl::FailedPreconditionError(
+        "targets: the session is not open; the first message must be 'open'");
+  }
+  const v1::IkSessionTargets& step = req.targets();
+  const Model& model = entry_->model();
+  IkRequest& ik = (*lease_)->ik.request;
+  if (!step.reseed().empty()) {
+    if (absl::Status s = SeedFromProto(model, step.reseed(), "targets.reseed", &ik); !s.ok())
+      return s;
+    if (absl::Status s = CheckConfiguration(model, ik.seed); !s.ok())
+      return Prefixed(s, "targets.reseed");
+  } else {
+    ik.seed = q_;  // warm start from the previous solution (no reallocation: same size)
+  }
+  if (absl::Status s = IkTargetsFromProto(step.targets(), "targets.targets", &ik); !s.ok())
+    return s;
+  absl::StatusOr<absl::Time> deadline = core_->IkDeadline(budget_, cc);
+  if (!deadline.ok()) return deadline.status();
+  ik.deadline = *deadline;
+  absl::StatusOr<IkResult> result = kin::SolveIk(model, (*lease_)->ik.ws, ik);
+  if (!result.ok()) return Prefixed(result.status(), "targets");
+  q_ = result->q;
+  ++steps_;
+  IkResultToProto(*result, resp->mutable_result());
+  resp->set_sequence(step.sequence());
+  (void)options;
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------------------------
+// KinematicsService
+// ---------------------------------------------------------------------------------------------
+
+KinematicsService::KinematicsService(SkeletonCache* cache, CpuPool* pool,
+                                     const ServiceOptions& options)
+    : core_(cache, options), pool_(pool) {}
+
+void KinematicsService::LogFailure(const char* method, const absl::Status& status) const {
+  if (!core_.options().log_errors) return;
+  LogLine(absl::StrCat("error ", method, ": ", absl::StatusCodeToString(status.code()), ": ",
+                       status.message()));
+}
+
+template <typename Fn>
+void KinematicsService::Run(bool heavy, Fn&& fn) {
+  const Offload offload = core_.options().offload;
+  if (offload == Offload::kAlways || (offload == Offload::kAuto && heavy)) {
+    pool_->Submit(std::forward<Fn>(fn));
+  } else {
+    fn();
+  }
+}
+
+template <typename Fn>
+grpc::ServerUnaryReactor* KinematicsService::Dispatch(grpc::CallbackServerContext* ctx,
+                                                      const char* method, bool heavy, Fn fn) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Run(heavy, [this, ctx, reactor, method, fn]() {
+    const CallContext cc = MakeCallContext(ctx);
+    absl::Status status = cc.Check(method);
+    if (status.ok()) status = fn(cc);
+    if (!status.ok()) LogFailure(method, status);
+    reactor->Finish(ToGrpcStatus(status));
+  });
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* KinematicsService::RegisterSkeleton(
+    grpc::CallbackServerContext* ctx, const v1::RegisterSkeletonRequest* req,
+    v1::RegisterSkeletonResponse* resp) {
+  return Dispatch(ctx, "RegisterSkeleton", /*heavy=*/true, [this, req, resp](const CallContext& cc) {
+    return core_.RegisterSkeleton(*req, resp, cc);
+  });
+}
+
+grpc::ServerUnaryReactor* KinematicsService::GetSkeleton(grpc::CallbackServerContext* ctx,
+                                                         const v1::GetSkeletonRequest* req,
+                                                         v1::GetSkeletonResponse* resp) {
+  return Dispatch(ctx, "GetSkeleton", /*heavy=*/false, [this, req, resp](const CallContext& cc) {
+    return core_.GetSkeleton(*req, resp, cc);
+  });
+}
+
+grpc::ServerUnaryReactor* KinematicsService::ForwardKinematics(
+    grpc::CallbackServerContext* ctx, const v1::ForwardKinematicsRequest* req,
+    v1::ForwardKinematicsResponse* resp) {
+  const bool heavy = req->has_inline_skeleton() ||
+                     req->configurations_size() > core_.options().inline_max_values;
+  return Dispatch(ctx, "ForwardKinematics", heavy, [this, req, resp](const CallContext& cc) {
+    return core_.ForwardKinematics(*req, resp, cc);
+  });
+}
+
+grpc::ServerUnaryReactor* KinematicsService::ComputeJacobian(
+    grpc::CallbackServerContext* ctx, const v1::ComputeJacobianRequest* req,
+    v1::ComputeJacobianResponse* resp) {
+  return Dispatch(ctx, "ComputeJacobian", /*heavy=*/req->has_inline_skeleton(),
+                  [this, req, resp](const CallContext& cc) {
+                    return core_.ComputeJacobian(*req, resp, cc);
+                  });
+}
+
+grpc::ServerUnaryReactor* KinematicsService::SolveIk(grpc::CallbackServerContext* ctx,
+                                                     const v1::SolveIkRequest* req,
+                                                     v1::SolveIkResponse* resp) {
+  return Dispatch(ctx, "SolveIk", /*heavy=*/true, [this, req, resp](const CallContext& cc) {
+    return core_.SolveIk(*req, resp, cc);
+  });
+}
+
+// SessionReactor: one IkSession stream. At most one read or one write is outstanding at any
+// time (read -> solve on the pool -> write -> read ...), which is gRPC's flow control: a client
+// that stops reading stops the session.
+class KinematicsService::SessionReactor final
+    : public grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse> {
+ public:
+  SessionReactor(KinematicsService* service, grpc::CallbackServerContext* ctx)
+      : service_(service), ctx_(ctx), session_(&service->core_) {
+    const int active = ++service_->sessions_;
+    if (active > service_->core_.options().max_sessions) {
+      const absl::Status status = absl::ResourceExhaustedError(absl::StrCat(
+          "IkSession: ", active - 1, " sessions already open, the server's limit is "
+          "--max_sessions = ", service_->core_.options().max_sessions));
+      service_->LogFailure("IkSession", status);
+      Finish(ToGrpcStatus(status));
+      return;
+    }
+    StartRead(&request_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {  // the client closed its side (or the call ended)
+      Finish(grpc::Status::OK);
+      return;
+    }
+    service_->Run(/*heavy=*/true, [this] { Step(); });
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "IkSession: write failed"));
+      return;
+    }
+    StartRead(&request_);
+  }
+
+  void OnDone() override {
+    --service_->sessions_;
+    delete this;
+  }
+
+ private:
+  void Step() {
+    response_.Clear();
+    const CallContext cc = MakeCallContext(ctx_);
+    absl::Status status = cc.Check("IkSession");
+    if (status.ok()) status = session_.Handle(request_, &response_, cc);
+    if (!status.ok()) {
+      service_->LogFailure("IkSession", status);
+      Finish(ToGrpcStatus(status));
+      return;
+    }
+    StartWrite(&response_);
+  }
+
+  KinematicsService* service_;
+  grpc::CallbackServerContext* ctx_;
+  KinematicsCore::Session session_;
+  v1::IkSessionRequest request_;
+  v1::IkSessionResponse response_;
+};
+
+grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse>* KinematicsService::IkSession(
+    grpc::CallbackServerContext* ctx) {
+  return new SessionReactor(this, ctx);
+}
+
+}  // namespace kin::server

@@ -1,0 +1,179 @@
+// File: server/service.h
+//
+// The Kinematics service. Two layers in one file:
+//
+//   KinematicsCore: the request handlers as plain functions from a request message to a
+//     response message and an absl::Status — skeleton resolution through the cache, proto <->
+//     library conversion, limits, deadlines. No gRPC transport types besides the optional
+//     context used for cancellation, so fuzzers and tests can drive it in-process.
+//   KinematicsService: the gRPC callback-API service. Each RPC runs its handler either inline on
+//     the gRPC thread that delivered it (cheap calls: single FK, Jacobian, GetSkeleton) or on
+//     the CPU pool (compilation, batch FK, IK, session steps), then finishes the call with
+//     ToGrpcStatus(status) — the one place codes are mapped.
+//
+// Threading model and its measurements: docs/service.md ("Threading").
+
+#ifndef KINEMATICS_SERVER_SERVICE_H_
+#define KINEMATICS_SERVER_SERVICE_H_
+
+#include <atomic>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include "absl/strings/string_view.h"
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "kinematics/skeleton.h"
+#include "kinematics/v1/kinematics.grpc.pb.h"
+#include "kinematics/v1/kinematics.pb.h"
+#include "server/cpu_pool.h"
+#include "server/ik_bridge.h"
+#include "server/skeleton_cache.h"
+
+namespace kin::server {
+
+// Offload: where RPC handlers run.
+enum class Offload {
+  kAuto,    // heavy calls on the CPU pool, cheap ones inline on the gRPC thread (default)
+  kAlways,  // every call on the CPU pool
+  kNever,   // every call inline on the gRPC thread
+};
+
+// ServiceOptions: the server's limits (each a flag of kinematics-server).
+struct ServiceOptions {
+  int max_dof = 512;                       // DOF (nv) of a skeleton; RESOURCE_EXHAUSTED beyond
+  int max_frames = 4096;                   // frames of a skeleton; INVALID_ARGUMENT beyond
+  int max_batch = 1 << 20;                 // configurations per FK call, problems per SolveIk
+  size_t max_message_bytes = size_t{64} << 20;  // request and response size
+  int max_sessions = 1024;                 // concurrent IkSession streams
+  IkLimits ik;
+  Offload offload = Offload::kAuto;
+  // kAuto: FK calls with at most this many configuration values (e.g. 18 Panda configurations
+  // of 7) run inline.
+  int inline_max_values = 128;
+  bool log_errors = true;  // one stderr line per failed call
+};
+
+// CallContext: the deadline and cancellation of the call being handled.
+struct CallContext {
+  absl::Time deadline = absl::InfiniteFuture();
+  const grpc::CallbackServerContext* grpc_context = nullptr;  // may be null (in-process use)
+  bool Cancelled() const { return grpc_context != nullptr && grpc_context->IsCancelled(); }
+  // kDeadlineExceeded / kCancelled when the call should stop now; `what` names the work.
+  absl::Status Check(absl::string_view what) const;
+};
+
+// KinematicsCore
+class KinematicsCore {
+ public:
+  KinematicsCore(SkeletonCache* cache, const ServiceOptions& options)
+      : cache_(cache), options_(options) {}
+
+  const ServiceOptions& options() const { return options_; }
+  SkeletonCache& cache() { return *cache_; }
+
+  // Register
+  //
+  // The cache entry of `source` (parsed, compiled and inserted unless an identical source or
+  // an identical normalized skeleton is already cached). `field` prefixes messages.
+  [[nodiscard]] absl::StatusOr<EntryPtr> Register(const v1::SkeletonSource& source,
+                                                  absl::string_view field, bool* already);
+  // RegisterSkeleton (library form, for preloading).
+  [[nodiscard]] absl::StatusOr<EntryPtr> RegisterSkeleton(const Skeleton& skeleton,
+                                                          absl::string_view field, bool* already);
+
+  // The handlers.
+  absl::Status RegisterSkeleton(const v1::RegisterSkeletonRequest& req,
+                                v1::RegisterSkeletonResponse* resp, const CallContext& cc);
+  absl::Status GetSkeleton(const v1::GetSkeletonRequest& req, v1::GetSkeletonResponse* resp,
+                           const CallContext& cc);
+  absl::Status ForwardKinematics(const v1::ForwardKinematicsRequest& req,
+                                 v1::ForwardKinematicsResponse* resp, const CallContext& cc);
+  absl::Status ComputeJacobian(const v1::ComputeJacobianRequest& req,
+                               v1::ComputeJacobianResponse* resp, const CallContext& cc);
+  absl::Status SolveIk(const v1::SolveIkRequest& req, v1::SolveIkResponse* resp,
+                       const CallContext& cc);
+
+  // Session
+  //
+  // The state of one IkSession stream: the skeleton, a leased scratch (held for the whole
+  // session) and the previous solution, which seeds the next solve.
+  class Session {
+   public:
+    explicit Session(KinematicsCore* core) : core_(core) {}
+    bool is_open() const { return entry_ != nullptr; }
+    // Handles one message of the stream, filling `resp`.
+    absl::Status Handle(const v1::IkSessionRequest& req, v1::IkSessionResponse* resp,
+                        const CallContext& cc);
+
+   private:
+    KinematicsCore* core_;
+    EntryPtr entry_;
+    std::optional<SkeletonEntry::Lease> lease_;
+    absl::Duration budget_;
+    Eigen::VectorXd q_;  // previous solution (or the opening seed)
+    IkResult result_;
+    uint64_t steps_ = 0;
+  };
+
+ private:
+  template <typename Request>
+  absl::StatusOr<EntryPtr> Resolve(const Request& req);
+  // Deadline for an IK solve starting now with `budget`, inside the call's deadline.
+  absl::StatusOr<absl::Time> IkDeadline(absl::Duration budget, const CallContext& cc) const;
+
+  SkeletonCache* cache_;
+  const ServiceOptions options_;
+};
+
+// KinematicsService
+class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackService {
+ public:
+  KinematicsService(SkeletonCache* cache, CpuPool* pool, const ServiceOptions& options);
+
+  KinematicsCore& core() { return core_; }
+  int active_sessions() const { return sessions_.load(); }
+
+  grpc::ServerUnaryReactor* RegisterSkeleton(grpc::CallbackServerContext* ctx,
+                                             const v1::RegisterSkeletonRequest* req,
+                                             v1::RegisterSkeletonResponse* resp) override;
+  grpc::ServerUnaryReactor* GetSkeleton(grpc::CallbackServerContext* ctx,
+                                        const v1::GetSkeletonRequest* req,
+                                        v1::GetSkeletonResponse* resp) override;
+  grpc::ServerUnaryReactor* ForwardKinematics(grpc::CallbackServerContext* ctx,
+                                              const v1::ForwardKinematicsRequest* req,
+                                              v1::ForwardKinematicsResponse* resp) override;
+  grpc::ServerUnaryReactor* ComputeJacobian(grpc::CallbackServerContext* ctx,
+                                            const v1::ComputeJacobianRequest* req,
+                                            v1::ComputeJacobianResponse* resp) override;
+  grpc::ServerUnaryReactor* SolveIk(grpc::CallbackServerContext* ctx,
+                                    const v1::SolveIkRequest* req,
+                                    v1::SolveIkResponse* resp) override;
+  grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse>* IkSession(
+      grpc::CallbackServerContext* ctx) override;
+
+ private:
+  class SessionReactor;
+  template <typename Fn>
+  grpc::ServerUnaryReactor* Dispatch(grpc::CallbackServerContext* ctx, const char* method,
+                                     bool heavy, Fn fn);
+  // Runs `fn` on the pool when `heavy` (per the offload policy), else inline.
+  template <typename Fn>
+  void Run(bool heavy, Fn&& fn);
+  void LogFailure(const char* method, const absl::Status& status) const;
+
+  KinematicsCore core_;
+  CpuPool* pool_;
+  std::atomic<int> sessions_{0};
+};
+
+// MakeCallContext: deadline and cancellation of a gRPC call.
+CallContext MakeCallContext(const grpc::CallbackServerContext* ctx);
+
+}  // namespace kin::server
+
+#endif  // KINEMATICS_SERVER_SERVICE_H_
