@@ -1,0 +1,219 @@
+// File: kinematics/ik/common.h
+//
+// Parts shared by the IK methods (internal to kin_lib): forward kinematics restricted to the
+// frames the targets depend on, the stacked task error (position difference and log of the
+// rotation error, both in world coordinates) and its weighted Jacobian, integration of a step
+// over the moving joints, the lecture's joint-limit handling by column removal, the iteration /
+// deadline budget and the per-method attempt functions called by SolveIk's restart loop.
+
+#ifndef KINEMATICS_IK_COMMON_H_
+#define KINEMATICS_IK_COMMON_H_
+
+#include <cstdint>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "kinematics/configuration.h"
+#include "kinematics/ik/ik.h"
+#include "kinematics/ik/ik_workspace.h"
+#include "kinematics/model.h"
+
+namespace kin {
+namespace ik_internal {
+
+// Settings of one solve, resolved from the request.
+struct Settings {
+  double position_tolerance = 1e-5;
+  double orientation_tolerance = 1e-5;
+  bool respect_limits = true;
+  double step_length = 1.0;
+  double initial_damping = 0.0;
+  int attempt_iterations = 64;
+};
+
+// How an attempt (one run of a method from one start) ended.
+enum class AttemptStop { kConverged, kStalled, kIterationLimit, kDeadline };
+
+// Budget
+//
+// Iterations left over the whole solve and the deadline; the clock is read every
+// kClockPeriod ticks only.
+class Budget {
+ public:
+  static constexpr int kClockPeriod = 8;
+  Budget(int max_iterations, absl::Time deadline)
+      : left_(max_iterations), deadline_(deadline),
+        check_clock_(deadline != absl::InfiniteFuture()) {}
+  // Accounts for one iteration. False when no iteration may run; `stop()` then says why.
+  bool Tick() {
+    if (left_ <= 0) {
+      stop_ = AttemptStop::kIterationLimit;
+      return false;
+    }
+    if (check_clock_ && (used_ % kClockPeriod) == 0 && absl::Now() >= deadline_) {
+      stop_ = AttemptStop::kDeadline;
+      return false;
+    }
+    --left_;
+    ++used_;
+    return true;
+  }
+  // Reads the clock now (used between attempts).
+  bool Expired() {
+    if (check_clock_ && absl::Now() >= deadline_) {
+      stop_ = AttemptStop::kDeadline;
+      return true;
+    }
+    if (left_ <= 0) {
+      stop_ = AttemptStop::kIterationLimit;
+      return true;
+    }
+    return false;
+  }
+  AttemptStop stop() const { return stop_; }
+  int used() const { return used_; }
+
+ private:
+  int left_;
+  int used_ = 0;
+  absl::Time deadline_;
+  bool check_clock_;
+  AttemptStop stop_ = AttemptStop::kIterationLimit;
+};
+
+// Result of an evaluation of the targets.
+struct Evaluation {
+  double cost = 0.0;  // 0.5 * |weighted error|^2
+  bool converged = false;
+};
+
+// ChainFk
+//
+// world_T_frame for every frame in ws.frames, from q (size nq, unit quaternions).
+void ChainFk(const Model& model, IkWorkspace& ws, const Eigen::VectorXd& q);
+
+// Evaluate
+//
+// ChainFk(q), then the stacked weighted error into `error` (size ws.rows), per-task errors and
+// world points in ws.tasks, the cost and whether every target is within tolerance.
+Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& settings,
+                    const Eigen::VectorXd& q, Eigen::VectorXd& error);
+
+// TaskJacobian
+//
+// Weighted task Jacobian (ws.rows x ws.cols) into ws.jacobian from the poses of the last
+// ChainFk / Evaluate: rows of a task follow its error (position then orientation, world axes),
+// columns the moving degrees of freedom.
+void TaskJacobian(const Model& model, IkWorkspace& ws);
+
+// RotationLog
+//
+// Rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix.
+Eigen::Vector3d RotationLog(const Eigen::Matrix3d& rotation);
+
+// IntegrateColumns
+//
+// out = q (+) step over the moving degrees of freedom (scalars add, ball / free rotations are
+// multiplied on the right by exp(step), free translations add), then, when limits are
+// respected, clamped into them. `out` may alias `q`.
+void IntegrateColumns(const Model& model, const IkWorkspace& ws, const Eigen::VectorXd& q,
+                      const Eigen::VectorXd& step, bool respect_limits, Eigen::VectorXd& out);
+
+// ClampColumns
+//
+// Brings the moving degrees of freedom of q within their limits.
+void ClampColumns(const IkWorkspace& ws, Eigen::VectorXd& q);
+
+// ClampBallLimits
+//
+// Clamps the rotation vector of the quaternion at q[index..index+3] to [lower, upper] per
+// component (ball limits as in FrameSpec). No-op when unbounded.
+void ClampBall(const double* lower, const double* upper, double* quaternion);
+
+// RandomColumns
+//
+// Draws the moving degrees of freedom of q uniformly within their limits (unbounded revolute in
+// [-pi, pi], unbounded translations in [-1, 1] m, ball rotations uniform then clamped); the
+// other entries of q are left alone.
+void RandomColumns(const IkWorkspace& ws, Rng& rng, Eigen::VectorXd& q);
+
+// SeedDistance
+//
+// Squared distance between q and the seed over the moving degrees of freedom (unbounded revolute
+// modulo 2 pi, ball by angle).
+double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q,
+                    const Eigen::VectorXd& seed);
+
+// SolveStep
+//
+// ws.step = argmin |ws.error - J dq|^2 + lambda |dq|^2 (J = ws.jacobian), through the smaller
+// of the two normal systems (J J^T + lambda I or J^T J + lambda I, Cholesky). With limits
+// respected, the lecture's algorithm: a joint whose step would pass a limit is moved exactly to
+// that limit and its column removed; the step of the others is recomputed from the remaining
+// error, and the check repeated until no limit is passed. lambda = 0 gives the pseudo-inverse
+// (a relative 1e-12 regularization keeps the factorization defined). Returns the number of
+// columns held.
+int SolveStep(IkWorkspace& ws, const Eigen::VectorXd& q, double lambda, bool respect_limits);
+
+// CholeskySolveInPlace
+//
+// Solves A x = b for symmetric positive definite A (k x k, overwritten by its factor); b is
+// overwritten by x. False when A is not positive definite.
+bool CholeskySolveInPlace(Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::VectorXd> b);
+
+// RecordBest
+//
+// Keeps q in ws.q_best when its cost is the lowest of the solve.
+void RecordBest(IkWorkspace& ws, const Eigen::VectorXd& q, double cost);
+
+// Joint-at-a-time helpers shared by ccd and fabrik.
+//
+// AccumulateAlignment adds to (a, b) the terms of sum w * u . R(theta) v for rotation about
+// unit axis `axis`, so that the best theta is atan2(b, a).
+inline void AccumulateAlignment(const Eigen::Vector3d& axis, const Eigen::Vector3d& u,
+                                const Eigen::Vector3d& v, double w, double* a, double* b) {
+  *a += w * (u.dot(v) - u.dot(axis) * v.dot(axis));
+  *b += w * u.dot(axis.cross(v));
+}
+// Adds `delta` to scalar joint of column c (clamped when limits are respected).
+void AddToScalar(const IkWorkspace& ws, int c, double delta, bool respect_limits,
+                 Eigen::VectorXd& q);
+// Applies the world rotation `world_rotation` to the ball joint of column c whose frame has world
+// rotation `frame_rotation` (clamped when limits are respected).
+void RotateBall(const Model& model, const IkWorkspace& ws, int c,
+                const Eigen::Matrix3d& world_rotation, const Eigen::Matrix3d& frame_rotation,
+                bool respect_limits, Eigen::VectorXd& q);
+
+// Attempt functions: run one method from ws.q until convergence, a stall, the attempt's
+// iteration cap or the budget's end; ws.q holds the attempt's last configuration and
+// RecordBest was called with the best ones. *cost receives the cost at ws.q.
+AttemptStop RunPseudoinverse(const Model& model, IkWorkspace& ws, const Settings& settings,
+                             Budget& budget);
+AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Settings& settings,
+                                  Budget& budget);
+AttemptStop RunJacobianTranspose(const Model& model, IkWorkspace& ws, const Settings& settings,
+                                 Budget& budget);
+AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings,
+                   Budget& budget);
+AttemptStop RunFabrik(const Model& model, IkWorkspace& ws, const Settings& settings,
+                      Budget& budget);
+
+// PrepareFabrik
+//
+// Builds the FABRIK node tree (moving joints and end points) in ws; called once per solve.
+void PrepareFabrik(const Model& model, IkWorkspace& ws);
+
+// Analytic2Link
+//
+// The closed form; fills result->q, branches, converged and stop_reason (errors are filled by
+// the caller). kInvalidArgument when the problem is not a 2-link planar one.
+[[nodiscard]] absl::Status Analytic2Link(const Model& model, IkWorkspace& ws,
+                                         const Settings& settings, IkResult* result);
+
+}  // namespace ik_internal
+}  // namespace kin
+
+#endif  // KINEMATICS_IK_COMMON_H_

@@ -1,0 +1,70 @@
+// File: kinematics/ik/damped_least_squares.cc
+//
+// damped_least_squares: Levenberg-Marquardt on the weighted task error with adaptive damping.
+// Each iteration solves (J^T J + lambda I) dq = J^T e through the smaller normal system, with the
+// lecture's column removal at joint limits, evaluates the candidate and compares the actual cost
+// decrease with the one the linear model predicts (gain ratio rho). Accepted steps shrink lambda
+// by max(1/3, 1 - (2 rho - 1)^3), rejected ones grow it by nu (doubling), as in Nielsen (1999) /
+// Madsen, Nielsen & Tingleff "Methods for non-linear least squares problems". An attempt counts
+// as stalled after many consecutive rejections or when the cost stops falling; SolveIk then
+// restarts from a random configuration.
+
+#include <algorithm>
+#include <cmath>
+
+#include "kinematics/ik/common.h"
+
+namespace kin {
+namespace ik_internal {
+
+AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Settings& settings,
+                                  Budget& budget) {
+  Evaluation ev = Evaluate(model, ws, settings, ws.q, ws.error);
+  RecordBest(ws, ws.q, ev.cost);
+  if (ev.converged) return AttemptStop::kConverged;
+  if (ws.cols == 0) return AttemptStop::kStalled;
+  TaskJacobian(model, ws);
+  double max_diag = 0.0;
+  for (int c = 0; c < ws.cols; ++c) max_diag = std::max(max_diag, ws.jacobian.col(c).squaredNorm());
+  double lambda = settings.initial_damping > 0.0 ? settings.initial_damping : 1e-3 * max_diag;
+  lambda = std::max(lambda, 1e-12);
+  double nu = 2.0;
+  double cost = ev.cost;
+  double window_cost = cost;
+  constexpr int kWindow = 8;
+  constexpr double kWindowDecrease = 0.7;  // the cost must fall below 70 % every 8 iterations
+  for (int it = 0; it < settings.attempt_iterations; ++it) {
+    if (!budget.Tick()) return budget.stop();
+    SolveStep(ws, ws.q, lambda, settings.respect_limits);
+    ws.jdq.noalias() = ws.jacobian * ws.step;
+    const double predicted = ws.error.dot(ws.jdq) - 0.5 * ws.jdq.squaredNorm();
+    IntegrateColumns(model, ws, ws.q, ws.step, settings.respect_limits, ws.q_trial);
+    const Evaluation trial = Evaluate(model, ws, settings, ws.q_trial, ws.error_trial);
+    const double actual = cost - trial.cost;
+    if (actual > 0.0) {
+      ws.q.swap(ws.q_trial);
+      ws.error.swap(ws.error_trial);
+      cost = trial.cost;
+      RecordBest(ws, ws.q, cost);
+      if (trial.converged) return AttemptStop::kConverged;
+      TaskJacobian(model, ws);
+      const double rho = predicted > 0.0 ? actual / predicted : 1.0;
+      const double t = 2.0 * rho - 1.0;
+      lambda *= std::max(1.0 / 3.0, 1.0 - t * t * t);
+      lambda = std::max(lambda, 1e-12);
+      nu = 2.0;
+    } else {
+      lambda *= nu;
+      nu *= 2.0;
+      if (nu > 1e5 || !std::isfinite(lambda)) return AttemptStop::kStalled;
+    }
+    if ((it + 1) % kWindow == 0) {
+      if (cost > kWindowDecrease * window_cost) return AttemptStop::kStalled;
+      window_cost = cost;
+    }
+  }
+  return AttemptStop::kStalled;
+}
+
+}  // namespace ik_internal
+}  // namespace kin

@@ -1,0 +1,48 @@
+// File: kinematics/ik/pseudoinverse.cc
+//
+// pseudoinverse: the lecture's iteration q <- q + gamma J^+ e with
+//   J^+ = J^T (J J^T)^-1 when n >= m,  (J^T J)^-1 J^T when n < m
+// (through a Cholesky factorization of the smaller normal matrix, with a relative 1e-12
+// regularization so that it stays defined at singularities) and the lecture's column removal at
+// joint limits. As a safeguard against the huge steps near singularities the lecture warns about,
+// a step whose largest component exceeds 0.5 (rad or m) is scaled down to it.
+
+#include <algorithm>
+#include <cmath>
+
+#include "kinematics/ik/common.h"
+
+namespace kin {
+namespace ik_internal {
+
+AttemptStop RunPseudoinverse(const Model& model, IkWorkspace& ws, const Settings& settings,
+                             Budget& budget) {
+  Evaluation ev = Evaluate(model, ws, settings, ws.q, ws.error);
+  RecordBest(ws, ws.q, ev.cost);
+  if (ev.converged) return AttemptStop::kConverged;
+  if (ws.cols == 0) return AttemptStop::kStalled;
+  constexpr double kMaxStep = 0.5;
+  constexpr int kWindow = 16;
+  double window_cost = ev.cost;
+  for (int it = 0; it < settings.attempt_iterations; ++it) {
+    if (!budget.Tick()) return budget.stop();
+    TaskJacobian(model, ws);
+    SolveStep(ws, ws.q, 0.0, settings.respect_limits);
+    double scale = settings.step_length;
+    const double largest = ws.step.head(ws.cols).cwiseAbs().maxCoeff() * scale;
+    if (largest > kMaxStep) scale *= kMaxStep / largest;
+    ws.step *= scale;
+    IntegrateColumns(model, ws, ws.q, ws.step, settings.respect_limits, ws.q);
+    ev = Evaluate(model, ws, settings, ws.q, ws.error);
+    RecordBest(ws, ws.q, ev.cost);
+    if (ev.converged) return AttemptStop::kConverged;
+    if ((it + 1) % kWindow == 0) {
+      if (!(ev.cost < 0.9 * window_cost)) return AttemptStop::kStalled;
+      window_cost = ev.cost;
+    }
+  }
+  return AttemptStop::kStalled;
+}
+
+}  // namespace ik_internal
+}  // namespace kin
