@@ -97,6 +97,10 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
         return Invalid(f, "type", absl::StrCat("= ", JointTypeName(f.type),
                                                ": the root frame has no joint (must be fixed)"));
       }
+      if (f.mimic) return Invalid(f, "mimic", "is set on the root frame, which has no joint");
+      if (!f.lower.empty() || !f.upper.empty()) {
+        return Invalid(f, "lower/upper", "are set on the root frame, which has no joint");
+      }
     }
   }
   if (root < 0) {
