@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# serve.sh [server flags] — installs what is missing, builds the server and the CLI (Release,
+# build/), and runs kinematics-server in the foreground on 127.0.0.1:50051 with the built-in
+# sample skeletons preloaded (the lecture's 2- and 3-link arms, UR5 and iiwa14 from their DH
+# parameters) plus the shared UR5 and Panda URDFs when ../shared/models is there. Ctrl-C stops
+# it cleanly. Extra arguments are passed to the server (e.g. --listen=0.0.0.0:50051).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/deps.sh serve
+BUILD=${BUILD_DIR:-build}
+if [ -f "$BUILD/CMakeCache.txt" ]; then
+  cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+else
+  # A first build for serving only: no tests or benchmarks (their packages are not needed).
+  cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DKIN_BUILD_TESTS=OFF \
+        -DKIN_BUILD_BENCH=OFF >/dev/null
+fi
+ninja -C "$BUILD" -j"$(nproc)" kinematics-server kinematics-cli
+
+preload=()
+for f in ../shared/models/urdf/ur5.urdf ../shared/models/urdf/panda.urdf; do
+  [ -f "$f" ] && preload+=("$f")
+done
+skeleton_flag=()
+if [ ${#preload[@]} -gt 0 ]; then
+  skeleton_flag=("--skeleton=$(IFS=,; echo "${preload[*]}")")
+fi
+
+cat <<MSG
+kinematics-server starting on 127.0.0.1:50051 (Ctrl-C to stop). In another shell, try:
+
+  $BUILD/bin/kinematics-cli health
+  $BUILD/bin/kinematics-cli list
+  $BUILD/bin/kinematics-cli fk --skeleton_id=\$($BUILD/bin/kinematics-cli list --ids_only --name=planar_2link) --q='[0.5, 0.3]'
+
+MSG
+exec "$BUILD/bin/kinematics-server" "${skeleton_flag[@]}" "$@"
