@@ -7,6 +7,7 @@ set(KIN_CORE_TEST_DEFINITIONS KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../s
 # kin-test-core: everything that runs against the regular kin_lib.
 add_executable(kin-test-core
   configuration_test.cc
+  fk_api_test.cc
   jacobian_fd_test.cc
   kdl_compare_test.cc
   lecture_test.cc
@@ -44,6 +45,9 @@ if(NOT KIN_NO_MALLOC_CHECK)
   )
   target_include_directories(kin_core_nomalloc_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib)
   target_compile_definitions(kin_core_nomalloc_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  # Report Eigen's "heap allocation is forbidden" assertion in Release builds too.
+  target_compile_options(kin_core_nomalloc_lib PUBLIC
+                         -include ${CMAKE_CURRENT_SOURCE_DIR}/eigen_malloc_hook.h)
   target_link_libraries(kin_core_nomalloc_lib
     PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
            absl::flat_hash_map absl::time)
@@ -55,5 +59,7 @@ add_executable(kin-test-core-eigen-nomalloc eigen_no_malloc_test.cc)
 target_include_directories(kin-test-core-eigen-nomalloc PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-core-eigen-nomalloc PRIVATE ${KIN_CORE_TEST_DEFINITIONS}
                            EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(kin-test-core-eigen-nomalloc PRIVATE
+                       -include ${CMAKE_CURRENT_SOURCE_DIR}/eigen_malloc_hook.h)
 target_link_libraries(kin-test-core-eigen-nomalloc PRIVATE ${KIN_NOMALLOC_LIB} GTest::gtest_main)
 gtest_discover_tests(kin-test-core-eigen-nomalloc DISCOVERY_TIMEOUT 60)
