@@ -1,0 +1,312 @@
+// File: bench/core/core_bench.cc
+//
+// Core benchmarks, ours against Orocos KDL in the same run, on the main chain of every shared
+// robot (../shared/models/SOURCES.md):
+//   ChainBench/OursFk          kin::ForwardKinematics, every frame of the chain (checked q)
+//   ChainBench/OursFkUnchecked kin::internal::ForwardKinematicsUnchecked (the IK hot path)
+//   ChainBench/KdlFkTip        KDL::ChainFkSolverPos_recursive::JntToCart to the tip
+//   ChainBench/KdlFkAll        the same, every segment (std::vector<KDL::Frame>)
+//   ChainBench/OursJacobian    kin::ComputeJacobian of the tip (runs FK itself)
+//   ChainBench/KdlJacobian     KDL::ChainJntToJacSolver::JntToJac (runs FK itself)
+// The argument is the chain index; the label names the chain. Our model is the chain alone
+// (base as root, the frames from base to tip), built from the same URDF as KDL's chain, so
+// both compute the same poses. Configurations cycle through 64 seeded random ones.
+//   TreeBench/OursFk/N         kin::ForwardKinematics on seeded random trees of N joints
+//                              (every joint type), with Complexity(oN).
+// Fixtures build the Model and Workspace (and KDL's solvers) in SetUp.
+
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <benchmark/benchmark.h>
+#include <kdl/chain.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <kdl/frames.hpp>
+#include <kdl/jacobian.hpp>
+#include <kdl/jntarray.hpp>
+#include <kdl/tree.hpp>
+#include <kdl_parser/kdl_parser.hpp>
+
+#include "kinematics/configuration.h"
+#include "kinematics/forward_kinematics.h"
+#include "kinematics/jacobian.h"
+#include "kinematics/model.h"
+#include "kinematics/urdf.h"
+#include "kinematics/workspace.h"
+#include "tests/core/random_skeleton.h"
+
+#ifndef KIN_DEFAULT_MODELS_DIR
+#define KIN_DEFAULT_MODELS_DIR "../shared/models"
+#endif
+
+namespace kin {
+namespace {
+
+struct ChainSpec {
+  const char* name;
+  const char* file;
+  const char* base;
+  const char* tip;
+};
+
+const ChainSpec kChains[] = {
+    {"ur5", "ur5.urdf", "base_link", "tool0"},
+    {"panda", "panda.urdf", "panda_link0", "panda_link8"},
+    {"iiwa14", "iiwa14.urdf", "iiwa_link_0", "iiwa_link_ee"},
+    {"talos_arm", "talos_full_v2.urdf", "torso_2_link", "gripper_left_base_link"},
+    {"talos_leg", "talos_full_v2.urdf", "base_link", "left_sole_link"},
+    {"anymal_leg", "anymal_c.urdf", "base", "LF_FOOT"},
+};
+constexpr int kNumChains = sizeof(kChains) / sizeof(kChains[0]);
+constexpr int kNumConfigs = 64;
+
+std::string ModelsDir() {
+  const char* env = std::getenv("KIN_MODELS_DIR");
+  return (env != nullptr && *env != '\0') ? env : KIN_DEFAULT_MODELS_DIR;
+}
+
+// The frames from `base` to `tip` of `full`, with `base` as the root.
+absl::StatusOr<Skeleton> ChainSkeleton(const Skeleton& full, const std::string& base,
+                                       const std::string& tip) {
+  std::vector<const FrameSpec*> path;
+  std::string name = tip;
+  while (name != base) {
+    const FrameSpec* f = nullptr;
+    for (const FrameSpec& g : full.frames) {
+      if (g.name == name) f = &g;
+    }
+    if (f == nullptr || f->parent.empty()) {
+      return absl::NotFoundError("no path from " + base + " to " + tip);
+    }
+    path.push_back(f);
+    name = f->parent;
+  }
+  Skeleton chain;
+  chain.name = full.name + ":" + base + "->" + tip;
+  FrameSpec root;
+  root.name = base;
+  chain.frames.push_back(root);
+  for (auto it = path.rbegin(); it != path.rend(); ++it) {
+    FrameSpec f = **it;
+    f.mimic.reset();  // none of the benchmarked chains has one
+    chain.frames.push_back(f);
+  }
+  return chain;
+}
+
+class ChainBench : public benchmark::Fixture {
+ public:
+  void SetUp(const benchmark::State& state) override {
+    const ChainSpec& c = kChains[state.range(0)];
+    label_ = c.name;
+    error_.clear();
+    const std::string path = ModelsDir() + "/urdf/" + c.file;
+    auto full = LoadUrdfFile(path);
+    if (!full.ok()) {
+      error_ = "shared models not found (set KIN_MODELS_DIR): " + full.status().ToString();
+      return;
+    }
+    auto chain_skeleton = ChainSkeleton(*full, c.base, c.tip);
+    if (!chain_skeleton.ok()) {
+      error_ = chain_skeleton.status().ToString();
+      return;
+    }
+    auto compiled = CompileSkeleton(*chain_skeleton);
+    if (!compiled.ok()) {
+      error_ = compiled.status().ToString();
+      return;
+    }
+    model_ = *compiled;
+    ws_ = std::make_unique<Workspace>(*model_);
+    jac_.resize(6, model_->nv);
+    tip_ = *model_->FindFrame(c.tip);
+
+    KDL::Tree tree;
+    if (!kdl_parser::treeFromFile(path, tree) || !tree.getChain(c.base, c.tip, chain_)) {
+      error_ = "KDL could not build the chain";
+      return;
+    }
+    const unsigned nj = chain_.getNrOfJoints();
+    if (static_cast<int>(nj) != model_->nv) {
+      error_ = "KDL and our chain disagree on the number of joints";
+      return;
+    }
+    fk_ = std::make_unique<KDL::ChainFkSolverPos_recursive>(chain_);
+    jac_solver_ = std::make_unique<KDL::ChainJntToJacSolver>(chain_);
+    kdl_jac_ = KDL::Jacobian(nj);
+    kdl_frames_.assign(chain_.getNrOfSegments(), KDL::Frame());
+    // The same configurations for both, KDL's mapped by joint name.
+    std::vector<int> kdl_to_q;
+    for (const KDL::Segment& s : chain_.segments) {
+      if (s.getJoint().getType() == KDL::Joint::Fixed) continue;
+      kdl_to_q.push_back(model_->idx_q[model_->FindJoint(s.getJoint().getName())->value]);
+    }
+    Rng rng(1234);
+    q_.clear();
+    q_kdl_.clear();
+    for (int k = 0; k < kNumConfigs; ++k) {
+      q_.push_back(RandomConfiguration(*model_, rng));
+      KDL::JntArray a(nj);
+      for (unsigned j = 0; j < nj; ++j) a(j) = q_.back()[kdl_to_q[j]];
+      q_kdl_.push_back(a);
+    }
+  }
+  void TearDown(const benchmark::State&) override {
+    fk_.reset();
+    jac_solver_.reset();
+    ws_.reset();
+    model_.reset();
+  }
+
+ protected:
+  bool Ready(benchmark::State& state) {
+    state.SetLabel(label_);
+    if (!error_.empty()) state.SkipWithError(error_.c_str());
+    return error_.empty();
+  }
+
+  std::string label_, error_;
+  std::shared_ptr<const Model> model_;
+  std::unique_ptr<Workspace> ws_;
+  Eigen::MatrixXd jac_;
+  FrameIndex tip_;
+  std::vector<Eigen::VectorXd> q_;
+  KDL::Chain chain_;
+  std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk_;
+  std::unique_ptr<KDL::ChainJntToJacSolver> jac_solver_;
+  KDL::Jacobian kdl_jac_;
+  std::vector<KDL::Frame> kdl_frames_;
+  std::vector<KDL::JntArray> q_kdl_;
+};
+
+BENCHMARK_DEFINE_F(ChainBench, OursFk)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  int k = 0;
+  for (auto _ : state) {
+    absl::Status s = ForwardKinematics(*model_, *ws_, q_[k]);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(ws_->world_T_frame.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_DEFINE_F(ChainBench, OursFkUnchecked)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  int k = 0;
+  for (auto _ : state) {
+    internal::ForwardKinematicsUnchecked(*model_, *ws_, q_[k].data());
+    benchmark::DoNotOptimize(ws_->world_T_frame.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_DEFINE_F(ChainBench, KdlFkTip)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  KDL::Frame out;
+  int k = 0;
+  for (auto _ : state) {
+    int r = fk_->JntToCart(q_kdl_[k], out);
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(out);
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_DEFINE_F(ChainBench, KdlFkAll)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  int k = 0;
+  for (auto _ : state) {
+    int r = fk_->JntToCart(q_kdl_[k], kdl_frames_);
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(kdl_frames_.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_DEFINE_F(ChainBench, OursJacobian)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  int k = 0;
+  for (auto _ : state) {
+    absl::Status s =
+        ComputeJacobian(*model_, *ws_, q_[k], tip_, Eigen::Vector3d::Zero(), kRootFrame, jac_);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(jac_.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_DEFINE_F(ChainBench, KdlJacobian)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  int k = 0;
+  for (auto _ : state) {
+    int r = jac_solver_->JntToJac(q_kdl_[k], kdl_jac_);
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(kdl_jac_.data.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_REGISTER_F(ChainBench, OursFk)->DenseRange(0, kNumChains - 1);
+BENCHMARK_REGISTER_F(ChainBench, OursFkUnchecked)->DenseRange(0, kNumChains - 1);
+BENCHMARK_REGISTER_F(ChainBench, KdlFkTip)->DenseRange(0, kNumChains - 1);
+BENCHMARK_REGISTER_F(ChainBench, KdlFkAll)->DenseRange(0, kNumChains - 1);
+BENCHMARK_REGISTER_F(ChainBench, OursJacobian)->DenseRange(0, kNumChains - 1);
+BENCHMARK_REGISTER_F(ChainBench, KdlJacobian)->DenseRange(0, kNumChains - 1);
+
+// Random trees of N joints with every joint type (the test suite's generator, fixed seed).
+class TreeBench : public benchmark::Fixture {
+ public:
+  void SetUp(const benchmark::State& state) override {
+    Rng rng(42);
+    auto compiled = CompileSkeleton(
+        ::kin::testing::RandomSkeleton(rng, static_cast<int>(state.range(0))));
+    ok_ = compiled.ok();
+    if (!ok_) return;
+    model_ = *compiled;
+    ws_ = std::make_unique<Workspace>(*model_);
+    q_.clear();
+    for (int k = 0; k < 8; ++k) q_.push_back(RandomConfiguration(*model_, rng));
+  }
+  void TearDown(const benchmark::State&) override {
+    ws_.reset();
+    model_.reset();
+  }
+
+ protected:
+  bool ok_ = false;
+  std::shared_ptr<const Model> model_;
+  std::unique_ptr<Workspace> ws_;
+  std::vector<Eigen::VectorXd> q_;
+};
+
+BENCHMARK_DEFINE_F(TreeBench, OursFk)(benchmark::State& state) {
+  if (!ok_) {
+    state.SkipWithError("random tree did not compile");
+    return;
+  }
+  int k = 0;
+  for (auto _ : state) {
+    absl::Status s = ForwardKinematics(*model_, *ws_, q_[k]);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(ws_->world_T_frame.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & 7;
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK_REGISTER_F(TreeBench, OursFk)->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
+
+}  // namespace
+}  // namespace kin
+
+BENCHMARK_MAIN();
