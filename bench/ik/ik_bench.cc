@@ -279,7 +279,11 @@ void RunOurs(const Problem& p, kin::IkMethod method, bool position_only, int sam
     }
     request.random_seed = opt.seed + i;
     const auto t0 = std::chrono::steady_clock::now();
-    request.deadline = absl::Now() + budget;
+    if (opt.budget_ms > 0) {
+      request.deadline = absl::Now() + budget;
+    } else {
+      request.max_iterations = 5000;  // deterministic runs (for tuning): no deadline
+    }
     absl::StatusOr<kin::IkResult> r = kin::SolveIk(model, ws, request);
     const auto t1 = std::chrono::steady_clock::now();
     const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
@@ -296,6 +300,12 @@ void RunOurs(const Problem& p, kin::IkMethod method, bool position_only, int sam
     } else if (i == 0) {
       std::fprintf(stderr, "%s %s: %s\n", p.spec.name.c_str(), stats.method.c_str(),
                    std::string(r.status().message()).c_str());
+    }
+    if (!ok && std::getenv("KIN_IKBENCH_VERBOSE") != nullptr && r.ok()) {
+      std::fprintf(stderr, "fail %s %s #%d: converged %d stop %s pos %.3g rot %.3g it %d rs %d\n",
+                   p.spec.name.c_str(), stats.method.c_str(), i, r->converged,
+                   kin::StopReasonName(r->stop_reason), r->position_error, r->orientation_error,
+                   r->iterations, r->restarts);
     }
     stats.times_us.push_back(us);
     stats.ok.push_back(ok);

@@ -23,19 +23,23 @@ AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Set
   RecordBest(ws, ws.q, ev.cost);
   if (ev.converged) return AttemptStop::kConverged;
   if (ws.cols == 0) return AttemptStop::kStalled;
+  // Initial damping relative to the largest diagonal entry of J^T W J (tuned on kin-ikbench:
+  // 1e-2 needs about half the iterations of the textbook 1e-3 on these arms).
+  constexpr double kInitialDamping = 1e-2;
   TaskJacobian(model, ws);
   double max_diag = 0.0;
   for (int c = 0; c < ws.cols; ++c) max_diag = std::max(max_diag, ws.jacobian.col(c).squaredNorm());
-  double lambda = settings.initial_damping > 0.0 ? settings.initial_damping : 1e-3 * max_diag;
+  double lambda = settings.initial_damping > 0.0 ? settings.initial_damping : kInitialDamping * max_diag;
   lambda = std::max(lambda, 1e-12);
   double nu = 2.0;
   double cost = ev.cost;
   double window_cost = cost;
   constexpr int kWindow = 8;
   constexpr double kWindowDecrease = 0.7;  // the cost must fall below 70 % every 8 iterations
+  constexpr double kMaxNu = 1e5;           // ~16 rejections in a row: stalled
   for (int it = 0; it < settings.attempt_iterations; ++it) {
     if (!budget.Tick()) return budget.stop();
-    SolveStep(ws, ws.q, lambda, settings.respect_limits);
+    ws.limit_holds += SolveStep(ws, ws.q, lambda, settings.respect_limits);
     ws.jdq.noalias() = ws.jacobian * ws.step;
     const double predicted = ws.error.dot(ws.jdq) - 0.5 * ws.jdq.squaredNorm();
     IntegrateColumns(model, ws, ws.q, ws.step, settings.respect_limits, ws.q_trial);
@@ -56,7 +60,7 @@ AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Set
     } else {
       lambda *= nu;
       nu *= 2.0;
-      if (nu > 1e5 || !std::isfinite(lambda)) return AttemptStop::kStalled;
+      if (nu > kMaxNu || !std::isfinite(lambda)) return AttemptStop::kStalled;
     }
     if ((it + 1) % kWindow == 0) {
       if (cost > kWindowDecrease * window_cost) return AttemptStop::kStalled;

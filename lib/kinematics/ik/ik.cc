@@ -410,6 +410,7 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
 
   IkResult result;
   result.method = request.method;
+  ws.limit_holds = 0;
 
   if (request.method == IkMethod::kAnalytic2Link) {
     if (absl::Status s = ik_internal::Analytic2Link(model, ws, settings, &result); !s.ok()) {
@@ -493,6 +494,7 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
     result.position_error = std::max(result.position_error, e.position_error);
     result.orientation_error = std::max(result.orientation_error, e.orientation_error);
   }
+  result.limit_holds = ws.limit_holds;
   result.elapsed = absl::Now() - start;
   return result;
 }

@@ -136,7 +136,7 @@ struct IkRequest {
   Continuity continuity = Continuity::kFirstSolution;
   // The lecture's step length gamma for pseudoinverse and jacobian_transpose, in (0, 2].
   double step_length = 1.0;
-  // Initial Levenberg-Marquardt damping (>= 0; 0 = automatic, 1e-3 * max diag of J^T W J).
+  // Initial Levenberg-Marquardt damping (>= 0; 0 = automatic, 1e-2 * max diag of J^T W J).
   double initial_damping = 0.0;
 };
 
@@ -155,6 +155,9 @@ struct IkResult {
   double orientation_error = 0.0;  // worst over targets, radians
   int iterations = 0;              // over all attempts
   int restarts = 0;                // restarts used (attempts - 1)
+  // Diagnostic: how many times a joint was held at a limit (its Jacobian column removed, the
+  // lecture's rule) over the solve; 0 for ccd, fabrik and analytic_2link (they clamp).
+  int limit_holds = 0;
   absl::Duration elapsed;          // wall time of the solve
   IkMethod method = IkMethod::kDampedLeastSquares;
   StopReason stop_reason = StopReason::kIterationLimit;

@@ -104,6 +104,7 @@ struct IkWorkspace {
   Eigen::VectorXd jdq;          // J * dq, rows
   std::vector<char> held;       // column removed (held at a limit) in this iteration
   double best_cost = 0.0;       // cost of q_best
+  int limit_holds = 0;          // columns held at a limit over the solve
 
   // FABRIK node tree: moving joints (model order), then one end point per position target.
   std::vector<int32_t> node_column;  // first column of a joint node, -1 for end points

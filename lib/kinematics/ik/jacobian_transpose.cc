@@ -34,6 +34,7 @@ AttemptStop RunJacobianTranspose(const Model& model, IkWorkspace& ws, const Sett
         const double value = ws.q[col.q + col.sub];
         if ((value >= col.upper && ws.step[c] > 0.0) || (value <= col.lower && ws.step[c] < 0.0)) {
           ws.step[c] = 0.0;  // column removed
+          ++ws.limit_holds;
         }
       }
     }

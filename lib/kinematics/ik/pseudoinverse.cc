@@ -27,7 +27,7 @@ AttemptStop RunPseudoinverse(const Model& model, IkWorkspace& ws, const Settings
   for (int it = 0; it < settings.attempt_iterations; ++it) {
     if (!budget.Tick()) return budget.stop();
     TaskJacobian(model, ws);
-    SolveStep(ws, ws.q, 0.0, settings.respect_limits);
+    ws.limit_holds += SolveStep(ws, ws.q, 0.0, settings.respect_limits);
     double scale = settings.step_length;
     const double largest = ws.step.head(ws.cols).cwiseAbs().maxCoeff() * scale;
     if (largest > kMaxStep) scale *= kMaxStep / largest;
