@@ -23,10 +23,17 @@ double WrapAngle(double a) {
   return a;
 }
 
+// Clamps a rotation vector into its per-component limits, 1e-12 rad inside them, so that the
+// quaternion stored afterwards (exp, then log again when checked) stays within the limits
+// despite rounding.
 bool Clamp3(const Model& m, int v, Eigen::Vector3d& x) {
+  constexpr double kMargin = 1e-12;
   bool changed = false;
   for (int k = 0; k < 3; ++k) {
-    const double c = std::clamp(x[k], m.lower[v + k], m.upper[v + k]);
+    const double lo = m.lower[v + k], hi = m.upper[v + k];
+    if (x[k] >= lo && x[k] <= hi) continue;
+    const double c = hi - lo > 2 * kMargin ? std::clamp(x[k], lo + kMargin, hi - kMargin)
+                                           : 0.5 * (lo + hi);
     if (c != x[k]) { x[k] = c; changed = true; }
   }
   return changed;

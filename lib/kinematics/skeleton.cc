@@ -98,6 +98,20 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
                                                ": the root frame has no joint (must be fixed)"));
       }
       if (f.mimic) return Invalid(f, "mimic", "is set on the root frame, which has no joint");
+      // The root is the world frame: a placement there would be silently meaningless.
+      if (auto s = CheckFinite(f, "position", f.position.data(), 3); !s.ok()) return s;
+      if (auto s = CheckFinite(f, "orientation", f.orientation.coeffs().data(), 4); !s.ok()) return s;
+      if (!f.position.isZero(0.0)) {
+        return Invalid(f, "position", absl::StrFormat(
+            "= (%g, %g, %g) is set on the root frame, which is the world frame: it must be zero "
+            "(attach a fixed child frame to place things)", f.position.x(), f.position.y(),
+            f.position.z()));
+      }
+      if (std::abs(f.orientation.w()) != 1.0 || !f.orientation.vec().isZero(0.0)) {
+        return Invalid(f, "orientation", absl::StrFormat(
+            "= (%g, %g, %g, %g) is set on the root frame, which is the world frame: it must be the "
+            "identity", f.orientation.w(), f.orientation.x(), f.orientation.y(), f.orientation.z()));
+      }
       if (!f.lower.empty() || !f.upper.empty()) {
         return Invalid(f, "lower/upper", "are set on the root frame, which has no joint");
       }

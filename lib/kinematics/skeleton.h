@@ -53,7 +53,8 @@ struct Mimic {
 // FrameSpec
 //
 // One frame of the skeleton. The root frame has an empty `parent` and no joint (its type must
-// be kFixed); it is the world frame of all poses. For the others:
+// be kFixed, its placement the identity, no limits, no mimic); it is the world frame of all
+// poses. For the others:
 //   parent_T_child(q) = Translation(position) * Rotation(orientation) * JointMotion(q)
 // where JointMotion is a rotation about / translation along `axis` (expressed in the joint
 // frame, i.e. after the rest placement) or the ball / free motion.
