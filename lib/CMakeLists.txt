@@ -1,6 +1,7 @@
 # kin_lib: the kinematics library. Eigen + Abseil (+ urdfdom for the importer); no protobuf, no gRPC.
 add_library(kin_lib
   kinematics/bvh.cc
+  kinematics/cartesian_path.cc
   kinematics/configuration.cc
   kinematics/forward_kinematics.cc
   kinematics/interpolation.cc
