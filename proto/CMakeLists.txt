@@ -1,8 +1,8 @@
 # kin_proto: C++ messages and gRPC stubs generated from proto/ with protoc + grpc_cpp_plugin.
 # Headers are included as "kinematics/v1/kinematics.pb.h", "kinematics/v1/kinematics.grpc.pb.h"
 # and "grpc/health/v1/health.grpc.pb.h".
-find_package(Protobuf REQUIRED)
-find_package(gRPC CONFIG REQUIRED)
+find_package(Protobuf REQUIRED GLOBAL)
+find_package(gRPC CONFIG REQUIRED GLOBAL)
 find_program(KIN_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 
 set(KIN_PROTO_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "Root of the .proto files")

@@ -82,7 +82,7 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   }
   const double timeout_ms = o.timeout_ms() == 0 ? limits.default_timeout_ms : o.timeout_ms();
   *budget = absl::Microseconds(static_cast<int64_t>(timeout_ms * 1000.0));
-  r->restarts = o.has_restarts() ? o.restarts() : true;
+  r->restarts = o.has_restarts() ? o.restarts().value() : true;
   if (o.max_restarts() < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat(field, ".max_restarts: ", o.max_restarts(), " is negative"));
@@ -91,7 +91,8 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
                     : session             ? limits.session_default_max_restarts
                                           : defaults.max_restarts;
   r->random_seed = o.random_seed();
-  r->respect_joint_limits = o.has_respect_joint_limits() ? o.respect_joint_limits() : true;
+  r->respect_joint_limits =
+      o.has_respect_joint_limits() ? o.respect_joint_limits().value() : true;
   r->locked_joints.assign(o.locked_joints().begin(), o.locked_joints().end());
   switch (o.continuity()) {
     case v1::CONTINUITY_UNSPECIFIED:

@@ -196,7 +196,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  constexpr char kServiceName[] = "kinematics.v1.Kinematics";
   health->SetServingStatus(false);
+  health->SetServingStatus(kServiceName, false);
 
   // Preload.
   std::vector<std::string> preloaded;
@@ -238,6 +240,7 @@ int main(int argc, char** argv) {
                          "' nq=", (*entry)->model().nq, " id ", (*entry)->id()));
   }
   health->SetServingStatus(true);
+  health->SetServingStatus(kServiceName, true);
 
   const std::string port_file = absl::GetFlag(FLAGS_port_file);
   if (!port_file.empty()) {
@@ -259,7 +262,16 @@ int main(int argc, char** argv) {
   LogLine(absl::StrCat("stopping on signal ", signal_number, " (grace period ", grace_ms, " ms)"));
   const absl::Time start = absl::Now();
   health->SetServingStatus(false);
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(grace_ms));
+  health->SetServingStatus(kServiceName, false);
+  // New calls are refused (UNAVAILABLE) while those in flight finish, for at most the grace
+  // period; then gRPC shuts down, cancelling whatever is left.
+  service.StartDraining();
+  const bool idle = service.WaitIdle(absl::Milliseconds(grace_ms));
+  if (!idle) {
+    LogLine(absl::StrCat("grace period over: cancelling ", service.in_flight(),
+                         " calls still in flight"));
+  }
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(idle ? 0 : 100));
   pool.Shutdown();
   server->Wait();
   const kin::server::CacheStats stats = cache.stats();

@@ -353,8 +353,9 @@ absl::StatusOr<absl::Time> KinematicsCore::IkDeadline(absl::Duration budget,
     if (remaining <= absl::ZeroDuration()) {
       return absl::DeadlineExceededError("the call's deadline passed before IK could start");
     }
-    // Leave time to send the answer: 10% of what remains, at most 2 ms.
-    const absl::Duration margin = std::min(remaining / 10, absl::Milliseconds(2));
+    // Leave time to send the answer (and for the solver's coarse deadline checks): 10% of
+    // what remains, at most 20 ms.
+    const absl::Duration margin = std::min(remaining / 10, absl::Milliseconds(20));
     deadline = std::min(deadline, cc.deadline - margin);
   }
   return deadline;
@@ -457,6 +458,17 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
   ik.deadline = *deadline;
   absl::StatusOr<IkResult> result = kin::SolveIk(model, (*lease_)->ik.ws, ik);
   if (!result.ok()) return Prefixed(result.status(), "targets");
+  // Continuity across 2 pi: the solver compares unbounded revolute joints modulo 2 pi, so a
+  // solution may come back wound by whole turns; bring each to the turn nearest the previous
+  // value (same poses, no jump in the joint trajectory).
+  for (const int32_t frame : model.actuated_frames) {
+    if (model.joint_type[frame] != JointType::kRevolute) continue;
+    const int v = model.idx_v[frame];
+    if (std::isfinite(model.lower[v]) || std::isfinite(model.upper[v])) continue;
+    const int qi = model.idx_q[frame];
+    const double previous = ik.seed[qi];
+    result->q[qi] = previous + std::remainder(result->q[qi] - previous, 2.0 * M_PI);
+  }
   q_ = result->q;
   ++steps_;
   IkResultToProto(*result, resp->mutable_result());
@@ -489,16 +501,32 @@ void KinematicsService::Run(bool heavy, Fn&& fn) {
   }
 }
 
+bool KinematicsService::WaitIdle(absl::Duration timeout) const {
+  const absl::Time until = absl::Now() + timeout;
+  while (in_flight_.load() > 0) {
+    if (absl::Now() >= until) return false;
+    absl::SleepFor(absl::Milliseconds(2));
+  }
+  return true;
+}
+
 template <typename Fn>
 grpc::ServerUnaryReactor* KinematicsService::Dispatch(grpc::CallbackServerContext* ctx,
                                                       const char* method, bool heavy, Fn fn) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  if (draining_.load()) {
+    reactor->Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                                 "the server is shutting down; retry on another replica"));
+    return reactor;
+  }
+  ++in_flight_;
   Run(heavy, [this, ctx, reactor, method, fn]() {
     const CallContext cc = MakeCallContext(ctx);
     absl::Status status = cc.Check(method);
     if (status.ok()) status = fn(cc);
     if (!status.ok()) LogFailure(method, status);
     reactor->Finish(ToGrpcStatus(status));
+    --in_flight_;
   });
   return reactor;
 }
@@ -554,7 +582,13 @@ class KinematicsService::SessionReactor final
  public:
   SessionReactor(KinematicsService* service, grpc::CallbackServerContext* ctx)
       : service_(service), ctx_(ctx), session_(&service->core_) {
+    ++service_->in_flight_;
     const int active = ++service_->sessions_;
+    if (service_->draining_.load()) {
+      Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                          "the server is shutting down; retry on another replica"));
+      return;
+    }
     if (active > service_->core_.options().max_sessions) {
       const absl::Status status = absl::ResourceExhaustedError(absl::StrCat(
           "IkSession: ", active - 1, " sessions already open, the server's limit is "
@@ -584,6 +618,7 @@ class KinematicsService::SessionReactor final
 
   void OnDone() override {
     --service_->sessions_;
+    --service_->in_flight_;
     delete this;
   }
 

@@ -138,6 +138,19 @@ class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackSer
   KinematicsCore& core() { return core_; }
   int active_sessions() const { return sessions_.load(); }
 
+  // StartDraining
+  //
+  // Graceful shutdown, step 1: from now on new calls are answered UNAVAILABLE ("shutting
+  // down") while the calls in flight go on. (gRPC's own Server::Shutdown(deadline) also waits
+  // for idle client connections to go away, i.e. always the whole grace period; draining first
+  // lets main() call Shutdown only once the work is done.)
+  void StartDraining() { draining_.store(true); }
+  // WaitIdle
+  //
+  // Step 2: waits until no call is in flight or `timeout` passes; true when idle.
+  bool WaitIdle(absl::Duration timeout) const;
+  int in_flight() const { return in_flight_.load(); }
+
   grpc::ServerUnaryReactor* RegisterSkeleton(grpc::CallbackServerContext* ctx,
                                              const v1::RegisterSkeletonRequest* req,
                                              v1::RegisterSkeletonResponse* resp) override;
@@ -169,6 +182,8 @@ class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackSer
   KinematicsCore core_;
   CpuPool* pool_;
   std::atomic<int> sessions_{0};
+  std::atomic<int> in_flight_{0};  // unary calls being handled + open sessions
+  std::atomic<bool> draining_{false};
 };
 
 // MakeCallContext: deadline and cancellation of a gRPC call.

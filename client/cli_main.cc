@@ -1,0 +1,354 @@
+// File: client/cli_main.cc
+//
+// kinematics-cli: command-line client of the kinematics service. JSON in, JSON out (protobuf's
+// JSON mapping of kinematics.v1 messages, snake_case field names). Exit status 0 on success;
+// on error the status code and message on stderr and a non-zero status (the gRPC code, or 1).
+//
+//   kinematics-cli [--server=HOST:PORT] <command> [flags]
+//     health                                  grpc.health.v1 status of the server
+//     register FILE                           .urdf, .bvh or .json (kinematics.v1.Skeleton)
+//     get --skeleton_id=ID                    the normalized skeleton
+//     fk --skeleton_id=ID|--skeleton=FILE --q='[..]' | --q='[[..],[..]]' [--frames=a,b]
+//        [--reference=FRAME] [--layout=matrix]
+//     jacobian --skeleton_id=ID --q='[..]' --frame=F [--point='[x,y,z]'] [--expressed_in=F]
+//     ik --skeleton_id=ID --target='{"frame":"tip","position":{"x":1,"y":1}}' [--seed='[..]']
+//        [--method=ccd] [--options='{IkOptions JSON}']
+//     session --skeleton_id=ID [--seed='[..]'] [--options='{..}']
+//        then one JSON per stdin line: an IkSessionTargets ({"targets":[..]}) or an IkTarget;
+//        one IkSessionResponse JSON per stdout line.
+//   Any command also takes --request='{full request JSON}' (fields given by flags win).
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/usage.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "client/kinematics_client.h"
+
+ABSL_FLAG(std::string, server, "127.0.0.1:50051", "Server address host:port.");
+ABSL_FLAG(int, deadline_ms, 10000, "Deadline of each call, ms.");
+ABSL_FLAG(std::string, tls_ca, "", "PEM CA bundle: use TLS and trust this CA.");
+ABSL_FLAG(std::string, tls_cert, "", "PEM client certificate (mutual TLS).");
+ABSL_FLAG(std::string, tls_key, "", "PEM client key (mutual TLS).");
+ABSL_FLAG(bool, tls, false, "Use TLS with the system roots (implied by --tls_ca).");
+ABSL_FLAG(std::string, skeleton_id, "", "Registered skeleton id.");
+ABSL_FLAG(std::string, skeleton, "", "Skeleton file sent inline (.urdf, .bvh, .json).");
+ABSL_FLAG(std::string, q, "", "Configuration(s) as JSON: [..] or [[..], ..].");
+ABSL_FLAG(std::string, seed, "", "IK seed configuration as JSON [..].");
+ABSL_FLAG(std::vector<std::string>, frames, {}, "FK: frames wanted (comma-separated).");
+ABSL_FLAG(std::string, reference, "", "FK: reference frame (default world).");
+ABSL_FLAG(std::string, layout, "", "FK: 'quaternion' (default) or 'matrix' (4x4 row-major).");
+ABSL_FLAG(std::string, frame, "", "Jacobian: frame.");
+ABSL_FLAG(std::string, point, "", "Jacobian: point in the frame as JSON [x,y,z] (m).");
+ABSL_FLAG(std::string, expressed_in, "", "Jacobian: frame whose axes express the result.");
+ABSL_FLAG(std::string, target, "",
+          "IK: target(s) as IkTarget JSON; several separated by ';'.");
+ABSL_FLAG(std::string, method, "", "IK: method name, e.g. damped_least_squares, ccd.");
+ABSL_FLAG(std::string, options, "", "IK: IkOptions as JSON.");
+ABSL_FLAG(std::string, request, "", "The whole request message as JSON.");
+ABSL_FLAG(bool, compact, false, "Print JSON on one line (session always does).");
+
+namespace {
+
+namespace v1 = ::kinematics::v1;
+using kin::client::KinematicsClient;
+
+// CliError: a status with the exit code to use.
+int Fail(const absl::Status& status) {
+  std::cerr << "error: " << absl::StatusCodeToString(status.code()) << ": " << status.message()
+            << "\n";
+  const int code = static_cast<int>(status.code());
+  return code == 0 ? 1 : code;
+}
+
+absl::StatusOr<std::string> ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat("cannot read file '", path, "'"));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+absl::Status ParseJson(const std::string& json, google::protobuf::Message* message,
+                       absl::string_view what) {
+  google::protobuf::util::JsonParseOptions options;
+  google::protobuf::util::Status s =
+      google::protobuf::util::JsonStringToMessage(json, message, options);
+  if (!s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(what, ": not valid JSON for ",
+                                                   message->GetTypeName(), ": ",
+                                                   s.message().as_string()));
+  }
+  return absl::OkStatus();
+}
+
+std::string ToJson(const google::protobuf::Message& message, bool compact) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = !compact;
+  options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(message, &out, options);
+  return out;
+}
+
+absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path) {
+  absl::StatusOr<std::string> text = ReadFile(path);
+  if (!text.ok()) return text.status();
+  v1::SkeletonSource source;
+  if (absl::EndsWithIgnoreCase(path, ".urdf") || absl::EndsWithIgnoreCase(path, ".xml")) {
+    source.set_urdf(*std::move(text));
+  } else if (absl::EndsWithIgnoreCase(path, ".bvh")) {
+    source.set_bvh(*std::move(text));
+  } else if (absl::EndsWithIgnoreCase(path, ".json")) {
+    if (absl::Status s = ParseJson(*text, source.mutable_skeleton(), path); !s.ok()) return s;
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat(path, ": unknown skeleton file type (expected .urdf, .bvh or .json)"));
+  }
+  return source;
+}
+
+// Flattens a JSON number array, or array of arrays, into `out`.
+absl::Status ParseNumbers(const std::string& json, absl::string_view flag,
+                          google::protobuf::RepeatedField<double>* out) {
+  google::protobuf::ListValue list;
+  if (absl::Status s = ParseJson(json, &list, flag); !s.ok()) return s;
+  for (const google::protobuf::Value& v : list.values()) {
+    if (v.has_list_value()) {
+      for (const google::protobuf::Value& w : v.list_value().values()) {
+        if (w.kind_case() != google::protobuf::Value::kNumberValue) {
+          return absl::InvalidArgumentError(absl::StrCat(flag, ": not a number in ", json));
+        }
+        out->Add(w.number_value());
+      }
+    } else if (v.kind_case() == google::protobuf::Value::kNumberValue) {
+      out->Add(v.number_value());
+    } else {
+      return absl::InvalidArgumentError(absl::StrCat(flag, ": not a number in ", json));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Sets the skeleton reference of a request from --skeleton_id / --skeleton.
+template <typename Request>
+absl::Status SetSkeletonRef(Request* request) {
+  const std::string id = absl::GetFlag(FLAGS_skeleton_id);
+  const std::string file = absl::GetFlag(FLAGS_skeleton);
+  if (!id.empty()) {
+    request->set_skeleton_id(id);
+  } else if (!file.empty()) {
+    absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(file);
+    if (!source.ok()) return source.status();
+    *request->mutable_inline_skeleton() = *std::move(source);
+  } else if (request->skeleton_id().empty() && !request->has_inline_skeleton()) {
+    return absl::InvalidArgumentError("give --skeleton_id=ID or --skeleton=FILE");
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ParseRequest(google::protobuf::Message* request) {
+  const std::string json = absl::GetFlag(FLAGS_request);
+  if (json.empty()) return absl::OkStatus();
+  return ParseJson(json, request, "--request");
+}
+
+absl::Status ParseOptions(v1::IkOptions* options) {
+  if (!absl::GetFlag(FLAGS_options).empty()) {
+    if (absl::Status s = ParseJson(absl::GetFlag(FLAGS_options), options, "--options"); !s.ok())
+      return s;
+  }
+  std::string method = absl::AsciiStrToUpper(absl::GetFlag(FLAGS_method));
+  if (!method.empty()) {
+    if (!absl::StartsWith(method, "IK_METHOD_")) method = "IK_METHOD_" + method;
+    v1::IkMethod m;
+    if (!v1::IkMethod_Parse(method, &m)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--method: unknown method '", absl::GetFlag(FLAGS_method), "'"));
+    }
+    options->set_method(m);
+  }
+  return absl::OkStatus();
+}
+
+int Print(const google::protobuf::Message& m) {
+  std::cout << ToJson(m, absl::GetFlag(FLAGS_compact)) << "\n";
+  return 0;
+}
+
+int RunSession(KinematicsClient& client) {
+  v1::IkSessionOpen open;
+  if (absl::Status s = SetSkeletonRef(&open); !s.ok()) return Fail(s);
+  if (absl::Status s = ParseOptions(open.mutable_options()); !s.ok()) return Fail(s);
+  if (!absl::GetFlag(FLAGS_seed).empty()) {
+    if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_seed), "--seed", open.mutable_seed());
+        !s.ok())
+      return Fail(s);
+  }
+  absl::StatusOr<std::unique_ptr<kin::client::IkSessionClient>> session =
+      client.OpenIkSession(open);
+  if (!session.ok()) return Fail(session.status());
+  std::string line;
+  uint64_t sequence = 0;
+  while (std::getline(std::cin, line)) {
+    if (absl::StripAsciiWhitespace(line).empty()) continue;
+    v1::IkSessionTargets targets;
+    if (!absl::StrContains(line, "\"targets\"")) {
+      if (absl::Status s = ParseJson(line, targets.add_targets(), "stdin line"); !s.ok())
+        return Fail(s);
+    } else if (absl::Status s = ParseJson(line, &targets, "stdin line"); !s.ok()) {
+      return Fail(s);
+    }
+    if (targets.sequence() == 0) targets.set_sequence(++sequence);
+    absl::StatusOr<v1::IkResult> result = (*session)->Solve(targets);
+    if (!result.ok()) return Fail(result.status());
+    v1::IkSessionResponse response;
+    *response.mutable_result() = *std::move(result);
+    response.set_sequence(targets.sequence());
+    std::cout << ToJson(response, /*compact=*/true) << std::endl;
+  }
+  if (absl::Status s = (*session)->Close(); !s.ok()) return Fail(s);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "kinematics-cli [--server=HOST:PORT] health|register FILE|get|fk|jacobian|ik|session "
+      "[flags]; see docs/service.md");
+  std::vector<char*> args = absl::ParseCommandLine(argc, argv);
+  if (args.size() < 2) {
+    return Fail(absl::InvalidArgumentError(
+        "missing command: health, register, get, fk, jacobian, ik or session"));
+  }
+  const std::string command = args[1];
+
+  kin::client::ClientOptions options;
+  options.default_deadline = absl::Milliseconds(absl::GetFlag(FLAGS_deadline_ms));
+  if (!absl::GetFlag(FLAGS_tls_ca).empty() || absl::GetFlag(FLAGS_tls) ||
+      !absl::GetFlag(FLAGS_tls_cert).empty()) {
+    kin::client::TlsOptions tls{absl::GetFlag(FLAGS_tls_ca), absl::GetFlag(FLAGS_tls_cert),
+                                absl::GetFlag(FLAGS_tls_key)};
+    absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> creds =
+        kin::client::MakeTlsCredentials(tls);
+    if (!creds.ok()) return Fail(creds.status());
+    options.credentials = *creds;
+  }
+  KinematicsClient client(absl::GetFlag(FLAGS_server), options);
+
+  if (command == "health") {
+    absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> status = client.Health();
+    if (!status.ok()) return Fail(status.status());
+    grpc::health::v1::HealthCheckResponse response;
+    response.set_status(*status);
+    Print(response);
+    return *status == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 1;
+  }
+  if (command == "register") {
+    if (args.size() < 3) return Fail(absl::InvalidArgumentError("register: give a FILE"));
+    absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(args[2]);
+    if (!source.ok()) return Fail(source.status());
+    absl::StatusOr<v1::RegisterSkeletonResponse> r = client.Register(*source);
+    if (!r.ok()) return Fail(r.status());
+    return Print(*r);
+  }
+  if (command == "get") {
+    absl::StatusOr<v1::GetSkeletonResponse> r =
+        client.GetSkeleton(absl::GetFlag(FLAGS_skeleton_id));
+    if (!r.ok()) return Fail(r.status());
+    return Print(*r);
+  }
+  if (command == "fk") {
+    v1::ForwardKinematicsRequest request;
+    if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
+    if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
+    if (!absl::GetFlag(FLAGS_q).empty()) {
+      request.clear_configurations();
+      if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_q), "--q",
+                                        request.mutable_configurations());
+          !s.ok())
+        return Fail(s);
+    }
+    for (const std::string& f : absl::GetFlag(FLAGS_frames)) request.add_frames(f);
+    if (!absl::GetFlag(FLAGS_reference).empty()) {
+      request.set_reference_frame(absl::GetFlag(FLAGS_reference));
+    }
+    if (absl::GetFlag(FLAGS_layout) == "matrix") request.set_layout(v1::POSE_LAYOUT_MATRIX_4X4);
+    absl::StatusOr<v1::ForwardKinematicsResponse> r = client.ForwardKinematics(request);
+    if (!r.ok()) return Fail(r.status());
+    return Print(*r);
+  }
+  if (command == "jacobian") {
+    v1::ComputeJacobianRequest request;
+    if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
+    if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
+    if (!absl::GetFlag(FLAGS_q).empty()) {
+      request.clear_configuration();
+      if (absl::Status s =
+              ParseNumbers(absl::GetFlag(FLAGS_q), "--q", request.mutable_configuration());
+          !s.ok())
+        return Fail(s);
+    }
+    if (!absl::GetFlag(FLAGS_frame).empty()) request.set_frame(absl::GetFlag(FLAGS_frame));
+    if (!absl::GetFlag(FLAGS_point).empty()) {
+      google::protobuf::RepeatedField<double> p;
+      if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_point), "--point", &p); !s.ok())
+        return Fail(s);
+      if (p.size() != 3) return Fail(absl::InvalidArgumentError("--point: need [x, y, z]"));
+      request.mutable_point()->set_x(p[0]);
+      request.mutable_point()->set_y(p[1]);
+      request.mutable_point()->set_z(p[2]);
+    }
+    if (!absl::GetFlag(FLAGS_expressed_in).empty()) {
+      request.set_expressed_in(absl::GetFlag(FLAGS_expressed_in));
+    }
+    absl::StatusOr<v1::ComputeJacobianResponse> r = client.ComputeJacobian(request);
+    if (!r.ok()) return Fail(r.status());
+    return Print(*r);
+  }
+  if (command == "ik") {
+    v1::SolveIkRequest request;
+    if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
+    if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
+    if (absl::Status s = ParseOptions(request.mutable_options()); !s.ok()) return Fail(s);
+    const std::string joined = absl::GetFlag(FLAGS_target);
+    if (!joined.empty() || !absl::GetFlag(FLAGS_seed).empty()) {
+      if (request.problems().empty()) request.add_problems();
+      v1::IkProblem* problem = request.mutable_problems(0);
+      if (!joined.empty()) {
+        problem->clear_targets();
+        for (absl::string_view t : absl::StrSplit(joined, ';', absl::SkipWhitespace())) {
+          if (absl::Status s = ParseJson(std::string(t), problem->add_targets(), "--target");
+              !s.ok())
+            return Fail(s);
+        }
+      }
+      if (!absl::GetFlag(FLAGS_seed).empty()) {
+        problem->clear_seed();
+        if (absl::Status s =
+                ParseNumbers(absl::GetFlag(FLAGS_seed), "--seed", problem->mutable_seed());
+            !s.ok())
+          return Fail(s);
+      }
+    }
+    absl::StatusOr<v1::SolveIkResponse> r = client.SolveIk(request);
+    if (!r.ok()) return Fail(r.status());
+    return Print(*r);
+  }
+  if (command == "session") return RunSession(client);
+  return Fail(absl::InvalidArgumentError(absl::StrCat("unknown command '", command, "'")));
+}

@@ -1,0 +1,30 @@
+# Integration tests: the real kinematics-server binary on a loopback port, driven through the
+# client library (C++) and through Python's grpcio with stubs generated at test time.
+
+find_package(Threads REQUIRED)
+
+add_executable(kin-test-integration
+  server_process.cc
+  service_test.cc
+)
+target_include_directories(kin-test-integration PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(kin-test-integration PRIVATE
+  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
+  KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
+target_link_libraries(kin-test-integration PRIVATE kin_client kin_lib GTest::gtest_main
+                      Threads::Threads)
+add_dependencies(kin-test-integration kinematics-server)
+gtest_discover_tests(kin-test-integration
+  TEST_PREFIX "integration."
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS "integration;service" TIMEOUT 120)
+
+# The Python client test: Debian's /usr/bin/python3 with python3-grpcio and python3-grpc-tools
+# (not a python3 found on PATH, which may be another interpreter without them).
+add_test(NAME integration.python_client
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
+          --server=$<TARGET_FILE:kinematics-server>
+          --proto_dir=${PROJECT_SOURCE_DIR}/proto
+          --models_dir=${PROJECT_SOURCE_DIR}/../shared/models)
+set_tests_properties(integration.python_client PROPERTIES
+  LABELS "integration;service;python" TIMEOUT 120 SKIP_RETURN_CODE 77)
