@@ -227,11 +227,11 @@ int main(int argc, char** argv) {
   }
   for (const std::string& path : absl::GetFlag(FLAGS_skeleton)) {
     absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(path);
-    absl::StatusOr<kin::server::EntryPtr> entry = source.status();
-    if (source.ok()) {
-      bool already = false;
-      entry = core.Register(*source, absl::StrCat("--skeleton=", path), &already);
-    }
+    // (A StatusOr may not be built from an OK status: Debian's Abseil aborts.)
+    bool already = false;
+    absl::StatusOr<kin::server::EntryPtr> entry =
+        source.ok() ? core.Register(*source, absl::StrCat("--skeleton=", path), &already)
+                    : absl::StatusOr<kin::server::EntryPtr>(source.status());
     if (!entry.ok()) {
       LogLine(absl::StrCat("error: preloading ", path, ": ", entry.status().message()));
       return 1;
