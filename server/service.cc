@@ -292,7 +292,7 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
   for (const FrameIndex f : frames) resp->add_frames(model.frame_names[f.value]);
   resp->set_num_configurations(static_cast<int32_t>(n));
   resp->set_pose_size(pose_size);
-  resp->set_skeleton_id(entry->id());
+  if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
   return absl::OkStatus();
 }
 
@@ -340,7 +340,7 @@ absl::Status KinematicsCore::ComputeJacobian(const v1::ComputeJacobianRequest& r
   for (int r = 0; r < 6; ++r) {
     for (int c = 0; c < nv; ++c) *out++ = lease->jacobian(r, c);
   }
-  resp->set_skeleton_id(entry->id());
+  if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
   return absl::OkStatus();
 }
 
@@ -400,7 +400,7 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
     if (!result.ok()) return Prefixed(result.status(), field);
     IkResultToProto(*result, resp->add_results());
   }
-  resp->set_skeleton_id(entry->id());
+  if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
   return absl::OkStatus();
 }
 

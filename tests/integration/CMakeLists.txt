@@ -17,7 +17,7 @@ add_dependencies(kin-test-integration kinematics-server)
 gtest_discover_tests(kin-test-integration
   TEST_PREFIX "integration."
   DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS "integration;service" TIMEOUT 120)
+  PROPERTIES LABELS integration TIMEOUT 120)
 
 # The Python client test: Debian's /usr/bin/python3 with python3-grpcio and python3-grpc-tools
 # (not a python3 found on PATH, which may be another interpreter without them).
@@ -27,4 +27,4 @@ add_test(NAME integration.python_client
           --proto_dir=${PROJECT_SOURCE_DIR}/proto
           --models_dir=${PROJECT_SOURCE_DIR}/../shared/models)
 set_tests_properties(integration.python_client PROPERTIES
-  LABELS "integration;service;python" TIMEOUT 120 SKIP_RETURN_CODE 77)
+  LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)
