@@ -6,8 +6,10 @@
 //
 // Like the C++ KinematicsClient, this client remembers the source of every skeleton it
 // registered and, when a server answers NOT_FOUND "... is not registered" for such an id
-// (evicted, restarted, or another replica behind a load balancer), registers it again and
-// retries the call once. Every call carries a deadline (deadlineMs, default 10 s).
+// (evicted, restarted, or another replica behind a load balancer), retries the call once with
+// the skeleton inline (cached by the server under the same id) and sends it inline on the next
+// calls for that id too, so that every replica behind a round_robin balancer gets it. Every call
+// carries a deadline (deadlineMs, default 10 s).
 //
 //   const { KinematicsClient } = require('kinematics-client');
 //   const client = new KinematicsClient('127.0.0.1:50051');
@@ -26,6 +28,8 @@ const grpc = require('@grpc/grpc-js');
 const protoLoader = require('@grpc/proto-loader');
 
 const DEFAULT_PROTO_DIR = path.resolve(__dirname, '..', '..', 'proto');
+// Calls for an id that carry its skeleton inline after a NOT_FOUND (see _withSkeleton).
+const INLINE_WINDOW = 16;
 
 // loadProtos
 //
@@ -97,6 +101,7 @@ class KinematicsClient {
     this.healthStub = new health.Health(target, credentials,
       { ...channelOptions, channelOverride: this.stub.getChannel() });
     this.sources = new Map(); // skeleton id -> SkeletonSource that registered it
+    this.inlineCallsLeft = new Map(); // skeleton id -> calls still sent with it inline
   }
 
   close() {
@@ -144,22 +149,61 @@ class KinematicsClient {
     return true;
   }
 
-  // A call on a request that names a skeleton id: re-registers and retries once on NOT_FOUND.
+  // The request with its remembered skeleton inline, or null. afterMiss: a NOT_FOUND was just
+  // seen for the id; opens a window of INLINE_WINDOW calls that carry the skeleton inline.
+  _withInline(request, afterMiss) {
+    const id = request.skeleton_id;
+    if (!this.reregister || !id || !this.sources.has(id)) return null;
+    if (afterMiss) {
+      this.inlineCallsLeft.set(id, INLINE_WINDOW);
+    } else {
+      const left = this.inlineCallsLeft.get(id);
+      if (left === undefined) return null;
+      if (left <= 1) this.inlineCallsLeft.delete(id); else this.inlineCallsLeft.set(id, left - 1);
+    }
+    const copy = { ...request, inline_skeleton: this.sources.get(id) };
+    delete copy.skeleton_id;
+    return copy;
+  }
+
+  // A call on a request that names a skeleton id. On NOT_FOUND for an id this client
+  // registered, the call is retried once with the skeleton sent inline, and so are the next
+  // INLINE_WINDOW calls for that id: behind a load balancer, re-registering through the channel
+  // would reach another replica than the one that missed, while an inline skeleton is cached by
+  // whichever replica serves the call, under the same id.
   async _withSkeleton(method, request, callOptions) {
-    try {
-      return await this._unary(this.stub, method, request, callOptions);
-    } catch (err) {
-      if (this.reregister && isUnknownSkeleton(err) && request.skeleton_id &&
-          this.sources.has(request.skeleton_id)) {
-        await this._reregister(request.skeleton_id);
-        return this._unary(this.stub, method, request, callOptions);
+    const checkId = (response) => {
+      if (response.skeleton_id !== request.skeleton_id) {
+        throw new Error(`skeleton_id '${request.skeleton_id}' sent inline was cached as ` +
+          `'${response.skeleton_id}' (server version mismatch?)`);
       }
-      throw err;
+      return response;
+    };
+    const windowed = this._withInline(request, false);
+    try {
+      const response = await this._unary(this.stub, method, windowed ?? request, callOptions);
+      return windowed ? checkId(response) : response;
+    } catch (err) {
+      if (!isUnknownSkeleton(err)) throw err;
+      const retry = this._withInline(request, true);
+      if (!retry) throw err;
+      const response = checkId(await this._unary(this.stub, method, retry, callOptions));
+      this.reregistrations += 1;
+      return response;
     }
   }
 
-  getSkeleton(skeletonId, callOptions) {
-    return this._withSkeleton('GetSkeleton', { skeleton_id: skeletonId }, callOptions);
+  // GetSkeleton cannot carry its skeleton: re-register, then retry once.
+  async getSkeleton(skeletonId, callOptions) {
+    const request = { skeleton_id: skeletonId };
+    try {
+      return await this._unary(this.stub, 'GetSkeleton', request, callOptions);
+    } catch (err) {
+      if (this.reregister && isUnknownSkeleton(err) && await this._reregister(skeletonId)) {
+        return this._unary(this.stub, 'GetSkeleton', request, callOptions);
+      }
+      throw err;
+    }
   }
 
   // forwardKinematics: a ForwardKinematicsRequest { skeleton_id | inline_skeleton,
@@ -192,10 +236,11 @@ class KinematicsClient {
     try {
       return await this._openIkSession(open, options);
     } catch (err) {
-      if (this.reregister && isUnknownSkeleton(err) && open.skeleton_id &&
-          this.sources.has(open.skeleton_id)) {
-        await this._reregister(open.skeleton_id);
-        return this._openIkSession(open, options);
+      const retry = isUnknownSkeleton(err) ? this._withInline(open, true) : null;
+      if (retry) {
+        const session = await this._openIkSession(retry, options);
+        this.reregistrations += 1;
+        return session;
       }
       throw err;
     }

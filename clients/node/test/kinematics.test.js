@@ -4,7 +4,8 @@
 // URDF and a skeleton message, FK and the Jacobian against the lecture's closed forms for the
 // planar 2-link arm, IK (analytic branches and damped least squares, checked by FK), an
 // IkSession following a moving target, Panda from ../shared/models (KIN_MODELS_DIR) when
-// present, exact error codes, and transparent re-registration after an eviction.
+// present, exact error codes, transparent re-registration after an eviction, and three
+// replicas behind one round_robin channel.
 
 'use strict';
 
@@ -13,7 +14,7 @@ const fs = require('node:fs');
 const path = require('node:path');
 const { after, before, describe, test } = require('node:test');
 
-const { KinematicsClient, grpc } = require('..');
+const { KinematicsClient, grpc, roundRobinServiceConfig } = require('..');
 const { startServer, modelsDir } = require('../support/server');
 
 const L1 = 0.7; // link lengths of the test arm, metres
@@ -380,4 +381,46 @@ describe('transparent re-registration after an eviction', () => {
     assertNear(fk.poses[1], y, TOL, 'y');
     assert.equal(client.reregistrations, 1);
   });
+});
+
+describe('three replicas behind one round_robin channel', () => {
+  const servers = [];
+  let client;
+
+  before(async () => {
+    for (let i = 0; i < 3; ++i) servers.push(await startServer(['--preload_samples=false']));
+    const target = `ipv4:${servers.map((s) => s.address).join(',')}`;
+    client = new KinematicsClient(target, {
+      channelOptions: { 'grpc.service_config': roundRobinServiceConfig() },
+    });
+  });
+
+  after(async () => {
+    if (client) client.close();
+    for (const s of servers) {
+      const exit = await s.stop();
+      assert.deepEqual(exit, { code: 0, signal: null }, s.log());
+    }
+  });
+
+  test('registered once, 60 FK calls succeed and every replica ends up with the same id',
+    async () => {
+      const { info } = await client.registerUrdf(TWO_LINK_URDF);
+      for (let k = 0; k < 60; ++k) {
+        const q = [0.05 * k, 1 - 0.03 * k];
+        const fk = await client.forwardKinematics({
+          skeleton_id: info.skeleton_id, configurations: q, frames: ['tip'],
+        });
+        const [x, y] = tipOf(...q);
+        assertNear(fk.poses[0], x, TOL, `call ${k} x`);
+        assertNear(fk.poses[1], y, TOL, `call ${k} y`);
+      }
+      assert.ok(client.reregistrations >= 1, `re-registrations: ${client.reregistrations}`);
+      for (const s of servers) {
+        const direct = new KinematicsClient(s.address, { reregister: false });
+        const got = await direct.getSkeleton(info.skeleton_id);
+        assert.equal(got.info.skeleton_id, info.skeleton_id);
+        direct.close();
+      }
+    });
 });
