@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <optional>
@@ -58,6 +59,14 @@
 namespace {
 
 constexpr double kTolerance = 1e-5;
+
+// CPU time of this thread, microseconds (excludes time the thread was not running: a loaded
+// machine inflates wall times, not this).
+double ThreadCpuUs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+}
 constexpr double kPi = 3.14159265358979323846;
 
 struct ChainSpec {
@@ -83,7 +92,8 @@ struct Stats {
   std::string method;
   std::string mode;  // "pose" or "position"
   int dof = 0;
-  std::vector<double> times_us;  // all samples
+  std::vector<double> times_us;  // all samples, wall clock
+  std::vector<double> cpu_us;    // all samples, thread CPU time
   std::vector<char> ok;
   double iterations = 0.0;
   double restarts = 0.0;
@@ -94,6 +104,9 @@ void Print(const Stats& s, bool json) {
   int successes = 0;
   double sum_ok = 0.0;
   double sum_all = 0.0;
+  double sum_cpu = 0.0;
+  for (double c : s.cpu_us) sum_cpu += c;
+  const double cpu_all = n ? sum_cpu / n : 0.0;
   std::vector<double> ok_times;
   for (int i = 0; i < n; ++i) {
     sum_all += s.times_us[i];
@@ -112,13 +125,15 @@ void Print(const Stats& s, bool json) {
     std::printf(
         "{\"chain\":\"%s\",\"method\":\"%s\",\"mode\":\"%s\",\"dof\":%d,\"samples\":%d,"
         "\"successes\":%d,\"success_rate\":%.4f,\"mean_us\":%.2f,\"median_us\":%.2f,"
-        "\"mean_all_us\":%.2f,\"mean_iterations\":%.2f,\"mean_restarts\":%.3f}\n",
+        "\"mean_all_us\":%.2f,\"cpu_mean_all_us\":%.2f,\"mean_iterations\":%.2f,"
+        "\"mean_restarts\":%.3f}\n",
         s.chain.c_str(), s.method.c_str(), s.mode.c_str(), s.dof, n, successes, rate, mean_ok,
-        median, mean_all, n ? s.iterations / n : 0.0, n ? s.restarts / n : 0.0);
+        median, mean_all, cpu_all, n ? s.iterations / n : 0.0, n ? s.restarts / n : 0.0);
   } else {
-    std::printf("%-16s %-24s %-8s %3d %6d %9.3f%% %10.1f %10.1f %10.1f %9.1f %8.2f\n",
+    std::printf("%-16s %-24s %-8s %3d %6d %9.3f%% %10.1f %10.1f %10.1f %10.1f %9.1f %8.2f\n",
                 s.chain.c_str(), s.method.c_str(), s.mode.c_str(), s.dof, n, rate, mean_ok,
-                median, mean_all, n ? s.iterations / n : 0.0, n ? s.restarts / n : 0.0);
+                median, mean_all, cpu_all, n ? s.iterations / n : 0.0,
+                n ? s.restarts / n : 0.0);
   }
   std::fflush(stdout);
 }
@@ -278,6 +293,7 @@ void RunOurs(const Problem& p, kin::IkMethod method, bool position_only, int sam
       request.targets[0].orientation = Eigen::Quaterniond(goal.rotation).normalized();
     }
     request.random_seed = opt.seed + i;
+    const double c0 = ThreadCpuUs();
     const auto t0 = std::chrono::steady_clock::now();
     if (opt.budget_ms > 0) {
       request.deadline = absl::Now() + budget;
@@ -286,11 +302,12 @@ void RunOurs(const Problem& p, kin::IkMethod method, bool position_only, int sam
     }
     absl::StatusOr<kin::IkResult> r = kin::SolveIk(model, ws, request);
     const auto t1 = std::chrono::steady_clock::now();
+    stats.cpu_us.push_back(ThreadCpuUs() - c0);
     const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
     bool ok = r.ok() && r->converged;
     if (ok) {
-      absl::StatusOr<kin::Pose> got =
-          kin::ComputeFramePose(model, check, r->q, kin::FrameIndex(p.tip), kin::FrameIndex(p.base));
+      absl::StatusOr<kin::Pose> got = kin::ComputeFramePose(
+          model, check, r->q, kin::FrameIndex(p.tip), kin::FrameIndex(p.base));
       ok = got.ok() && PoseMatches(*got, p.base_T_tip[i], position_only) &&
            WithinChainLimits(p, r->q);
     }
@@ -302,10 +319,10 @@ void RunOurs(const Problem& p, kin::IkMethod method, bool position_only, int sam
                    std::string(r.status().message()).c_str());
     }
     if (!ok && std::getenv("KIN_IKBENCH_VERBOSE") != nullptr && r.ok()) {
-      std::fprintf(stderr, "fail %s %s #%d: converged %d stop %s pos %.3g rot %.3g it %d rs %d\n",
+      std::fprintf(stderr, "fail %s %s #%d: converged %d stop %s pos %.3g rot %.3g it %d rs %d elapsed %.0f us wall %.0f us\n",
                    p.spec.name.c_str(), stats.method.c_str(), i, r->converged,
                    kin::StopReasonName(r->stop_reason), r->position_error, r->orientation_error,
-                   r->iterations, r->restarts);
+                   r->iterations, r->restarts, absl::ToDoubleMicroseconds(r->elapsed), us);
     }
     stats.times_us.push_back(us);
     stats.ok.push_back(ok);
@@ -345,6 +362,7 @@ void RunKdl(const Problem& p, bool lma, bool restarts, int samples, const Option
     for (unsigned k = 0; k < nj; ++k) q_sample(k) = p.samples[i][p.kdl_q_index[k]];
     KDL::Frame goal;
     fk.JntToCart(q_sample, goal);
+    const double c0 = ThreadCpuUs();
     const auto t0 = std::chrono::steady_clock::now();
     const auto deadline = t0 + budget;
     q_init = seed;
@@ -370,6 +388,7 @@ void RunKdl(const Problem& p, bool lma, bool restarts, int samples, const Option
       for (unsigned k = 0; k < nj; ++k) q_init(k) = rng.Uniform(p.kdl_min(k), p.kdl_max(k));
     }
     const auto t1 = std::chrono::steady_clock::now();
+    stats.cpu_us.push_back(ThreadCpuUs() - c0);
     stats.times_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
     stats.ok.push_back(ok);
     stats.restarts += attempts - 1;
@@ -438,9 +457,9 @@ int main(int argc, char** argv) {
       {"planar2", "", "base", "tip"},
   };
   if (!opt.json) {
-    std::printf("%-16s %-24s %-8s %3s %6s %10s %10s %10s %10s %9s %8s\n", "chain", "method",
-                "mode", "dof", "n", "success", "mean_us", "median_us", "mean_all", "iters",
-                "restarts");
+    std::printf("%-16s %-24s %-8s %3s %6s %10s %10s %10s %10s %10s %9s %8s\n", "chain",
+                "method", "mode", "dof", "n", "success", "mean_us", "median_us", "mean_all",
+                "cpu_all", "iters", "restarts");
   }
   for (const ChainSpec& spec : chains) {
     if (!opt.chain.empty() && opt.chain != spec.name) continue;

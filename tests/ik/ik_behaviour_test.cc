@@ -252,7 +252,9 @@ TEST(LimitsTest, SeedOutsideLimitsIsClamped) {
 
 TEST(MultiTargetTest, TalosBothHandsAndFoot) {
   auto model = iktest::LoadShared("talos_full_v2.urdf");
-  if (model == nullptr) GTEST_SKIP() << "talos_full_v2.urdf not found under " << iktest::ModelsDir();
+  if (model == nullptr) {
+    GTEST_SKIP() << "talos_full_v2.urdf not found under " << iktest::ModelsDir();
+  }
   IkWorkspace ws(*model);
   const std::vector<std::string> frames = {"gripper_left_base_link", "gripper_right_base_link",
                                            "left_sole_link"};

@@ -127,10 +127,10 @@ void IntegrateColumns(const Model& model, const IkWorkspace& ws, const Eigen::Ve
 // Brings the moving degrees of freedom of q within their limits.
 void ClampColumns(const IkWorkspace& ws, Eigen::VectorXd& q);
 
-// ClampBallLimits
+// ClampBall
 //
-// Clamps the rotation vector of the quaternion at q[index..index+3] to [lower, upper] per
-// component (ball limits as in FrameSpec). No-op when unbounded.
+// Clamps the rotation vector of the unit quaternion (w, x, y, z) at `quaternion` to
+// [lower, upper] per component (ball limits as in FrameSpec). No-op when unbounded.
 void ClampBall(const double* lower, const double* upper, double* quaternion);
 
 // RandomColumns
@@ -189,7 +189,7 @@ void RotateBall(const Model& model, const IkWorkspace& ws, int c,
 
 // Attempt functions: run one method from ws.q until convergence, a stall, the attempt's
 // iteration cap or the budget's end; ws.q holds the attempt's last configuration and
-// RecordBest was called with the best ones. *cost receives the cost at ws.q.
+// RecordBest was called with the best ones.
 AttemptStop RunPseudoinverse(const Model& model, IkWorkspace& ws, const Settings& settings,
                              Budget& budget);
 AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Settings& settings,

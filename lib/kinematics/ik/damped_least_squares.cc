@@ -28,7 +28,9 @@ AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Set
   constexpr double kInitialDamping = 1e-2;
   TaskJacobian(model, ws);
   double max_diag = 0.0;
-  for (int c = 0; c < ws.cols; ++c) max_diag = std::max(max_diag, ws.jacobian.col(c).squaredNorm());
+  for (int c = 0; c < ws.cols; ++c) {
+    max_diag = std::max(max_diag, ws.jacobian.col(c).squaredNorm());
+  }
   double lambda = settings.initial_damping > 0.0 ? settings.initial_damping : kInitialDamping * max_diag;
   lambda = std::max(lambda, 1e-12);
   double nu = 2.0;

@@ -176,7 +176,8 @@ struct IkResult {
 // wrong size or non-finite, no targets, a target without position and orientation, a non-finite
 // or non-unit value, non-positive tolerance, negative max_iterations / max_attempt_iterations /
 // max_restarts, step_length outside (0, 2], a negative weight, a workspace built for another
-// model, a chain analytic_2link cannot solve); kNotFound for an unknown target frame or locked joint name.
+// model, a chain analytic_2link cannot solve, a fixed or mimic joint in locked_joints);
+// kNotFound for an unknown target frame or locked joint name.
 [[nodiscard]] absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws,
                                                const IkRequest& request);
 
