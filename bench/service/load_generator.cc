@@ -40,6 +40,7 @@
 
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
@@ -64,6 +65,9 @@ ABSL_FLAG(std::vector<std::string>, scenarios,
           std::vector<std::string>({"check", "fk", "jacobian", "ik", "batch_fk", "session"}),
           "Scenarios to run.");
 ABSL_FLAG(int, batch, 4096, "Configurations per batch_fk call.");
+ABSL_FLAG(bool, paired, true,
+          "Also measure fk and jacobian interleaved call by call with Health/Check on the same "
+          "streams (the ratio then holds under background load).");
 ABSL_FLAG(bool, json, false, "Also print one JSON object per line per measurement.");
 
 namespace {
@@ -120,21 +124,33 @@ using Issue = std::function<void(int stream, uint64_t iteration, grpc::ClientCon
 
 class UnaryLoop {
  public:
-  UnaryLoop(int stream, Issue* issue, Phase* phase, Recorder* recorder)
-      : stream_(stream), issue_(issue), phase_(phase), recorder_(recorder) {}
+  // With `baseline` set, every other call is a Health/Check recorded into `baseline_recorder`:
+  // the scenario and its baseline then share the same moments of machine load.
+  UnaryLoop(int stream, Issue* issue, Phase* phase, Recorder* recorder, Issue* baseline = nullptr,
+            Recorder* baseline_recorder = nullptr)
+      : stream_(stream),
+        issue_(issue),
+        phase_(phase),
+        recorder_(recorder),
+        baseline_(baseline),
+        baseline_recorder_(baseline_recorder) {}
   void Kick() {
     ctx_ = std::make_unique<grpc::ClientContext>();
     ctx_->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    const bool is_baseline = baseline_ != nullptr && (turn_++ % 2 == 1);
+    Recorder* recorder = is_baseline ? baseline_recorder_ : recorder_;
+    Issue* issue = is_baseline ? baseline_ : issue_;
     t0_ = Clock::now();
-    (*issue_)(stream_, iteration_++, ctx_.get(), [this](grpc::Status s) {
-      const int phase = phase_->value.load();
-      recorder_->Record(t0_, s, phase);
-      if (phase == 2) {
-        phase_->Finished();
-        return;
-      }
-      Kick();
-    });
+    (*issue)(stream_, is_baseline ? 0 : iteration_++, ctx_.get(),
+             [this, recorder](grpc::Status s) {
+               const int phase = phase_->value.load();
+               recorder->Record(t0_, s, phase);
+               if (phase == 2) {
+                 phase_->Finished();
+                 return;
+               }
+               Kick();
+             });
   }
 
  private:
@@ -142,7 +158,10 @@ class UnaryLoop {
   Issue* issue_;
   Phase* phase_;
   Recorder* recorder_;
+  Issue* baseline_;
+  Recorder* baseline_recorder_;
   uint64_t iteration_ = 0;
+  uint64_t turn_ = 0;
   std::unique_ptr<grpc::ClientContext> ctx_;
   Clock::time_point t0_;
 };
@@ -195,6 +214,21 @@ Stats MeasureUnary(const std::string& scenario, int streams, Issue issue) {
     loops.push_back(std::make_unique<UnaryLoop>(s, &issue, phase, recorder));
     loops.back()->Kick();
   });
+}
+
+// The scenario interleaved call by call with Health/Check on the same streams; returns
+// {scenario stats, paired Check stats}.
+std::pair<Stats, Stats> MeasureInterleaved(const std::string& scenario, int streams, Issue issue,
+                                           Issue check) {
+  std::vector<std::unique_ptr<UnaryLoop>> loops;
+  std::vector<Recorder> baseline(streams);
+  Stats main = Measure(scenario, streams, [&](int s, Phase* phase, Recorder* recorder) {
+    loops.push_back(
+        std::make_unique<UnaryLoop>(s, &issue, phase, recorder, &check, &baseline[s]));
+    loops.back()->Kick();
+  });
+  Stats paired = Summarize("check(paired)", streams, baseline, main.seconds);
+  return {main, paired};
 }
 
 // One IkSession stream: open, then one target per response, closed loop.
@@ -484,28 +518,38 @@ int main(int argc, char** argv) {
       }
       auto stub = [&](int s) { return stubs[s % stubs.size()].get(); };
       Stats stats;
-      if (scenario == "check") {
-        stats = MeasureUnary(scenario, streams, [&](int s, uint64_t, grpc::ClientContext* ctx,
-                                                    std::function<void(grpc::Status)> done) {
-          health[s % health.size()]->async()->Check(ctx, &buffers[s].hreq, &buffers[s].hresp,
-                                                    std::move(done));
-        });
-      } else if (scenario == "fk") {
-        stats = MeasureUnary(scenario, streams, [&](int s, uint64_t it, grpc::ClientContext* ctx,
-                                                    std::function<void(grpc::Status)> done) {
-          const Eigen::VectorXd& q = configs[(it * 7 + s) % kInputs];
-          buffers[s].fk.mutable_configurations()->Assign(q.data(), q.data() + q.size());
-          stub(s)->async()->ForwardKinematics(ctx, &buffers[s].fk, &buffers[s].fk_resp,
-                                              std::move(done));
-        });
-      } else if (scenario == "jacobian") {
-        stats = MeasureUnary(scenario, streams, [&](int s, uint64_t it, grpc::ClientContext* ctx,
-                                                    std::function<void(grpc::Status)> done) {
-          const Eigen::VectorXd& q = configs[(it * 7 + s) % kInputs];
-          buffers[s].jac.mutable_configuration()->Assign(q.data(), q.data() + q.size());
-          stub(s)->async()->ComputeJacobian(ctx, &buffers[s].jac, &buffers[s].jac_resp,
+      Issue check = [&](int s, uint64_t, grpc::ClientContext* ctx,
+                        std::function<void(grpc::Status)> done) {
+        health[s % health.size()]->async()->Check(ctx, &buffers[s].hreq, &buffers[s].hresp,
+                                                  std::move(done));
+      };
+      Issue fk = [&](int s, uint64_t it, grpc::ClientContext* ctx,
+                     std::function<void(grpc::Status)> done) {
+        const Eigen::VectorXd& q = configs[(it * 7 + s) % kInputs];
+        buffers[s].fk.mutable_configurations()->Assign(q.data(), q.data() + q.size());
+        stub(s)->async()->ForwardKinematics(ctx, &buffers[s].fk, &buffers[s].fk_resp,
                                             std::move(done));
-        });
+      };
+      Issue jacobian = [&](int s, uint64_t it, grpc::ClientContext* ctx,
+                           std::function<void(grpc::Status)> done) {
+        const Eigen::VectorXd& q = configs[(it * 7 + s) % kInputs];
+        buffers[s].jac.mutable_configuration()->Assign(q.data(), q.data() + q.size());
+        stub(s)->async()->ComputeJacobian(ctx, &buffers[s].jac, &buffers[s].jac_resp,
+                                          std::move(done));
+      };
+      if (scenario == "check") {
+        stats = MeasureUnary(scenario, streams, check);
+      } else if (scenario == "fk" || scenario == "jacobian") {
+        Issue& issue = scenario == "fk" ? fk : jacobian;
+        stats = MeasureUnary(scenario, streams, issue);
+        if (absl::GetFlag(FLAGS_paired)) {
+          auto [paired, paired_check] =
+              MeasureInterleaved(scenario + "(paired)", streams, issue, check);
+          paired_check.scenario = "check(paired with " + scenario + ")";
+          results.push_back(stats);
+          results.push_back(paired_check);
+          stats = paired;
+        }
       } else if (scenario == "ik") {
         stats = MeasureUnary(scenario, streams, [&](int s, uint64_t it, grpc::ClientContext* ctx,
                                                     std::function<void(grpc::Status)> done) {
@@ -559,14 +603,16 @@ int main(int argc, char** argv) {
               robot.c_str(), tip.c_str(), m.nq, batch);
   std::printf("| scenario | streams | p50 (us) | p99 (us) | QPS | p50 / Check p50 | configs/s | errors |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
-  for (const Stats& s : results) {
+  for (size_t i = 0; i < results.size(); ++i) {
+    const Stats& s = results[i];
     const Stats* b = baseline(s.streams);
+    if (absl::EndsWith(s.scenario, "(paired)") && i > 0) b = &results[i - 1];
     const std::string ratio = b != nullptr && b->p50_us > 0
                                   ? absl::StrFormat("%.2f", s.p50_us / b->p50_us)
                                   : std::string("-");
     const std::string configs_per_s =
         s.scenario == "batch_fk" ? absl::StrFormat("%.0f", s.qps() * batch)
-        : s.scenario == "fk"     ? absl::StrFormat("%.0f", s.qps())
+        : absl::StartsWith(s.scenario, "fk") ? absl::StrFormat("%.0f", s.qps())
                                  : std::string("-");
     std::printf("| %s | %d | %.1f | %.1f | %.0f | %s | %s | %lld |\n", s.scenario.c_str(),
                 s.streams, s.p50_us, s.p99_us, s.qps(), ratio.c_str(), configs_per_s.c_str(),
