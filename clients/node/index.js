@@ -53,7 +53,8 @@ function loadProtos(protoDir = process.env.KIN_PROTO_DIR || DEFAULT_PROTO_DIR) {
 // roundRobinServiceConfig
 //
 // A gRPC service config (JSON text) selecting the round_robin load-balancing policy, with a
-// retry policy on UNAVAILABLE for every kinematics.v1.Kinematics method. Pass it as
+// retry policy on UNAVAILABLE and CANCELLED (a replica that dies or drains; see docs/deploy.md)
+// for every kinematics.v1.Kinematics method (all idempotent). Pass it as
 // channelOptions['grpc.service_config'] with a target that resolves to several addresses
 // (e.g. 'dns:///kinematics-headless.default.svc.cluster.local:50051').
 function roundRobinServiceConfig() {
@@ -66,7 +67,7 @@ function roundRobinServiceConfig() {
         initialBackoff: '0.05s',
         maxBackoff: '1s',
         backoffMultiplier: 2,
-        retryableStatusCodes: ['UNAVAILABLE'],
+        retryableStatusCodes: ['UNAVAILABLE', 'CANCELLED'],
       },
     }],
   });

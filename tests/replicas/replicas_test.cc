@@ -7,8 +7,8 @@
 // that answer NOT_FOUND. A client interceptor records which replica answered each call (the
 // call's peer). Checked: 300 FK calls succeed with the closed-form answer, every replica serves
 // some, every replica ends up holding the skeleton under the same content-hash id; killing one
-// replica (SIGKILL) while calls are running loses no call (retry policy on UNAVAILABLE in the
-// channel's service config).
+// replica (SIGKILL) or draining it (SIGTERM) while calls are running loses no call (retry policy
+// on UNAVAILABLE in the channel's service config).
 
 #include <signal.h>
 #include <sys/types.h>
@@ -52,9 +52,12 @@ constexpr double kLengths[3] = {0.5, 0.4, 0.3};  // planar 3-link arm, metres
 constexpr double kTol = 1e-9;
 constexpr char kFkMethod[] = "/kinematics.v1.Kinematics/ForwardKinematics";
 
-// round_robin over every resolved address; transparent retry of UNAVAILABLE calls (a replica
-// that died with the call in flight, or a pick that raced its disconnection). Every
-// Kinematics RPC is idempotent (content-addressed registration), so retrying is safe.
+// round_robin over every resolved address; retry of UNAVAILABLE calls (a replica that died with
+// the call in flight, a pick that raced its disconnection, a draining replica refusing the
+// call) and of CANCELLED ones (a call that reached a replica's transport just as its gRPC
+// server shut down is cancelled by the server: gRPC 1.51 kills calls not yet matched to a
+// handler at Shutdown). Every Kinematics RPC is idempotent (content-addressed registration),
+// so retrying is safe; a call the client cancels itself is never retried.
 constexpr char kServiceConfig[] = R"json({
   "loadBalancingConfig": [{"round_robin": {}}],
   "methodConfig": [{
@@ -64,7 +67,7 @@ constexpr char kServiceConfig[] = R"json({
       "initialBackoff": "0.02s",
       "maxBackoff": "0.5s",
       "backoffMultiplier": 2,
-      "retryableStatusCodes": ["UNAVAILABLE"]
+      "retryableStatusCodes": ["UNAVAILABLE", "CANCELLED"]
     }
   }]
 })json";
@@ -303,6 +306,8 @@ class ReplicasTest : public ::testing::Test {
     EXPECT_NEAR(fk->poses(2), 0.0, kTol);
   }
 
+  void RunStopOneReplicaMidRun(int signal_number);
+
   int OkOn(int replica) const { return stats_.Count(servers_[replica]->port(), grpc::StatusCode::OK); }
 
   std::unique_ptr<ServerProcess> servers_[3];
@@ -360,7 +365,11 @@ TEST_F(ReplicasTest, CallsSpreadOverAllReplicasWhichHoldTheSameSkeletonId) {
   }
 }
 
-TEST_F(ReplicasTest, KillingOneReplicaMidRunLosesNoCall) {
+// Runs 3 threads x 100 FK calls and stops the second replica with `signal_number` after 120
+// calls: SIGKILL (a crash: calls in flight on it fail with UNAVAILABLE and are retried on the
+// others by the channel's retry policy) or SIGTERM (a rolling update: the replica drains, refusing
+// new calls with UNAVAILABLE, which are retried elsewhere). No call may fail.
+void ReplicasTest::RunStopOneReplicaMidRun(int signal_number) {
   absl::StatusOr<v1::RegisterSkeletonResponse> reg = client_->RegisterSkeleton(PlanarThreeLink());
   ASSERT_TRUE(reg.ok()) << reg.status();
   id_ = reg->info().skeleton_id();
@@ -382,11 +391,13 @@ TEST_F(ReplicasTest, KillingOneReplicaMidRunLosesNoCall) {
     });
   }
   ASSERT_TRUE(kill_now.WaitForNotificationWithTimeout(absl::Seconds(60)));
-  // SIGKILL the second replica (no drain: calls in flight on it fail with UNAVAILABLE and
-  // are retried on the others by the channel's retry policy).
   const int before_kill[3] = {OkOn(0), OkOn(1), OkOn(2)};
-  const int status = servers_[1]->Stop(SIGKILL);
-  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+  const int status = servers_[1]->Stop(signal_number);
+  if (signal_number == SIGKILL) {
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+  } else {
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << servers_[1]->Log();
+  }
   for (std::thread& t : threads) t.join();
 
   EXPECT_EQ(failures.load(), 0) << stats_.DebugString();
@@ -396,7 +407,7 @@ TEST_F(ReplicasTest, KillingOneReplicaMidRunLosesNoCall) {
   // The survivors took over the rest.
   EXPECT_GT(OkOn(0), before_kill[0]);
   EXPECT_GT(OkOn(2), before_kill[2]);
-  std::cout << "[ replicas ] before the kill: " << before_kill[0] << "/" << before_kill[1] << "/"
+  std::cout << "[ replicas ] signal " << signal_number << " to replica 1; before it: " << before_kill[0] << "/" << before_kill[1] << "/"
             << before_kill[2] << " OK; at the end: " << stats_.DebugString() << "\n";
 
   client_.reset();
@@ -406,6 +417,10 @@ TEST_F(ReplicasTest, KillingOneReplicaMidRunLosesNoCall) {
     EXPECT_TRUE(WIFEXITED(s) && WEXITSTATUS(s) == 0) << servers_[r]->Log();
   }
 }
+
+TEST_F(ReplicasTest, KillingOneReplicaMidRunLosesNoCall) { RunStopOneReplicaMidRun(SIGKILL); }
+
+TEST_F(ReplicasTest, DrainingOneReplicaMidRunLosesNoCall) { RunStopOneReplicaMidRun(SIGTERM); }
 
 }  // namespace
 }  // namespace kin
