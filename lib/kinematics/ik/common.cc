@@ -344,30 +344,34 @@ double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q,
   return sum;
 }
 
-bool CholeskySolveInPlace(Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::VectorXd> b) {
-  const int n = static_cast<int>(a.rows());
+bool CholeskySolveInPlace(double* a, int n, int lda, double* b) {
+  // Lower triangle, column-major: a[i + j * lda] = A(i, j) for i >= j.
   for (int j = 0; j < n; ++j) {
-    double d = a(j, j);
-    for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+    double* col_j = a + j * lda;
+    double d = col_j[j];
+    for (int k = 0; k < j; ++k) {
+      const double l = a[j + k * lda];
+      d -= l * l;
+    }
     if (!(d > 0.0)) return false;
     d = std::sqrt(d);
-    a(j, j) = d;
+    col_j[j] = d;
     const double inv = 1.0 / d;
     for (int i = j + 1; i < n; ++i) {
-      double s = a(i, j);
-      for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
-      a(i, j) = s * inv;
+      double s = col_j[i];
+      for (int k = 0; k < j; ++k) s -= a[i + k * lda] * a[j + k * lda];
+      col_j[i] = s * inv;
     }
   }
   for (int i = 0; i < n; ++i) {  // L y = b
     double s = b[i];
-    for (int k = 0; k < i; ++k) s -= a(i, k) * b[k];
-    b[i] = s / a(i, i);
+    for (int k = 0; k < i; ++k) s -= a[i + k * lda] * b[k];
+    b[i] = s / a[i + i * lda];
   }
   for (int i = n - 1; i >= 0; --i) {  // L^T x = y
     double s = b[i];
-    for (int k = i + 1; k < n; ++k) s -= a(k, i) * b[k];
-    b[i] = s / a(i, i);
+    for (int k = i + 1; k < n; ++k) s -= a[k + i * lda] * b[k];
+    b[i] = s / a[i + i * lda];
   }
   return true;
 }
@@ -379,54 +383,78 @@ namespace {
 void SolveFree(IkWorkspace& ws, double lambda, int free_count) {
   const int m = ws.rows;
   const int n = ws.cols;
-  const Eigen::MatrixXd& jac = ws.jacobian;
+  const double* jac = ws.jacobian.data();  // m x n, column-major
+  const char* held = ws.held.data();
+  double* step = ws.step.data();
+  const double* r = ws.residual.data();
   ws.step.setZero();
   if (free_count == 0) return;
   // Relative regularization so that lambda = 0 stays factorizable.
   double max_diag = 0.0;
   for (int c = 0; c < n; ++c) {
-    if (!ws.held[c]) max_diag = std::max(max_diag, jac.col(c).squaredNorm());
+    if (held[c]) continue;
+    const double* col = jac + c * m;
+    double d = 0.0;
+    for (int i = 0; i < m; ++i) d += col[i] * col[i];
+    max_diag = std::max(max_diag, d);
   }
   const double reg = lambda + 1e-12 * (1.0 + max_diag);
+  double* a = ws.normal.data();
+  const int lda = static_cast<int>(ws.normal.rows());
+  double* y = ws.rhs.data();
   if (free_count >= m) {
-    // dq = J^T (J J^T + reg I)^-1 r over free columns.
-    auto a = ws.normal.topLeftCorner(m, m);
-    a.setZero();
-    for (int c = 0; c < n; ++c) {
-      if (ws.held[c]) continue;
-      a.noalias() += jac.col(c) * jac.col(c).transpose();
+    // dq = J^T (J J^T + reg I)^-1 r over the free columns (lower triangle only).
+    for (int j = 0; j < m; ++j) {
+      for (int i = j; i < m; ++i) a[i + j * lda] = 0.0;
     }
-    a.diagonal().array() += reg;
-    auto y = ws.rhs.head(m);
-    y = ws.residual;
-    if (!CholeskySolveInPlace(a, y)) return;
     for (int c = 0; c < n; ++c) {
-      if (!ws.held[c]) ws.step[c] = jac.col(c).dot(y);
+      if (held[c]) continue;
+      const double* col = jac + c * m;
+      for (int j = 0; j < m; ++j) {
+        const double cj = col[j];
+        if (cj == 0.0) continue;
+        double* aj = a + j * lda;
+        for (int i = j; i < m; ++i) aj[i] += col[i] * cj;
+      }
+    }
+    for (int j = 0; j < m; ++j) a[j + j * lda] += reg;
+    for (int i = 0; i < m; ++i) y[i] = r[i];
+    if (!CholeskySolveInPlace(a, m, lda, y)) return;
+    for (int c = 0; c < n; ++c) {
+      if (held[c]) continue;
+      const double* col = jac + c * m;
+      double s = 0.0;
+      for (int i = 0; i < m; ++i) s += col[i] * y[i];
+      step[c] = s;
     }
   } else {
     // dq = (J^T J + reg I)^-1 J^T r, held rows / columns replaced by identity.
-    auto a = ws.normal.topLeftCorner(n, n);
-    auto y = ws.rhs.head(n);
-    for (int i = 0; i < n; ++i) {
-      if (ws.held[i]) {
-        a.col(i).setZero();
-        a.row(i).setZero();
-        a(i, i) = 1.0;
-        y[i] = 0.0;
+    for (int j = 0; j < n; ++j) {
+      const double* cj = jac + j * m;
+      if (held[j]) {
+        for (int i = j; i < n; ++i) a[i + j * lda] = 0.0;
+        a[j + j * lda] = 1.0;
+        y[j] = 0.0;
         continue;
       }
-      y[i] = jac.col(i).dot(ws.residual);
-      for (int j = 0; j <= i; ++j) {
-        if (ws.held[j]) continue;
-        const double v = jac.col(i).dot(jac.col(j));
-        a(i, j) = v;
-        a(j, i) = v;
+      double s = 0.0;
+      for (int k = 0; k < m; ++k) s += cj[k] * r[k];
+      y[j] = s;
+      for (int i = j; i < n; ++i) {
+        if (held[i]) {
+          a[i + j * lda] = 0.0;
+          continue;
+        }
+        const double* ci = jac + i * m;
+        double v = 0.0;
+        for (int k = 0; k < m; ++k) v += ci[k] * cj[k];
+        a[i + j * lda] = v;
       }
-      a(i, i) += reg;
+      a[j + j * lda] += reg;
     }
-    if (!CholeskySolveInPlace(a, y)) return;
+    if (!CholeskySolveInPlace(a, n, lda, y)) return;
     for (int c = 0; c < n; ++c) {
-      if (!ws.held[c]) ws.step[c] = y[c];
+      if (!held[c]) step[c] = y[c];
     }
   }
 }

@@ -160,9 +160,10 @@ int SolveStep(IkWorkspace& ws, const Eigen::VectorXd& q, double lambda, bool res
 
 // CholeskySolveInPlace
 //
-// Solves A x = b for symmetric positive definite A (k x k, overwritten by its factor); b is
-// overwritten by x. False when A is not positive definite.
-bool CholeskySolveInPlace(Eigen::Ref<Eigen::MatrixXd> a, Eigen::Ref<Eigen::VectorXd> b);
+// Solves A x = b for symmetric positive definite A (n x n, column-major with leading dimension
+// lda, only the lower triangle read; overwritten by its Cholesky factor); b is overwritten by x.
+// False when A is not positive definite.
+bool CholeskySolveInPlace(double* a, int n, int lda, double* b);
 
 // RecordBest
 //
