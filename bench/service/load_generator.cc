@@ -13,6 +13,8 @@
 //   ik         SolveIk, one problem: position + orientation of FK(random q), mid-range seed
 //   batch_fk   ForwardKinematics of --batch configurations, tip frame only (configs/s reported)
 //   session    IkSession messages: a target moving on a 5 cm circle, warm-started solves
+//   check_under_ik  (not in the default list) Health/Check latency on one stream while
+//              `streams` other streams run SolveIk
 //
 // By default it starts build/bin/kinematics-server itself on a free loopback port (pass
 // --server=HOST:PORT to use a running one; --server_flags to give the spawned server flags).
@@ -558,6 +560,44 @@ int main(int argc, char** argv) {
           *p->add_targets() = ik_targets[(it * 7 + s) % kInputs];
           stub(s)->async()->SolveIk(ctx, &buffers[s].ik, &buffers[s].ik_resp, std::move(done));
         });
+      } else if (scenario == "check_under_ik") {
+        // One stream of Health/Check while `streams` other streams run SolveIk: shows whether
+        // IK work delays the transport (it should not with IK on the CPU pool).
+        Issue ik = [&](int s, uint64_t it, grpc::ClientContext* ctx,
+                       std::function<void(grpc::Status)> done) {
+          v1::IkProblem* p = buffers[s].ik.mutable_problems(0);
+          p->clear_targets();
+          *p->add_targets() = ik_targets[(it * 7 + s) % kInputs];
+          stub(s)->async()->SolveIk(ctx, &buffers[s].ik, &buffers[s].ik_resp, std::move(done));
+        };
+        buffers.resize(streams + 1);
+        for (Buffers& b : buffers) {
+          b.ik.set_skeleton_id(id);
+          if (b.ik.problems().empty()) b.ik.add_problems();
+        }
+        std::vector<std::unique_ptr<UnaryLoop>> loops;
+        std::vector<Recorder> background(streams + 1);
+        Phase phase;
+        Recorder foreground;
+        for (int s = 1; s <= streams; ++s) {
+          loops.push_back(std::make_unique<UnaryLoop>(s, &ik, &phase, &background[s]));
+          loops.back()->Kick();
+        }
+        loops.push_back(std::make_unique<UnaryLoop>(0, &check, &phase, &foreground));
+        loops.back()->Kick();
+        std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_warmup_s)));
+        const Clock::time_point begin = Clock::now();
+        phase.value.store(1);
+        std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_duration_s)));
+        phase.value.store(2);
+        const double seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+        {
+          std::unique_lock<std::mutex> lock(phase.mu);
+          phase.cv.wait(lock, [&] { return phase.finished == streams + 1; });
+        }
+        std::vector<Recorder> one(1);
+        one[0] = std::move(foreground);
+        stats = Summarize(scenario, streams, one, seconds);
       } else if (scenario == "batch_fk") {
         for (Buffers& b : buffers) {
           auto* c = b.fk.mutable_configurations();
