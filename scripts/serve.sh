@@ -26,12 +26,5 @@ if [ ${#preload[@]} -gt 0 ]; then
   skeleton_flag=("--skeleton=$(IFS=,; echo "${preload[*]}")")
 fi
 
-cat <<MSG
-kinematics-server starting on 127.0.0.1:50051 (Ctrl-C to stop). In another shell, try:
-
-  $BUILD/bin/kinematics-cli health
-  $BUILD/bin/kinematics-cli list
-  $BUILD/bin/kinematics-cli fk --skeleton_id=\$($BUILD/bin/kinematics-cli list --ids_only --name=planar_2link) --q='[0.5, 0.3]'
-
-MSG
+echo "serve.sh: starting kinematics-server; its ready line ends with a CLI call to paste in another shell (binaries in $BUILD/bin). Ctrl-C stops it."
 exec "$BUILD/bin/kinematics-server" "${skeleton_flag[@]}" "$@"

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# sanitize.sh address|thread [ctest args] — builds the tests with a sanitizer in
+# build-asan/ (AddressSanitizer + UndefinedBehaviorSanitizer) or build-tsan/ (ThreadSanitizer)
+# and runs them: the whole suite under ASan+UBSan; the concurrency and integration tests under
+# TSan (the single-threaded unit tests add nothing there). Benchmarks are not built.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+kind=${1:?usage: sanitize.sh address|thread [ctest args]}
+shift
+bash scripts/deps.sh test
+case "$kind" in
+  address) dir=build-asan ;;
+  thread) dir=build-tsan ;;
+  *) echo "sanitize.sh: unknown sanitizer '$kind'" >&2; exit 2 ;;
+esac
+cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKIN_SANITIZE="$kind" \
+      -DKIN_BUILD_TESTS=ON -DKIN_BUILD_BENCH=OFF -DKIN_BUILD_SERVICE=${KIN_SANITIZE_SERVICE:-ON} >/dev/null
+ninja -C "$dir" -j"$(nproc)"
+supp="$PWD/fuzz/lsan.supp"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+export LSAN_OPTIONS="suppressions=$supp"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp"
+cd "$dir"
+start=$(date +%s)
+if [ "$kind" = thread ]; then
+  # Tests labelled 'concurrency' or 'integration' in their CMakeLists.
+  ctest --output-on-failure -j"$(nproc)" --timeout 900 -L 'concurrency|integration' "$@"
+else
+  ctest --output-on-failure -j"$(nproc)" --timeout 900 "$@"
+fi
+echo "sanitize.sh: $kind suite ran in $(( $(date +%s) - start )) s"
