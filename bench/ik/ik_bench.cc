@@ -105,7 +105,11 @@ void Print(const Stats& s, bool json) {
   double sum_ok = 0.0;
   double sum_all = 0.0;
   double sum_cpu = 0.0;
-  for (double c : s.cpu_us) sum_cpu += c;
+  double max_cpu = 0.0;
+  for (double c : s.cpu_us) {
+    sum_cpu += c;
+    max_cpu = std::max(max_cpu, c);
+  }
   const double cpu_all = n ? sum_cpu / n : 0.0;
   std::vector<double> ok_times;
   for (int i = 0; i < n; ++i) {
@@ -125,10 +129,10 @@ void Print(const Stats& s, bool json) {
     std::printf(
         "{\"chain\":\"%s\",\"method\":\"%s\",\"mode\":\"%s\",\"dof\":%d,\"samples\":%d,"
         "\"successes\":%d,\"success_rate\":%.4f,\"mean_us\":%.2f,\"median_us\":%.2f,"
-        "\"mean_all_us\":%.2f,\"cpu_mean_all_us\":%.2f,\"mean_iterations\":%.2f,"
-        "\"mean_restarts\":%.3f}\n",
+        "\"mean_all_us\":%.2f,\"cpu_mean_all_us\":%.2f,\"cpu_max_us\":%.1f,"
+        "\"mean_iterations\":%.2f,\"mean_restarts\":%.3f}\n",
         s.chain.c_str(), s.method.c_str(), s.mode.c_str(), s.dof, n, successes, rate, mean_ok,
-        median, mean_all, cpu_all, n ? s.iterations / n : 0.0, n ? s.restarts / n : 0.0);
+        median, mean_all, cpu_all, max_cpu, n ? s.iterations / n : 0.0, n ? s.restarts / n : 0.0);
   } else {
     std::printf("%-16s %-24s %-8s %3d %6d %9.3f%% %10.1f %10.1f %10.1f %10.1f %9.1f %8.2f\n",
                 s.chain.c_str(), s.method.c_str(), s.mode.c_str(), s.dof, n, rate, mean_ok,
