@@ -19,7 +19,7 @@ namespace kin::testing {
 
 namespace v1 = ::kinematics::v1;
 
-ServerProcess::ServerProcess(std::vector<std::string> flags) {
+ServerProcess::ServerProcess(std::vector<std::string> flags, bool probe_health) {
   static int counter = 0;
   port_file_ = "/tmp/kin-itest-" + std::to_string(getpid()) + "-" + std::to_string(++counter) +
                ".port";
@@ -50,7 +50,7 @@ ServerProcess::ServerProcess(std::vector<std::string> flags) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   }
-  if (port_ == 0) return;
+  if (port_ == 0 || !probe_health) return;
   kin::client::KinematicsClient client(address());
   for (int i = 0; i < 200; ++i) {
     auto status = client.Health();

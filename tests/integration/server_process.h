@@ -21,7 +21,8 @@ namespace kin::testing {
 class ServerProcess {
  public:
   // Starts the server with `flags` (besides --listen / --port_file). Check ok() afterwards.
-  explicit ServerProcess(std::vector<std::string> flags = {});
+  // With `probe_health` (plaintext servers) it also waits for SERVING.
+  explicit ServerProcess(std::vector<std::string> flags = {}, bool probe_health = true);
   ~ServerProcess();
 
   bool ok() const { return port_ > 0; }

@@ -5,6 +5,9 @@
 // against the lecture's closed forms for the 2-link arm and against the in-process library.
 
 #include <signal.h>
+#include <unistd.h>
+
+#include <cstdlib>
 
 #include <atomic>
 #include <cmath>
@@ -756,6 +759,67 @@ TEST(ServiceShutdownTest, CallsInFlightCompleteOnSigterm) {
   EXPECT_LT(absl::Now() - stop, absl::Seconds(8));
   // The server is gone: new calls fail with UNAVAILABLE.
   EXPECT_CODE(client.Health("", {absl::Milliseconds(500)}), kUnavailable);
+}
+
+}  // namespace
+}  // namespace kin
+
+namespace kin {
+namespace {
+
+// Mutual TLS: certificates generated at test time with the openssl command.
+TEST(ServiceTlsTest, MutualTlsAcceptsOnlyClientsWithACertificate) {
+  if (std::system("command -v openssl > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "openssl command absent: TLS test skipped";
+  }
+  const std::string dir = "/tmp/kin-itest-tls-" + std::to_string(getpid());
+  const std::string script =
+      "set -e; mkdir -p " + dir + "; cd " + dir +
+      "; openssl req -x509 -newkey rsa:2048 -nodes -keyout ca.key -out ca.pem -days 1"
+      " -subj /CN=kin-test-ca"
+      "; openssl req -x509 -newkey rsa:2048 -nodes -keyout other.key -out other.pem -days 1"
+      " -subj /CN=other-ca"
+      "; openssl req -newkey rsa:2048 -nodes -keyout server.key -out server.csr -subj /CN=localhost"
+      "; printf 'subjectAltName=IP:127.0.0.1,DNS:localhost\\n' > san.ext"
+      "; openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial"
+      " -out server.pem -days 1 -extfile san.ext"
+      "; openssl req -newkey rsa:2048 -nodes -keyout client.key -out client.csr -subj /CN=client"
+      "; openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key -CAcreateserial"
+      " -out client.pem -days 1";
+  ASSERT_EQ(std::system(("(" + script + ") > /dev/null 2>&1").c_str()), 0);
+  ServerProcess server({"--tls_cert=" + dir + "/server.pem", "--tls_key=" + dir + "/server.key",
+                        "--tls_client_ca=" + dir + "/ca.pem", "--log_errors=false"},
+                       /*probe_health=*/false);
+  // ServerProcess's readiness probe is plaintext, so it cannot see SERVING: wait for the port.
+  auto connect = [&](const client::TlsOptions& tls) {
+    client::ClientOptions options;
+    options.default_deadline = absl::Seconds(3);
+    auto creds = client::MakeTlsCredentials(tls);
+    EXPECT_TRUE(creds.ok()) << creds.status();
+    options.credentials = *creds;
+    return std::make_unique<KinematicsClient>(server.address(), options);
+  };
+  ASSERT_TRUE(server.ok());
+  // With a certificate signed by the CA: served.
+  bool served = false;
+  for (int i = 0; i < 100 && !served; ++i) {
+    auto ok = connect({dir + "/ca.pem", dir + "/client.pem", dir + "/client.key"})->Health();
+    served = ok.ok() && *ok == grpc::health::v1::HealthCheckResponse::SERVING;
+    if (!served) absl::SleepFor(absl::Milliseconds(50));
+  }
+  EXPECT_TRUE(served);
+  // Without a client certificate: refused.
+  EXPECT_CODE(connect({dir + "/ca.pem", "", ""})->Health(), kUnavailable);
+  // Trusting another CA: refused.
+  EXPECT_CODE(connect({dir + "/other.pem", dir + "/client.pem", dir + "/client.key"})->Health(),
+              kUnavailable);
+  // Plaintext: refused.
+  client::ClientOptions plain_options;
+  plain_options.default_deadline = absl::Seconds(3);
+  KinematicsClient plain(server.address(), plain_options);
+  EXPECT_CODE(plain.Health(), kUnavailable);
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_EQ(std::system(("rm -rf " + dir).c_str()), 0);
 }
 
 }  // namespace
