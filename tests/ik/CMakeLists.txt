@@ -2,7 +2,8 @@
 set(KIN_IK_TEST_DEFINITIONS KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
 
 add_executable(kin_ik_test ik_roundtrip_test.cc ik_behaviour_test.cc)
-target_link_libraries(kin_ik_test PRIVATE kin_lib GTest::gmock GTest::gtest_main absl::time)
+find_package(Threads REQUIRED)
+target_link_libraries(kin_ik_test PRIVATE kin_lib GTest::gmock GTest::gtest_main absl::time Threads::Threads)
 target_compile_definitions(kin_ik_test PRIVATE ${KIN_IK_TEST_DEFINITIONS})
 gtest_discover_tests(kin_ik_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ik)
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "absl/time/clock.h"
@@ -339,6 +340,37 @@ TEST(DeterminismTest, DifferentRandomSeedsExploreDifferently) {
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_EQ(a->restarts, 3);
   EXPECT_NE(a->q, b->q);
+}
+
+// One Model shared by several threads, each with its own IkWorkspace: the same answers as alone.
+TEST(DeterminismTest, SharedModelAcrossThreads) {
+  auto model = iktest::Compile(samples::Ur5Dh());
+  Rng rng(8);
+  std::vector<IkRequest> requests;
+  for (int i = 0; i < 16; ++i) {
+    IkRequest r;
+    r.targets = {TargetAt(*model, RandomConfiguration(*model, rng), "tool0", true, true)};
+    r.random_seed = i;
+    requests.push_back(r);
+  }
+  std::vector<Eigen::VectorXd> alone;
+  IkWorkspace ws(*model);
+  for (const IkRequest& r : requests) alone.push_back(SolveIk(*model, ws, r)->q);
+  std::vector<std::vector<Eigen::VectorXd>> got(4);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      IkWorkspace own(*model);
+      for (int rep = 0; rep < 3; ++rep) {
+        for (const IkRequest& r : requests) got[t].push_back(SolveIk(*model, own, r)->q);
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  for (int t = 0; t < 4; ++t) {
+    ASSERT_EQ(got[t].size(), 3 * requests.size());
+    for (size_t k = 0; k < got[t].size(); ++k) EXPECT_EQ(got[t][k], alone[k % requests.size()]);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
