@@ -96,9 +96,9 @@ struct IkTarget {
   std::optional<Eigen::Vector3d> position;  // metres, world (root) frame
   // World orientation of `frame`; a unit quaternion (norm within 1e-6 of 1).
   std::optional<Eigen::Quaterniond> orientation;
-  // Weights (>= 0, finite, not both zero for the parts present) of the squared position error
-  // (1/m^2) and squared orientation error (1/rad^2) in the least-squares cost; they balance
-  // targets and components against each other. Convergence uses the tolerances, not weights.
+  // Weights (finite and > 0 for the parts present; ignored for absent parts) of the squared
+  // position error (1/m^2) and squared orientation error (1/rad^2) in the least-squares cost;
+  // they balance targets and components against each other. Convergence uses the tolerances.
   double position_weight = 1.0;
   double orientation_weight = 1.0;
 };
@@ -124,7 +124,9 @@ struct IkRequest {
   // Absolute time budget. Checked every few iterations; the solve returns its best so far when
   // it passes (StopReason::kDeadline). Infinite by default.
   absl::Time deadline = absl::InfiniteFuture();
-  bool restarts = true;     // restart from a random configuration when stalled
+  // Restart from a random configuration within the limits (drawn from random_seed) when an
+  // attempt stalls. A target provably out of reach gets at most 2 restarts.
+  bool restarts = true;
   int max_restarts = 1000;  // >= 0; attempts = 1 + restarts used
   uint64_t random_seed = 0;  // seeds the restarts: the same request gives the same answer
   // When true (default) no returned or intermediate configuration leaves the joint limits
