@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
 #include <cmath>
 #include <utility>
 
@@ -263,31 +266,96 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
   double* out = poses->mutable_data();
   const double* q = req.configurations().data();
 
-  SkeletonEntry::Lease lease = entry->Acquire();
-  Workspace& ws = lease->ws;
-  constexpr int64_t kCheckEvery = 4096;
-  for (int64_t k = 0; k < n; ++k) {
-    if (k % kCheckEvery == kCheckEvery - 1) {
-      if (absl::Status s = cc.Check("ForwardKinematics"); !s.ok()) return s;
-    }
-    absl::Status s =
-        kin::ForwardKinematics(model, ws, Eigen::Map<const Eigen::VectorXd>(q + k * nq, nq));
-    if (!s.ok()) {
-      return Prefixed(s, absl::StrCat("configurations[", k, "] (values ", k * nq, "..",
-                                      k * nq + nq - 1, ")"));
-    }
-    if (reference == kRootFrame) {
-      for (const FrameIndex f : frames) {
-        WritePose(ws.world_T_frame[f.value], pose_size, out);
-        out += pose_size;
+  // FK of configurations [k0, k1) with `ws`, into their slots of `out`.
+  const int64_t stride = num_frames * pose_size;
+  auto process = [&](int64_t k0, int64_t k1, Workspace& ws) -> absl::Status {
+    double* o = out + k0 * stride;
+    for (int64_t k = k0; k < k1; ++k) {
+      absl::Status s =
+          kin::ForwardKinematics(model, ws, Eigen::Map<const Eigen::VectorXd>(q + k * nq, nq));
+      if (!s.ok()) {
+        return Prefixed(s, absl::StrCat("configurations[", k, "] (values ", k * nq, "..",
+                                        k * nq + nq - 1, ")"));
       }
-    } else {
-      const Pose reference_T_world = ws.world_T_frame[reference.value].Inverse();
-      for (const FrameIndex f : frames) {
-        WritePose(reference_T_world * ws.world_T_frame[f.value], pose_size, out);
-        out += pose_size;
+      if (reference == kRootFrame) {
+        for (const FrameIndex f : frames) {
+          WritePose(ws.world_T_frame[f.value], pose_size, o);
+          o += pose_size;
+        }
+      } else {
+        const Pose reference_T_world = ws.world_T_frame[reference.value].Inverse();
+        for (const FrameIndex f : frames) {
+          WritePose(reference_T_world * ws.world_T_frame[f.value], pose_size, o);
+          o += pose_size;
+        }
       }
     }
+    return absl::OkStatus();
+  };
+  constexpr int64_t kChunk = 2048;  // configurations per chunk (deadline checked between)
+  if (pool_ == nullptr || n < 2 * kChunk || pool_->num_threads() < 2) {
+    SkeletonEntry::Lease lease = entry->Acquire();
+    for (int64_t k0 = 0; k0 < n; k0 += kChunk) {
+      if (k0 > 0) {
+        if (absl::Status s = cc.Check("ForwardKinematics"); !s.ok()) return s;
+      }
+      if (absl::Status s = process(k0, std::min(n, k0 + kChunk), lease->ws); !s.ok()) return s;
+    }
+  } else {
+    // A large batch is split in chunks that this thread and idle pool workers claim in turn.
+    // A helper that starts after the work is done returns at once; this thread waits only for
+    // helpers busy with a claimed chunk, so a full queue cannot deadlock it.
+    struct Job {
+      std::atomic<int64_t> next{0};
+      std::mutex mu;
+      std::condition_variable cv;
+      bool done = false;
+      int active = 0;
+      int64_t error_at = INT64_MAX;
+      absl::Status error;
+    };
+    auto job = std::make_shared<Job>();
+    auto run = [&, job](bool helper) {
+      if (helper) {
+        std::lock_guard<std::mutex> lock(job->mu);
+        if (job->done) return;
+        ++job->active;
+      }
+      {
+        SkeletonEntry::Lease lease = entry->Acquire();
+        for (;;) {
+          const int64_t k0 = job->next.fetch_add(kChunk);
+          if (k0 >= n) break;
+          absl::Status s = cc.Check("ForwardKinematics");
+          if (s.ok()) s = process(k0, std::min(n, k0 + kChunk), lease->ws);
+          if (!s.ok()) {
+            std::lock_guard<std::mutex> lock(job->mu);
+            if (k0 < job->error_at) {
+              job->error_at = k0;
+              job->error = s;
+            }
+            job->next.store(n);  // stop everyone
+            break;
+          }
+        }
+      }
+      if (helper) {
+        std::lock_guard<std::mutex> lock(job->mu);
+        if (--job->active == 0) job->cv.notify_all();
+      }
+    };
+    const int helpers =
+        static_cast<int>(std::min<int64_t>(pool_->num_threads() - 1, n / kChunk - 1));
+    for (int h = 0; h < helpers; ++h) {
+      // `run` refers to this frame's locals: safe because this thread waits below for every
+      // helper that got past the `done` check.
+      pool_->Submit([run]() mutable { run(true); });
+    }
+    run(false);
+    std::unique_lock<std::mutex> lock(job->mu);
+    job->done = true;
+    job->cv.wait(lock, [&] { return job->active == 0; });
+    if (!job->error.ok()) return job->error;
   }
   for (const FrameIndex f : frames) resp->add_frames(model.frame_names[f.value]);
   resp->set_num_configurations(static_cast<int32_t>(n));
@@ -483,7 +551,9 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
 
 KinematicsService::KinematicsService(SkeletonCache* cache, CpuPool* pool,
                                      const ServiceOptions& options)
-    : core_(cache, options), pool_(pool) {}
+    : core_(cache, options), pool_(pool) {
+  core_.set_pool(pool);
+}
 
 void KinematicsService::LogFailure(const char* method, const absl::Status& status) const {
   if (!core_.options().log_errors) return;

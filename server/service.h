@@ -75,6 +75,8 @@ class KinematicsCore {
 
   const ServiceOptions& options() const { return options_; }
   SkeletonCache& cache() { return *cache_; }
+  // Optional: lets a large batch FK use idle pool workers too.
+  void set_pool(CpuPool* pool) { pool_ = pool; }
 
   // Register
   //
@@ -128,6 +130,7 @@ class KinematicsCore {
 
   SkeletonCache* cache_;
   const ServiceOptions options_;
+  CpuPool* pool_ = nullptr;
 };
 
 // KinematicsService

@@ -204,6 +204,40 @@ TEST_F(ServiceTest, ForwardKinematicsBatchAllFramesReferenceAndMatrix) {
   EXPECT_NEAR(rr->poses(1), expected->translation.y(), 1e-12);
 }
 
+TEST_F(ServiceTest, LargeBatchForwardKinematicsMatchesTheLibrary) {
+  // 5000 configurations: large enough for the server to split the batch over its workers.
+  auto model = CompileSkeleton(samples::Iiwa14Dh());
+  ASSERT_TRUE(model.ok());
+  const Model& m = **model;
+  Workspace ws(m);
+  Rng rng(99);
+  const int n = 5000;
+  std::vector<double> q;
+  for (int k = 0; k < n; ++k) {
+    const Eigen::VectorXd c = RandomConfiguration(m, rng);
+    q.insert(q.end(), c.data(), c.data() + c.size());
+  }
+  auto r = client_->ForwardKinematics(iiwa_, q, {"flange"});
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->poses_size(), n * 7);
+  const FrameIndex flange = *m.FindFrame("flange");
+  int mismatches = 0;
+  for (int k = 0; k < n; ++k) {
+    auto e = ComputeFramePose(m, ws, Eigen::Map<const Eigen::VectorXd>(&q[k * m.nq], m.nq),
+                              flange);
+    ASSERT_TRUE(e.ok());
+    for (int i = 0; i < 3; ++i) {
+      if (std::abs(r->poses(k * 7 + i) - e->translation[i]) > 1e-12) ++mismatches;
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+  // A bad value deep in the batch is reported with its index.
+  q[4500 * m.nq + 2] = std::nan("");
+  auto bad = client_->ForwardKinematics(iiwa_, q, {"flange"});
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(absl::StrContains(bad.status().message(), "configurations[4500]")) << bad.status();
+}
+
 TEST_F(ServiceTest, JacobianMatchesTheClosedForm) {
   const double t1 = 0.4, t2 = 0.9;
   auto r = client_->ComputeJacobian(two_link_, {t1, t2}, "tip");
