@@ -24,12 +24,9 @@ COPY scripts/deps.sh /tmp/deps.sh
 RUN bash /tmp/deps.sh serve && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /src
-COPY CMakeLists.txt ./
-COPY lib/ lib/
-COPY apps/ apps/
-COPY proto/ proto/
-COPY server/ server/
-COPY client/ client/
+# The whole source tree (.dockerignore drops .git, build directories, node_modules, docs): the
+# CMake project decides what the two targets need, so new folders need no change here.
+COPY . /src/
 # Only the two binaries: no tests, no benchmarks (they need KDL, GTest, benchmark).
 RUN cmake -S /src -B /src/build -G Ninja -DCMAKE_BUILD_TYPE=Release \
           -DKIN_BUILD_TESTS=OFF -DKIN_BUILD_BENCH=OFF -DKIN_BUILD_FUZZ=OFF \
