@@ -204,6 +204,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> preloaded;
   kin::server::KinematicsCore& core = service.core();
   std::string demo_id;
+  int demo_nq = 0;
   if (absl::GetFlag(FLAGS_preload_samples)) {
     const std::pair<const char*, kin::Skeleton> samples[] = {
         {"planar_2link", kin::samples::PlanarTwoLink()},
@@ -219,7 +220,10 @@ int main(int argc, char** argv) {
         LogLine(absl::StrCat("error: preloading sample ", label, ": ", entry.status().message()));
         return 1;
       }
-      if (demo_id.empty()) demo_id = (*entry)->id();
+      if (demo_id.empty()) {
+        demo_id = (*entry)->id();
+        demo_nq = (*entry)->model().nq;
+      }
       preloaded.push_back(absl::StrCat(label, "=", (*entry)->id()));
       LogLine(absl::StrCat("preloaded sample ", label, " '", (*entry)->model().skeleton.name,
                            "' nq=", (*entry)->model().nq, " id ", (*entry)->id()));
@@ -235,6 +239,10 @@ int main(int argc, char** argv) {
     if (!entry.ok()) {
       LogLine(absl::StrCat("error: preloading ", path, ": ", entry.status().message()));
       return 1;
+    }
+    if (demo_id.empty()) {
+      demo_id = (*entry)->id();
+      demo_nq = (*entry)->model().nq;
     }
     LogLine(absl::StrCat("preloaded ", path, " '", (*entry)->model().skeleton.name,
                          "' nq=", (*entry)->model().nq, " id ", (*entry)->id()));
@@ -253,8 +261,8 @@ int main(int argc, char** argv) {
       "serving kinematics.v1.Kinematics on ", host, ":", port, " (", tls_cert.empty() ? "plaintext" : tls_client_ca.empty() ? "TLS" : "mutual TLS",
       ", ", threads, " CPU threads, offload=", offload, ", ", cache_options.max_entries,
       " skeletons / ", cache_options.max_bytes >> 20, " MiB cache); try: kinematics-cli --server=",
-      host, ":", port, " fk --skeleton_id=", demo_id.empty() ? "<id>" : demo_id,
-      " --q='[0.5,0.5]'"));
+      host, ":", port, " fk --skeleton_id=", demo_id.empty() ? "<id>" : demo_id, " --q='[",
+      absl::StrJoin(std::vector<std::string>(std::max(demo_nq, 1), "0.5"), ","), "]'"));
 
   int signal_number = 0;
   sigwait(&stop_signals, &signal_number);
