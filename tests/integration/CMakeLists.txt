@@ -28,3 +28,17 @@ add_test(NAME integration.python_client
           --models_dir=${PROJECT_SOURCE_DIR}/../shared/models)
 set_tests_properties(integration.python_client PROPERTIES
   LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# In-process tests of the handler layer and the skeleton cache (compilations, scratch reuse,
+# heap allocations per request counted with a replaced operator new, LRU, canonical hash).
+add_executable(kin-test-service-core core_cache_test.cc server_process.cc)
+target_include_directories(kin-test-service-core PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(kin-test-service-core PRIVATE
+  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
+  KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
+target_link_libraries(kin-test-service-core PRIVATE kin_server kin_client kin_lib
+                      GTest::gtest_main Threads::Threads)
+gtest_discover_tests(kin-test-service-core
+  TEST_PREFIX "integration."
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS integration TIMEOUT 60)

@@ -1,0 +1,161 @@
+// File: tests/integration/core_cache_test.cc
+//
+// In-process tests of the server's handler layer (server/service.h KinematicsCore) and its
+// skeleton cache: what a request costs once a skeleton is cached — no compilation, no new
+// scratch, and how many heap allocations (counted by replacing the global operator new in this
+// binary). Also the content hash: canonical bytes independent of -0.0 and quaternion sign.
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "kinematics/model.h"
+#include "kinematics/samples.h"
+#include "server/service.h"
+#include "tests/integration/server_process.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace kin::server {
+namespace {
+
+namespace v1 = ::kinematics::v1;
+
+class CoreCacheTest : public ::testing::Test {
+ protected:
+  CoreCacheTest() : cache_(CacheOptions{}), core_(&cache_, ServiceOptions{}) {}
+  SkeletonCache cache_;
+  KinematicsCore core_;
+};
+
+TEST_F(CoreCacheTest, CachedRequestsNeitherCompileNorGrowScratch) {
+  v1::RegisterSkeletonRequest reg;
+  *reg.mutable_source()->mutable_skeleton() = testing::ToProto(samples::Iiwa14Dh());
+  v1::RegisterSkeletonResponse reg_resp;
+  ASSERT_TRUE(core_.RegisterSkeleton(reg, &reg_resp, CallContext{}).ok());
+  const std::string id = reg_resp.info().skeleton_id();
+  EXPECT_EQ(cache_.stats().compiles, 1u);
+
+  v1::ForwardKinematicsRequest fk;
+  fk.set_skeleton_id(id);
+  for (int i = 0; i < 7; ++i) fk.add_configurations(0.1 * i);
+  fk.add_frames("flange");
+  v1::ComputeJacobianRequest jac;
+  jac.set_skeleton_id(id);
+  jac.mutable_configuration()->CopyFrom(fk.configurations());
+  jac.set_frame("flange");
+  v1::SolveIkRequest ik;
+  ik.set_skeleton_id(id);
+  v1::IkTarget* t = ik.add_problems()->add_targets();
+  t->set_frame("flange");
+  t->mutable_position()->set_x(0.3);
+  t->mutable_position()->set_z(0.8);
+  // Inline: the same skeleton again with each request.
+  v1::ForwardKinematicsRequest inline_fk = fk;
+  *inline_fk.mutable_inline_skeleton() = reg.source();
+
+  for (int i = 0; i < 200; ++i) {
+    v1::ForwardKinematicsResponse r1;
+    ASSERT_TRUE(core_.ForwardKinematics(fk, &r1, CallContext{}).ok());
+    v1::ComputeJacobianResponse r2;
+    ASSERT_TRUE(core_.ComputeJacobian(jac, &r2, CallContext{}).ok());
+    v1::SolveIkResponse r3;
+    ASSERT_TRUE(core_.SolveIk(ik, &r3, CallContext{}).ok());
+    v1::ForwardKinematicsResponse r4;
+    ASSERT_TRUE(core_.ForwardKinematics(inline_fk, &r4, CallContext{}).ok());
+  }
+  EXPECT_EQ(cache_.stats().compiles, 1u);  // never recompiled, inline included
+  auto entry = cache_.Find(id);
+  ASSERT_TRUE(entry.ok());
+  EXPECT_EQ((*entry)->scratch_created(), 1u);  // one request at a time: one Scratch, reused
+
+  // Heap allocations of one request, handler only (the request message exists already).
+  auto count = [&](auto&& call) {
+    const long before = g_allocations.load();
+    call();
+    return g_allocations.load() - before;
+  };
+  const long fk_allocs = count([&] {
+    v1::ForwardKinematicsResponse r;
+    ASSERT_TRUE(core_.ForwardKinematics(fk, &r, CallContext{}).ok());
+  });
+  const long jac_allocs = count([&] {
+    v1::ComputeJacobianResponse r;
+    ASSERT_TRUE(core_.ComputeJacobian(jac, &r, CallContext{}).ok());
+  });
+  const long ik_allocs = count([&] {
+    v1::SolveIkResponse r;
+    ASSERT_TRUE(core_.SolveIk(ik, &r, CallContext{}).ok());
+  });
+  const long inline_allocs = count([&] {
+    v1::ForwardKinematicsResponse r;
+    ASSERT_TRUE(core_.ForwardKinematics(inline_fk, &r, CallContext{}).ok());
+  });
+  std::printf("heap allocations per request (handler, fresh response): FK %ld, Jacobian %ld, "
+              "SolveIk %ld, FK with inline skeleton %ld\n",
+              fk_allocs, jac_allocs, ik_allocs, inline_allocs);
+  // The answer's fields only: FK = the poses array + the frame name; Jacobian = the matrix.
+  EXPECT_LE(fk_allocs, 3);
+  EXPECT_LE(jac_allocs, 2);
+  // IK: the result message and the library's IkResult (q, target errors).
+  EXPECT_LE(ik_allocs, 12);
+}
+
+TEST_F(CoreCacheTest, CanonicalBytesIgnoreSignOfZeroAndQuaternion) {
+  Skeleton a = samples::PlanarTwoLink();
+  Skeleton b = a;
+  b.frames[1].position.y() = -0.0;
+  b.frames[1].orientation.coeffs() = -b.frames[1].orientation.coeffs();
+  EXPECT_EQ(CanonicalSkeletonBytes(a), CanonicalSkeletonBytes(b));
+  Skeleton c = a;
+  c.frames[1].position.y() = 1e-12;
+  EXPECT_NE(CanonicalSkeletonBytes(a), CanonicalSkeletonBytes(c));
+  // Known-answer check of the hash itself (SHA-256 of "abc").
+  EXPECT_EQ(Sha256Hex("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+TEST_F(CoreCacheTest, LruEvictsByCountAndMemory) {
+  CacheOptions options;
+  options.max_entries = 2;
+  SkeletonCache cache(options);
+  bool already = false;
+  auto add = [&](const Skeleton& s) {
+    auto model = CompileSkeleton(s);
+    EXPECT_TRUE(model.ok());
+    auto e = cache.Insert(*model, "", &already);
+    EXPECT_TRUE(e.ok());
+    return (*e)->id();
+  };
+  const std::string a = add(samples::PlanarTwoLink());
+  const std::string b = add(samples::PlanarThreeLink());
+  ASSERT_TRUE(cache.Find(a).ok());  // a is now the most recently used
+  const std::string c = add(samples::Ur5Dh());
+  EXPECT_TRUE(cache.Find(a).ok());
+  EXPECT_EQ(cache.Find(b).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_TRUE(cache.Find(c).ok());
+  EXPECT_EQ(cache.stats().evictions, 1u);
+  // Memory bound: a cache smaller than one entry refuses it.
+  CacheOptions tiny;
+  tiny.max_bytes = 1024;
+  SkeletonCache small(tiny);
+  auto model = CompileSkeleton(samples::Iiwa14Dh());
+  ASSERT_TRUE(model.ok());
+  EXPECT_EQ(small.Insert(*model, "", &already).status().code(),
+            absl::StatusCode::kResourceExhausted);
+}
+
+}  // namespace
+}  // namespace kin::server
