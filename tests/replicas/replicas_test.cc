@@ -308,7 +308,9 @@ class ReplicasTest : public ::testing::Test {
 
   void RunStopOneReplicaMidRun(int signal_number);
 
-  int OkOn(int replica) const { return stats_.Count(servers_[replica]->port(), grpc::StatusCode::OK); }
+  int OkOn(int replica) const {
+    return stats_.Count(servers_[replica]->port(), grpc::StatusCode::OK);
+  }
 
   std::unique_ptr<ServerProcess> servers_[3];
   PeerStats stats_;
@@ -331,7 +333,8 @@ TEST_F(ReplicasTest, CallsSpreadOverAllReplicasWhichHoldTheSameSkeletonId) {
   int total_ok = 0;
   for (int r = 0; r < 3; ++r) {
     // Round robin over three healthy replicas: each serves about a third of the calls.
-    EXPECT_GE(OkOn(r), 50) << "replica " << r << " served too few calls: " << stats_.DebugString();
+    EXPECT_GE(OkOn(r), 50) << "replica " << r << " served too few calls: "
+                           << stats_.DebugString();
     total_ok += OkOn(r);
   }
   EXPECT_EQ(total_ok, 300) << stats_.DebugString();
@@ -349,14 +352,15 @@ TEST_F(ReplicasTest, CallsSpreadOverAllReplicasWhichHoldTheSameSkeletonId) {
     absl::StatusOr<v1::GetSkeletonResponse> got = direct.GetSkeleton(id_);
     ASSERT_TRUE(got.ok()) << "replica " << r << ": " << got.status();
     EXPECT_EQ(got->info().skeleton_id(), id_);
-    absl::StatusOr<v1::RegisterSkeletonResponse> again = direct.RegisterSkeleton(PlanarThreeLink());
+    absl::StatusOr<v1::RegisterSkeletonResponse> again =
+        direct.RegisterSkeleton(PlanarThreeLink());
     ASSERT_TRUE(again.ok()) << again.status();
     EXPECT_EQ(again->info().skeleton_id(), id_) << "replica " << r;
     EXPECT_TRUE(again->already_registered()) << "replica " << r;
   }
 
-  // Close the channel first: a server given SIGTERM while a gRPC C++ channel is still
-  // connected to it (idle) waits its whole --grace_period_ms before exiting.
+  // Close the channel first: gRPC's server Shutdown waits (up to its deadline) for connected
+  // C-core clients to close their idle connections.
   client_.reset();
   channel_.reset();
   for (auto& s : servers_) {
@@ -390,15 +394,16 @@ void ReplicasTest::RunStopOneReplicaMidRun(int signal_number) {
       }
     });
   }
-  ASSERT_TRUE(kill_now.WaitForNotificationWithTimeout(absl::Seconds(60)));
+  const bool reached = kill_now.WaitForNotificationWithTimeout(absl::Seconds(60));
+  EXPECT_TRUE(reached) << kKillAfter << " calls not done within 60 s";
   const int before_kill[3] = {OkOn(0), OkOn(1), OkOn(2)};
-  const int status = servers_[1]->Stop(signal_number);
+  const int status = reached ? servers_[1]->Stop(signal_number) : -1;
+  for (std::thread& t : threads) t.join();
   if (signal_number == SIGKILL) {
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
   } else {
     ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << servers_[1]->Log();
   }
-  for (std::thread& t : threads) t.join();
 
   EXPECT_EQ(failures.load(), 0) << stats_.DebugString();
   EXPECT_EQ(OkOn(0) + OkOn(1) + OkOn(2), kThreads * kCallsPerThread) << stats_.DebugString();
@@ -407,8 +412,9 @@ void ReplicasTest::RunStopOneReplicaMidRun(int signal_number) {
   // The survivors took over the rest.
   EXPECT_GT(OkOn(0), before_kill[0]);
   EXPECT_GT(OkOn(2), before_kill[2]);
-  std::cout << "[ replicas ] signal " << signal_number << " to replica 1; before it: " << before_kill[0] << "/" << before_kill[1] << "/"
-            << before_kill[2] << " OK; at the end: " << stats_.DebugString() << "\n";
+  std::cout << "[ replicas ] signal " << signal_number << " to replica 1; before it: "
+            << before_kill[0] << "/" << before_kill[1] << "/" << before_kill[2]
+            << " OK; at the end: " << stats_.DebugString() << "\n";
 
   client_.reset();
   channel_.reset();

@@ -191,7 +191,10 @@ describe('kinematics service from Node.js', () => {
     const res = await client.solveIk({
       skeleton_id: info.skeleton_id,
       options: { method: 'IK_METHOD_ANALYTIC_2LINK' },
-      problems: [{ seed: [0.1, 0.5], targets: [{ frame: 'tip', position: { x: target[0], y: target[1], z: 0 } }] }],
+      problems: [{
+        seed: [0.1, 0.5],
+        targets: [{ frame: 'tip', position: { x: target[0], y: target[1], z: 0 } }],
+      }],
     });
     assert.equal(res.results.length, 1);
     const result = res.results[0];
