@@ -113,6 +113,7 @@ TEST_F(ServiceTest, RegisterIsContentAddressed) {
   std::reverse(reversed.mutable_frames()->begin(), reversed.mutable_frames()->end());
   auto r = client_->RegisterSkeleton(reversed);
   ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->info().skeleton_id(), two_link_);
   // A different arm gets a different id.
   auto other = client_->RegisterSkeleton(ToProto(samples::PlanarTwoLink(1.0, 0.5)));
   ASSERT_TRUE(other.ok()) << other.status();
