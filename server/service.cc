@@ -585,8 +585,8 @@ grpc::ServerUnaryReactor* KinematicsService::Dispatch(grpc::CallbackServerContex
                                                       const char* method, bool heavy, Fn fn) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   if (draining_.load()) {
-    reactor->Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE,
-                                 "the server is shutting down; retry on another replica"));
+    reactor->Finish(ToGrpcStatus(
+        absl::UnavailableError("the server is shutting down; retry on another replica")));
     return reactor;
   }
   ++in_flight_;
@@ -655,8 +655,8 @@ class KinematicsService::SessionReactor final
     ++service_->in_flight_;
     const int active = ++service_->sessions_;
     if (service_->draining_.load()) {
-      Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE,
-                          "the server is shutting down; retry on another replica"));
+      Finish(ToGrpcStatus(
+          absl::UnavailableError("the server is shutting down; retry on another replica")));
       return;
     }
     if (active > service_->core_.options().max_sessions) {
@@ -672,7 +672,7 @@ class KinematicsService::SessionReactor final
 
   void OnReadDone(bool ok) override {
     if (!ok) {  // the client closed its side (or the call ended)
-      Finish(grpc::Status::OK);
+      Finish(ToGrpcStatus(absl::OkStatus()));
       return;
     }
     service_->Run(/*heavy=*/true, [this] { Step(); });
@@ -680,7 +680,7 @@ class KinematicsService::SessionReactor final
 
   void OnWriteDone(bool ok) override {
     if (!ok) {
-      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "IkSession: write failed"));
+      Finish(ToGrpcStatus(absl::CancelledError("IkSession: write failed")));
       return;
     }
     StartRead(&request_);
