@@ -161,6 +161,19 @@ class KinematicsPythonTest(unittest.TestCase):
             d1 = math.remainder(t1 - (math.atan2(y, x) - beta), 2 * math.pi)
             self.assertAlmostEqual(d1, 0.0, places=5)
 
+    def test_health_and_reflection_raw(self):
+        # Neither grpc.health.v1 nor the reflection protos ship with Debian's Python packages:
+        # call both with hand-encoded protobuf bytes.
+        check = self.channel.unary_unary("/grpc.health.v1.Health/Check")
+        self.assertEqual(check(b"", timeout=5), b"\x08\x01")  # status: SERVING
+        info = self.channel.stream_stream(
+            "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo")
+        # ServerReflectionRequest{list_services: ""} = field 7, length 0.
+        replies = list(info(iter([b"\x3a\x00"]), timeout=5))
+        self.assertEqual(len(replies), 1)
+        self.assertIn(b"kinematics.v1.Kinematics", replies[0])
+        self.assertIn(b"grpc.health.v1.Health", replies[0])
+
     def test_unknown_id_is_not_found(self):
         import grpc
         with self.assertRaises(grpc.RpcError) as ctx:
