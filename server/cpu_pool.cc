@@ -4,7 +4,7 @@
 
 namespace kin::server {
 
-CpuPool::CpuPool(int num_threads) {
+CpuPool::CpuPool(int num_threads, size_t max_queue) : max_queue_(max_queue) {
   if (num_threads < 1) num_threads = 1;
   threads_.reserve(num_threads);
   for (int i = 0; i < num_threads; ++i) threads_.emplace_back([this] { Loop(); });
@@ -22,6 +22,20 @@ void CpuPool::Submit(std::function<void()> task) {
     }
   }
   task();
+}
+
+bool CpuPool::TrySubmit(std::function<void()> task) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!stopping_) {
+      if (max_queue_ != 0 && queue_.size() >= max_queue_) return false;
+      queue_.push_back(std::move(task));
+      cv_.notify_one();
+      return true;
+    }
+  }
+  task();
+  return true;
 }
 
 void CpuPool::Shutdown() {

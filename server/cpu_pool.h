@@ -18,7 +18,8 @@ namespace kin::server {
 
 class CpuPool {
  public:
-  explicit CpuPool(int num_threads);
+  // `max_queue`: tasks waiting at most (TrySubmit refuses beyond); 0 means unbounded.
+  explicit CpuPool(int num_threads, size_t max_queue = 0);
   ~CpuPool();
   CpuPool(const CpuPool&) = delete;
   CpuPool& operator=(const CpuPool&) = delete;
@@ -27,6 +28,12 @@ class CpuPool {
   //
   // Runs `task` on a worker. After Shutdown() the task runs inline on the caller.
   void Submit(std::function<void()> task);
+
+  // TrySubmit
+  //
+  // As Submit, but returns false (and drops `task`) when `max_queue` tasks are already
+  // waiting: the caller answers "overloaded" instead of queueing without bound.
+  [[nodiscard]] bool TrySubmit(std::function<void()> task);
 
   // Shutdown
   //
@@ -42,6 +49,7 @@ class CpuPool {
   std::condition_variable cv_;
   std::deque<std::function<void()>> queue_;
   bool stopping_ = false;
+  size_t max_queue_ = 0;
   std::vector<std::thread> threads_;
 };
 

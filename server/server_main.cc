@@ -47,6 +47,9 @@ ABSL_FLAG(int, max_message_mb, 64, "Maximum request and response size, MiB.");
 ABSL_FLAG(double, max_ik_timeout_ms, 10000, "Maximum IK time budget a request may ask for, ms.");
 ABSL_FLAG(double, default_ik_timeout_ms, 50, "IK time budget when a request gives none, ms.");
 ABSL_FLAG(int, max_sessions, 1024, "Maximum concurrent IkSession streams.");
+ABSL_FLAG(int, max_queue, 4096,
+          "Maximum heavy calls waiting for a CPU thread; beyond, RESOURCE_EXHAUSTED (0: no "
+          "limit).");
 ABSL_FLAG(std::vector<std::string>, skeleton, {},
           "Comma-separated skeleton files to preload: .urdf (URDF), .bvh (BVH) or .json (a "
           "kinematics.v1.Skeleton in protobuf's JSON mapping).");
@@ -144,7 +147,8 @@ int main(int argc, char** argv) {
                             << 20;
   cache_options.max_idle_scratch = static_cast<size_t>(threads) * 2;
   kin::server::SkeletonCache cache(cache_options);
-  kin::server::CpuPool pool(threads);
+  kin::server::CpuPool pool(threads,
+                           static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_max_queue))));
   kin::server::KinematicsService service(&cache, &pool, options);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;

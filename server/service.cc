@@ -349,7 +349,8 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
     for (int h = 0; h < helpers; ++h) {
       // `run` refers to this frame's locals: safe because this thread waits below for every
       // helper that got past the `done` check.
-      pool_->Submit([run]() mutable { run(true); });
+      // Optional help: when the queue is full the owner does the work alone.
+      (void)pool_->TrySubmit([run]() mutable { run(true); });
     }
     run(false);
     std::unique_lock<std::mutex> lock(job->mu);
@@ -562,14 +563,21 @@ void KinematicsService::LogFailure(const char* method, const absl::Status& statu
 }
 
 template <typename Fn>
-void KinematicsService::Run(bool heavy, Fn&& fn) {
+bool KinematicsService::Run(bool heavy, Fn&& fn) {
   const Offload offload = core_.options().offload;
   if (offload == Offload::kAlways || (offload == Offload::kAuto && heavy)) {
-    pool_->Submit(std::forward<Fn>(fn));
-  } else {
-    fn();
+    return pool_->TrySubmit(std::forward<Fn>(fn));
   }
+  fn();
+  return true;
 }
+
+namespace {
+absl::Status Overloaded(absl::string_view method) {
+  return absl::ResourceExhaustedError(absl::StrCat(
+      method, ": the server's CPU queue is full (--max_queue); retry later or elsewhere"));
+}
+}  // namespace
 
 bool KinematicsService::WaitIdle(absl::Duration timeout) const {
   const absl::Time until = absl::Now() + timeout;
@@ -590,7 +598,7 @@ grpc::ServerUnaryReactor* KinematicsService::Dispatch(grpc::CallbackServerContex
     return reactor;
   }
   ++in_flight_;
-  Run(heavy, [this, ctx, reactor, method, fn]() {
+  const bool queued = Run(heavy, [this, ctx, reactor, method, fn]() {
     const CallContext cc = MakeCallContext(ctx);
     absl::Status status = cc.Check(method);
     if (status.ok()) status = fn(cc);
@@ -598,6 +606,12 @@ grpc::ServerUnaryReactor* KinematicsService::Dispatch(grpc::CallbackServerContex
     reactor->Finish(ToGrpcStatus(status));
     --in_flight_;
   });
+  if (!queued) {
+    const absl::Status status = Overloaded(method);
+    LogFailure(method, status);
+    reactor->Finish(ToGrpcStatus(status));
+    --in_flight_;
+  }
   return reactor;
 }
 
@@ -675,7 +689,11 @@ class KinematicsService::SessionReactor final
       Finish(ToGrpcStatus(absl::OkStatus()));
       return;
     }
-    service_->Run(/*heavy=*/true, [this] { Step(); });
+    if (!service_->Run(/*heavy=*/true, [this] { Step(); })) {
+      const absl::Status status = Overloaded("IkSession");
+      service_->LogFailure("IkSession", status);
+      Finish(ToGrpcStatus(status));
+    }
   }
 
   void OnWriteDone(bool ok) override {

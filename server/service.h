@@ -177,9 +177,10 @@ class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackSer
   template <typename Fn>
   grpc::ServerUnaryReactor* Dispatch(grpc::CallbackServerContext* ctx, const char* method,
                                      bool heavy, Fn fn);
-  // Runs `fn` on the pool when `heavy` (per the offload policy), else inline.
+  // Runs `fn` on the pool when `heavy` (per the offload policy), else inline. False when the
+  // pool's queue is full (`fn` not run).
   template <typename Fn>
-  void Run(bool heavy, Fn&& fn);
+  [[nodiscard]] bool Run(bool heavy, Fn&& fn);
   void LogFailure(const char* method, const absl::Status& status) const;
 
   KinematicsCore core_;

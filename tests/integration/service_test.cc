@@ -763,6 +763,44 @@ TEST(ServiceLimitsTest, MessageSizeAndSessionLimits) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+TEST(ServiceLimitsTest, FullCpuQueueAnswersResourceExhausted) {
+  // One CPU thread, one waiting slot: of 6 simultaneous 300 ms solves, at most 2 are accepted.
+  ServerProcess server({"--threads=1", "--max_queue=1", "--log_errors=false"});
+  ASSERT_TRUE(server.ok());
+  KinematicsClient client(server.address());
+  auto reg = client.RegisterSkeleton(ToProto(samples::Iiwa14Dh()));
+  ASSERT_TRUE(reg.ok());
+  v1::SolveIkRequest req;
+  req.set_skeleton_id(reg->info().skeleton_id());
+  req.mutable_options()->set_timeout_ms(300);
+  req.mutable_options()->set_max_iterations(2000000000);
+  req.mutable_options()->set_max_restarts(1000000000);
+  AddConflictingTargets(req.add_problems());
+  std::atomic<int> ok{0}, exhausted{0}, other{0};
+  std::vector<std::thread> calls;
+  for (int i = 0; i < 6; ++i) {
+    calls.emplace_back([&] {
+      auto r = client.SolveIk(req);
+      if (r.ok()) {
+        ++ok;
+      } else if (r.status().code() == absl::StatusCode::kResourceExhausted) {
+        ++exhausted;
+      } else {
+        ++other;
+      }
+    });
+  }
+  for (std::thread& c : calls) c.join();
+  EXPECT_GE(ok.load(), 1);
+  EXPECT_LE(ok.load(), 3);  // 2, plus slack for a thread started 300 ms late
+  EXPECT_EQ(exhausted.load(), 6 - ok.load());
+  EXPECT_EQ(other.load(), 0);
+  // Cheap calls run inline and are not refused.
+  auto health = client.Health();
+  ASSERT_TRUE(health.ok());
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 TEST(ServiceShutdownTest, CallsInFlightCompleteOnSigterm) {
   ServerProcess server({"--grace_period_ms=10000", "--max_ik_timeout_ms=5000"});
   ASSERT_TRUE(server.ok());
