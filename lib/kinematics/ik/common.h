@@ -40,20 +40,20 @@ enum class AttemptStop { kConverged, kStalled, kIterationLimit, kDeadline };
 // Budget
 //
 // Iterations left over the whole solve and the deadline; the clock is read every
-// kClockPeriod ticks only.
+// `clock_period` ticks only (it is not free: ~25 ns against ~1 us for a damped least-squares
+// iteration; the methods with costlier iterations read it every time).
 class Budget {
  public:
-  static constexpr int kClockPeriod = 8;
-  Budget(int max_iterations, absl::Time deadline)
+  Budget(int max_iterations, absl::Time deadline, int clock_period)
       : left_(max_iterations), deadline_(deadline),
-        check_clock_(deadline != absl::InfiniteFuture()) {}
+        check_clock_(deadline != absl::InfiniteFuture()), clock_period_(clock_period) {}
   // Accounts for one iteration. False when no iteration may run; `stop()` then says why.
   bool Tick() {
     if (left_ <= 0) {
       stop_ = AttemptStop::kIterationLimit;
       return false;
     }
-    if (check_clock_ && (used_ % kClockPeriod) == 0 && absl::Now() >= deadline_) {
+    if (check_clock_ && (used_ % clock_period_) == 0 && absl::Now() >= deadline_) {
       stop_ = AttemptStop::kDeadline;
       return false;
     }
@@ -81,6 +81,7 @@ class Budget {
   int used_ = 0;
   absl::Time deadline_;
   bool check_clock_;
+  int clock_period_;
   AttemptStop stop_ = AttemptStop::kIterationLimit;
 };
 

@@ -418,7 +418,10 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
     }
   } else {
     if (request.method == IkMethod::kFabrik) ik_internal::PrepareFabrik(model, ws);
-    ik_internal::Budget budget(request.max_iterations, request.deadline);
+    const bool costly_iterations =
+        request.method == IkMethod::kCcd || request.method == IkMethod::kFabrik;
+    ik_internal::Budget budget(request.max_iterations, request.deadline,
+                               costly_iterations ? 1 : 8);
     const ik_internal::Evaluation first =
         ik_internal::Evaluate(model, ws, settings, ws.q, ws.error);
     ws.best_cost = std::numeric_limits<double>::infinity();

@@ -121,8 +121,9 @@ struct IkRequest {
   // the method's default: 64 for pseudoinverse / damped_least_squares, 4000 for the transpose,
   // 400 for ccd / fabrik).
   int max_attempt_iterations = 0;
-  // Absolute time budget. Checked every few iterations; the solve returns its best so far when
-  // it passes (StopReason::kDeadline). Infinite by default.
+  // Absolute time budget. Checked every 8 iterations (every iteration for ccd / fabrik) and
+  // between attempts; the solve returns its best so far when it passes (StopReason::kDeadline),
+  // late by at most that many iterations. Infinite by default.
   absl::Time deadline = absl::InfiniteFuture();
   // Restart from a random configuration within the limits (drawn from random_seed) when an
   // attempt stalls. A target provably out of reach gets at most 2 restarts.
