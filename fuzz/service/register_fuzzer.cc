@@ -1,0 +1,40 @@
+// File: fuzz/service/register_fuzzer.cc
+//
+// fuzz_register: arbitrary bytes decoded as a RegisterSkeletonRequest and run through
+// KinematicsCore::RegisterSkeleton (message, URDF or BVH skeletons). On success the id must be
+// found again by GetSkeleton, and registering the normalized skeleton GetSkeleton returns must
+// give the same content-hash id.
+
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz/service/service_fuzz.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace kin::fuzz;
+  FuzzServer& s = Server();
+  v1::RegisterSkeletonRequest req;
+  if (!req.ParseFromArray(data, static_cast<int>(size))) return 0;
+  v1::RegisterSkeletonResponse resp;
+  const absl::Status status = s.core.RegisterSkeleton(req, &resp, kin::server::CallContext());
+  if (!status.ok()) {
+    Check(status.code() != absl::StatusCode::kOk && !status.message().empty());
+    return 0;
+  }
+  const v1::SkeletonInfo& info = resp.info();
+  Check(info.skeleton_id().size() == 64);
+  Check(info.nq() >= 0 && info.nv() >= 0 && info.nv() <= 64);
+  Check(info.lower_size() == info.nv() && info.upper_size() == info.nv());
+  Check(info.joint_names_size() == info.joint_q_index_size());
+  v1::GetSkeletonRequest get;
+  get.set_skeleton_id(info.skeleton_id());
+  v1::GetSkeletonResponse got;
+  Check(s.core.GetSkeleton(get, &got, kin::server::CallContext()).ok());
+  Check(got.info().skeleton_id() == info.skeleton_id());
+  v1::RegisterSkeletonRequest again;
+  *again.mutable_source()->mutable_skeleton() = got.skeleton();
+  v1::RegisterSkeletonResponse again_resp;
+  Check(s.core.RegisterSkeleton(again, &again_resp, kin::server::CallContext()).ok());
+  Check(again_resp.info().skeleton_id() == info.skeleton_id());
+  return 0;
+}

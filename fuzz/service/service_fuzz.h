@@ -1,0 +1,82 @@
+// File: fuzz/service/service_fuzz.h
+//
+// Shared by the request-handler fuzzers: an in-process KinematicsCore (server/service.h, the
+// same handlers the gRPC service runs) over a small skeleton cache, with tight limits so that
+// every input is handled in milliseconds (IK budget 1-2 ms, at most 8 problems / 64
+// configurations, 64 frames / DOF). The built-in samples are preloaded; a fuzzed skeleton_id
+// that is not 64 characters long is mapped to one of them by its first byte ('0' planar_2link,
+// '1' planar_3link, '2' ur5, '3' iiwa14), so inputs reach the kinematics and not only the
+// NOT_FOUND path; 64-character ids are kept (unknown-id path).
+//
+// The fuzzers check the handlers never crash (ASan / UBSan) and, on OK answers, the shape of
+// the response (sizes agree with the request), trapping otherwise.
+
+#ifndef KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
+#define KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
+
+#include <string>
+#include <vector>
+
+#include "kinematics/samples.h"
+#include "server/service.h"
+#include "server/skeleton_cache.h"
+
+namespace kin::fuzz {
+
+namespace v1 = ::kinematics::v1;
+
+struct FuzzServer {
+  FuzzServer() : cache(CacheOpts()), core(&cache, Opts()) {
+    const Skeleton samples[] = {samples::PlanarTwoLink(), samples::PlanarThreeLink(),
+                                samples::Ur5Dh(), samples::Iiwa14Dh()};
+    for (const Skeleton& s : samples) {
+      bool already = false;
+      absl::StatusOr<server::EntryPtr> e = core.RegisterSkeleton(s, "sample", &already);
+      if (!e.ok()) __builtin_trap();
+      ids.push_back((*e)->id());
+      nq.push_back((*e)->model().nq);
+    }
+  }
+  static server::CacheOptions CacheOpts() {
+    server::CacheOptions o;
+    o.max_entries = 64;  // the samples stay: fuzzed registrations rarely reach 60
+    o.max_bytes = size_t{64} << 20;
+    o.max_idle_scratch = 2;
+    return o;
+  }
+  static server::ServiceOptions Opts() {
+    server::ServiceOptions o;
+    o.max_dof = 64;
+    o.max_frames = 64;
+    o.max_batch = 8;
+    o.max_message_bytes = size_t{1} << 20;
+    o.max_sessions = 4;
+    o.ik.max_timeout_ms = 2;
+    o.ik.default_timeout_ms = 1;
+    o.log_errors = false;
+    return o;
+  }
+  // Maps a fuzzed id to a preloaded one (see the file comment).
+  void MapId(std::string* id) const {
+    if (id->empty() || id->size() == 64) return;
+    *id = ids[static_cast<unsigned char>((*id)[0]) % ids.size()];
+  }
+
+  server::SkeletonCache cache;
+  server::KinematicsCore core;
+  std::vector<std::string> ids;
+  std::vector<int> nq;
+};
+
+inline FuzzServer& Server() {
+  static FuzzServer* server = new FuzzServer();
+  return *server;
+}
+
+inline void Check(bool condition) {
+  if (!condition) __builtin_trap();
+}
+
+}  // namespace kin::fuzz
+
+#endif  // KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_

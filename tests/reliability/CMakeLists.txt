@@ -1,0 +1,46 @@
+# Reliability and security tests (docs/reliability.md): the real kinematics-server and
+# kinematics-cli binaries on loopback ports. The bad-input catalogue, limits, deadlines and
+# cancellation, faults (kill -9, SIGTERM, corrupted files), TLS / mutual TLS with certificates
+# made by the openssl CLI at test time, and the soak tool (a short run is a ctest test).
+
+find_package(Threads REQUIRED)
+
+add_library(kin_rel_support STATIC rel_support.cc)
+target_include_directories(kin_rel_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(kin_rel_support PRIVATE
+  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
+  KIN_CLI_BINARY="$<TARGET_FILE:kinematics-cli>")
+target_link_libraries(kin_rel_support PUBLIC kin_client absl::strings absl::time)
+add_dependencies(kin_rel_support kinematics-server kinematics-cli)
+
+add_executable(kin-test-reliability
+  bad_input_test.cc
+  limits_test.cc
+  deadline_test.cc
+  fault_test.cc
+  tls_test.cc
+)
+target_link_libraries(kin-test-reliability PRIVATE kin_rel_support kin_client GTest::gtest_main
+                      Threads::Threads)
+target_compile_definitions(kin-test-reliability PRIVATE
+  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+gtest_discover_tests(kin-test-reliability
+  TEST_PREFIX "reliability."
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS "integration;reliability" TIMEOUT 240)
+
+# The soak tool: N concurrent client streams of mixed calls for a bounded time against a server
+# it starts itself (or --server=HOST:PORT). The full run (64 streams, 60 s) is by hand:
+#   build-rel/bin/kin-soak --streams=64 --duration_s=60
+# CI runs a 10 s version.
+add_executable(kin-soak soak_main.cc)
+target_link_libraries(kin-soak PRIVATE kin_rel_support kin_client absl::flags absl::flags_parse
+                      absl::strings absl::time Threads::Threads)
+add_test(NAME reliability.soak_short COMMAND kin-soak --streams=64 --duration_s=10)
+set_tests_properties(reliability.soak_short PROPERTIES
+  LABELS "integration;concurrency;reliability" TIMEOUT 240)
+
+# Writes the seed corpora of the request-handler fuzzers (fuzz/service/):
+#   build-rel/bin/kin-fuzz-seeds fuzz/corpus
+add_executable(kin-fuzz-seeds make_fuzz_seeds.cc)
+target_link_libraries(kin-fuzz-seeds PRIVATE kin_rel_support kin_client absl::strings)

@@ -1,0 +1,263 @@
+// File: tests/reliability/rel_support.cc
+
+#include "tests/reliability/rel_support.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "absl/time/clock.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace kin::reliability {
+
+std::string ServerBinary() {
+  const char* env = std::getenv("KIN_SERVER_BINARY");
+  return env != nullptr ? env : KIN_SERVER_BINARY;
+}
+
+std::string CliBinary() {
+  const char* env = std::getenv("KIN_CLI_BINARY");
+  return env != nullptr ? env : KIN_CLI_BINARY;
+}
+
+std::chrono::system_clock::time_point DeadlineIn(absl::Duration d) {
+  return std::chrono::system_clock::now() + absl::ToChronoMicroseconds(d);
+}
+
+ServerProcess::ServerProcess(ServerOptions options) {
+  static int counter = 0;
+  const std::string stem = absl::StrCat("/tmp/kin-rel-", getpid(), "-", ++counter);
+  port_file_ = stem + ".port";
+  log_file_ = stem + ".log";
+  ::unlink(port_file_.c_str());
+  std::vector<std::string> args = {ServerBinary(),
+                                   absl::StrCat("--listen=127.0.0.1:", options.port),
+                                   "--port_file=" + port_file_};
+  args.insert(args.end(), options.flags.begin(), options.flags.end());
+  pid_ = fork();
+  if (pid_ == 0) {
+    const int fd = ::open(log_file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 2);
+      ::dup2(fd, 1);
+      ::close(fd);
+    }
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  const absl::Time until = absl::Now() + options.start_timeout;
+  int port = 0;
+  while (port == 0 && absl::Now() < until) {
+    std::ifstream in(port_file_);
+    if (!(in >> port)) port = 0;
+    if (port == 0) {
+      int status;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        status_ = status;
+        return;
+      }
+      absl::SleepFor(absl::Milliseconds(10));
+    }
+  }
+  if (port == 0) return;
+  if (options.probe_health) {
+    grpc::ChannelArguments args;
+    auto channel = grpc::CreateCustomChannel(
+        absl::StrCat("127.0.0.1:", port),
+        options.probe_credentials ? options.probe_credentials : grpc::InsecureChannelCredentials(),
+        args);
+    auto stub = grpc::health::v1::Health::NewStub(channel);
+    bool serving = false;
+    while (!serving && absl::Now() < until) {
+      grpc::ClientContext ctx;
+      ctx.set_deadline(DeadlineIn(absl::Seconds(2)));
+      grpc::health::v1::HealthCheckRequest req;
+      grpc::health::v1::HealthCheckResponse resp;
+      if (stub->Check(&ctx, req, &resp).ok() &&
+          resp.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
+        serving = true;
+      } else {
+        absl::SleepFor(absl::Milliseconds(20));
+      }
+    }
+    if (!serving) return;
+  }
+  port_ = port;
+}
+
+ServerProcess::~ServerProcess() {
+  if (pid_ > 0 && !exited_) {
+    ::kill(pid_, SIGKILL);
+    Wait();
+  }
+  ::unlink(port_file_.c_str());
+  ::unlink(log_file_.c_str());
+}
+
+std::string ServerProcess::address() const { return absl::StrCat("127.0.0.1:", port_); }
+
+void ServerProcess::Signal(int signal) {
+  if (pid_ > 0 && !exited_) ::kill(pid_, signal);
+}
+
+bool ServerProcess::Alive() {
+  if (pid_ <= 0 || exited_) return false;
+  int status;
+  if (waitpid(pid_, &status, WNOHANG) == pid_) {
+    exited_ = true;
+    status_ = status;
+    return false;
+  }
+  return true;
+}
+
+int ServerProcess::Wait(absl::Duration timeout) {
+  const absl::Time until = absl::Now() + timeout;
+  while (!exited_) {
+    if (!Alive()) break;
+    if (absl::Now() >= until) {
+      ::kill(pid_, SIGKILL);
+      waitpid(pid_, &status_, 0);
+      exited_ = true;
+      return -1000;
+    }
+    absl::SleepFor(absl::Milliseconds(5));
+  }
+  if (WIFEXITED(status_)) return WEXITSTATUS(status_);
+  if (WIFSIGNALED(status_)) return -WTERMSIG(status_);
+  return -1;
+}
+
+std::string ServerProcess::log() const { return ReadFileOrEmpty(log_file_); }
+
+namespace {
+
+long StatusFieldKb(pid_t pid, const char* field) {
+  std::ifstream in(absl::StrCat("/proc/", pid, "/status"));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(field, 0) == 0) {
+      std::vector<std::string> parts =
+          absl::StrSplit(line.substr(std::string(field).size()), ' ', absl::SkipEmpty());
+      long kb = -1;
+      if (!parts.empty() && absl::SimpleAtoi(parts[0], &kb)) return kb;
+    }
+  }
+  return -1;
+}
+
+}  // namespace
+
+long ServerProcess::VmRssKb() const { return StatusFieldKb(pid_, "VmRSS:"); }
+long ServerProcess::VmHwmKb() const { return StatusFieldKb(pid_, "VmHWM:"); }
+
+double ServerProcess::CpuSeconds() const {
+  const std::string stat = ReadFileOrEmpty(absl::StrCat("/proc/", pid_, "/stat"));
+  // Fields after the ")" that closes the command name: state is field 3; utime 14, stime 15.
+  const size_t close = stat.rfind(')');
+  if (close == std::string::npos) return -1;
+  std::vector<std::string> f = absl::StrSplit(stat.substr(close + 2), ' ');
+  if (f.size() < 13) return -1;
+  double utime = 0, stime = 0;
+  if (!absl::SimpleAtod(f[11], &utime) || !absl::SimpleAtod(f[12], &stime)) return -1;
+  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+v1::Skeleton ChainSkeleton(int n, double length, const std::string& name) {
+  v1::Skeleton s;
+  s.set_name(name);
+  v1::Frame* root = s.add_frames();
+  root->set_name("base");
+  root->set_type(v1::JOINT_TYPE_FIXED);
+  std::string parent = "base";
+  for (int i = 0; i < n; ++i) {
+    v1::Frame* f = s.add_frames();
+    f->set_name(absl::StrCat("link", i + 1));
+    f->set_parent(parent);
+    f->set_joint_name(absl::StrCat("joint", i + 1));
+    f->set_type(v1::JOINT_TYPE_REVOLUTE);
+    if (i > 0) f->mutable_position()->set_x(length);
+    f->mutable_axis()->set_z(1.0);
+    parent = f->name();
+  }
+  v1::Frame* tip = s.add_frames();
+  tip->set_name("tip");
+  tip->set_parent(parent);
+  tip->set_type(v1::JOINT_TYPE_FIXED);
+  tip->mutable_position()->set_x(length);
+  return s;
+}
+
+v1::Skeleton PlanarTwoLink() {
+  v1::Skeleton s = ChainSkeleton(2, 1.0, "planar_2link_rel");
+  return s;
+}
+
+std::string RegisterOrEmpty(v1::Kinematics::Stub& stub, const v1::Skeleton& skeleton) {
+  grpc::ClientContext ctx;
+  ctx.set_deadline(DeadlineIn(absl::Seconds(10)));
+  v1::RegisterSkeletonRequest req;
+  *req.mutable_source()->mutable_skeleton() = skeleton;
+  v1::RegisterSkeletonResponse resp;
+  if (!stub.RegisterSkeleton(&ctx, req, &resp).ok()) return "";
+  return resp.info().skeleton_id();
+}
+
+TempDir::TempDir() {
+  char tmpl[] = "/tmp/kin-rel-XXXXXX";
+  const char* p = mkdtemp(tmpl);
+  path_ = p != nullptr ? p : "/tmp";
+}
+
+TempDir::~TempDir() {
+  if (path_ != "/tmp" && !path_.empty()) {
+    std::string out;
+    RunCommand("rm -rf '" + path_ + "'", &out);
+  }
+}
+
+bool WriteFile(const std::string& path, const std::string& contents) {
+  std::ofstream out(path, std::ios::binary);
+  out << contents;
+  return static_cast<bool>(out);
+}
+
+std::string ReadFileOrEmpty(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int RunCommand(const std::string& command, std::string* output) {
+  output->clear();
+  FILE* pipe = popen(("(" + command + ") 2>&1").c_str(), "r");
+  if (pipe == nullptr) return -1000;
+  char buffer[4096];
+  size_t n;
+  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) output->append(buffer, n);
+  const int status = pclose(pipe);
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return -WTERMSIG(status);
+  return -1;
+}
+
+}  // namespace kin::reliability
