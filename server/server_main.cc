@@ -58,6 +58,9 @@ ABSL_FLAG(bool, preload_samples, true,
           "planar_3link, ur5 (DH) and iiwa14 (DH).");
 ABSL_FLAG(int, grace_period_ms, 5000,
           "On SIGTERM / SIGINT, time given to calls in flight before they are cancelled.");
+ABSL_FLAG(std::string, api, "callback",
+          "gRPC API: callback (default; cheap calls inline, heavy ones on the CPU pool) or sync "
+          "(every call on the sync server's threads; for comparison).");
 ABSL_FLAG(std::string, offload, "auto",
           "Where handlers run: auto (heavy calls on the CPU pool, cheap ones inline on gRPC's "
           "threads), always (all on the pool), never (all inline).");
@@ -150,6 +153,13 @@ int main(int argc, char** argv) {
   kin::server::CpuPool pool(threads,
                            static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_max_queue))));
   kin::server::KinematicsService service(&cache, &pool, options);
+  kin::server::KinematicsSyncService sync_service(&cache, options);
+  const std::string api = absl::GetFlag(FLAGS_api);
+  if (api != "callback" && api != "sync") {
+    LogLine(absl::StrCat("error: --api=", api, " is not callback or sync"));
+    return 2;
+  }
+  const bool sync = api == "sync";
 
   std::shared_ptr<grpc::ServerCredentials> credentials;
   const std::string tls_cert = absl::GetFlag(FLAGS_tls_cert);
@@ -185,7 +195,14 @@ int main(int argc, char** argv) {
   int port = 0;
   const std::string listen = absl::GetFlag(FLAGS_listen);
   builder.AddListeningPort(listen, credentials, &port);
-  builder.RegisterService(&service);
+  if (sync) {
+    builder.RegisterService(&sync_service);
+    grpc::ResourceQuota quota("kinematics-sync");
+    quota.SetMaxThreads(threads * 8);
+    builder.SetResourceQuota(quota);
+  } else {
+    builder.RegisterService(&service);
+  }
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, absl::GetFlag(FLAGS_keepalive_time_ms));
@@ -206,7 +223,7 @@ int main(int argc, char** argv) {
 
   // Preload.
   std::vector<std::string> preloaded;
-  kin::server::KinematicsCore& core = service.core();
+  kin::server::KinematicsCore& core = sync ? sync_service.core() : service.core();
   std::string demo_id;
   int demo_nq = 0;
   if (absl::GetFlag(FLAGS_preload_samples)) {
@@ -263,7 +280,7 @@ int main(int argc, char** argv) {
   std::string host = listen.substr(0, listen.rfind(':'));
   LogLine(absl::StrCat(
       "serving kinematics.v1.Kinematics on ", host, ":", port, " (", tls_cert.empty() ? "plaintext" : tls_client_ca.empty() ? "TLS" : "mutual TLS",
-      ", ", threads, " CPU threads, offload=", offload, ", ", cache_options.max_entries,
+      ", ", threads, " CPU threads, api=", api, ", offload=", offload, ", ", cache_options.max_entries,
       " skeletons / ", cache_options.max_bytes >> 20, " MiB cache); try: kinematics-cli --server=",
       host, ":", port, " fk --skeleton_id=", demo_id.empty() ? "<id>" : demo_id, " --q='[",
       absl::StrJoin(std::vector<std::string>(std::max(demo_nq, 1), "0.5"), ","), "]'"));
@@ -277,10 +294,16 @@ int main(int argc, char** argv) {
   health->SetServingStatus(kServiceName, false);
   // New calls are refused (UNAVAILABLE) while those in flight finish, for at most the grace
   // period; then gRPC shuts down, cancelling whatever is left.
-  service.StartDraining();
-  const bool idle = service.WaitIdle(absl::Milliseconds(grace_ms));
+  if (sync) {
+    sync_service.StartDraining();
+  } else {
+    service.StartDraining();
+  }
+  const bool idle = sync ? sync_service.WaitIdle(absl::Milliseconds(grace_ms))
+                         : service.WaitIdle(absl::Milliseconds(grace_ms));
   if (!idle) {
-    LogLine(absl::StrCat("grace period over: cancelling ", service.in_flight(),
+    LogLine(absl::StrCat("grace period over: cancelling ",
+                         sync ? sync_service.in_flight() : service.in_flight(),
                          " calls still in flight"));
   }
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(idle ? 0 : 100));

@@ -90,7 +90,7 @@ absl::Status CallContext::Check(absl::string_view what) const {
   return absl::OkStatus();
 }
 
-CallContext MakeCallContext(const grpc::CallbackServerContext* ctx) {
+CallContext MakeCallContext(const grpc::ServerContextBase* ctx) {
   CallContext cc;
   cc.grpc_context = ctx;
   const auto deadline = ctx->deadline();
@@ -734,6 +734,98 @@ class KinematicsService::SessionReactor final
 grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse>* KinematicsService::IkSession(
     grpc::CallbackServerContext* ctx) {
   return new SessionReactor(this, ctx);
+}
+
+// ---------------------------------------------------------------------------------------------
+// KinematicsSyncService
+// ---------------------------------------------------------------------------------------------
+
+bool KinematicsSyncService::WaitIdle(absl::Duration timeout) const {
+  const absl::Time until = absl::Now() + timeout;
+  while (in_flight_.load() > 0) {
+    if (absl::Now() >= until) return false;
+    absl::SleepFor(absl::Milliseconds(2));
+  }
+  return true;
+}
+
+template <typename Fn>
+grpc::Status KinematicsSyncService::Handle(grpc::ServerContext* ctx, const char* method, Fn fn) {
+  if (draining_.load()) {
+    return ToGrpcStatus(
+        absl::UnavailableError("the server is shutting down; retry on another replica"));
+  }
+  ++in_flight_;
+  const CallContext cc = MakeCallContext(ctx);
+  absl::Status status = cc.Check(method);
+  if (status.ok()) status = fn(cc);
+  if (!status.ok() && core_.options().log_errors) {
+    LogLine(absl::StrCat("error ", method, ": ", absl::StatusCodeToString(status.code()), ": ",
+                         status.message()));
+  }
+  --in_flight_;
+  return ToGrpcStatus(status);
+}
+
+grpc::Status KinematicsSyncService::RegisterSkeleton(grpc::ServerContext* ctx,
+                                                     const v1::RegisterSkeletonRequest* req,
+                                                     v1::RegisterSkeletonResponse* resp) {
+  return Handle(ctx, "RegisterSkeleton",
+                [&](const CallContext& cc) { return core_.RegisterSkeleton(*req, resp, cc); });
+}
+
+grpc::Status KinematicsSyncService::GetSkeleton(grpc::ServerContext* ctx,
+                                                const v1::GetSkeletonRequest* req,
+                                                v1::GetSkeletonResponse* resp) {
+  return Handle(ctx, "GetSkeleton",
+                [&](const CallContext& cc) { return core_.GetSkeleton(*req, resp, cc); });
+}
+
+grpc::Status KinematicsSyncService::ForwardKinematics(grpc::ServerContext* ctx,
+                                                      const v1::ForwardKinematicsRequest* req,
+                                                      v1::ForwardKinematicsResponse* resp) {
+  return Handle(ctx, "ForwardKinematics",
+                [&](const CallContext& cc) { return core_.ForwardKinematics(*req, resp, cc); });
+}
+
+grpc::Status KinematicsSyncService::ComputeJacobian(grpc::ServerContext* ctx,
+                                                    const v1::ComputeJacobianRequest* req,
+                                                    v1::ComputeJacobianResponse* resp) {
+  return Handle(ctx, "ComputeJacobian",
+                [&](const CallContext& cc) { return core_.ComputeJacobian(*req, resp, cc); });
+}
+
+grpc::Status KinematicsSyncService::SolveIk(grpc::ServerContext* ctx,
+                                            const v1::SolveIkRequest* req,
+                                            v1::SolveIkResponse* resp) {
+  return Handle(ctx, "SolveIk",
+                [&](const CallContext& cc) { return core_.SolveIk(*req, resp, cc); });
+}
+
+grpc::Status KinematicsSyncService::IkSession(
+    grpc::ServerContext* ctx,
+    grpc::ServerReaderWriter<v1::IkSessionResponse, v1::IkSessionRequest>* stream) {
+  if (++sessions_ > core_.options().max_sessions) {
+    --sessions_;
+    return ToGrpcStatus(absl::ResourceExhaustedError(
+        absl::StrCat("IkSession: the server's limit is --max_sessions = ",
+                     core_.options().max_sessions)));
+  }
+  grpc::Status result = Handle(ctx, "IkSession", [&](const CallContext& cc) {
+    KinematicsCore::Session session(&core_);
+    v1::IkSessionRequest request;
+    v1::IkSessionResponse response;
+    while (stream->Read(&request)) {
+      response.Clear();
+      absl::Status s = cc.Check("IkSession");
+      if (s.ok()) s = session.Handle(request, &response, cc);
+      if (!s.ok()) return s;
+      if (!stream->Write(response)) break;
+    }
+    return absl::OkStatus();
+  });
+  --sessions_;
+  return result;
 }
 
 }  // namespace kin::server

@@ -61,7 +61,7 @@ struct ServiceOptions {
 // CallContext: the deadline and cancellation of the call being handled.
 struct CallContext {
   absl::Time deadline = absl::InfiniteFuture();
-  const grpc::CallbackServerContext* grpc_context = nullptr;  // may be null (in-process use)
+  const grpc::ServerContextBase* grpc_context = nullptr;  // may be null (in-process use)
   bool Cancelled() const { return grpc_context != nullptr && grpc_context->IsCancelled(); }
   // kDeadlineExceeded / kCancelled when the call should stop now; `what` names the work.
   absl::Status Check(absl::string_view what) const;
@@ -190,8 +190,47 @@ class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackSer
   std::atomic<bool> draining_{false};
 };
 
+// KinematicsSyncService
+//
+// The same handlers on gRPC's synchronous API (kinematics-server --api=sync): every call runs
+// on one of the sync server's own threads (grown on demand up to --threads * 8). Kept to
+// measure the choice of the callback API against it; see docs/service.md ("Threading").
+class KinematicsSyncService final : public ::kinematics::v1::Kinematics::Service {
+ public:
+  KinematicsSyncService(SkeletonCache* cache, const ServiceOptions& options)
+      : core_(cache, options) {}
+  KinematicsCore& core() { return core_; }
+  void StartDraining() { draining_.store(true); }
+  bool WaitIdle(absl::Duration timeout) const;
+  int in_flight() const { return in_flight_.load(); }
+
+  grpc::Status RegisterSkeleton(grpc::ServerContext* ctx, const v1::RegisterSkeletonRequest* req,
+                                v1::RegisterSkeletonResponse* resp) override;
+  grpc::Status GetSkeleton(grpc::ServerContext* ctx, const v1::GetSkeletonRequest* req,
+                           v1::GetSkeletonResponse* resp) override;
+  grpc::Status ForwardKinematics(grpc::ServerContext* ctx,
+                                 const v1::ForwardKinematicsRequest* req,
+                                 v1::ForwardKinematicsResponse* resp) override;
+  grpc::Status ComputeJacobian(grpc::ServerContext* ctx, const v1::ComputeJacobianRequest* req,
+                               v1::ComputeJacobianResponse* resp) override;
+  grpc::Status SolveIk(grpc::ServerContext* ctx, const v1::SolveIkRequest* req,
+                       v1::SolveIkResponse* resp) override;
+  grpc::Status IkSession(
+      grpc::ServerContext* ctx,
+      grpc::ServerReaderWriter<v1::IkSessionResponse, v1::IkSessionRequest>* stream) override;
+
+ private:
+  template <typename Fn>
+  grpc::Status Handle(grpc::ServerContext* ctx, const char* method, Fn fn);
+
+  KinematicsCore core_;
+  std::atomic<int> in_flight_{0};
+  std::atomic<int> sessions_{0};
+  std::atomic<bool> draining_{false};
+};
+
 // MakeCallContext: deadline and cancellation of a gRPC call.
-CallContext MakeCallContext(const grpc::CallbackServerContext* ctx);
+CallContext MakeCallContext(const grpc::ServerContextBase* ctx);
 
 }  // namespace kin::server
 
