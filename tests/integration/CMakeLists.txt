@@ -10,10 +10,11 @@ add_executable(kin-test-integration
 target_include_directories(kin-test-integration PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-integration PRIVATE
   KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
+  KIN_CLI_BINARY="$<TARGET_FILE:kinematics-cli>"
   KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
 target_link_libraries(kin-test-integration PRIVATE kin_client kin_lib GTest::gtest_main
                       Threads::Threads)
-add_dependencies(kin-test-integration kinematics-server)
+add_dependencies(kin-test-integration kinematics-server kinematics-cli)
 gtest_discover_tests(kin-test-integration
   TEST_PREFIX "integration."
   DISCOVERY_TIMEOUT 60

@@ -5,11 +5,15 @@
 // against the lecture's closed forms for the 2-link arm and against the in-process library.
 
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdio>
+#include <utility>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -893,6 +897,61 @@ TEST(ServiceTlsTest, MutualTlsAcceptsOnlyClientsWithACertificate) {
   EXPECT_CODE(plain.Health(), kUnavailable);
   EXPECT_EQ(server.Stop(), 0);
   EXPECT_EQ(std::system(("rm -rf " + dir).c_str()), 0);
+}
+
+}  // namespace
+}  // namespace kin
+
+namespace kin {
+namespace {
+
+// Runs `command` with a shell, returns {exit status, stdout}.
+std::pair<int, std::string> RunCommand(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return {-1, ""};
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+TEST(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
+  ServerProcess server({"--log_errors=false"});
+  ASSERT_TRUE(server.ok());
+  const std::string cli = std::string(KIN_CLI_BINARY) + " --server=" + server.address() + " ";
+  auto [health_rc, health_out] = RunCommand(cli + "health");
+  EXPECT_EQ(health_rc, 0);
+  EXPECT_TRUE(absl::StrContains(health_out, "SERVING")) << health_out;
+
+  KinematicsClient client(server.address());
+  auto reg = client.RegisterSkeleton(ToProto(samples::PlanarTwoLink()));
+  ASSERT_TRUE(reg.ok());
+  const std::string id = reg->info().skeleton_id();
+  auto [fk_rc, fk_out] =
+      RunCommand(cli + "--compact fk --skeleton_id=" + id + " --q='[0,0]' --frames=tip");
+  EXPECT_EQ(fk_rc, 0);
+  EXPECT_TRUE(absl::StrContains(fk_out, "\"poses\":[2,0,0,1,0,0,0]")) << fk_out;
+
+  // NOT_FOUND is gRPC code 5: the exit status; the message goes to stderr.
+  auto [bad_rc, bad_out] =
+      RunCommand(cli + "fk --skeleton_id=" + std::string(64, 'e') + " --q='[0,0]' 2>&1");
+  EXPECT_EQ(bad_rc, 5);
+  EXPECT_TRUE(absl::StrContains(bad_out, "NOT_FOUND")) << bad_out;
+  auto [arg_rc, arg_out] = RunCommand(cli + "fk --skeleton_id=" + id + " --q='[0,0,0]' 2>&1");
+  EXPECT_EQ(arg_rc, 3);  // INVALID_ARGUMENT
+  EXPECT_TRUE(absl::StrContains(arg_out, "configurations")) << arg_out;
+
+  // session: one JSON target per stdin line, one JSON response per stdout line.
+  auto [session_rc, session_out] = RunCommand(
+      "printf '%s\\n' '{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' "
+      "'{\"targets\":[{\"frame\":\"tip\",\"position\":{\"x\":1.21,\"y\":0.52}}]}' | " +
+      cli + "session --skeleton_id=" + id + " --seed='[0.3,0.8]'");
+  EXPECT_EQ(session_rc, 0);
+  EXPECT_EQ(std::count(session_out.begin(), session_out.end(), '\n'), 2) << session_out;
+  EXPECT_TRUE(absl::StrContains(session_out, "\"converged\":true")) << session_out;
+  EXPECT_EQ(server.Stop(), 0);
 }
 
 }  // namespace
