@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "kinematics/bvh.h"
 #include "kinematics/urdf.h"
 
 namespace kin::server {
@@ -84,7 +85,7 @@ absl::StatusOr<Skeleton> SkeletonFromProto(const v1::Skeleton& proto, absl::stri
 }
 
 absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
-                                            absl::string_view field) {
+                                            absl::string_view field, int max_frames) {
   switch (source.kind_case()) {
     case v1::SkeletonSource::kSkeleton:
       return SkeletonFromProto(source.skeleton(), absl::StrCat(field, ".skeleton"));
@@ -98,6 +99,21 @@ absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
                             absl::StrCat(field, ".urdf: ", skeleton.status().message()));
       }
       return skeleton;
+    }
+    case v1::SkeletonSource::kBvh: {
+      if (!std::isfinite(source.bvh_scale()) || source.bvh_scale() < 0) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            field, ".bvh_scale: ", source.bvh_scale(), " must be finite and >= 0 (0: 1)"));
+      }
+      BvhOptions options;
+      options.scale = source.bvh_scale() == 0 ? 1.0 : source.bvh_scale();
+      options.max_joints = max_frames;
+      absl::StatusOr<BvhClip> clip = ParseBvh(source.bvh(), options);
+      if (!clip.ok()) {
+        return absl::Status(clip.status().code(),
+                            absl::StrCat(field, ".bvh: ", clip.status().message()));
+      }
+      return std::move(clip->skeleton);
     }
     case v1::SkeletonSource::KIND_NOT_SET:
       break;

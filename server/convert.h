@@ -30,10 +30,11 @@ namespace v1 = ::kinematics::v1;
 
 // SkeletonFromSource
 //
-// A skeleton from a message or from URDF text. kInvalidArgument for an empty source or bad
-// URDF.
+// A skeleton from a message, URDF text or BVH text (at most `max_frames` BVH joints).
+// kInvalidArgument for an empty source, bad URDF / BVH or a bad bvh_scale.
 [[nodiscard]] absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
-                                                          absl::string_view field);
+                                                          absl::string_view field,
+                                                          int max_frames = 4096);
 
 // SkeletonToProto
 //

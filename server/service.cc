@@ -13,7 +13,6 @@
 #include "absl/container/inlined_vector.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "kinematics/bvh.h"
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/jacobian.h"
@@ -127,23 +126,9 @@ absl::StatusOr<EntryPtr> KinematicsCore::Register(const v1::SkeletonSource& sour
     *already = true;
     return entry;
   }
-  Skeleton skeleton;
-  if (source.kind_case() == v1::SkeletonSource::kBvh) {
-    if (!std::isfinite(source.bvh_scale()) || source.bvh_scale() < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(field, ".bvh_scale: ", source.bvh_scale(),
-                                                     " must be finite and >= 0 (0: 1)"));
-    }
-    BvhOptions bvh_options;
-    bvh_options.scale = source.bvh_scale() == 0 ? 1.0 : source.bvh_scale();
-    bvh_options.max_joints = options_.max_frames;
-    absl::StatusOr<BvhClip> clip = ParseBvh(source.bvh(), bvh_options);
-    if (!clip.ok()) return Prefixed(clip.status(), absl::StrCat(field, ".bvh"));
-    skeleton = std::move(clip->skeleton);
-  } else {
-    absl::StatusOr<Skeleton> parsed = SkeletonFromSource(source, field);
-    if (!parsed.ok()) return parsed.status();
-    skeleton = *std::move(parsed);
-  }
+  absl::StatusOr<Skeleton> parsed = SkeletonFromSource(source, field, options_.max_frames);
+  if (!parsed.ok()) return parsed.status();
+  const Skeleton skeleton = *std::move(parsed);
   ValidationOptions validation;
   validation.max_joints = options_.max_frames;
   absl::StatusOr<std::shared_ptr<const Model>> model = CompileSkeleton(skeleton, validation);

@@ -147,7 +147,28 @@ TEST_F(CoreCacheTest, LruEvictsByCountAndMemory) {
   EXPECT_EQ(cache.Find(b).status().code(), absl::StatusCode::kNotFound);
   EXPECT_TRUE(cache.Find(c).ok());
   EXPECT_EQ(cache.stats().evictions, 1u);
-  // Memory bound: a cache smaller than one entry refuses it.
+  // Memory bound: room for two entries of this size evicts the least recently used third.
+  {
+    auto m1 = CompileSkeleton(samples::PlanarTwoLink(1.0, 1.0));
+    ASSERT_TRUE(m1.ok());
+    const size_t one = SkeletonEntry("x", *m1, CacheOptions{}.max_idle_scratch).bytes();
+    CacheOptions bounded;
+    bounded.max_bytes = one * 5 / 2;
+    SkeletonCache by_memory(bounded);
+    std::vector<std::string> ids;
+    for (double l : {1.0, 1.1, 1.2}) {
+      auto m = CompileSkeleton(samples::PlanarTwoLink(l, 1.0));
+      ASSERT_TRUE(m.ok());
+      auto e = by_memory.Insert(*m, "", &already);
+      ASSERT_TRUE(e.ok()) << e.status();
+      ids.push_back((*e)->id());
+    }
+    EXPECT_EQ(by_memory.Find(ids[0]).status().code(), absl::StatusCode::kNotFound);
+    EXPECT_TRUE(by_memory.Find(ids[1]).ok());
+    EXPECT_TRUE(by_memory.Find(ids[2]).ok());
+    EXPECT_LE(by_memory.stats().bytes, bounded.max_bytes);
+  }
+  // A cache smaller than one entry refuses it.
   CacheOptions tiny;
   tiny.max_bytes = 1024;
   SkeletonCache small(tiny);

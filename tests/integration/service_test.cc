@@ -65,7 +65,7 @@ void AddConflictingTargets(v1::IkProblem* problem) {
 class ServiceTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    server_ = new ServerProcess({"--max_batch=5000", "--max_dof=16", "--max_ik_timeout_ms=5000",
+    server_ = new ServerProcess({"--max_batch=5000", "--max_dof=100", "--max_ik_timeout_ms=5000",
                                  "--log_errors=false"});
     ASSERT_TRUE(server_->ok()) << "kinematics-server did not start";
   }
@@ -393,6 +393,26 @@ TEST_F(ServiceTest, InlineSkeletonsAreCachedUnderTheirId) {
   EXPECT_EQ(j->cols(), 6);
 }
 
+TEST_F(ServiceTest, RegistersBvhText) {
+  const std::string dir = testing::ModelsDir();
+  if (dir.empty()) GTEST_SKIP() << "shared models absent: BVH registration skipped";
+  v1::SkeletonSource source;
+  source.set_bvh(testing::ReadFileOrEmpty(dir + "/bvh/cmu_131_01.bvh"));
+  source.set_bvh_scale(0.01);
+  auto r = client_->Register(source);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->info().nq(), 96);  // 6 root channels + 30 joints x 3 (SOURCES.md)
+  std::vector<double> q(96, 0.0);
+  auto fk = client_->ForwardKinematics(r->info().skeleton_id(), q, {"Hips"});
+  EXPECT_TRUE(fk.ok()) << fk.status();
+  v1::SkeletonSource bad;
+  bad.set_bvh("HIERARCHY\nROOT Hips\n{\n");
+  EXPECT_CODE(client_->Register(bad), kInvalidArgument);
+  v1::SkeletonSource bad_scale = source;
+  bad_scale.set_bvh_scale(-1);
+  EXPECT_CODE(client_->Register(bad_scale), kInvalidArgument);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Error paths, each with its exact code
 // ---------------------------------------------------------------------------------------------
@@ -436,13 +456,13 @@ TEST_F(ServiceTest, RegisterErrors) {
   quat.mutable_frames(1)->mutable_orientation()->set_w(2.0);
   EXPECT_CODE(client_->RegisterSkeleton(quat), kInvalidArgument);
 
-  // 20 revolute joints: more than --max_dof=16.
+  // 120 revolute joints: more than --max_dof=100.
   Skeleton chain;
-  chain.name = "chain20";
+  chain.name = "chain120";
   FrameSpec base;
   base.name = "base";
   chain.frames.push_back(base);
-  for (int i = 0; i < 20; ++i) {
+  for (int i = 0; i < 120; ++i) {
     FrameSpec f;
     f.name = "l" + std::to_string(i);
     f.parent = i == 0 ? "base" : "l" + std::to_string(i - 1);
