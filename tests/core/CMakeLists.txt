@@ -21,9 +21,10 @@ target_link_libraries(kin-test-core PRIVATE kin_lib kin_kdl_peer urdfdom::urdfdo
                       absl::strings GTest::gtest_main Threads::Threads)
 gtest_discover_tests(kin-test-core DISCOVERY_TIMEOUT 60)
 
-# kin-test-core-alloc: replaces global operator new/delete with counting versions and asserts
-# that FK and the Jacobian allocate nothing after warm-up (covers every allocation, Eigen's and
-# std's, in the library as built for everyone).
+# kin-test-core-alloc: replaces malloc & co. and global operator new/delete with counting
+# versions and asserts that FK and the Jacobian allocate nothing after warm-up (every
+# allocation, Eigen's and std's, in kin_lib as built for everyone; under ASan/TSan only
+# operator new is counted).
 add_executable(kin-test-core-alloc no_allocation_test.cc)
 target_include_directories(kin-test-core-alloc PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-core-alloc PRIVATE ${KIN_CORE_TEST_DEFINITIONS})
@@ -32,34 +33,29 @@ gtest_discover_tests(kin-test-core-alloc DISCOVERY_TIMEOUT 60)
 
 # kin-test-core-eigen-nomalloc: Eigen's own check. EIGEN_RUNTIME_NO_MALLOC must be defined in
 # the library code too, so the FK / Jacobian sources are compiled here a second time with it
-# (not linked against kin_lib, to keep one definition of everything).
-if(NOT KIN_NO_MALLOC_CHECK)
-  add_library(kin_core_nomalloc_lib STATIC
-    ${PROJECT_SOURCE_DIR}/lib/kinematics/configuration.cc
-    ${PROJECT_SOURCE_DIR}/lib/kinematics/forward_kinematics.cc
-    ${PROJECT_SOURCE_DIR}/lib/kinematics/jacobian.cc
-    ${PROJECT_SOURCE_DIR}/lib/kinematics/model.cc
-    ${PROJECT_SOURCE_DIR}/lib/kinematics/samples.cc
-    ${PROJECT_SOURCE_DIR}/lib/kinematics/skeleton.cc
-    ${PROJECT_SOURCE_DIR}/lib/kinematics/workspace.cc
-  )
-  target_include_directories(kin_core_nomalloc_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib)
-  target_compile_definitions(kin_core_nomalloc_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
-  # Report Eigen's "heap allocation is forbidden" assertion in Release builds too.
-  target_compile_options(kin_core_nomalloc_lib PUBLIC
-                         -include ${CMAKE_CURRENT_SOURCE_DIR}/eigen_malloc_hook.h)
-  target_link_libraries(kin_core_nomalloc_lib
-    PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
-           absl::flat_hash_map absl::time)
-  set(KIN_NOMALLOC_LIB kin_core_nomalloc_lib)
-else()
-  set(KIN_NOMALLOC_LIB kin_lib)  # the whole build already has EIGEN_RUNTIME_NO_MALLOC
-endif()
+# (this executable does not link kin_lib, so there is one definition of everything), and
+# eigen_assert is routed to a counter (eigen_malloc_hook.h) so the check also fires in Release.
+# Keep the list in step with lib/CMakeLists.txt (only what FK, the Jacobian and the
+# configuration utilities need; not the URDF importer).
+add_library(kin_core_nomalloc_lib STATIC
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/configuration.cc
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/forward_kinematics.cc
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/jacobian.cc
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/model.cc
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/samples.cc
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/skeleton.cc
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/workspace.cc
+)
+target_include_directories(kin_core_nomalloc_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib)
+target_compile_definitions(kin_core_nomalloc_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(kin_core_nomalloc_lib PUBLIC
+                       -include ${CMAKE_CURRENT_SOURCE_DIR}/eigen_malloc_hook.h)
+target_link_libraries(kin_core_nomalloc_lib
+  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
+         absl::flat_hash_map absl::time)
 add_executable(kin-test-core-eigen-nomalloc eigen_no_malloc_test.cc)
 target_include_directories(kin-test-core-eigen-nomalloc PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(kin-test-core-eigen-nomalloc PRIVATE ${KIN_CORE_TEST_DEFINITIONS}
-                           EIGEN_RUNTIME_NO_MALLOC)
-target_compile_options(kin-test-core-eigen-nomalloc PRIVATE
-                       -include ${CMAKE_CURRENT_SOURCE_DIR}/eigen_malloc_hook.h)
-target_link_libraries(kin-test-core-eigen-nomalloc PRIVATE ${KIN_NOMALLOC_LIB} GTest::gtest_main)
+target_compile_definitions(kin-test-core-eigen-nomalloc PRIVATE ${KIN_CORE_TEST_DEFINITIONS})
+target_link_libraries(kin-test-core-eigen-nomalloc PRIVATE kin_core_nomalloc_lib
+                      GTest::gtest_main)
 gtest_discover_tests(kin-test-core-eigen-nomalloc DISCOVERY_TIMEOUT 60)
