@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "kinematics/sincos.h"
 
 namespace kin {
 namespace {
@@ -22,7 +23,9 @@ inline Eigen::Matrix3d QuaternionRotation(const double* wxyz) {
 
 // Rotation of `angle` about the unit `axis` (Rodrigues).
 inline Eigen::Matrix3d AxisAngle(const Eigen::Vector3d& axis, double angle) {
-  const double s = std::sin(angle), c = std::cos(angle), t = 1.0 - c;
+  double s, c;
+  SinCos(angle, &s, &c);
+  const double t = 1.0 - c;
   const double x = axis.x(), y = axis.y(), z = axis.z();
   Eigen::Matrix3d r;
   r << t * x * x + c, t * x * y - s * z, t * x * z + s * y,
@@ -33,7 +36,8 @@ inline Eigen::Matrix3d AxisAngle(const Eigen::Vector3d& axis, double angle) {
 
 // a := a * R_axis(angle) for an axis-aligned rotation: only two columns mix.
 inline void RotateColumns(Eigen::Matrix3d& a, int i, int j, double angle) {
-  const double s = std::sin(angle), c = std::cos(angle);
+  double s, c;
+  SinCos(angle, &s, &c);
   const Eigen::Vector3d ci = a.col(i), cj = a.col(j);
   a.col(i) = c * ci + s * cj;
   a.col(j) = c * cj - s * ci;
@@ -70,42 +74,59 @@ Pose JointMotion(const Model& m, int i, const double* q) {
 void ForwardKinematicsUnchecked(const Model& m, Workspace& ws, const double* q) {
   const int n = m.num_frames();
   Pose* out = ws.world_T_frame.data();
+  const FkStep* steps = m.fk_steps.data();
   out[0] = Pose();
   for (int i = 1; i < n; ++i) {
-    const Pose& parent = out[m.parent[i]];
-    const Pose& placement = m.parent_T_joint[i];
+    const FkStep& st = steps[i];
+    const Pose& parent = out[st.parent];
     Pose& pose = out[i];
-    // world_T_joint = world_T_parent * parent_T_joint, then the joint's own motion.
-    pose.rotation.noalias() = parent.rotation * placement.rotation;
-    pose.translation.noalias() = parent.rotation * placement.translation;
-    pose.translation += parent.translation;
-    switch (m.joint_type[i]) {
+    // world_T_joint = world_T_parent * parent_T_joint, then the joint's own motion. Quarter-turn
+    // and identity rest rotations are column shuffles; a zero rest translation adds nothing.
+    switch (st.placement_kind) {
+      case PlacementKind::kIdentity:
+        pose.rotation = parent.rotation;
+        break;
+      case PlacementKind::kSignedPermutation:
+        for (int c = 0; c < 3; ++c) pose.rotation.col(c) = st.sign[c] * parent.rotation.col(st.perm[c]);
+        break;
+      case PlacementKind::kGeneral:
+        pose.rotation.noalias() = parent.rotation * st.parent_T_joint.rotation;
+        break;
+    }
+    if (st.has_translation) {
+      pose.translation.noalias() = parent.rotation * st.parent_T_joint.translation;
+      pose.translation += parent.translation;
+    } else {
+      pose.translation = parent.translation;
+    }
+    if (st.type == JointType::kFixed) continue;
+    const double value = st.idx_q < 0 ? 0.0 : q[st.idx_q];
+    const double scalar = st.mimic ? st.mimic_multiplier * value + st.mimic_offset : value;
+    switch (st.type) {
       case JointType::kFixed:
         break;
-      case JointType::kRevolute: {
-        const double angle = ScalarValue(m, i, q);
-        switch (m.axis_kind[i]) {
-          case AxisKind::kX: RotateColumns(pose.rotation, 1, 2, angle); break;
-          case AxisKind::kY: RotateColumns(pose.rotation, 2, 0, angle); break;
-          case AxisKind::kZ: RotateColumns(pose.rotation, 0, 1, angle); break;
+      case JointType::kRevolute:
+        switch (st.axis_kind) {
+          case AxisKind::kX: RotateColumns(pose.rotation, 1, 2, scalar); break;
+          case AxisKind::kY: RotateColumns(pose.rotation, 2, 0, scalar); break;
+          case AxisKind::kZ: RotateColumns(pose.rotation, 0, 1, scalar); break;
           case AxisKind::kGeneral: {
-            const Eigen::Matrix3d r = pose.rotation * AxisAngle(m.axis[i], angle);
+            const Eigen::Matrix3d r = pose.rotation * AxisAngle(st.axis, scalar);
             pose.rotation = r;
             break;
           }
         }
         break;
-      }
       case JointType::kPrismatic:
-        pose.translation.noalias() += pose.rotation * (m.axis[i] * ScalarValue(m, i, q));
+        pose.translation.noalias() += pose.rotation * (st.axis * scalar);
         break;
       case JointType::kBall: {
-        const Eigen::Matrix3d r = pose.rotation * QuaternionRotation(q + m.idx_q[i]);
+        const Eigen::Matrix3d r = pose.rotation * QuaternionRotation(q + st.idx_q);
         pose.rotation = r;
         break;
       }
       case JointType::kFree: {
-        const double* p = q + m.idx_q[i];
+        const double* p = q + st.idx_q;
         pose.translation.noalias() += pose.rotation * Eigen::Vector3d(p[0], p[1], p[2]);
         const Eigen::Matrix3d r = pose.rotation * QuaternionRotation(p + 3);
         pose.rotation = r;
@@ -136,6 +157,7 @@ absl::Status CheckConfiguration(const Model& model, const Eigen::Ref<const Eigen
           "configuration[%d] = %g (joint '%s') is not finite", k, q[k], joint));
     }
   }
+  if (!model.has_quaternions) return absl::OkStatus();
   for (int f : model.actuated_frames) {
     const JointType t = model.joint_type[f];
     if (t != JointType::kBall && t != JointType::kFree) continue;

@@ -1,5 +1,7 @@
 #include "kinematics/jacobian.h"
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
 #include "kinematics/forward_kinematics.h"
 
@@ -8,43 +10,62 @@ namespace internal {
 
 void JacobianFromPoses(const Model& m, const Workspace& ws, int frame,
                        const Eigen::Vector3d& point_world, Eigen::Ref<Eigen::MatrixXd> jacobian) {
-  jacobian.setZero();
-  for (int i = frame; i > 0; i = m.parent[i]) {
-    const JointType type = m.joint_type[i];
-    if (type == JointType::kFixed) continue;
+  // Raw column pointers: column v starts at base + v * stride (6 rows, contiguous).
+  double* base = jacobian.data();
+  const Eigen::Index stride = jacobian.outerStride();
+  for (Eigen::Index c = 0; c < jacobian.cols(); ++c) std::fill_n(base + c * stride, 6, 0.0);
+  auto add = [](double* col, const Eigen::Vector3d& lin, const Eigen::Vector3d& ang, double g) {
+    col[0] += g * lin.x(); col[1] += g * lin.y(); col[2] += g * lin.z();
+    col[3] += g * ang.x(); col[4] += g * ang.y(); col[5] += g * ang.z();
+  };
+  auto set = [](double* col, const Eigen::Vector3d& lin, const Eigen::Vector3d& ang) {
+    col[0] = lin.x(); col[1] = lin.y(); col[2] = lin.z();
+    col[3] = ang.x(); col[4] = ang.y(); col[5] = ang.z();
+  };
+  const FkStep* steps = m.fk_steps.data();
+  for (int i = frame; i > 0; i = steps[i].parent) {
+    const FkStep& st = steps[i];
+    if (st.type == JointType::kFixed) continue;
     const Pose& pose = ws.world_T_frame[i];
-    const int v = m.idx_v[i];
-    const double gain = m.mimic_leader[i] < 0 ? 1.0 : m.mimic_multiplier[i];
+    double* col = base + m.idx_v[i] * stride;
+    // Mimic joints add to their leader's column, hence "+=" for scalar joints.
+    const double gain = st.mimic ? st.mimic_multiplier : 1.0;
     const Eigen::Vector3d r = point_world - pose.translation;
-    switch (type) {
+    switch (st.type) {
       case JointType::kFixed:
         break;
-      case JointType::kRevolute: {
-        const Eigen::Vector3d w = pose.rotation * m.axis[i];
-        jacobian.col(v).head<3>() += gain * w.cross(r);
-        jacobian.col(v).tail<3>() += gain * w;
+      case JointType::kRevolute:
+      case JointType::kPrismatic: {
+        // World axis: the axis is invariant under the joint's own motion.
+        Eigen::Vector3d w = Eigen::Vector3d::Zero();
+        switch (st.axis_kind) {
+          case AxisKind::kX: w = pose.rotation.col(0); break;
+          case AxisKind::kY: w = pose.rotation.col(1); break;
+          case AxisKind::kZ: w = pose.rotation.col(2); break;
+          case AxisKind::kGeneral: w.noalias() = pose.rotation * st.axis; break;
+        }
+        if (st.type == JointType::kRevolute) {
+          add(col, w.cross(r), w, gain);
+        } else {
+          add(col, w, Eigen::Vector3d::Zero(), gain);
+        }
         break;
       }
-      case JointType::kPrismatic:
-        jacobian.col(v).head<3>() += gain * (pose.rotation * m.axis[i]);
-        break;
       case JointType::kFree: {
         // Translations along the parent-side joint frame's axes (before the joint's rotation).
         const Eigen::Matrix3d world_R_joint =
-            ws.world_T_frame[m.parent[i]].rotation * m.parent_T_joint[i].rotation;
-        jacobian.block<3, 3>(0, v) = world_R_joint;
+            ws.world_T_frame[st.parent].rotation * st.parent_T_joint.rotation;
+        for (int k = 0; k < 3; ++k) set(col + k * stride, world_R_joint.col(k), Eigen::Vector3d::Zero());
         for (int k = 0; k < 3; ++k) {
           const Eigen::Vector3d e = pose.rotation.col(k);
-          jacobian.col(v + 3 + k).head<3>() = e.cross(r);
-          jacobian.col(v + 3 + k).tail<3>() = e;
+          set(col + (3 + k) * stride, e.cross(r), e);
         }
         break;
       }
       case JointType::kBall:
         for (int k = 0; k < 3; ++k) {
           const Eigen::Vector3d e = pose.rotation.col(k);
-          jacobian.col(v + k).head<3>() = e.cross(r);
-          jacobian.col(v + k).tail<3>() = e;
+          set(col + k * stride, e.cross(r), e);
         }
         break;
     }

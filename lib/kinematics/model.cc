@@ -1,5 +1,6 @@
 #include "kinematics/model.h"
 
+#include <cmath>
 #include <limits>
 #include <utility>
 
@@ -89,6 +90,39 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
     Pose placement;
     placement.rotation = f.orientation.toRotationMatrix();
     placement.translation = f.position;
+    // Classify the rest rotation (see PlacementKind).
+    PlacementKind placement_kind = PlacementKind::kGeneral;
+    std::array<int8_t, 3> perm = {0, 1, 2};
+    std::array<double, 3> sign = {1, 1, 1};
+    bool permutation = true;
+    for (int c = 0; c < 3 && permutation; ++c) {
+      int nonzero = -1;
+      for (int r = 0; r < 3; ++r) {
+        const double x = placement.rotation(r, c);
+        if (std::abs(x) <= 1e-12) continue;
+        if (std::abs(std::abs(x) - 1.0) <= 1e-12 && nonzero < 0) {
+          nonzero = r;
+        } else {
+          permutation = false;
+        }
+      }
+      if (nonzero < 0) permutation = false;
+      if (permutation) {
+        perm[c] = static_cast<int8_t>(nonzero);
+        sign[c] = placement.rotation(nonzero, c) > 0 ? 1.0 : -1.0;
+      }
+    }
+    if (permutation) {
+      placement.rotation.setZero();
+      for (int c = 0; c < 3; ++c) placement.rotation(perm[c], c) = sign[c];
+      const bool identity = perm == std::array<int8_t, 3>{0, 1, 2} && sign[0] > 0 &&
+                            sign[1] > 0 && sign[2] > 0;
+      placement_kind = identity ? PlacementKind::kIdentity : PlacementKind::kSignedPermutation;
+    }
+    m.placement_kind.push_back(placement_kind);
+    m.placement_perm.push_back(perm);
+    m.placement_sign.push_back(sign);
+    m.placement_has_translation.push_back(placement.translation.isZero(0.0) ? 0 : 1);
     m.parent_T_joint.push_back(placement);
     m.axis.push_back(f.axis);
     AxisKind kind = AxisKind::kGeneral;
@@ -123,6 +157,7 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
       upper.push_back(f.upper.empty() ? kInf : f.upper[d]);
     }
     m.nq += JointNq(f.type);
+    if (f.type == JointType::kBall || f.type == JointType::kFree) m.has_quaternions = true;
     m.nv += nv;
     m.dof_joint_names.push_back(f.joint_name);
     m.actuated_frames.push_back(k);
@@ -136,6 +171,23 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
     m.mimic_offset[k] = f.mimic->offset;
     m.idx_q[k] = m.idx_q[leader];
     m.idx_v[k] = m.idx_v[leader];
+  }
+  m.fk_steps.resize(n);
+  for (int k = 0; k < n; ++k) {
+    FkStep& st = m.fk_steps[k];
+    st.parent_T_joint = m.parent_T_joint[k];
+    st.axis = m.axis[k];
+    st.sign = m.placement_sign[k];
+    st.perm = m.placement_perm[k];
+    st.mimic = m.mimic_leader[k] >= 0;
+    st.mimic_multiplier = m.mimic_multiplier[k];
+    st.mimic_offset = m.mimic_offset[k];
+    st.parent = m.parent[k];
+    st.idx_q = m.idx_q[k];
+    st.type = m.joint_type[k];
+    st.axis_kind = m.axis_kind[k];
+    st.placement_kind = m.placement_kind[k];
+    st.has_translation = m.placement_has_translation[k] != 0;
   }
   m.lower = Eigen::Map<const Eigen::VectorXd>(lower.data(), lower.size());
   m.upper = Eigen::Map<const Eigen::VectorXd>(upper.data(), upper.size());

@@ -9,6 +9,7 @@
 #ifndef KINEMATICS_MODEL_H_
 #define KINEMATICS_MODEL_H_
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -42,6 +43,28 @@ inline constexpr FrameIndex kRootFrame{0};
 // costs a few multiplications.
 enum class AxisKind : uint8_t { kX, kY, kZ, kGeneral };
 
+// PlacementKind: the structure of a rest rotation, so that FK composes the common cases
+// (identity; quarter turns, as DH and URDF models are full of) without multiplications.
+enum class PlacementKind : uint8_t { kIdentity, kSignedPermutation, kGeneral };
+
+// FkStep: everything forward kinematics reads about one frame, packed in one record so the
+// hot loop walks a single array (derived from the per-frame arrays below by CompileSkeleton).
+struct FkStep {
+  Pose parent_T_joint;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  std::array<double, 3> sign = {1, 1, 1};
+  double mimic_multiplier = 1.0;
+  double mimic_offset = 0.0;
+  int32_t parent = -1;
+  int32_t idx_q = -1;
+  JointType type = JointType::kFixed;
+  AxisKind axis_kind = AxisKind::kGeneral;
+  PlacementKind placement_kind = PlacementKind::kGeneral;
+  bool has_translation = true;
+  bool mimic = false;
+  std::array<int8_t, 3> perm = {0, 1, 2};
+};
+
 // Model
 //
 // Built only by CompileSkeleton; read-only afterwards. Every per-frame array has num_frames()
@@ -49,6 +72,7 @@ enum class AxisKind : uint8_t { kX, kY, kZ, kGeneral };
 struct Model {
   int nq = 0;  // size of a configuration vector
   int nv = 0;  // number of degrees of freedom (size of a tangent / velocity vector)
+  bool has_quaternions = false;  // some ball or free joint (q holds quaternions)
 
   int num_frames() const { return static_cast<int>(frame_names.size()); }
 
@@ -60,6 +84,14 @@ struct Model {
   std::vector<Pose> parent_T_joint;       // rest placement
   std::vector<Eigen::Vector3d> axis;      // unit axis in the joint frame (revolute/prismatic)
   std::vector<AxisKind> axis_kind;        // kX/kY/kZ when axis is exactly +x/+y/+z
+  // Rest rotation structure. For kSignedPermutation, column j of parent_T_joint.rotation is
+  // placement_sign[i][j] times unit vector placement_perm[i][j]; the rotation is stored with
+  // its entries exactly 0 / +-1 (they were within 1e-12 of it).
+  std::vector<PlacementKind> placement_kind;
+  std::vector<std::array<int8_t, 3>> placement_perm;
+  std::vector<std::array<double, 3>> placement_sign;
+  std::vector<uint8_t> placement_has_translation;  // 0 when the rest translation is exactly 0
+  std::vector<FkStep> fk_steps;  // the same data, packed for FK
   std::vector<int32_t> idx_q;             // first configuration index, -1 when none
   std::vector<int32_t> idx_v;             // first tangent index, -1 when none
   // Mimic joints: leader frame index (-1 when not a mimic), value = multiplier*q[leader]+offset.
