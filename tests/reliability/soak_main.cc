@@ -48,7 +48,7 @@ ABSL_FLAG(double, duration_s, 60, "Duration of the run, seconds.");
 ABSL_FLAG(int, max_skeletons, 32, "--max_skeletons of the server started here.");
 ABSL_FLAG(int, max_cache_mb, 8, "--max_cache_mb of the server started here.");
 ABSL_FLAG(int, threads, 2, "--threads of the server started here.");
-ABSL_FLAG(int, rss_slack_mb, 160, "Memory bound slack above baseline + 2 x cache, MiB.");
+ABSL_FLAG(int, rss_slack_mb, 64, "Memory bound slack above baseline + 2 x cache, MiB.");
 ABSL_FLAG(uint64_t, seed, 20261212, "Random seed (each stream derives its own).");
 
 namespace {
@@ -72,7 +72,7 @@ constexpr bool kSanitized = false;
 
 enum Op { kFk, kBatchFk, kJacobian, kIk, kSession, kGet, kRegister, kNumOps };
 const char* kOpNames[kNumOps] = {"fk",      "batch_fk", "jacobian", "solve_ik",
-                                 "session", "get",      "register+fk"};
+                                 "session", "get",      "register|old"};
 // Relative weights of the call kinds.
 const int kWeights[kNumOps] = {30, 8, 20, 15, 7, 8, 12};
 
@@ -86,6 +86,7 @@ struct StreamStats {
   int64_t errors = 0;
   int64_t registrations = 0;
   std::vector<std::string> first_errors;
+  std::vector<std::pair<std::string, int>> history;  // (id, nq) of skeletons registered
 };
 
 double Percentile(std::vector<int64_t>& v, double p) {
@@ -183,6 +184,14 @@ void RunStream(int index, KinematicsClient* client, const std::vector<Base>& bas
         break;
       }
       case kRegister: {
+        // Half the time: an FK on a skeleton this stream registered earlier, which the other
+        // streams' registrations have most likely evicted by now (the client library
+        // re-registers it transparently).
+        if (!stats->history.empty() && rng() % 2 == 0) {
+          const auto& [old_id, old_n] = stats->history[rng() % stats->history.size()];
+          status = client->ForwardKinematics(old_id, random_q(old_n), {"tip"}, call).status();
+          break;
+        }
         // A skeleton nobody registered before: 3..12 links of random lengths.
         const int n = 3 + static_cast<int>(rng() % 10);
         v1::Skeleton s = ChainSkeleton(n, 0.05 + 0.3 * std::abs(angle(rng)) / 2.0,
@@ -193,6 +202,7 @@ void RunStream(int index, KinematicsClient* client, const std::vector<Base>& bas
           break;
         }
         ++stats->registrations;
+        if (stats->history.size() < 64) stats->history.emplace_back(r->info().skeleton_id(), n);
         // Use it at once (it may already be evicted by the other streams: then the client
         // library re-registers it transparently).
         status = client->ForwardKinematics(r->info().skeleton_id(), random_q(n), {"tip"}, call)
