@@ -11,8 +11,9 @@
 // The argument is the chain index; the label names the chain. Our model is the chain alone
 // (base as root, the frames from base to tip), built from the same URDF as KDL's chain, so
 // both compute the same poses. Configurations cycle through 64 seeded random ones.
-//   TreeBench/OursFk/N         kin::ForwardKinematics on seeded random trees of N joints
+//   TreeBench/OursFk/N/0       kin::ForwardKinematics on seeded random trees of N joints
 //                              (every joint type), with Complexity(oN).
+//   TreeBench/OursFkRevoluteOnly/N/1  the same with revolute joints only (URDF-like arms).
 // Fixtures build the Model and Workspace (and KDL's solvers) in SetUp.
 
 #include <cstdlib>
@@ -268,8 +269,14 @@ class TreeBench : public benchmark::Fixture {
  public:
   void SetUp(const benchmark::State& state) override {
     Rng rng(42);
+    ::kin::testing::RandomSkeletonOptions options;
+    if (state.range(1) == 1) {  // revolute joints only (aligned and general axes), no mimic
+      options.every_kind = false;
+      options.w_fixed = options.w_prismatic = options.w_ball = options.w_free = 0.0;
+      options.w_mimic = 0.0;
+    }
     auto compiled = CompileSkeleton(
-        ::kin::testing::RandomSkeleton(rng, static_cast<int>(state.range(0))));
+        ::kin::testing::RandomSkeleton(rng, static_cast<int>(state.range(0)), options));
     ok_ = compiled.ok();
     if (!ok_) return;
     model_ = *compiled;
@@ -304,7 +311,25 @@ BENCHMARK_DEFINE_F(TreeBench, OursFk)(benchmark::State& state) {
   }
   state.SetComplexityN(state.range(0));
 }
-BENCHMARK_REGISTER_F(TreeBench, OursFk)->Arg(10)->Arg(100)->Arg(1000)->Complexity(benchmark::oN);
+BENCHMARK_REGISTER_F(TreeBench, OursFk)
+    ->Args({10, 0})->Args({100, 0})->Args({1000, 0})->Complexity(benchmark::oN);
+BENCHMARK_DEFINE_F(TreeBench, OursFkRevoluteOnly)(benchmark::State& state) {
+  if (!ok_) {
+    state.SkipWithError("random tree did not compile");
+    return;
+  }
+  int k = 0;
+  for (auto _ : state) {
+    absl::Status s = ForwardKinematics(*model_, *ws_, q_[k]);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(ws_->world_T_frame.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & 7;
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK_REGISTER_F(TreeBench, OursFkRevoluteOnly)
+    ->Args({10, 1})->Args({100, 1})->Args({1000, 1})->Complexity(benchmark::oN);
 
 }  // namespace
 }  // namespace kin

@@ -115,26 +115,30 @@ def main():
                 "—" if ratio is None else "%.3f" % ratio,
                 "" if goal is None else "≤ %g" % goal, met))
     print()
-    print("| random tree | ours FK (ns) | ns per joint | goal | met |")
-    print("|---|---:|---:|---:|:-:|")
+    print("| random tree | joints | ours FK (ns) | ns per joint | goal | met |")
+    print("|---|---|---:|---:|---:|:-:|")
     trees = []
+    kinds = {"OursFk": "every joint type", "OursFkRevoluteOnly": "revolute only"}
     for name, (ns, _) in results.items():
         parts = name.split("/")
-        if parts[0] == "TreeBench" and len(parts) == 3 and parts[2].isdigit():
-            trees.append((int(parts[2]), ns))
-    for n, ns in sorted(trees):
+        if parts[0] == "TreeBench" and len(parts) >= 3 and parts[2].isdigit():
+            trees.append((parts[1], int(parts[2]), ns))
+    for kind, n, ns in sorted(trees):
         goal = n == 1000
-        print("| %d joints | %s | %s | %s | %s |" % (
-            n, fmt(ns), "—" if ns is None else "%.1f" % (ns / n),
+        print("| %d joints | %s | %s | %s | %s | %s |" % (
+            n, kinds.get(kind, kind), fmt(ns), "—" if ns is None else "%.1f" % (ns / n),
             "≤ 20000" if goal else "", ("yes" if ns is not None and ns <= TREE_GOAL_NS else "no")
             if goal else ""))
+    fits = []
     for b in data.get("benchmarks", []):
-        if b.get("name", "").startswith("TreeBench/OursFk_BigO") and (
-                args.repetitions == 1 or b.get("run_type") == "aggregate"):
-            print()
-            print("Complexity fit: %.1f ns x N (%s)." % (
+        name = b.get("name", "")
+        if name.startswith("TreeBench/") and name.endswith("_BigO"):
+            fits.append("%s: %.1f ns x N (%s)" % (
+                kinds.get(name.split("/")[1][:-len("_BigO")], name),
                 to_ns(b["cpu_coefficient"], b.get("time_unit", "ns")), b.get("big_o", "")))
-            break
+    if fits:
+        print()
+        print("Complexity fit (oN): " + "; ".join(fits) + ".")
     print()
     print("Produced by: `%s` (which ran `%s`)." % (
         " ".join(shlex.quote(c) for c in ["bench/core/report.py"] + sys.argv[1:]),
