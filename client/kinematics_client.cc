@@ -244,6 +244,47 @@ absl::StatusOr<v1::SolveIkResponse> KinematicsClient::SolveIk(const v1::SolveIkR
       request, &v1::Kinematics::Stub::SolveIk, call);
 }
 
+absl::StatusOr<v1::InterpolateResponse> KinematicsClient::Interpolate(
+    const v1::InterpolateRequest& request, const CallOptions& call) {
+  return CallWithSkeleton<v1::InterpolateRequest, v1::InterpolateResponse>(
+      request, &v1::Kinematics::Stub::Interpolate, call);
+}
+
+absl::StatusOr<v1::ComputeCartesianPathResponse> KinematicsClient::ComputeCartesianPath(
+    const v1::ComputeCartesianPathRequest& request, const CallOptions& call) {
+  return CallWithSkeleton<v1::ComputeCartesianPathRequest, v1::ComputeCartesianPathResponse>(
+      request, &v1::Kinematics::Stub::ComputeCartesianPath, call);
+}
+
+absl::StatusOr<v1::PlayMotionResponse> KinematicsClient::PlayMotion(
+    const v1::PlayMotionRequest& request, const CallOptions& call) {
+  absl::StatusOr<v1::PlayMotionResponse> response =
+      CallWithSkeleton<v1::PlayMotionRequest, v1::PlayMotionResponse>(
+          request, &v1::Kinematics::Stub::PlayMotion, call);
+  if (response.ok() && !request.bvh().empty() && !response->skeleton_id().empty()) {
+    // The server registered the clip's skeleton from this text: remember it like Register.
+    v1::SkeletonSource source;
+    source.set_bvh(request.bvh());
+    source.set_bvh_scale(request.bvh_scale());
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!sources_.contains(response->skeleton_id())) {
+      sources_.emplace(response->skeleton_id(), std::move(source));
+    }
+  }
+  return response;
+}
+
+absl::StatusOr<v1::PlayMotionResponse> KinematicsClient::PlayBvh(
+    std::string bvh_text, const std::vector<std::string>& frames, int stride, double bvh_scale,
+    const CallOptions& call) {
+  v1::PlayMotionRequest request;
+  request.set_bvh(std::move(bvh_text));
+  request.set_bvh_scale(bvh_scale);
+  for (const std::string& f : frames) request.add_frames(f);
+  request.set_stride(stride);
+  return PlayMotion(request, call);
+}
+
 absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> KinematicsClient::Health(
     const std::string& service, const CallOptions& call) {
   grpc::health::v1::HealthCheckRequest request;

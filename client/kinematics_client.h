@@ -113,6 +113,24 @@ class KinematicsClient {
   [[nodiscard]] absl::StatusOr<v1::SolveIkResponse> SolveIk(const v1::SolveIkRequest& request,
                                                             const CallOptions& call = {});
 
+  // Interpolate: keyframes sampled at given times or a rate (re-registers remembered ids).
+  [[nodiscard]] absl::StatusOr<v1::InterpolateResponse> Interpolate(
+      const v1::InterpolateRequest& request, const CallOptions& call = {});
+
+  // ComputeCartesianPath: a frame moved through world poses with per-step IK.
+  [[nodiscard]] absl::StatusOr<v1::ComputeCartesianPathResponse> ComputeCartesianPath(
+      const v1::ComputeCartesianPathRequest& request, const CallOptions& call = {});
+
+  // PlayMotion: FK over a motion clip: the full request, or a whole BVH file's text with the
+  // frames wanted (empty: all) and a stride over the clip's frames (0 or 1: every frame). The
+  // id the BVH skeleton is cached under is remembered (its source is the BVH text), so later
+  // calls by id re-register it transparently.
+  [[nodiscard]] absl::StatusOr<v1::PlayMotionResponse> PlayMotion(
+      const v1::PlayMotionRequest& request, const CallOptions& call = {});
+  [[nodiscard]] absl::StatusOr<v1::PlayMotionResponse> PlayBvh(
+      std::string bvh_text, const std::vector<std::string>& frames = {}, int stride = 1,
+      double bvh_scale = 0.0, const CallOptions& call = {});
+
   // Health
   //
   // The grpc.health.v1 status of `service` ("" for the whole server).

@@ -99,6 +99,15 @@ class KinematicsCore {
                                v1::ComputeJacobianResponse* resp, const CallContext& cc);
   absl::Status SolveIk(const v1::SolveIkRequest& req, v1::SolveIkResponse* resp,
                        const CallContext& cc);
+  // Animation (issue 7): keyframe interpolation, Cartesian paths, motion playback (FK of a
+  // whole clip). --max_batch bounds samples / keys / played motion frames.
+  absl::Status Interpolate(const v1::InterpolateRequest& req, v1::InterpolateResponse* resp,
+                           const CallContext& cc);
+  absl::Status ComputeCartesianPath(const v1::ComputeCartesianPathRequest& req,
+                                    v1::ComputeCartesianPathResponse* resp,
+                                    const CallContext& cc);
+  absl::Status PlayMotion(const v1::PlayMotionRequest& req, v1::PlayMotionResponse* resp,
+                          const CallContext& cc);
 
   // Session
   //
@@ -171,6 +180,15 @@ class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackSer
                                     v1::SolveIkResponse* resp) override;
   grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse>* IkSession(
       grpc::CallbackServerContext* ctx) override;
+  grpc::ServerUnaryReactor* Interpolate(grpc::CallbackServerContext* ctx,
+                                        const v1::InterpolateRequest* req,
+                                        v1::InterpolateResponse* resp) override;
+  grpc::ServerUnaryReactor* ComputeCartesianPath(grpc::CallbackServerContext* ctx,
+                                                 const v1::ComputeCartesianPathRequest* req,
+                                                 v1::ComputeCartesianPathResponse* resp) override;
+  grpc::ServerUnaryReactor* PlayMotion(grpc::CallbackServerContext* ctx,
+                                       const v1::PlayMotionRequest* req,
+                                       v1::PlayMotionResponse* resp) override;
 
  private:
   class SessionReactor;
@@ -218,6 +236,13 @@ class KinematicsSyncService final : public ::kinematics::v1::Kinematics::Service
   grpc::Status IkSession(
       grpc::ServerContext* ctx,
       grpc::ServerReaderWriter<v1::IkSessionResponse, v1::IkSessionRequest>* stream) override;
+  grpc::Status Interpolate(grpc::ServerContext* ctx, const v1::InterpolateRequest* req,
+                           v1::InterpolateResponse* resp) override;
+  grpc::Status ComputeCartesianPath(grpc::ServerContext* ctx,
+                                    const v1::ComputeCartesianPathRequest* req,
+                                    v1::ComputeCartesianPathResponse* resp) override;
+  grpc::Status PlayMotion(grpc::ServerContext* ctx, const v1::PlayMotionRequest* req,
+                          v1::PlayMotionResponse* resp) override;
 
  private:
   template <typename Fn>
