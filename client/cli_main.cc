@@ -16,6 +16,16 @@
 //     session --skeleton_id=ID [--seed='[..]'] [--options='{..}']
 //        then one JSON per stdin line: an IkSessionTargets ({"targets":[..]}) or an IkTarget;
 //        one IkSessionResponse JSON per stdout line.
+//     interpolate --skeleton_id=ID|--skeleton=FILE
+//        --keys='[{"time":0,"configuration":[..]},{"time":1,"configuration":[..]}]'
+//        (--times='[..]' | --rate=HZ) [--scalar=linear|cubic] [--rotation=slerp|squad] [--clamp]
+//     motion --bvh=FILE [--scale=0.01] [--frames=Hips,LeftFoot] [--every=N] [--first=K]
+//        [--count=N] [--reference=FRAME] [--layout=matrix]      FK of a BVH clip's frames
+//        (or --skeleton_id=ID|--skeleton=FILE --motion='[[..],..]' [--frame_time=S])
+//     cartesian-path --skeleton_id=ID|--skeleton=FILE --start='[..]' --frame=F
+//        --waypoints='[{"position":{"x":..},"orientation":{"w":1}}, ..]' [--point='[x,y,z]']
+//        [--max_step_m=M] [--max_step_rad=R] [--jump_threshold=J] [--free_orientation]
+//        [--method=..] [--options='{IkOptions JSON}']
 //   Any command also takes --request='{full request JSON}' (fields given by flags win).
 
 #include <cstdio>
@@ -58,6 +68,28 @@ ABSL_FLAG(std::string, target, "",
 ABSL_FLAG(std::string, method, "", "IK: method name, e.g. damped_least_squares, ccd.");
 ABSL_FLAG(std::string, options, "", "IK: IkOptions as JSON.");
 ABSL_FLAG(std::string, request, "", "The whole request message as JSON.");
+ABSL_FLAG(std::string, keys, "",
+          "interpolate: keyframes as a JSON array of {\"time\": s, \"configuration\": [..]}.");
+ABSL_FLAG(std::string, times, "", "interpolate: sample times as JSON [..] (s).");
+ABSL_FLAG(double, rate, 0.0, "interpolate: samples per second (instead of --times).");
+ABSL_FLAG(std::string, scalar, "", "interpolate: linear (default) or cubic.");
+ABSL_FLAG(std::string, rotation, "", "interpolate: slerp (default) or squad.");
+ABSL_FLAG(bool, clamp, false, "interpolate: clamp samples into the joint limits.");
+ABSL_FLAG(std::string, bvh, "", "motion: BVH clip file (HIERARCHY + MOTION).");
+ABSL_FLAG(double, scale, 0.0, "motion: BVH scale (e.g. 0.01 for cm -> m); 0 means 1.");
+ABSL_FLAG(std::string, motion, "", "motion: frames as JSON [[..], ..] (with --skeleton_id).");
+ABSL_FLAG(double, frame_time, 0.0, "motion: seconds between --motion frames.");
+ABSL_FLAG(int, every, 1, "motion: play every N-th clip frame.");
+ABSL_FLAG(int, first, 0, "motion: first clip frame played.");
+ABSL_FLAG(int, count, 0, "motion: clip frames from --first (0: to the end).");
+ABSL_FLAG(std::string, start, "", "cartesian-path: start configuration as JSON [..].");
+ABSL_FLAG(std::string, waypoints, "",
+          "cartesian-path: world poses as a JSON array of {\"position\":{..}, "
+          "\"orientation\":{..}}.");
+ABSL_FLAG(double, max_step_m, 0.0, "cartesian-path: longest step, m (0: 0.01).");
+ABSL_FLAG(double, max_step_rad, 0.0, "cartesian-path: largest step rotation, rad (0: 0.05).");
+ABSL_FLAG(double, jump_threshold, 0.0, "cartesian-path: largest joint step (0: 0.5).");
+ABSL_FLAG(bool, free_orientation, false, "cartesian-path: only the position follows the path.");
 ABSL_FLAG(bool, compact, false, "Print JSON on one line (session always does).");
 
 namespace {
@@ -224,16 +256,161 @@ int RunSession(KinematicsClient& client) {
   return 0;
 }
 
+// Parses a JSON array into the repeated message field `field` of `request` (appending).
+absl::Status ParseRepeated(const std::string& json, const std::string& field,
+                           absl::string_view flag, google::protobuf::Message* request) {
+  std::unique_ptr<google::protobuf::Message> holder(request->New());
+  if (absl::Status s =
+          ParseJson(absl::StrCat("{\"", field, "\": ", json, "}"), holder.get(), flag);
+      !s.ok())
+    return s;
+  request->MergeFrom(*holder);
+  return absl::OkStatus();
+}
+
+// Parses an enum flag value (case-insensitive, with or without the enum's prefix).
+template <typename Enum, typename ParseFn>
+absl::Status ParseEnumFlag(const std::string& value, const std::string& prefix,
+                           absl::string_view flag, ParseFn parse, Enum* out) {
+  if (value.empty()) return absl::OkStatus();
+  std::string name = absl::AsciiStrToUpper(value);
+  if (!absl::StartsWith(name, prefix)) name = prefix + name;
+  if (!parse(name, out)) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, ": unknown value '", value, "'"));
+  }
+  return absl::OkStatus();
+}
+
+int RunInterpolate(KinematicsClient& client) {
+  v1::InterpolateRequest request;
+  if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
+  if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
+  if (!absl::GetFlag(FLAGS_keys).empty()) {
+    request.clear_keyframes();
+    if (absl::Status s = ParseRepeated(absl::GetFlag(FLAGS_keys), "keyframes", "--keys", &request);
+        !s.ok())
+      return Fail(s);
+  }
+  if (!absl::GetFlag(FLAGS_times).empty()) {
+    request.clear_sample_times();
+    if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_times), "--times",
+                                      request.mutable_sample_times());
+        !s.ok())
+      return Fail(s);
+  }
+  if (absl::GetFlag(FLAGS_rate) != 0.0) request.set_rate_hz(absl::GetFlag(FLAGS_rate));
+  v1::ScalarInterpolation scalar = request.scalar();
+  if (absl::Status s = ParseEnumFlag(absl::GetFlag(FLAGS_scalar), "SCALAR_INTERPOLATION_",
+                                     "--scalar", v1::ScalarInterpolation_Parse, &scalar);
+      !s.ok())
+    return Fail(s);
+  request.set_scalar(scalar);
+  v1::RotationInterpolation rotation = request.rotation();
+  if (absl::Status s = ParseEnumFlag(absl::GetFlag(FLAGS_rotation), "ROTATION_INTERPOLATION_",
+                                     "--rotation", v1::RotationInterpolation_Parse, &rotation);
+      !s.ok())
+    return Fail(s);
+  request.set_rotation(rotation);
+  if (absl::GetFlag(FLAGS_clamp)) request.set_clamp_to_limits(true);
+  absl::StatusOr<v1::InterpolateResponse> r = client.Interpolate(request);
+  if (!r.ok()) return Fail(r.status());
+  return Print(*r);
+}
+
+int RunMotion(KinematicsClient& client) {
+  v1::PlayMotionRequest request;
+  if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
+  const std::string bvh = absl::GetFlag(FLAGS_bvh);
+  if (!bvh.empty()) {
+    absl::StatusOr<std::string> text = ReadFile(bvh);
+    if (!text.ok()) return Fail(text.status());
+    request.set_bvh(*std::move(text));
+  } else if (request.bvh().empty()) {
+    if (absl::Status s = SetSkeletonRef(&request); !s.ok()) {
+      return Fail(absl::InvalidArgumentError("give --bvh=FILE, or --skeleton_id=ID|"
+                                             "--skeleton=FILE with --motion"));
+    }
+    if (!absl::GetFlag(FLAGS_motion).empty()) {
+      request.clear_motion();
+      if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_motion), "--motion",
+                                        request.mutable_motion());
+          !s.ok())
+        return Fail(s);
+    }
+    if (absl::GetFlag(FLAGS_frame_time) != 0.0) {
+      request.set_frame_time(absl::GetFlag(FLAGS_frame_time));
+    }
+  }
+  if (absl::GetFlag(FLAGS_scale) != 0.0) request.set_bvh_scale(absl::GetFlag(FLAGS_scale));
+  for (const std::string& f : absl::GetFlag(FLAGS_frames)) request.add_frames(f);
+  if (absl::GetFlag(FLAGS_every) != 1) request.set_stride(absl::GetFlag(FLAGS_every));
+  if (absl::GetFlag(FLAGS_first) != 0) request.set_first_frame(absl::GetFlag(FLAGS_first));
+  if (absl::GetFlag(FLAGS_count) != 0) request.set_frame_count(absl::GetFlag(FLAGS_count));
+  if (!absl::GetFlag(FLAGS_reference).empty()) {
+    request.set_reference_frame(absl::GetFlag(FLAGS_reference));
+  }
+  if (absl::GetFlag(FLAGS_layout) == "matrix") request.set_layout(v1::POSE_LAYOUT_MATRIX_4X4);
+  absl::StatusOr<v1::PlayMotionResponse> r = client.PlayMotion(request);
+  if (!r.ok()) return Fail(r.status());
+  return Print(*r);
+}
+
+int RunCartesianPath(KinematicsClient& client) {
+  v1::ComputeCartesianPathRequest request;
+  if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
+  if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
+  if (absl::Status s = ParseOptions(request.mutable_ik_options()); !s.ok()) return Fail(s);
+  if (!absl::GetFlag(FLAGS_start).empty()) {
+    request.clear_start();
+    if (absl::Status s =
+            ParseNumbers(absl::GetFlag(FLAGS_start), "--start", request.mutable_start());
+        !s.ok())
+      return Fail(s);
+  }
+  if (!absl::GetFlag(FLAGS_frame).empty()) request.set_frame(absl::GetFlag(FLAGS_frame));
+  if (!absl::GetFlag(FLAGS_point).empty()) {
+    google::protobuf::RepeatedField<double> p;
+    if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_point), "--point", &p); !s.ok())
+      return Fail(s);
+    if (p.size() != 3) return Fail(absl::InvalidArgumentError("--point: need [x, y, z]"));
+    request.mutable_point()->set_x(p[0]);
+    request.mutable_point()->set_y(p[1]);
+    request.mutable_point()->set_z(p[2]);
+  }
+  if (!absl::GetFlag(FLAGS_waypoints).empty()) {
+    request.clear_waypoints();
+    if (absl::Status s = ParseRepeated(absl::GetFlag(FLAGS_waypoints), "waypoints",
+                                       "--waypoints", &request);
+        !s.ok())
+      return Fail(s);
+  }
+  if (absl::GetFlag(FLAGS_max_step_m) != 0.0) request.set_max_step_m(absl::GetFlag(FLAGS_max_step_m));
+  if (absl::GetFlag(FLAGS_max_step_rad) != 0.0) {
+    request.set_max_step_rad(absl::GetFlag(FLAGS_max_step_rad));
+  }
+  if (absl::GetFlag(FLAGS_jump_threshold) != 0.0) {
+    request.set_jump_threshold(absl::GetFlag(FLAGS_jump_threshold));
+  }
+  if (absl::GetFlag(FLAGS_free_orientation)) {
+    request.mutable_constrain_orientation()->set_value(false);
+  }
+  absl::StatusOr<v1::ComputeCartesianPathResponse> r = client.ComputeCartesianPath(request);
+  if (!r.ok()) return Fail(r.status());
+  return Print(*r);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
-      "kinematics-cli [--server=HOST:PORT] health|register FILE|get|fk|jacobian|ik|session "
+      "kinematics-cli [--server=HOST:PORT] health|register FILE|get|fk|jacobian|ik|session|"
+      "interpolate|motion|cartesian-path "
       "[flags]; see docs/service.md");
   std::vector<char*> args = absl::ParseCommandLine(argc, argv);
   if (args.size() < 2) {
     return Fail(absl::InvalidArgumentError(
-        "missing command: health, register, get, fk, jacobian, ik or session"));
+        "missing command: health, register, get, fk, jacobian, ik, session, interpolate, motion "
+        "or cartesian-path"));
   }
   const std::string command = args[1];
 
@@ -350,5 +527,8 @@ int main(int argc, char** argv) {
     return Print(*r);
   }
   if (command == "session") return RunSession(client);
+  if (command == "interpolate") return RunInterpolate(client);
+  if (command == "motion") return RunMotion(client);
+  if (command == "cartesian-path") return RunCartesianPath(client);
   return Fail(absl::InvalidArgumentError(absl::StrCat("unknown command '", command, "'")));
 }
