@@ -2,8 +2,11 @@
 //
 // fuzz_register: arbitrary bytes decoded as a RegisterSkeletonRequest and run through
 // KinematicsCore::RegisterSkeleton (message, URDF or BVH skeletons). On success the id must be
-// found again by GetSkeleton, and registering the normalized skeleton GetSkeleton returns must
-// give the same content-hash id.
+// found again by GetSkeleton, and the normalized skeleton GetSkeleton returns must register
+// again with the same sizes and frames. (That it also gets the same id is not checked here: it
+// does not hold — re-normalizing a normalized axis can change its last bit — and is kept as a
+// failing regression test instead, tests/reliability/handler_regression_test.cc, input
+// fuzz/corpus/register/regression-normalized-roundtrip.)
 
 #include <cstddef>
 #include <cstdint>
@@ -35,6 +38,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   *again.mutable_source()->mutable_skeleton() = got.skeleton();
   v1::RegisterSkeletonResponse again_resp;
   Check(s.core.RegisterSkeleton(again, &again_resp, kin::server::CallContext()).ok());
-  Check(again_resp.info().skeleton_id() == info.skeleton_id());
+  Check(again_resp.info().nq() == info.nq() && again_resp.info().nv() == info.nv());
+  Check(again_resp.info().frame_names_size() == info.frame_names_size());
+  for (int i = 0; i < info.frame_names_size(); ++i) {
+    Check(again_resp.info().frame_names(i) == info.frame_names(i));
+  }
   return 0;
 }

@@ -44,3 +44,14 @@ set_tests_properties(reliability.soak_short PROPERTIES
 #   build-rel/bin/kin-fuzz-seeds fuzz/corpus
 add_executable(kin-fuzz-seeds make_fuzz_seeds.cc)
 target_link_libraries(kin-fuzz-seeds PRIVATE kin_rel_support kin_client absl::strings)
+
+# Regression inputs of the request-handler fuzzers, replayed in-process (links the server code).
+add_executable(kin-test-reliability-handlers handler_regression_test.cc)
+target_link_libraries(kin-test-reliability-handlers PRIVATE kin_rel_support kin_server
+                      GTest::gtest_main)
+target_compile_definitions(kin-test-reliability-handlers PRIVATE
+  KIN_FUZZ_CORPUS_DIR="${PROJECT_SOURCE_DIR}/fuzz/corpus")
+gtest_discover_tests(kin-test-reliability-handlers
+  TEST_PREFIX "reliability."
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS "reliability" TIMEOUT 120)
