@@ -11,6 +11,8 @@
 #define KINEMATICS_SINCOS_H_
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 namespace kin {
 
@@ -23,7 +25,14 @@ inline void SinCos(double angle, double* sin_out, double* cos_out) {
   constexpr double kTwoOverPi = 6.36619772367581382433e-01;
   constexpr double kPio2Hi = 1.57079632673412561417e+00;  // first 33 bits of pi/2
   constexpr double kPio2Lo = 6.07710050650619224932e-11;  // pi/2 - kPio2Hi
-  const double n = std::nearbyint(angle * kTwoOverPi);
+  // Round to the nearest integer without libm (nearbyint is a call on baseline x86-64): adding
+  // 1.5 * 2^52 leaves the integer part in the low mantissa bits; the quadrant is their low 2 bits.
+  constexpr double kShift = 0x1.8p52;
+  const double shifted = angle * kTwoOverPi + kShift;
+  const double n = shifted - kShift;
+  uint64_t shifted_bits;
+  std::memcpy(&shifted_bits, &shifted, sizeof shifted_bits);
+  const uint64_t quadrant = shifted_bits & 3;
   const double r = (angle - n * kPio2Hi) - n * kPio2Lo;
   const double z = r * r;
   // fdlibm __kernel_sin / __kernel_cos coefficients (minimax on [-pi/4, pi/4]).
@@ -42,12 +51,18 @@ inline void SinCos(double angle, double* sin_out, double* cos_out) {
   const double hz = 0.5 * z;
   const double w = 1.0 - hz;
   const double c = w + (((1.0 - w) - hz) + z * cp);
-  switch (static_cast<long>(n) & 3) {
-    case 0: *sin_out = s; *cos_out = c; break;
-    case 1: *sin_out = c; *cos_out = -s; break;
-    case 2: *sin_out = -s; *cos_out = -c; break;
-    default: *sin_out = -c; *cos_out = s; break;
-  }
+  // Quadrant without branches (random angles would mispredict a switch): odd quadrants swap
+  // sin and cos; sin is negative in quadrants 2, 3 and cos in 1, 2 (sign bits flipped by xor).
+  const bool odd = quadrant & 1;
+  const double sin_r = odd ? c : s;
+  const double cos_r = odd ? s : c;
+  uint64_t sin_bits, cos_bits;
+  std::memcpy(&sin_bits, &sin_r, sizeof sin_bits);
+  std::memcpy(&cos_bits, &cos_r, sizeof cos_bits);
+  sin_bits ^= (quadrant >> 1) << 63;
+  cos_bits ^= ((quadrant + 1) >> 1 & 1) << 63;
+  std::memcpy(sin_out, &sin_bits, sizeof sin_bits);
+  std::memcpy(cos_out, &cos_bits, sizeof cos_bits);
 }
 
 }  // namespace kin
