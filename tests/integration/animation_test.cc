@@ -536,6 +536,56 @@ TEST_F(AnimationTest, PlayMotionErrors) {
   EXPECT_CODE(client_->PlayMotion(r), kResourceExhausted);
 }
 
+// The new client methods re-register an evicted skeleton transparently, like the others.
+TEST(AnimationClientTest, ReRegistersAnEvictedSkeleton) {
+  ServerProcess server({"--max_skeletons=1", "--preload_samples=false", "--log_errors=false"});
+  ASSERT_TRUE(server.ok());
+  KinematicsClient client(server.address());
+  auto a = client.RegisterSkeleton(ToProto(samples::PlanarTwoLink()));
+  ASSERT_TRUE(a.ok()) << a.status();
+  const std::string id = a->info().skeleton_id();
+  auto evict = [&] {
+    auto b = client.RegisterSkeleton(ToProto(samples::PlanarThreeLink()));
+    ASSERT_TRUE(b.ok()) << b.status();
+  };
+  evict();
+  v1::InterpolateRequest ireq;
+  ireq.set_skeleton_id(id);
+  v1::Keyframe* k = ireq.add_keyframes();
+  k->add_configuration(0.1);
+  k->add_configuration(0.2);
+  ireq.add_sample_times(0.0);
+  auto i = client.Interpolate(ireq);
+  ASSERT_TRUE(i.ok()) << i.status();
+  EXPECT_EQ(i->count(), 1);
+  evict();
+  v1::PlayMotionRequest preq;
+  preq.set_skeleton_id(id);
+  preq.add_motion(0.0);
+  preq.add_motion(0.0);
+  preq.add_frames("tip");
+  auto p = client.PlayMotion(preq);
+  ASSERT_TRUE(p.ok()) << p.status();
+  ASSERT_EQ(p->poses_size(), 7);
+  EXPECT_NEAR(p->poses(0), 2.0, 1e-12);
+  evict();
+  v1::ComputeCartesianPathRequest creq;
+  creq.set_skeleton_id(id);
+  creq.add_start(0.3);
+  creq.add_start(0.8);
+  creq.set_frame("tip");
+  creq.mutable_constrain_orientation()->set_value(false);
+  v1::Pose* w = creq.add_waypoints();
+  w->mutable_position()->set_x(1.2);
+  w->mutable_position()->set_y(1.0);
+  auto c = client.ComputeCartesianPath(creq);
+  ASSERT_TRUE(c.ok()) << c.status();
+  // The first miss counts; the next calls for the id are sent with the skeleton inline (the
+  // client's kInlineWindow), so they never miss.
+  EXPECT_GE(client.reregistrations(), 1);
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // CLI
 // ---------------------------------------------------------------------------------------------
