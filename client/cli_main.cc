@@ -136,9 +136,41 @@ std::string ToJson(const google::protobuf::Message& message, bool compact) {
   return out;
 }
 
+// Index of the first byte that is not part of well-formed UTF-8, or npos. Protobuf string
+// fields must hold UTF-8: a binary or corrupted file would otherwise fail in serialization
+// (and reach the server as an undecodable message) instead of giving a clear error here.
+size_t FirstInvalidUtf8(absl::string_view text) {
+  size_t i = 0;
+  while (i < text.size()) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    int continuation;
+    if (c < 0x80) {
+      continuation = 0;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      continuation = 1;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      continuation = 2;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      continuation = 3;
+    } else {
+      return i;
+    }
+    if (i + continuation >= text.size() && continuation > 0) return i;
+    for (int k = 1; k <= continuation; ++k) {
+      if ((static_cast<unsigned char>(text[i + k]) & 0xC0) != 0x80) return i;
+    }
+    i += continuation + 1;
+  }
+  return absl::string_view::npos;
+}
+
 absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path) {
   absl::StatusOr<std::string> text = ReadFile(path);
   if (!text.ok()) return text.status();
+  if (const size_t bad = FirstInvalidUtf8(*text); bad != absl::string_view::npos) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        path, ": byte ", bad, " is not UTF-8 text (a binary or corrupted file?)"));
+  }
   v1::SkeletonSource source;
   if (absl::EndsWithIgnoreCase(path, ".urdf") || absl::EndsWithIgnoreCase(path, ".xml")) {
     source.set_urdf(*std::move(text));

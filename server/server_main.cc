@@ -165,6 +165,11 @@ int main(int argc, char** argv) {
   const std::string tls_cert = absl::GetFlag(FLAGS_tls_cert);
   const std::string tls_key = absl::GetFlag(FLAGS_tls_key);
   const std::string tls_client_ca = absl::GetFlag(FLAGS_tls_client_ca);
+  if (!tls_client_ca.empty() && (tls_cert.empty() || tls_key.empty())) {
+    // Never fall back to plaintext when the operator asked for client certificates.
+    LogLine("error: --tls_client_ca needs --tls_cert and --tls_key (mutual TLS is TLS first)");
+    return 2;
+  }
   if (!tls_cert.empty() || !tls_key.empty()) {
     absl::StatusOr<std::string> cert = ReadFile(tls_cert);
     absl::StatusOr<std::string> key = ReadFile(tls_key);

@@ -453,7 +453,12 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
     if (!deadline.ok()) return Prefixed(deadline.status(), field);
     if (cc.Cancelled()) return absl::CancelledError(absl::StrCat(field, ": call cancelled"));
     ik.deadline = *deadline;
+    // The solve polls the call's cancellation with its clock; the pooled request must not keep
+    // a reference to this call afterwards.
+    ik.cancelled = [&cc] { return cc.Cancelled(); };
     absl::StatusOr<IkResult> result = kin::SolveIk(model, lease->ik.ws, ik);
+    ik.cancelled = nullptr;
+    if (cc.Cancelled()) return absl::CancelledError(absl::StrCat(field, ": call cancelled"));
     if (!result.ok()) return Prefixed(result.status(), field);
     IkResultToProto(*result, resp->add_results());
   }
@@ -513,7 +518,9 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
   absl::StatusOr<absl::Time> deadline = core_->IkDeadline(budget_, cc);
   if (!deadline.ok()) return deadline.status();
   ik.deadline = *deadline;
+  ik.cancelled = [&cc] { return cc.Cancelled(); };
   absl::StatusOr<IkResult> result = kin::SolveIk(model, (*lease_)->ik.ws, ik);
+  ik.cancelled = nullptr;
   if (!result.ok()) return Prefixed(result.status(), "targets");
   // Continuity across 2 pi: the solver compares unbounded revolute joints modulo 2 pi, so a
   // solution may come back wound by whole turns; bring each to the turn nearest the previous

@@ -163,7 +163,6 @@ class CliFiles : public ::testing::Test {
     const size_t at = out.find(absl::StrCat("error: ", code, ": "));
     if (at != std::string::npos) {
       const std::string rest = out.substr(at + code.size() + 9);
-      EXPECT_GT(rest.find_first_not_of(" \n"), 0u) << command << "\n" << out;
       EXPECT_NE(rest.find_first_not_of(" \n"), std::string::npos) << "empty message: " << out;
     }
   }

@@ -10,6 +10,7 @@
 #define KINEMATICS_IK_COMMON_H_
 
 #include <cstdint>
+#include <functional>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -44,16 +45,19 @@ enum class AttemptStop { kConverged, kStalled, kIterationLimit, kDeadline };
 // iteration; the methods with costlier iterations read it every time).
 class Budget {
  public:
-  Budget(int max_iterations, absl::Time deadline, int clock_period)
+  Budget(int max_iterations, absl::Time deadline, int clock_period,
+         const std::function<bool()>* cancelled = nullptr)
       : left_(max_iterations), deadline_(deadline),
-        check_clock_(deadline != absl::InfiniteFuture()), clock_period_(clock_period) {}
+        cancelled_(cancelled != nullptr && *cancelled ? cancelled : nullptr),
+        check_clock_(deadline != absl::InfiniteFuture() || cancelled_ != nullptr),
+        clock_period_(clock_period) {}
   // Accounts for one iteration. False when no iteration may run; `stop()` then says why.
   bool Tick() {
     if (left_ <= 0) {
       stop_ = AttemptStop::kIterationLimit;
       return false;
     }
-    if (check_clock_ && (used_ % clock_period_) == 0 && absl::Now() >= deadline_) {
+    if (check_clock_ && (used_ % clock_period_) == 0 && TimeUp()) {
       stop_ = AttemptStop::kDeadline;
       return false;
     }
@@ -63,7 +67,7 @@ class Budget {
   }
   // Reads the clock now (used between attempts).
   bool Expired() {
-    if (check_clock_ && absl::Now() >= deadline_) {
+    if (check_clock_ && TimeUp()) {
       stop_ = AttemptStop::kDeadline;
       return true;
     }
@@ -77,9 +81,15 @@ class Budget {
   int used() const { return used_; }
 
  private:
+  // The deadline passed, or the caller cancelled (reported as the deadline: the solve stops
+  // with its best configuration either way).
+  bool TimeUp() const {
+    return absl::Now() >= deadline_ || (cancelled_ != nullptr && (*cancelled_)());
+  }
   int left_;
   int used_ = 0;
   absl::Time deadline_;
+  const std::function<bool()>* cancelled_;
   bool check_clock_;
   int clock_period_;
   AttemptStop stop_ = AttemptStop::kIterationLimit;

@@ -421,7 +421,7 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
     const bool costly_iterations =
         request.method == IkMethod::kCcd || request.method == IkMethod::kFabrik;
     ik_internal::Budget budget(request.max_iterations, request.deadline,
-                               costly_iterations ? 1 : 8);
+                               costly_iterations ? 1 : 8, &request.cancelled);
     const ik_internal::Evaluation first =
         ik_internal::Evaluate(model, ws, settings, ws.q, ws.error);
     ws.best_cost = std::numeric_limits<double>::infinity();

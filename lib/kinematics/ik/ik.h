@@ -19,6 +19,7 @@
 #define KINEMATICS_IK_IK_H_
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string_view>
 #include <string>
@@ -125,6 +126,9 @@ struct IkRequest {
   // between attempts; the solve returns its best so far when it passes (StopReason::kDeadline),
   // late by at most that many iterations. Infinite by default.
   absl::Time deadline = absl::InfiniteFuture();
+  // Optional: polled with the clock (every few iterations); when it returns true the solve
+  // stops as at the deadline and returns its best so far (a service's call cancellation).
+  std::function<bool()> cancelled;
   // Restart from a random configuration within the limits (drawn from random_seed) when an
   // attempt stalls. A target provably out of reach gets at most 2 restarts.
   bool restarts = true;
