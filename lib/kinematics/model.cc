@@ -75,10 +75,15 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
   for (int k = 0; k < n; ++k) {
     FrameSpec f = skeleton.frames[order[k]];
     if (!f.parent.empty() && f.joint_name.empty()) f.joint_name = f.name;
-    f.orientation.normalize();
+    // Normalization is idempotent (a vector already unit to a few ulps is kept bit for bit), so
+    // registering a skeleton read back from GetSkeleton gives the same id; stableNorm avoids
+    // overflow for huge axes.
+    const double qn = f.orientation.norm();
+    if (std::abs(qn - 1.0) > 4 * std::numeric_limits<double>::epsilon()) f.orientation.coeffs() /= qn;
     const bool scalar = f.type == JointType::kRevolute || f.type == JointType::kPrismatic;
     if (scalar) {
-      f.axis.normalize();
+      const double an = f.axis.stableNorm();
+      if (std::abs(an - 1.0) > 4 * std::numeric_limits<double>::epsilon()) f.axis /= an;
     } else {
       f.axis = Eigen::Vector3d::UnitZ();  // unused by this joint type
     }

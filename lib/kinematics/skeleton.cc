@@ -142,7 +142,8 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
     }
     if (IsScalar(f.type)) {
       if (auto s = CheckFinite(f, "axis", f.axis.data(), 3); !s.ok()) return s;
-      if (f.axis.norm() < 1e-12) {
+      const double axis_norm = f.axis.stableNorm();  // no overflow for huge finite axes
+      if (!(axis_norm >= 1e-12) || !std::isfinite(axis_norm)) {
         return Invalid(f, "axis", absl::StrFormat("= (%g, %g, %g) is zero", f.axis.x(),
                                                   f.axis.y(), f.axis.z()));
       }
