@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <thread>
 #include <vector>
@@ -388,6 +389,9 @@ TEST(DeadlineTest, RespectedWhenNoSolutionExists) {
   t.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitX()));
   request.targets = {t};
   request.max_restarts = 1 << 30;
+  // Only the deadline may stop it: on a fast idle machine the default iteration cap (100000)
+  // was reached first by the cheap transpose iterations.
+  request.max_iterations = std::numeric_limits<int>::max();
   for (IkMethod m : {IkMethod::kDampedLeastSquares, IkMethod::kCcd, IkMethod::kFabrik,
                      IkMethod::kJacobianTranspose, IkMethod::kPseudoinverse}) {
     SCOPED_TRACE(IkMethodName(m));
