@@ -25,7 +25,7 @@ cd "$dir"
 start=$(date +%s)
 if [ "$kind" = thread ]; then
   # Tests labelled 'concurrency' or 'integration' in their CMakeLists.
-  ctest --output-on-failure -j"$(nproc)" --timeout 900 -L 'concurrency|integration' "$@"
+  ctest --output-on-failure -j"$(nproc)" --timeout 240 -L 'concurrency|integration' "$@"
 else
   ctest --output-on-failure -j"$(nproc)" --timeout 900 "$@"
 fi
