@@ -32,6 +32,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(absl REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(console_bridge REQUIRED)
+# TinyXML (1): urdfdom's own XML parser (liburdfdom-dev depends on libtinyxml-dev); the URDF
+# importer uses it to check the link tree before urdfdom builds it (lib/kinematics/urdf.cc).
+find_library(KIN_TINYXML_LIBRARY tinyxml REQUIRED)
 
 add_subdirectory(lib)
 if(KIN_BUILD_SERVICE)

@@ -9,8 +9,11 @@
 #   podman build --format docker --pull=never --network host -t kinematics:latest -f docker/Dockerfile .
 #     (--format docker keeps the HEALTHCHECK: the OCI image format has none)
 #
-# The server listens on 0.0.0.0:50051 in the container (CMD below; override the CMD to pass
-# other flags, e.g. --listen=0.0.0.0:50151 with --network host). The HEALTHCHECK asks the
+# The server listens on 0.0.0.0:50051 in the container, in plaintext (CMD below; override the
+# CMD to pass other flags, e.g. --listen=0.0.0.0:50151 with --network host). The server refuses
+# plaintext on a non-loopback address unless --plaintext is given, so the CMD says it: TLS is
+# expected to be terminated in front of the container (mesh, ingress). For TLS in the
+# container itself, replace --plaintext with --tls_cert / --tls_key (and --tls_client_ca). The HEALTHCHECK asks the
 # standard grpc.health.v1 service through kinematics-cli at KIN_HEALTH_ADDR (set it when the
 # port changes). SIGTERM: the server stops accepting, lets calls in flight finish within
 # --grace_period_ms (default 5000) and exits 0.
@@ -57,4 +60,4 @@ HEALTHCHECK --interval=10s --timeout=3s --start-period=5s --retries=3 \
   CMD kinematics-cli --server="${KIN_HEALTH_ADDR}" --deadline_ms=2000 health > /dev/null || exit 1
 STOPSIGNAL SIGTERM
 ENTRYPOINT ["/usr/local/bin/kinematics-server"]
-CMD ["--listen=0.0.0.0:50051"]
+CMD ["--listen=0.0.0.0:50051", "--plaintext"]

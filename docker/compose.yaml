@@ -17,6 +17,7 @@ services:
     # Every server option as a flag (kinematics-server --help lists them all).
     command:
       - --listen=0.0.0.0:50051
+      - --plaintext                   # on purpose: TLS ends in front (or use --tls_cert/--tls_key)
       - --threads=0                   # CPU worker threads; 0: the container's cores
       - --max_skeletons=1024          # LRU-bounded skeleton cache: entries ...
       - --max_cache_mb=256            # ... and approximate MiB

@@ -18,7 +18,7 @@ target_include_directories(kin_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kin_lib
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
          absl::flat_hash_map absl::time
-  PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge)
+  PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge ${KIN_TINYXML_LIBRARY})
 if(KIN_NO_MALLOC_CHECK)
   target_compile_definitions(kin_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 endif()

@@ -82,7 +82,7 @@ fi
 SK=/usr/share/kinematics/skeletons
 # podman's healthcheck timers need systemd; without it podman prints a harmless error here.
 podman run -d --init --network host --name "$NAME" -e KIN_HEALTH_ADDR="$ADDR" "$IMAGE" \
-  --listen=0.0.0.0:"$PORT" --skeleton="$SK/two_link.urdf,$SK/scara.json" --grace_period_ms=3000 \
+  --listen=0.0.0.0:"$PORT" --plaintext --skeleton="$SK/two_link.urdf,$SK/scara.json" --grace_period_ms=3000 \
   2> >(grep -v 'systemd' >&2) >/dev/null
 say "container $NAME started (server on 0.0.0.0:$PORT, host network)"
 

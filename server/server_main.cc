@@ -4,6 +4,8 @@
 // reflection. Options are absl flags (--help lists them). SIGTERM / SIGINT: stop accepting,
 // let calls in flight finish within --grace_period_ms, exit 0.
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -25,6 +27,7 @@
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
 #include "absl/strings/match.h"
+#include "absl/strings/strip.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
@@ -58,12 +61,12 @@ ABSL_FLAG(bool, preload_samples, true,
           "planar_3link, ur5 (DH) and iiwa14 (DH).");
 ABSL_FLAG(int, grace_period_ms, 5000,
           "On SIGTERM / SIGINT, time given to calls in flight before they are cancelled.");
-ABSL_FLAG(std::string, api, "callback",
-          "gRPC API: callback (default; cheap calls inline, heavy ones on the CPU pool) or sync "
-          "(every call on the sync server's threads; for comparison).");
 ABSL_FLAG(std::string, offload, "auto",
           "Where handlers run: auto (heavy calls on the CPU pool, cheap ones inline on gRPC's "
           "threads), always (all on the pool), never (all inline).");
+ABSL_FLAG(bool, plaintext, false,
+          "Serve without TLS on a non-loopback --listen address. Required there (the server "
+          "refuses to start otherwise), so that plaintext on a network is always a choice.");
 ABSL_FLAG(std::string, tls_cert, "", "PEM server certificate chain; with --tls_key enables TLS.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
 ABSL_FLAG(std::string, tls_client_ca, "",
@@ -75,6 +78,23 @@ namespace {
 
 using kin::server::LogLine;
 namespace v1 = ::kinematics::v1;
+
+// True for addresses only this machine can reach: 127.0.0.0/8, ::1, localhost, Unix sockets.
+bool IsLoopbackAddress(absl::string_view listen) {
+  if (absl::StartsWith(listen, "unix:") || absl::StartsWith(listen, "unix-abstract:")) {
+    return true;
+  }
+  const size_t colon = listen.rfind(':');
+  absl::string_view host = colon == absl::string_view::npos ? listen : listen.substr(0, colon);
+  if (!absl::ConsumePrefix(&host, "ipv4:")) absl::ConsumePrefix(&host, "ipv6:");
+  if (absl::StartsWith(host, "[") && absl::EndsWith(host, "]")) {
+    host = host.substr(1, host.size() - 2);
+  }
+  if (host == "localhost" || host == "::1") return true;
+  in_addr v4{};
+  const std::string h(host);
+  return inet_pton(AF_INET, h.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
+}
 
 absl::StatusOr<std::string> ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -153,13 +173,6 @@ int main(int argc, char** argv) {
   kin::server::CpuPool pool(threads,
                            static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_max_queue))));
   kin::server::KinematicsService service(&cache, &pool, options);
-  kin::server::KinematicsSyncService sync_service(&cache, options);
-  const std::string api = absl::GetFlag(FLAGS_api);
-  if (api != "callback" && api != "sync") {
-    LogLine(absl::StrCat("error: --api=", api, " is not callback or sync"));
-    return 2;
-  }
-  const bool sync = api == "sync";
 
   std::shared_ptr<grpc::ServerCredentials> credentials;
   const std::string tls_cert = absl::GetFlag(FLAGS_tls_cert);
@@ -170,7 +183,19 @@ int main(int argc, char** argv) {
     LogLine("error: --tls_client_ca needs --tls_cert and --tls_key (mutual TLS is TLS first)");
     return 2;
   }
-  if (!tls_cert.empty() || !tls_key.empty()) {
+  const std::string listen = absl::GetFlag(FLAGS_listen);
+  const bool tls = !tls_cert.empty() || !tls_key.empty();
+  if (tls && absl::GetFlag(FLAGS_plaintext)) {
+    LogLine("error: --plaintext and --tls_cert / --tls_key contradict each other; give one");
+    return 2;
+  }
+  if (!tls && !absl::GetFlag(FLAGS_plaintext) && !IsLoopbackAddress(listen)) {
+    LogLine(absl::StrCat("error: --listen=", listen, " is reachable from other machines and no "
+                         "--tls_cert / --tls_key is given: pass --plaintext to serve it without "
+                         "TLS on purpose, or give a certificate"));
+    return 2;
+  }
+  if (tls) {
     absl::StatusOr<std::string> cert = ReadFile(tls_cert);
     absl::StatusOr<std::string> key = ReadFile(tls_key);
     if (!cert.ok() || !key.ok()) {
@@ -198,16 +223,8 @@ int main(int argc, char** argv) {
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  const std::string listen = absl::GetFlag(FLAGS_listen);
   builder.AddListeningPort(listen, credentials, &port);
-  if (sync) {
-    builder.RegisterService(&sync_service);
-    grpc::ResourceQuota quota("kinematics-sync");
-    quota.SetMaxThreads(threads * 8);
-    builder.SetResourceQuota(quota);
-  } else {
-    builder.RegisterService(&service);
-  }
+  builder.RegisterService(&service);
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
   builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, absl::GetFlag(FLAGS_keepalive_time_ms));
@@ -228,7 +245,7 @@ int main(int argc, char** argv) {
 
   // Preload.
   std::vector<std::string> preloaded;
-  kin::server::KinematicsCore& core = sync ? sync_service.core() : service.core();
+  kin::server::KinematicsCore& core = service.core();
   std::string demo_id;
   int demo_nq = 0;
   if (absl::GetFlag(FLAGS_preload_samples)) {
@@ -285,7 +302,7 @@ int main(int argc, char** argv) {
   std::string host = listen.substr(0, listen.rfind(':'));
   LogLine(absl::StrCat(
       "serving kinematics.v1.Kinematics on ", host, ":", port, " (", tls_cert.empty() ? "plaintext" : tls_client_ca.empty() ? "TLS" : "mutual TLS",
-      ", ", threads, " CPU threads, api=", api, ", offload=", offload, ", ", cache_options.max_entries,
+      ", ", threads, " CPU threads, offload=", offload, ", ", cache_options.max_entries,
       " skeletons / ", cache_options.max_bytes >> 20, " MiB cache); try: kinematics-cli --server=",
       host, ":", port, " fk --skeleton_id=", demo_id.empty() ? "<id>" : demo_id, " --q='[",
       absl::StrJoin(std::vector<std::string>(std::max(demo_nq, 1), "0.5"), ","), "]'"));
@@ -299,16 +316,11 @@ int main(int argc, char** argv) {
   health->SetServingStatus(kServiceName, false);
   // New calls are refused (UNAVAILABLE) while those in flight finish, for at most the grace
   // period; then gRPC shuts down, cancelling whatever is left.
-  if (sync) {
-    sync_service.StartDraining();
-  } else {
-    service.StartDraining();
-  }
-  const bool idle = sync ? sync_service.WaitIdle(absl::Milliseconds(grace_ms))
-                         : service.WaitIdle(absl::Milliseconds(grace_ms));
+  service.StartDraining();
+  const bool idle = service.WaitIdle(absl::Milliseconds(grace_ms));
   if (!idle) {
     LogLine(absl::StrCat("grace period over: cancelling ",
-                         sync ? sync_service.in_flight() : service.in_flight(),
+                         service.in_flight(),
                          " calls still in flight"));
   }
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(idle ? 0 : 100));

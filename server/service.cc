@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <mutex>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <utility>
 
 #include "absl/container/inlined_vector.h"
@@ -22,6 +24,10 @@
 #include "server/convert.h"
 #include "server/log.h"
 #include "server/status_mapping.h"
+
+#include <google/protobuf/stubs/logging.h>
+#include <grpcpp/support/proto_buffer_reader.h>
+#include <grpcpp/support/proto_buffer_writer.h>
 
 namespace kin::server {
 namespace {
@@ -1025,10 +1031,15 @@ absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
 // KinematicsService
 // ---------------------------------------------------------------------------------------------
 
+namespace {
+void InstallParseLogHandler();
+}  // namespace
+
 KinematicsService::KinematicsService(SkeletonCache* cache, CpuPool* pool,
                                      const ServiceOptions& options)
     : core_(cache, options), pool_(pool) {
   core_.set_pool(pool);
+  InstallParseLogHandler();
 }
 
 void KinematicsService::LogFailure(const char* method, const absl::Status& status) const {
@@ -1063,106 +1074,186 @@ bool KinematicsService::WaitIdle(absl::Duration timeout) const {
   return true;
 }
 
-template <typename Fn>
-grpc::ServerUnaryReactor* KinematicsService::Dispatch(grpc::CallbackServerContext* ctx,
-                                                      const char* method, bool heavy, Fn fn) {
-  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+// ---------------------------------------------------------------------------------------------
+// Raw payloads
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+// Protobuf reports *why* a parse failed (e.g. which string field is not UTF-8) only through its
+// global log handler. While ParseRaw runs on a thread, that thread's messages are captured into
+// the error; everything else goes to stderr as protobuf's default handler would print it.
+thread_local std::string* parse_log = nullptr;
+
+void ProtobufLogHandler(google::protobuf::LogLevel level, const char* filename, int line,
+                        const std::string& message) {
+  if (parse_log != nullptr) {
+    if (!parse_log->empty()) parse_log->append("; ");
+    parse_log->append(message);
+    return;
+  }
+  static const char* const kLevels[] = {"INFO", "WARNING", "ERROR", "FATAL"};
+  const int index = std::clamp(static_cast<int>(level), 0, 3);
+  std::fprintf(stderr, "[libprotobuf %s %s:%d] %s\n", kLevels[index], filename, line,
+               message.c_str());
+}
+
+// Installed once, from the service's constructor (SetLogHandler is not thread-safe; a server
+// constructs its service before it serves).
+void InstallParseLogHandler() {
+  static const bool installed = [] {
+    google::protobuf::SetLogHandler(&ProtobufLogHandler);
+    return true;
+  }();
+  (void)installed;
+}
+}  // namespace
+
+absl::Status ParseRaw(const grpc::ByteBuffer& raw, absl::string_view what,
+                      google::protobuf::Message* message) {
+  InstallParseLogHandler();
+  grpc::ByteBuffer shared(raw);  // shares the slices: no copy of the bytes
+  grpc::ProtoBufferReader reader(&shared);
+  std::string why;
+  bool ok = reader.status().ok();
+  if (ok) {
+    parse_log = &why;
+    ok = message->ParseFromZeroCopyStream(&reader);
+    parse_log = nullptr;
+  }
+  if (ok) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(
+      what, " (", raw.Length(), " bytes) does not decode as a ", message->GetTypeName(), ": ",
+      why.empty() ? "malformed protobuf wire format" : why));
+}
+
+absl::Status SerializeRaw(const google::protobuf::Message& message, grpc::ByteBuffer* raw) {
+  bool own_buffer = false;
+  raw->Clear();  // gRPC's writer wants an empty buffer (a session reuses its buffer)
+  const grpc::Status status =
+      grpc::GenericSerialize<grpc::ProtoBufferWriter, google::protobuf::Message>(message, raw,
+                                                                                &own_buffer);
+  if (status.ok()) return absl::OkStatus();
+  return absl::InternalError(absl::StrCat("could not serialize the ", message.GetTypeName(),
+                                          " response (", message.ByteSizeLong(),
+                                          " bytes): ", status.error_message()));
+}
+
+// UnaryCall: the reactor of one unary call, owning its parsed request and its response.
+template <typename Req, typename Resp>
+class KinematicsService::UnaryCall final : public grpc::ServerUnaryReactor {
+ public:
+  explicit UnaryCall(Raw* raw_response) : raw_response_(raw_response) {}
+
+  // Serializes the response when `status` is OK, then finishes the call.
+  void Complete(absl::Status status) {
+    if (status.ok()) status = SerializeRaw(response, raw_response_);
+    Finish(ToGrpcStatus(status));
+  }
+  void OnDone() override { delete this; }
+
+  Req request;
+  Resp response;
+
+ private:
+  Raw* raw_response_;
+};
+
+namespace {
+struct AlwaysHeavy {
+  template <typename Req>
+  bool operator()(const Req&) const { return true; }
+};
+struct NeverHeavy {
+  template <typename Req>
+  bool operator()(const Req&) const { return false; }
+};
+}  // namespace
+
+template <typename Req, typename Resp, typename Heavy>
+grpc::ServerUnaryReactor* KinematicsService::Dispatch(
+    grpc::CallbackServerContext* ctx, const char* method, const Raw* raw, Raw* raw_response,
+    absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&),
+    Heavy heavy) {
+  auto* call = new UnaryCall<Req, Resp>(raw_response);
   if (draining_.load()) {
-    reactor->Finish(ToGrpcStatus(
-        absl::UnavailableError("the server is shutting down; retry on another replica")));
-    return reactor;
+    call->Complete(absl::UnavailableError("the server is shutting down; retry on another replica"));
+    return call;
+  }
+  const absl::Status parsed = ParseRaw(*raw, absl::StrCat(method, ": the request"), &call->request);
+  if (!parsed.ok()) {
+    LogFailure(method, parsed);
+    call->Complete(parsed);
+    return call;
   }
   ++in_flight_;
-  const bool queued = Run(heavy, [this, ctx, reactor, method, fn]() {
+  const bool queued = Run(heavy(call->request), [this, ctx, call, method, handler]() {
     const CallContext cc = MakeCallContext(ctx);
     absl::Status status = cc.Check(method);
-    if (status.ok()) status = fn(cc);
+    if (status.ok()) status = (core_.*handler)(call->request, &call->response, cc);
     if (!status.ok()) LogFailure(method, status);
-    reactor->Finish(ToGrpcStatus(status));
+    call->Complete(status);
     --in_flight_;
   });
   if (!queued) {
     const absl::Status status = Overloaded(method);
     LogFailure(method, status);
-    reactor->Finish(ToGrpcStatus(status));
+    call->Complete(status);
     --in_flight_;
   }
-  return reactor;
+  return call;
 }
 
-grpc::ServerUnaryReactor* KinematicsService::RegisterSkeleton(
-    grpc::CallbackServerContext* ctx, const v1::RegisterSkeletonRequest* req,
-    v1::RegisterSkeletonResponse* resp) {
-  return Dispatch(ctx, "RegisterSkeleton", /*heavy=*/true, [this, req, resp](const CallContext& cc) {
-    return core_.RegisterSkeleton(*req, resp, cc);
-  });
+grpc::ServerUnaryReactor* KinematicsService::RegisterSkeleton(grpc::CallbackServerContext* ctx,
+                                                              const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "RegisterSkeleton", req, resp, &KinematicsCore::RegisterSkeleton,
+                  AlwaysHeavy());
 }
 
 grpc::ServerUnaryReactor* KinematicsService::GetSkeleton(grpc::CallbackServerContext* ctx,
-                                                         const v1::GetSkeletonRequest* req,
-                                                         v1::GetSkeletonResponse* resp) {
-  return Dispatch(ctx, "GetSkeleton", /*heavy=*/false, [this, req, resp](const CallContext& cc) {
-    return core_.GetSkeleton(*req, resp, cc);
-  });
+                                                         const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "GetSkeleton", req, resp, &KinematicsCore::GetSkeleton, NeverHeavy());
 }
 
-grpc::ServerUnaryReactor* KinematicsService::ForwardKinematics(
-    grpc::CallbackServerContext* ctx, const v1::ForwardKinematicsRequest* req,
-    v1::ForwardKinematicsResponse* resp) {
-  const bool heavy = req->has_inline_skeleton() ||
-                     req->configurations_size() > core_.options().inline_max_values;
-  return Dispatch(ctx, "ForwardKinematics", heavy, [this, req, resp](const CallContext& cc) {
-    return core_.ForwardKinematics(*req, resp, cc);
-  });
-}
-
-grpc::ServerUnaryReactor* KinematicsService::ComputeJacobian(
-    grpc::CallbackServerContext* ctx, const v1::ComputeJacobianRequest* req,
-    v1::ComputeJacobianResponse* resp) {
-  return Dispatch(ctx, "ComputeJacobian", /*heavy=*/req->has_inline_skeleton(),
-                  [this, req, resp](const CallContext& cc) {
-                    return core_.ComputeJacobian(*req, resp, cc);
+grpc::ServerUnaryReactor* KinematicsService::ForwardKinematics(grpc::CallbackServerContext* ctx,
+                                                               const Raw* req, Raw* resp) {
+  const int inline_max = core_.options().inline_max_values;
+  return Dispatch(ctx, "ForwardKinematics", req, resp, &KinematicsCore::ForwardKinematics,
+                  [inline_max](const v1::ForwardKinematicsRequest& r) {
+                    return r.has_inline_skeleton() || r.configurations_size() > inline_max;
                   });
+}
+
+grpc::ServerUnaryReactor* KinematicsService::ComputeJacobian(grpc::CallbackServerContext* ctx,
+                                                             const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "ComputeJacobian", req, resp, &KinematicsCore::ComputeJacobian,
+                  [](const v1::ComputeJacobianRequest& r) { return r.has_inline_skeleton(); });
 }
 
 grpc::ServerUnaryReactor* KinematicsService::SolveIk(grpc::CallbackServerContext* ctx,
-                                                     const v1::SolveIkRequest* req,
-                                                     v1::SolveIkResponse* resp) {
-  return Dispatch(ctx, "SolveIk", /*heavy=*/true, [this, req, resp](const CallContext& cc) {
-    return core_.SolveIk(*req, resp, cc);
-  });
+                                                     const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "SolveIk", req, resp, &KinematicsCore::SolveIk, AlwaysHeavy());
 }
 
 grpc::ServerUnaryReactor* KinematicsService::Interpolate(grpc::CallbackServerContext* ctx,
-                                                         const v1::InterpolateRequest* req,
-                                                         v1::InterpolateResponse* resp) {
-  return Dispatch(ctx, "Interpolate", /*heavy=*/true, [this, req, resp](const CallContext& cc) {
-    return core_.Interpolate(*req, resp, cc);
-  });
+                                                         const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "Interpolate", req, resp, &KinematicsCore::Interpolate, AlwaysHeavy());
 }
 
 grpc::ServerUnaryReactor* KinematicsService::ComputeCartesianPath(
-    grpc::CallbackServerContext* ctx, const v1::ComputeCartesianPathRequest* req,
-    v1::ComputeCartesianPathResponse* resp) {
-  return Dispatch(ctx, "ComputeCartesianPath", /*heavy=*/true,
-                  [this, req, resp](const CallContext& cc) {
-                    return core_.ComputeCartesianPath(*req, resp, cc);
-                  });
+    grpc::CallbackServerContext* ctx, const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "ComputeCartesianPath", req, resp, &KinematicsCore::ComputeCartesianPath,
+                  AlwaysHeavy());
 }
 
 grpc::ServerUnaryReactor* KinematicsService::PlayMotion(grpc::CallbackServerContext* ctx,
-                                                        const v1::PlayMotionRequest* req,
-                                                        v1::PlayMotionResponse* resp) {
-  return Dispatch(ctx, "PlayMotion", /*heavy=*/true, [this, req, resp](const CallContext& cc) {
-    return core_.PlayMotion(*req, resp, cc);
-  });
+                                                        const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "PlayMotion", req, resp, &KinematicsCore::PlayMotion, AlwaysHeavy());
 }
 
 // SessionReactor: one IkSession stream. At most one read or one write is outstanding at any
 // time (read -> solve on the pool -> write -> read ...), which is gRPC's flow control: a client
 // that stops reading stops the session.
-class KinematicsService::SessionReactor final
-    : public grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse> {
+class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<Raw, Raw> {
  public:
   SessionReactor(KinematicsService* service, grpc::CallbackServerContext* ctx)
       : service_(service), ctx_(ctx), session_(&service->core_) {
@@ -1181,12 +1272,22 @@ class KinematicsService::SessionReactor final
       Finish(ToGrpcStatus(status));
       return;
     }
-    StartRead(&request_);
+    StartRead(&raw_request_);
   }
 
   void OnReadDone(bool ok) override {
     if (!ok) {  // the client closed its side (or the call ended)
       Finish(ToGrpcStatus(absl::OkStatus()));
+      return;
+    }
+    ++messages_;
+    request_.Clear();
+    const absl::Status parsed = ParseRaw(
+        raw_request_, absl::StrCat("IkSession: message ", messages_, " of the stream"),
+        &request_);
+    if (!parsed.ok()) {
+      service_->LogFailure("IkSession", parsed);
+      Finish(ToGrpcStatus(parsed));
       return;
     }
     if (!service_->Run(/*heavy=*/true, [this] { Step(); })) {
@@ -1201,7 +1302,7 @@ class KinematicsService::SessionReactor final
       Finish(ToGrpcStatus(absl::CancelledError("IkSession: write failed")));
       return;
     }
-    StartRead(&request_);
+    StartRead(&raw_request_);
   }
 
   void OnDone() override {
@@ -1216,138 +1317,28 @@ class KinematicsService::SessionReactor final
     const CallContext cc = MakeCallContext(ctx_);
     absl::Status status = cc.Check("IkSession");
     if (status.ok()) status = session_.Handle(request_, &response_, cc);
+    if (status.ok()) status = SerializeRaw(response_, &raw_response_);
     if (!status.ok()) {
       service_->LogFailure("IkSession", status);
       Finish(ToGrpcStatus(status));
       return;
     }
-    StartWrite(&response_);
+    StartWrite(&raw_response_);
   }
 
   KinematicsService* service_;
   grpc::CallbackServerContext* ctx_;
   KinematicsCore::Session session_;
+  int64_t messages_ = 0;
+  Raw raw_request_;
+  Raw raw_response_;
   v1::IkSessionRequest request_;
   v1::IkSessionResponse response_;
 };
 
-grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse>* KinematicsService::IkSession(
-    grpc::CallbackServerContext* ctx) {
+grpc::ServerBidiReactor<KinematicsService::Raw, KinematicsService::Raw>*
+KinematicsService::IkSession(grpc::CallbackServerContext* ctx) {
   return new SessionReactor(this, ctx);
-}
-
-// ---------------------------------------------------------------------------------------------
-// KinematicsSyncService
-// ---------------------------------------------------------------------------------------------
-
-bool KinematicsSyncService::WaitIdle(absl::Duration timeout) const {
-  const absl::Time until = absl::Now() + timeout;
-  while (in_flight_.load() > 0) {
-    if (absl::Now() >= until) return false;
-    absl::SleepFor(absl::Milliseconds(2));
-  }
-  return true;
-}
-
-template <typename Fn>
-grpc::Status KinematicsSyncService::Handle(grpc::ServerContext* ctx, const char* method, Fn fn) {
-  if (draining_.load()) {
-    return ToGrpcStatus(
-        absl::UnavailableError("the server is shutting down; retry on another replica"));
-  }
-  ++in_flight_;
-  const CallContext cc = MakeCallContext(ctx);
-  absl::Status status = cc.Check(method);
-  if (status.ok()) status = fn(cc);
-  if (!status.ok() && core_.options().log_errors) {
-    LogLine(absl::StrCat("error ", method, ": ", absl::StatusCodeToString(status.code()), ": ",
-                         status.message()));
-  }
-  --in_flight_;
-  return ToGrpcStatus(status);
-}
-
-grpc::Status KinematicsSyncService::RegisterSkeleton(grpc::ServerContext* ctx,
-                                                     const v1::RegisterSkeletonRequest* req,
-                                                     v1::RegisterSkeletonResponse* resp) {
-  return Handle(ctx, "RegisterSkeleton",
-                [&](const CallContext& cc) { return core_.RegisterSkeleton(*req, resp, cc); });
-}
-
-grpc::Status KinematicsSyncService::GetSkeleton(grpc::ServerContext* ctx,
-                                                const v1::GetSkeletonRequest* req,
-                                                v1::GetSkeletonResponse* resp) {
-  return Handle(ctx, "GetSkeleton",
-                [&](const CallContext& cc) { return core_.GetSkeleton(*req, resp, cc); });
-}
-
-grpc::Status KinematicsSyncService::ForwardKinematics(grpc::ServerContext* ctx,
-                                                      const v1::ForwardKinematicsRequest* req,
-                                                      v1::ForwardKinematicsResponse* resp) {
-  return Handle(ctx, "ForwardKinematics",
-                [&](const CallContext& cc) { return core_.ForwardKinematics(*req, resp, cc); });
-}
-
-grpc::Status KinematicsSyncService::ComputeJacobian(grpc::ServerContext* ctx,
-                                                    const v1::ComputeJacobianRequest* req,
-                                                    v1::ComputeJacobianResponse* resp) {
-  return Handle(ctx, "ComputeJacobian",
-                [&](const CallContext& cc) { return core_.ComputeJacobian(*req, resp, cc); });
-}
-
-grpc::Status KinematicsSyncService::SolveIk(grpc::ServerContext* ctx,
-                                            const v1::SolveIkRequest* req,
-                                            v1::SolveIkResponse* resp) {
-  return Handle(ctx, "SolveIk",
-                [&](const CallContext& cc) { return core_.SolveIk(*req, resp, cc); });
-}
-
-grpc::Status KinematicsSyncService::Interpolate(grpc::ServerContext* ctx,
-                                                const v1::InterpolateRequest* req,
-                                                v1::InterpolateResponse* resp) {
-  return Handle(ctx, "Interpolate",
-                [&](const CallContext& cc) { return core_.Interpolate(*req, resp, cc); });
-}
-
-grpc::Status KinematicsSyncService::ComputeCartesianPath(
-    grpc::ServerContext* ctx, const v1::ComputeCartesianPathRequest* req,
-    v1::ComputeCartesianPathResponse* resp) {
-  return Handle(ctx, "ComputeCartesianPath", [&](const CallContext& cc) {
-    return core_.ComputeCartesianPath(*req, resp, cc);
-  });
-}
-
-grpc::Status KinematicsSyncService::PlayMotion(grpc::ServerContext* ctx,
-                                               const v1::PlayMotionRequest* req,
-                                               v1::PlayMotionResponse* resp) {
-  return Handle(ctx, "PlayMotion",
-                [&](const CallContext& cc) { return core_.PlayMotion(*req, resp, cc); });
-}
-
-grpc::Status KinematicsSyncService::IkSession(
-    grpc::ServerContext* ctx,
-    grpc::ServerReaderWriter<v1::IkSessionResponse, v1::IkSessionRequest>* stream) {
-  if (++sessions_ > core_.options().max_sessions) {
-    --sessions_;
-    return ToGrpcStatus(absl::ResourceExhaustedError(
-        absl::StrCat("IkSession: the server's limit is --max_sessions = ",
-                     core_.options().max_sessions)));
-  }
-  grpc::Status result = Handle(ctx, "IkSession", [&](const CallContext& cc) {
-    KinematicsCore::Session session(&core_);
-    v1::IkSessionRequest request;
-    v1::IkSessionResponse response;
-    while (stream->Read(&request)) {
-      response.Clear();
-      absl::Status s = cc.Check("IkSession");
-      if (s.ok()) s = session.Handle(request, &response, cc);
-      if (!s.ok()) return s;
-      if (!stream->Write(response)) break;
-    }
-    return absl::OkStatus();
-  });
-  --sessions_;
-  return result;
 }
 
 }  // namespace kin::server

@@ -142,8 +142,28 @@ class KinematicsCore {
   CpuPool* pool_ = nullptr;
 };
 
+// RawKinematicsService: every method of kinematics.v1.Kinematics on the callback API with raw
+// ByteBuffer payloads. gRPC's typed callback handlers answer a request that does not parse with
+// UNIMPLEMENTED and an empty message, before any handler runs; with raw payloads the service
+// parses the bytes itself and answers INVALID_ARGUMENT naming the method and message type.
+using RawKinematicsService = ::kinematics::v1::Kinematics::WithRawCallbackMethod_RegisterSkeleton<
+    ::kinematics::v1::Kinematics::WithRawCallbackMethod_GetSkeleton<
+        ::kinematics::v1::Kinematics::WithRawCallbackMethod_ForwardKinematics<
+            ::kinematics::v1::Kinematics::WithRawCallbackMethod_ComputeJacobian<
+                ::kinematics::v1::Kinematics::WithRawCallbackMethod_SolveIk<
+                    ::kinematics::v1::Kinematics::WithRawCallbackMethod_IkSession<
+                        ::kinematics::v1::Kinematics::WithRawCallbackMethod_Interpolate<
+                            ::kinematics::v1::Kinematics::WithRawCallbackMethod_ComputeCartesianPath<
+                                ::kinematics::v1::Kinematics::WithRawCallbackMethod_PlayMotion<
+                                    ::kinematics::v1::Kinematics::Service>>>>>>>>>;
+
 // KinematicsService
-class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackService {
+//
+// The gRPC service (callback API). Each RPC parses its request, then runs its handler either
+// inline on the gRPC thread that delivered it (cheap calls) or on the CPU pool, and finishes
+// with ToGrpcStatus(status). (A synchronous-API variant was measured against it and removed:
+// docs/service.md, "Threading".)
+class KinematicsService final : public RawKinematicsService {
  public:
   KinematicsService(SkeletonCache* cache, CpuPool* pool, const ServiceOptions& options);
 
@@ -163,38 +183,36 @@ class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackSer
   bool WaitIdle(absl::Duration timeout) const;
   int in_flight() const { return in_flight_.load(); }
 
-  grpc::ServerUnaryReactor* RegisterSkeleton(grpc::CallbackServerContext* ctx,
-                                             const v1::RegisterSkeletonRequest* req,
-                                             v1::RegisterSkeletonResponse* resp) override;
-  grpc::ServerUnaryReactor* GetSkeleton(grpc::CallbackServerContext* ctx,
-                                        const v1::GetSkeletonRequest* req,
-                                        v1::GetSkeletonResponse* resp) override;
-  grpc::ServerUnaryReactor* ForwardKinematics(grpc::CallbackServerContext* ctx,
-                                              const v1::ForwardKinematicsRequest* req,
-                                              v1::ForwardKinematicsResponse* resp) override;
-  grpc::ServerUnaryReactor* ComputeJacobian(grpc::CallbackServerContext* ctx,
-                                            const v1::ComputeJacobianRequest* req,
-                                            v1::ComputeJacobianResponse* resp) override;
-  grpc::ServerUnaryReactor* SolveIk(grpc::CallbackServerContext* ctx,
-                                    const v1::SolveIkRequest* req,
-                                    v1::SolveIkResponse* resp) override;
-  grpc::ServerBidiReactor<v1::IkSessionRequest, v1::IkSessionResponse>* IkSession(
-      grpc::CallbackServerContext* ctx) override;
-  grpc::ServerUnaryReactor* Interpolate(grpc::CallbackServerContext* ctx,
-                                        const v1::InterpolateRequest* req,
-                                        v1::InterpolateResponse* resp) override;
+  using Raw = grpc::ByteBuffer;
+  grpc::ServerUnaryReactor* RegisterSkeleton(grpc::CallbackServerContext* ctx, const Raw* req,
+                                             Raw* resp) override;
+  grpc::ServerUnaryReactor* GetSkeleton(grpc::CallbackServerContext* ctx, const Raw* req,
+                                        Raw* resp) override;
+  grpc::ServerUnaryReactor* ForwardKinematics(grpc::CallbackServerContext* ctx, const Raw* req,
+                                              Raw* resp) override;
+  grpc::ServerUnaryReactor* ComputeJacobian(grpc::CallbackServerContext* ctx, const Raw* req,
+                                            Raw* resp) override;
+  grpc::ServerUnaryReactor* SolveIk(grpc::CallbackServerContext* ctx, const Raw* req,
+                                    Raw* resp) override;
+  grpc::ServerBidiReactor<Raw, Raw>* IkSession(grpc::CallbackServerContext* ctx) override;
+  grpc::ServerUnaryReactor* Interpolate(grpc::CallbackServerContext* ctx, const Raw* req,
+                                        Raw* resp) override;
   grpc::ServerUnaryReactor* ComputeCartesianPath(grpc::CallbackServerContext* ctx,
-                                                 const v1::ComputeCartesianPathRequest* req,
-                                                 v1::ComputeCartesianPathResponse* resp) override;
-  grpc::ServerUnaryReactor* PlayMotion(grpc::CallbackServerContext* ctx,
-                                       const v1::PlayMotionRequest* req,
-                                       v1::PlayMotionResponse* resp) override;
+                                                 const Raw* req, Raw* resp) override;
+  grpc::ServerUnaryReactor* PlayMotion(grpc::CallbackServerContext* ctx, const Raw* req,
+                                       Raw* resp) override;
 
  private:
   class SessionReactor;
-  template <typename Fn>
-  grpc::ServerUnaryReactor* Dispatch(grpc::CallbackServerContext* ctx, const char* method,
-                                     bool heavy, Fn fn);
+  template <typename Req, typename Resp>
+  class UnaryCall;
+  // Parses `raw` as a Req, then runs core_.*handler inline or on the pool (heavy(request) per
+  // the offload policy), serializes its response into `raw_response` and finishes the call.
+  template <typename Req, typename Resp, typename Heavy>
+  grpc::ServerUnaryReactor* Dispatch(
+      grpc::CallbackServerContext* ctx, const char* method, const Raw* raw, Raw* raw_response,
+      absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&),
+      Heavy heavy);
   // Runs `fn` on the pool when `heavy` (per the offload policy), else inline. False when the
   // pool's queue is full (`fn` not run).
   template <typename Fn>
@@ -208,51 +226,11 @@ class KinematicsService final : public ::kinematics::v1::Kinematics::CallbackSer
   std::atomic<bool> draining_{false};
 };
 
-// KinematicsSyncService
-//
-// The same handlers on gRPC's synchronous API (kinematics-server --api=sync): every call runs
-// on one of the sync server's own threads (grown on demand up to --threads * 8). Kept to
-// measure the choice of the callback API against it; see docs/service.md ("Threading").
-class KinematicsSyncService final : public ::kinematics::v1::Kinematics::Service {
- public:
-  KinematicsSyncService(SkeletonCache* cache, const ServiceOptions& options)
-      : core_(cache, options) {}
-  KinematicsCore& core() { return core_; }
-  void StartDraining() { draining_.store(true); }
-  bool WaitIdle(absl::Duration timeout) const;
-  int in_flight() const { return in_flight_.load(); }
-
-  grpc::Status RegisterSkeleton(grpc::ServerContext* ctx, const v1::RegisterSkeletonRequest* req,
-                                v1::RegisterSkeletonResponse* resp) override;
-  grpc::Status GetSkeleton(grpc::ServerContext* ctx, const v1::GetSkeletonRequest* req,
-                           v1::GetSkeletonResponse* resp) override;
-  grpc::Status ForwardKinematics(grpc::ServerContext* ctx,
-                                 const v1::ForwardKinematicsRequest* req,
-                                 v1::ForwardKinematicsResponse* resp) override;
-  grpc::Status ComputeJacobian(grpc::ServerContext* ctx, const v1::ComputeJacobianRequest* req,
-                               v1::ComputeJacobianResponse* resp) override;
-  grpc::Status SolveIk(grpc::ServerContext* ctx, const v1::SolveIkRequest* req,
-                       v1::SolveIkResponse* resp) override;
-  grpc::Status IkSession(
-      grpc::ServerContext* ctx,
-      grpc::ServerReaderWriter<v1::IkSessionResponse, v1::IkSessionRequest>* stream) override;
-  grpc::Status Interpolate(grpc::ServerContext* ctx, const v1::InterpolateRequest* req,
-                           v1::InterpolateResponse* resp) override;
-  grpc::Status ComputeCartesianPath(grpc::ServerContext* ctx,
-                                    const v1::ComputeCartesianPathRequest* req,
-                                    v1::ComputeCartesianPathResponse* resp) override;
-  grpc::Status PlayMotion(grpc::ServerContext* ctx, const v1::PlayMotionRequest* req,
-                          v1::PlayMotionResponse* resp) override;
-
- private:
-  template <typename Fn>
-  grpc::Status Handle(grpc::ServerContext* ctx, const char* method, Fn fn);
-
-  KinematicsCore core_;
-  std::atomic<int> in_flight_{0};
-  std::atomic<int> sessions_{0};
-  std::atomic<bool> draining_{false};
-};
+// ParseRaw / SerializeRaw: protobuf <-> gRPC byte buffers. ParseRaw's error is
+// kInvalidArgument naming `what` and the message type.
+absl::Status ParseRaw(const grpc::ByteBuffer& raw, absl::string_view what,
+                      google::protobuf::Message* message);
+absl::Status SerializeRaw(const google::protobuf::Message& message, grpc::ByteBuffer* raw);
 
 // MakeCallContext: deadline and cancellation of a gRPC call.
 CallContext MakeCallContext(const grpc::ServerContextBase* ctx);

@@ -51,6 +51,7 @@ spec:
           imagePullPolicy: IfNotPresent
           args:
             - --listen=0.0.0.0:50051
+            - --plaintext                  # in-cluster; TLS at the mesh/ingress (or --tls_cert/--tls_key)
             - --threads=2                  # = the CPU limit below
             - --max_skeletons=1024
             - --max_cache_mb=256           # well under the memory limit

@@ -1,12 +1,18 @@
 #include "kinematics/urdf.h"
 
+#include <algorithm>
 #include <fstream>
 #include <mutex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -31,15 +37,78 @@ std::mutex& ParseMutex() {
 
 Eigen::Vector3d ToEigen(const urdf::Vector3& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
 
+// CheckLinkTree
+//
+// urdfdom (3.0) accepts a link that is the child of two joints (the second parent silently
+// wins), and links joined in a cycle make it keep its link objects alive through shared_ptrs
+// after it rejects the document (a leak per request, found by fuzzing). So the joint graph is
+// checked first, on the same TinyXML parse urdfdom itself uses: every link is the child of at
+// most one joint and following parents from any link never comes back to it. Joints without a
+// name, parent or child are left to urdfdom, which rejects them with its own message.
+absl::Status CheckLinkTree(const std::string& xml) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  if (doc.Error()) return absl::OkStatus();  // urdfdom reports the XML error
+  const TiXmlElement* robot = doc.FirstChildElement("robot");
+  if (robot == nullptr) return absl::OkStatus();
+  struct Parent {
+    std::string link;
+    std::string joint;
+  };
+  absl::flat_hash_map<std::string, Parent> parent_of;  // child link -> its parent
+  std::vector<std::string> children;                   // in document order
+  for (const TiXmlElement* joint = robot->FirstChildElement("joint"); joint != nullptr;
+       joint = joint->NextSiblingElement("joint")) {
+    const char* name = joint->Attribute("name");
+    const TiXmlElement* parent = joint->FirstChildElement("parent");
+    const TiXmlElement* child = joint->FirstChildElement("child");
+    const char* parent_link = parent != nullptr ? parent->Attribute("link") : nullptr;
+    const char* child_link = child != nullptr ? child->Attribute("link") : nullptr;
+    if (name == nullptr || parent_link == nullptr || child_link == nullptr) continue;
+    const auto [it, inserted] = parent_of.try_emplace(child_link, Parent{parent_link, name});
+    if (inserted) children.push_back(child_link);
+    if (!inserted) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "urdf: link '", child_link, "' is the child of two joints, '", it->second.joint,
+          "' and '", name, "'; a URDF skeleton is a tree (one parent joint per link)"));
+    }
+  }
+  absl::flat_hash_set<std::string> acyclic;  // links whose ancestry reaches a root
+  for (const std::string& start : children) {
+    std::vector<std::string> path = {start};
+    absl::flat_hash_set<std::string> on_path = {start};
+    while (true) {
+      const auto up = parent_of.find(path.back());
+      if (up == parent_of.end() || acyclic.contains(up->second.link)) break;
+      if (!on_path.insert(up->second.link).second) {
+        // The cycle parent -> child, starting from its first link in name order.
+        std::vector<std::string> cycle(std::find(path.begin(), path.end(), up->second.link),
+                                       path.end());
+        std::reverse(cycle.begin(), cycle.end());
+        std::rotate(cycle.begin(), std::min_element(cycle.begin(), cycle.end()), cycle.end());
+        cycle.push_back(cycle.front());
+        return absl::InvalidArgumentError(absl::StrCat(
+            "urdf: the links form a cycle (", absl::StrJoin(cycle, " -> "),
+            "); a URDF skeleton is a tree"));
+      }
+      path.push_back(up->second.link);
+    }
+    acyclic.insert(path.begin(), path.end());
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<Skeleton> SkeletonFromUrdf(absl::string_view urdf_xml) {
+  const std::string xml(urdf_xml);
+  if (absl::Status tree = CheckLinkTree(xml); !tree.ok()) return tree;
   urdf::ModelInterfaceSharedPtr urdf_model;
   CapturingHandler handler;
   {
     std::lock_guard<std::mutex> lock(ParseMutex());
     console_bridge::useOutputHandler(&handler);
-    urdf_model = urdf::parseURDF(std::string(urdf_xml));
+    urdf_model = urdf::parseURDF(xml);
     console_bridge::restorePreviousOutputHandler();
   }
   if (!urdf_model) {
@@ -114,6 +183,20 @@ absl::StatusOr<Skeleton> SkeletonFromUrdf(absl::string_view urdf_xml) {
       urdf::LinkConstSharedPtr child = urdf_model->getLink(joint->child_link_name);
       if (child) queue.push_back(child);
     }
+  }
+  // Every link must have been reached from the root (CheckLinkTree rules out the cycles that
+  // could hide links from it): nothing the user sent is dropped.
+  if (skeleton.frames.size() != urdf_model->links_.size()) {
+    std::vector<std::string> unreached;
+    for (const auto& [name, link] : urdf_model->links_) {
+      bool found = false;
+      for (const FrameSpec& f : skeleton.frames) found = found || f.name == name;
+      if (!found) unreached.push_back(name);
+    }
+    std::sort(unreached.begin(), unreached.end());
+    return absl::InvalidArgumentError(absl::StrCat(
+        "urdf: links not connected to the root link '", root->name, "': ",
+        absl::StrJoin(unreached, ", ")));
   }
   return skeleton;
 }

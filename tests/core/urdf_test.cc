@@ -129,6 +129,40 @@ TEST(UrdfTest, MalformedXmlIsInvalidArgument) {
                 absl::StatusCode::kInvalidArgument);
 }
 
+// The link graph must be a tree. urdfdom alone lets a second parent joint silently win, keeps
+// (leaks) the links of a rejected cyclic document, and leaves links of a cycle that hangs off
+// no root out of the model: each is refused here, naming the links and joints.
+TEST(UrdfTest, LinkGraphThatIsNotATreeIsInvalidArgumentNamingTheLinks) {
+  auto robot = [](const std::string& joints) {
+    return R"(<robot name="r"><link name="a"/><link name="b"/><link name="c"/><link name="d"/>)" +
+           joints + "</robot>";
+  };
+  auto joint = [](const std::string& name, const std::string& parent, const std::string& child) {
+    return "<joint name=\"" + name + "\" type=\"fixed\"><parent link=\"" + parent +
+           "\"/><child link=\"" + child + "\"/></joint>";
+  };
+  // A link that is its own parent.
+  EXPECT_STATUS(SkeletonFromUrdf(robot(joint("j1", "a", "b") + joint("j2", "b", "c") +
+                                       joint("j3", "c", "d") + joint("self", "d", "d")))
+                    .status(),
+                absl::StatusCode::kInvalidArgument, {"link 'd'", "'j3'", "'self'"});
+  // A cycle away from the root a: b -> c -> d -> b.
+  EXPECT_STATUS(SkeletonFromUrdf(robot(joint("j1", "b", "c") + joint("j2", "c", "d") +
+                                       joint("j3", "d", "b")))
+                    .status(),
+                absl::StatusCode::kInvalidArgument, {"cycle", "b -> c -> d -> b"});
+  // A link with two parent joints.
+  EXPECT_STATUS(SkeletonFromUrdf(robot(joint("j1", "a", "b") + joint("j2", "a", "c") +
+                                       joint("j3", "b", "d") + joint("j4", "c", "d")))
+                    .status(),
+                absl::StatusCode::kInvalidArgument, {"link 'd'", "two joints", "'j3'", "'j4'"});
+  // The same links as a proper tree load, every link present.
+  absl::StatusOr<Skeleton> tree = SkeletonFromUrdf(
+      robot(joint("j1", "a", "b") + joint("j2", "b", "c") + joint("j3", "a", "d")));
+  ASSERT_TRUE(tree.ok()) << tree.status();
+  EXPECT_EQ(tree->frames.size(), 4u);
+}
+
 TEST(UrdfTest, PlanarJointIsInvalidArgumentNamingTheJoint) {
   const char* urdf = R"(<?xml version="1.0"?>
 <robot name="planar_bot">

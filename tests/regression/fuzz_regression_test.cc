@@ -40,8 +40,9 @@ TEST(FuzzRegressionTest, MimicOnTheRootIsInvalidNotACrash) {
   EXPECT_EQ(CompileSkeleton(s).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
-// fuzz_urdf: a joint whose parent and child are the same link. urdfdom rejects it (and leaks
-// the links it had tied together, see fuzz/lsan.supp); we must answer kInvalidArgument.
+// fuzz_urdf: a joint whose parent and child are the same link. urdfdom rejected it but leaked
+// the links it had tied together; the importer now refuses it before urdfdom sees it (there is
+// no LSan suppression any more, so under ASan this test also checks the leak is gone).
 TEST(FuzzRegressionTest, UrdfLinkThatIsItsOwnChild) {
   std::ifstream in(std::string(KIN_FUZZ_CORPUS_DIR) + "/urdf/regression-self-parent.urdf");
   ASSERT_TRUE(in.good());
@@ -50,6 +51,8 @@ TEST(FuzzRegressionTest, UrdfLinkThatIsItsOwnChild) {
   auto skeleton = SkeletonFromUrdf(text.str());
   ASSERT_FALSE(skeleton.ok());
   EXPECT_EQ(skeleton.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(skeleton.status().message()),
+              HasSubstr("link 'l1' is the child of two joints, 'j1' and 'j2'"));
 }
 
 }  // namespace

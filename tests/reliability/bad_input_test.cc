@@ -84,6 +84,42 @@ grpc::Status RawCall(const std::shared_ptr<grpc::Channel>& channel, const std::s
   return done.get_future().get();
 }
 
+// Opens an IkSession and sends `bytes` as its first message; the stream's final status.
+grpc::Status RawSession(const std::shared_ptr<grpc::Channel>& channel, const std::string& bytes) {
+  class Reactor final : public grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
+   public:
+    explicit Reactor(const std::string& bytes) {
+      grpc::Slice slice(bytes);
+      request_ = grpc::ByteBuffer(&slice, 1);
+    }
+    void Start() {
+      StartWrite(&request_);
+      StartRead(&response_);
+      StartCall();
+    }
+    void OnWriteDone(bool ok) override {
+      if (ok) StartWritesDone();
+    }
+    void OnReadDone(bool ok) override {
+      if (ok) StartRead(&response_);
+    }
+    void OnDone(const grpc::Status& s) override { done.set_value(s); }
+    std::promise<grpc::Status> done;
+
+   private:
+    grpc::ByteBuffer request_;
+    grpc::ByteBuffer response_;
+  };
+  grpc::GenericStub stub(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(DeadlineIn(absl::Seconds(20)));
+  Reactor reactor(bytes);
+  stub.PrepareBidiStreamingCall(&ctx, "/kinematics.v1.Kinematics/IkSession", grpc::StubOptions(),
+                                &reactor);
+  reactor.Start();
+  return reactor.done.get_future().get();
+}
+
 // Length-delimited protobuf field `number` holding `payload` (payload < 128 bytes).
 std::string LenField(int number, const std::string& payload) {
   return std::string(1, static_cast<char>(number << 3 | 2)) +
@@ -370,10 +406,11 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                  return RawCall(channel_, "RegisterSkeleton",
                                 LenField(1, LenField(2, std::string("<robot \xff\xfe/>"))));
                },
-               IA, ""});
+               IA, "SkeletonSource.urdf"});
   c.push_back({"register: bytes that are not a protobuf message (raw bytes)",
                [this](Stub&) { return RawCall(channel_, "RegisterSkeleton", "\xff\xff\xff\xff"); },
-               IA, ""});
+               IA, "RegisterSkeleton: the request (4 bytes) does not decode as a "
+                   "kinematics.v1.RegisterSkeletonRequest"});
   c.push_back({"register: URDF joint to a missing link",
                [](Stub& s) {
                  return RegisterSource(
@@ -446,7 +483,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                [this](Stub&) {
                  return RawCall(channel_, "GetSkeleton", LenField(1, std::string("\xc3\x28id")));
                },
-               IA, ""});
+               IA, "GetSkeletonRequest.skeleton_id"});
   c.push_back({"raw sanity: a valid request sent as raw bytes",
                [this](Stub&) {
                  v1::GetSkeletonRequest r;
@@ -463,7 +500,11 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                  const std::string bytes = r.SerializeAsString();
                  return RawCall(channel_, "ForwardKinematics", bytes.substr(0, bytes.size() - 5));
                },
-               IA, ""});
+               IA, "kinematics.v1.ForwardKinematicsRequest"});
+  c.push_back({"session: a stream message that is not a protobuf message (raw bytes)",
+               [this](Stub&) { return RawSession(channel_, "\xff\xff\xff"); },
+               IA, "IkSession: message 1 of the stream (3 bytes) does not decode as a "
+                   "kinematics.v1.IkSessionRequest"});
 
   // ---- ForwardKinematics ------------------------------------------------------------------------
   auto fk = [id](std::function<void(v1::ForwardKinematicsRequest*)> m) {
@@ -813,15 +854,11 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   return c;
 }
 
-// Cases sent as raw bytes (named "... (raw bytes)"): undecodable messages, which gRPC itself
-// answers before any handler runs. They are run by their own test below.
-bool IsRaw(const Case& c) { return absl::StrContains(c.name, "(raw bytes)"); }
-
+// Cases named "... (raw bytes)" are sent through a generic stub: undecodable messages (invalid
+// UTF-8 in a proto3 string, bytes that are no protobuf message, a truncated message), which the
+// service parses itself so that they get INVALID_ARGUMENT like any other malformed input.
 TEST_F(BadInputCatalogue, EveryMalformedRequestGetsItsCodeAndAFieldNamingMessage) {
-  std::vector<Case> cases;
-  for (Case& c : Catalogue()) {
-    if (!IsRaw(c)) cases.push_back(std::move(c));
-  }
+  std::vector<Case> cases = Catalogue();
   ASSERT_GE(cases.size(), 40u);
   int passed = 0;
   for (const Case& c : cases) {
@@ -835,31 +872,6 @@ TEST_F(BadInputCatalogue, EveryMalformedRequestGetsItsCodeAndAFieldNamingMessage
     ASSERT_TRUE(server_->Alive()) << "server died on case '" << c.name << "'\n" << server_->log();
   }
   std::printf("bad-input catalogue: %zu cases, %d answered as expected\n", cases.size(), passed);
-  ExpectStillServing();
-}
-
-// Undecodable requests (invalid UTF-8 in a proto3 string, bytes that are no protobuf message,
-// a truncated message) are malformed input too: INVALID_ARGUMENT is expected, as for every
-// other malformed request (docs/service.md, "Errors").
-//
-// KNOWN GAP, disabled: gRPC 1.51's C++ server rejects a request it cannot deserialize before
-// any handler of ours runs, and answers UNIMPLEMENTED with an empty message (measured). Giving
-// INVALID_ARGUMENT needs the handlers to take raw ByteBuffers and parse them themselves; until
-// then the CLI checks its files are UTF-8 before sending (CliFiles test). Run with
-// --gtest_also_run_disabled_tests to see the current answers.
-TEST_F(BadInputCatalogue, DISABLED_UndecodableRequestBytesAreInvalidArgument) {
-  int n = 0, passed = 0;
-  for (const Case& c : Catalogue()) {
-    if (!IsRaw(c)) continue;
-    ++n;
-    const grpc::Status s = c.call(*stub_);
-    const bool ok = s.error_code() == c.code && absl::StrContains(s.error_message(), c.substring);
-    EXPECT_TRUE(ok) << "case '" << c.name << "': expected code " << c.code << ", got code "
-                    << s.error_code() << ": '" << s.error_message() << "'";
-    passed += ok;
-    ASSERT_TRUE(server_->Alive()) << "server died on case '" << c.name << "'\n" << server_->log();
-  }
-  std::printf("bad-input catalogue, raw bytes: %d cases, %d answered as expected\n", n, passed);
   ExpectStillServing();
 }
 

@@ -247,5 +247,50 @@ TEST_F(Tls, ClientCaWithoutServerCertificateDoesNotFallBackToPlaintext) {
       << server.log();
 }
 
+// Plaintext only when chosen: on an address other machines can reach, a server without a
+// certificate refuses to start unless --plaintext is given; with it, it serves.
+TEST_F(Tls, PlaintextOnANonLoopbackAddressNeedsThePlaintextFlag) {
+  ServerOptions refused;
+  refused.flags = {"--listen=0.0.0.0:0"};  // after ServerProcess's own --listen: this one wins
+  refused.start_timeout = absl::Seconds(10);
+  ServerProcess server(refused);
+  EXPECT_FALSE(server.ok());
+  EXPECT_EQ(server.Wait(), 2);
+  EXPECT_TRUE(absl::StrContains(server.log(), "--listen=0.0.0.0:0 is reachable from other "
+                                              "machines"))
+      << server.log();
+  EXPECT_TRUE(absl::StrContains(server.log(), "--plaintext")) << server.log();
+
+  ServerProcess chosen(WithFlags({"--listen=0.0.0.0:0", "--plaintext"}));
+  ASSERT_TRUE(chosen.ok()) << chosen.log();
+  EXPECT_TRUE(Probe(chosen, nullptr).ok());
+  EXPECT_TRUE(absl::StrContains(chosen.log(), "plaintext")) << chosen.log();
+}
+
+TEST_F(Tls, PlaintextOnLoopbackNeedsNoFlag) {
+  for (const char* listen : {"--listen=127.0.0.1:0", "--listen=localhost:0", "--listen=[::1]:0"}) {
+    ServerOptions options;
+    options.flags = {listen};
+    options.probe_health = false;  // the probe dials 127.0.0.1; the port file means SERVING
+    options.start_timeout = absl::Seconds(10);
+    ServerProcess server(options);
+    if (std::string(listen).find("::1") != std::string::npos && !server.ok() &&
+        absl::StrContains(server.log(), "cannot listen")) {
+      continue;  // no IPv6 loopback on this machine
+    }
+    EXPECT_TRUE(server.ok()) << listen << "\n" << server.log();
+  }
+}
+
+TEST_F(Tls, PlaintextFlagTogetherWithACertificateIsRefused) {
+  ServerOptions options;
+  options.flags = {"--plaintext", "--tls_cert=" + F("server.pem"), "--tls_key=" + F("server.key")};
+  options.start_timeout = absl::Seconds(10);
+  ServerProcess server(options);
+  EXPECT_FALSE(server.ok());
+  EXPECT_EQ(server.Wait(), 2);
+  EXPECT_TRUE(absl::StrContains(server.log(), "--plaintext and --tls_cert")) << server.log();
+}
+
 }  // namespace
 }  // namespace kin::reliability
