@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace kin::fuzz;
   FuzzServer& s = Server();
   v1::GetSkeletonRequest req;
-  if (!req.ParseFromArray(data, static_cast<int>(size))) return 0;
+  if (!Decode(data, size, &req)) return 0;
   s.MapId(req.mutable_skeleton_id());
   v1::GetSkeletonResponse resp;
   const absl::Status status = s.core.GetSkeleton(req, &resp, kin::server::CallContext());

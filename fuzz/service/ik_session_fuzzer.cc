@@ -21,7 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     pos += 2;
     if (len > size - pos) return 0;
     v1::IkSessionRequest req;
-    if (!req.ParseFromArray(data + pos, static_cast<int>(len))) return 0;
+    if (!Decode(data + pos, len, &req)) return 0;
     pos += len;
     if (req.kind_case() == v1::IkSessionRequest::kOpen && !req.open().has_inline_skeleton()) {
       s.MapId(req.mutable_open()->mutable_skeleton_id());

@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace kin::fuzz;
   FuzzServer& s = Server();
   v1::ComputeJacobianRequest req;
-  if (!req.ParseFromArray(data, static_cast<int>(size))) return 0;
+  if (!Decode(data, size, &req)) return 0;
   if (!req.has_inline_skeleton()) s.MapId(req.mutable_skeleton_id());
   // Nudge the configuration size towards nq of the mapped sample half of the time, so that
   // the kinematics runs (otherwise nearly every input stops at the size check).

@@ -17,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace kin::fuzz;
   FuzzServer& s = Server();
   v1::RegisterSkeletonRequest req;
-  if (!req.ParseFromArray(data, static_cast<int>(size))) return 0;
+  if (!Decode(data, size, &req)) return 0;
   v1::RegisterSkeletonResponse resp;
   const absl::Status status = s.core.RegisterSkeleton(req, &resp, kin::server::CallContext());
   if (!status.ok()) {

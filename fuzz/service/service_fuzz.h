@@ -8,14 +8,22 @@
 // '1' planar_3link, '2' ur5, '3' iiwa14), so inputs reach the kinematics and not only the
 // NOT_FOUND path; 64-character ids are kept (unknown-id path).
 //
+// Requests are decoded by the server's own ParseRaw (what the gRPC service runs on the bytes it
+// receives), which must refuse undecodable bytes with INVALID_ARGUMENT and nothing else.
+//
 // The fuzzers check the handlers never crash (ASan / UBSan) and, on OK answers, the shape of
 // the response (sizes agree with the request), trapping otherwise.
 
 #ifndef KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
 #define KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
+
+#include <grpcpp/support/byte_buffer.h>
+#include <grpcpp/support/slice.h>
 
 #include "kinematics/samples.h"
 #include "server/service.h"
@@ -75,6 +83,17 @@ inline FuzzServer& Server() {
 
 inline void Check(bool condition) {
   if (!condition) __builtin_trap();
+}
+
+// Decodes `data` as the service does; false (after checking the error's code) when it does not
+// decode.
+template <typename Request>
+bool Decode(const uint8_t* data, size_t size, Request* request) {
+  grpc::Slice slice(data, size);
+  grpc::ByteBuffer raw(&slice, 1);
+  const absl::Status status = server::ParseRaw(raw, "fuzzed request", request);
+  Check(status.ok() || status.code() == absl::StatusCode::kInvalidArgument);
+  return status.ok();
 }
 
 }  // namespace kin::fuzz

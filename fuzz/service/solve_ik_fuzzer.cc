@@ -13,7 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace kin::fuzz;
   FuzzServer& s = Server();
   v1::SolveIkRequest req;
-  if (!req.ParseFromArray(data, static_cast<int>(size))) return 0;
+  if (!Decode(data, size, &req)) return 0;
   if (!req.has_inline_skeleton()) s.MapId(req.mutable_skeleton_id());
   v1::SolveIkResponse resp;
   const absl::Status status = s.core.SolveIk(req, &resp, kin::server::CallContext());
