@@ -25,6 +25,8 @@ if(KIN_SANITIZE STREQUAL "address")
   add_link_options(-fsanitize=address,undefined)
 elseif(KIN_SANITIZE STREQUAL "thread")
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  # Lets the test helpers widen timing margins that TSan's slowdown would otherwise break.
+  add_compile_definitions(KIN_UNDER_TSAN=1)
   add_link_options(-fsanitize=thread)
 endif()
 

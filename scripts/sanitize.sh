@@ -24,8 +24,10 @@ export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/t
 cd "$dir"
 start=$(date +%s)
 if [ "$kind" = thread ]; then
-  # Tests labelled 'concurrency' or 'integration' in their CMakeLists.
-  ctest --output-on-failure -j"$(nproc)" --timeout 240 -L 'concurrency|integration' "$@"
+  # Tests labelled 'concurrency' or 'integration' in their CMakeLists, one at a time: each starts
+  # an instrumented server next to an instrumented client, and two such pairs on 2 cores turn
+  # the tests' generous deadlines into timing failures.
+  ctest --output-on-failure -j1 --timeout 240 -L 'concurrency|integration' "$@"
 else
   ctest --output-on-failure -j"$(nproc)" --timeout 900 "$@"
 fi

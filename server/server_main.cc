@@ -48,6 +48,9 @@ ABSL_FLAG(int, max_batch, 1 << 20,
           "Maximum configurations per ForwardKinematics call and problems per SolveIk call.");
 ABSL_FLAG(int, max_message_mb, 64, "Maximum request and response size, MiB.");
 ABSL_FLAG(double, max_ik_timeout_ms, 10000, "Maximum IK time budget a request may ask for, ms.");
+ABSL_FLAG(double, ik_deadline_margin_ms, 20,
+          "IK under a call deadline stops this long before it (or at half the time left when "
+          "that is sooner), so that the answer arrives in time.");
 ABSL_FLAG(double, default_ik_timeout_ms, 50, "IK time budget when a request gives none, ms.");
 ABSL_FLAG(int, max_sessions, 1024, "Maximum concurrent IkSession streams.");
 ABSL_FLAG(int, max_queue, 4096,
@@ -147,6 +150,12 @@ int main(int argc, char** argv) {
   options.max_message_bytes = static_cast<size_t>(absl::GetFlag(FLAGS_max_message_mb)) << 20;
   options.max_sessions = absl::GetFlag(FLAGS_max_sessions);
   options.ik.max_timeout_ms = absl::GetFlag(FLAGS_max_ik_timeout_ms);
+  if (!(absl::GetFlag(FLAGS_ik_deadline_margin_ms) >= 0)) {
+    LogLine(absl::StrCat("error: --ik_deadline_margin_ms=",
+                         absl::GetFlag(FLAGS_ik_deadline_margin_ms), " is not >= 0"));
+    return 2;
+  }
+  options.ik_deadline_margin = absl::Milliseconds(absl::GetFlag(FLAGS_ik_deadline_margin_ms));
   options.ik.default_timeout_ms =
       std::min(absl::GetFlag(FLAGS_default_ik_timeout_ms), options.ik.max_timeout_ms);
   options.log_errors = absl::GetFlag(FLAGS_log_errors);

@@ -28,6 +28,9 @@
 #include <google/protobuf/stubs/logging.h>
 #include <grpcpp/support/proto_buffer_reader.h>
 #include <grpcpp/support/proto_buffer_writer.h>
+#if defined(__SANITIZE_THREAD__)
+#include <sanitizer/tsan_interface.h>
+#endif
 
 namespace kin::server {
 namespace {
@@ -326,7 +329,7 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
             std::lock_guard<std::mutex> lock(job->mu);
             if (k0 < job->error_at) {
               job->error_at = k0;
-              job->error = s;
+              job->error = std::move(s);  // moved, never shared between threads
             }
             job->next.store(n);  // stop everyone
             break;
@@ -350,7 +353,7 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
     std::unique_lock<std::mutex> lock(job->mu);
     job->done = true;
     job->cv.wait(lock, [&] { return job->active == 0; });
-    if (!job->error.ok()) return job->error;
+    if (!job->error.ok()) return std::move(job->error);
   }
   for (const FrameIndex f : frames) resp->add_frames(model.frame_names[f.value]);
   resp->set_num_configurations(static_cast<int32_t>(n));
@@ -416,9 +419,9 @@ absl::StatusOr<absl::Time> KinematicsCore::IkDeadline(absl::Duration budget,
     if (remaining <= absl::ZeroDuration()) {
       return absl::DeadlineExceededError("the call's deadline passed before IK could start");
     }
-    // Leave time to send the answer (and for the solver's coarse deadline checks): 10% of
-    // what remains, at most 20 ms.
-    const absl::Duration margin = std::min(remaining / 10, absl::Milliseconds(20));
+    // Leave time to send the answer (and for the solver's coarse deadline checks):
+    // --ik_deadline_margin_ms (20 ms), or half of what remains when that is less.
+    const absl::Duration margin = std::min(remaining / 2, options_.ik_deadline_margin);
     deadline = std::min(deadline, cc.deadline - margin);
   }
   return deadline;
@@ -1138,6 +1141,20 @@ absl::Status SerializeRaw(const google::protobuf::Message& message, grpc::ByteBu
                                           " bytes): ", status.error_message()));
 }
 
+// HandOff / TakeOver: the happens-before that gRPC guarantees between starting an operation
+// (StartRead, StartWrite, Finish) on one thread and its reaction (OnReadDone, OnWriteDone,
+// OnDone) on another, told to ThreadSanitizer, which cannot see it inside Debian's
+// uninstrumented libgrpc. No-ops in other builds.
+namespace {
+#if defined(__SANITIZE_THREAD__)
+void HandOff(void* reactor) { __tsan_release(reactor); }
+void TakeOver(void* reactor) { __tsan_acquire(reactor); }
+#else
+void HandOff(void*) {}
+void TakeOver(void*) {}
+#endif
+}  // namespace
+
 // UnaryCall: the reactor of one unary call, owning its parsed request and its response.
 template <typename Req, typename Resp>
 class KinematicsService::UnaryCall final : public grpc::ServerUnaryReactor {
@@ -1147,9 +1164,13 @@ class KinematicsService::UnaryCall final : public grpc::ServerUnaryReactor {
   // Serializes the response when `status` is OK, then finishes the call.
   void Complete(absl::Status status) {
     if (status.ok()) status = SerializeRaw(response, raw_response_);
+    HandOff(this);
     Finish(ToGrpcStatus(status));
   }
-  void OnDone() override { delete this; }
+  void OnDone() override {
+    TakeOver(this);
+    delete this;
+  }
 
   Req request;
   Resp response;
@@ -1177,6 +1198,13 @@ grpc::ServerUnaryReactor* KinematicsService::Dispatch(
   auto* call = new UnaryCall<Req, Resp>(raw_response);
   if (draining_.load()) {
     call->Complete(absl::UnavailableError("the server is shutting down; retry on another replica"));
+    return call;
+  }
+  // A call already past its deadline (or cancelled) is not even parsed: a late batch can be
+  // many megabytes.
+  if (absl::Status live = MakeCallContext(ctx).Check(method); !live.ok()) {
+    LogFailure(method, live);
+    call->Complete(live);
     return call;
   }
   const absl::Status parsed = ParseRaw(*raw, absl::StrCat(method, ": the request"), &call->request);
@@ -1272,16 +1300,17 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
       Finish(ToGrpcStatus(status));
       return;
     }
+    HandOff(this);
     StartRead(&raw_request_);
   }
 
   void OnReadDone(bool ok) override {
+    TakeOver(this);
     if (!ok) {  // the client closed its side (or the call ended)
       Finish(ToGrpcStatus(absl::OkStatus()));
       return;
     }
     ++messages_;
-    request_.Clear();
     const absl::Status parsed = ParseRaw(
         raw_request_, absl::StrCat("IkSession: message ", messages_, " of the stream"),
         &request_);
@@ -1298,14 +1327,17 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
   }
 
   void OnWriteDone(bool ok) override {
+    TakeOver(this);
     if (!ok) {
       Finish(ToGrpcStatus(absl::CancelledError("IkSession: write failed")));
       return;
     }
+    HandOff(this);
     StartRead(&raw_request_);
   }
 
   void OnDone() override {
+    TakeOver(this);
     --service_->sessions_;
     --service_->in_flight_;
     delete this;
@@ -1318,6 +1350,7 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
     absl::Status status = cc.Check("IkSession");
     if (status.ok()) status = session_.Handle(request_, &response_, cc);
     if (status.ok()) status = SerializeRaw(response_, &raw_response_);
+    HandOff(this);
     if (!status.ok()) {
       service_->LogFailure("IkSession", status);
       Finish(ToGrpcStatus(status));

@@ -51,6 +51,9 @@ struct ServiceOptions {
   size_t max_message_bytes = size_t{64} << 20;  // request and response size
   int max_sessions = 1024;                 // concurrent IkSession streams
   IkLimits ik;
+  // IK under a call deadline stops this long before it (at most half the time left), so that
+  // its answer arrives in time.
+  absl::Duration ik_deadline_margin = absl::Milliseconds(20);
   Offload offload = Offload::kAuto;
   // kAuto: FK calls with at most this many configuration values (e.g. 18 Panda configurations
   // of 7) run inline.

@@ -3,6 +3,7 @@
 #include "tests/integration/server_process.h"
 
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -26,9 +27,16 @@ ServerProcess::ServerProcess(std::vector<std::string> flags, bool probe_health) 
   ::unlink(port_file_.c_str());
   std::vector<std::string> args = {KIN_SERVER_BINARY, "--listen=127.0.0.1:0",
                                    "--port_file=" + port_file_};
+#if defined(KIN_UNDER_TSAN)
+  // Under ThreadSanitizer sending an answer takes longer than the default 20 ms IK margin.
+  args.push_back("--ik_deadline_margin_ms=300");
+#endif
   args.insert(args.end(), flags.begin(), flags.end());
   pid_ = fork();
   if (pid_ == 0) {
+    // Die with the test: a test process that crashes (or is halted by a sanitizer) must not
+    // leave its server running, holding CTest's output pipe open until the timeout.
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);

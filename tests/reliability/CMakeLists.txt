@@ -36,7 +36,14 @@ gtest_discover_tests(kin-test-reliability
 add_executable(kin-soak soak_main.cc)
 target_link_libraries(kin-soak PRIVATE kin_rel_support kin_client absl::flags absl::flags_parse
                       absl::strings absl::time Threads::Threads)
-add_test(NAME reliability.soak_short COMMAND kin-soak --streams=64 --duration_s=10)
+if(KIN_SANITIZE STREQUAL "thread")
+  # Under ThreadSanitizer (5-15x slower, client and server both instrumented, 2 cores) 64
+  # streams only measure overload; 16 streams with long deadlines still race every path.
+  add_test(NAME reliability.soak_short
+           COMMAND kin-soak --streams=16 --duration_s=10 --deadline_ms=60000)
+else()
+  add_test(NAME reliability.soak_short COMMAND kin-soak --streams=64 --duration_s=10)
+endif()
 set_tests_properties(reliability.soak_short PROPERTIES
   LABELS "integration;concurrency;reliability" TIMEOUT 240)
 

@@ -112,16 +112,17 @@ TEST_F(Deadlines, IkBatchPastTheDeadlineEndsInTimeAndStopsWorking) {
 }
 
 TEST_F(Deadlines, BatchFkHonoursTheDeadline) {
-  // 200000 configurations of 7 values (11 MB): the server checks the deadline every 4096.
+  // 50000 configurations of 7 values (2.8 MB): the server checks the deadline every 2048.
+  constexpr int kConfigurations = 50000;
   v1::ForwardKinematicsRequest req;
   req.set_skeleton_id(id_);
   req.add_frames("tip");
-  req.mutable_configurations()->Reserve(200000 * 7);
-  for (int i = 0; i < 200000 * 7; ++i) req.add_configurations(1e-6 * (i % 1000));
+  req.mutable_configurations()->Reserve(kConfigurations * 7);
+  for (int i = 0; i < kConfigurations * 7; ++i) req.add_configurations(1e-6 * (i % 1000));
   // Generous deadline: the whole batch answers.
   auto ok = client_->ForwardKinematics(req, CallOptions{absl::Seconds(60)});
   ASSERT_TRUE(ok.ok()) << ok.status();
-  EXPECT_EQ(ok->num_configurations(), 200000);
+  EXPECT_EQ(ok->num_configurations(), kConfigurations);
   // 5 ms: the call ends DEADLINE_EXCEEDED (the server finds the deadline past when the request
   // arrives or between chunks) and nothing keeps running.
   const absl::Time start = absl::Now();

@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -46,9 +47,16 @@ ServerProcess::ServerProcess(ServerOptions options) {
   std::vector<std::string> args = {ServerBinary(),
                                    absl::StrCat("--listen=127.0.0.1:", options.port),
                                    "--port_file=" + port_file_};
+#if defined(KIN_UNDER_TSAN)
+  // Under ThreadSanitizer sending an answer takes longer than the default 20 ms IK margin.
+  args.push_back("--ik_deadline_margin_ms=300");
+#endif
   args.insert(args.end(), options.flags.begin(), options.flags.end());
   pid_ = fork();
   if (pid_ == 0) {
+    // Die with the test: a test process that crashes (or is halted by a sanitizer) must not
+    // leave its server running, holding CTest's output pipe open until the timeout.
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     const int fd = ::open(log_file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       ::dup2(fd, 2);

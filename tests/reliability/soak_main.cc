@@ -48,6 +48,7 @@ ABSL_FLAG(double, duration_s, 60, "Duration of the run, seconds.");
 ABSL_FLAG(int, max_skeletons, 32, "--max_skeletons of the server started here.");
 ABSL_FLAG(int, max_cache_mb, 8, "--max_cache_mb of the server started here.");
 ABSL_FLAG(int, threads, 2, "--threads of the server started here.");
+ABSL_FLAG(int, deadline_ms, 10000, "Deadline of every call, ms.");
 ABSL_FLAG(int, rss_slack_mb, 64, "Memory bound slack above baseline + 2 x cache, MiB.");
 ABSL_FLAG(uint64_t, seed, 20261212, "Random seed (each stream derives its own).");
 
@@ -258,8 +259,11 @@ int main(int argc, char** argv) {
   for (int c = 0; c < channels; ++c) {
     grpc::ChannelArguments args;
     args.SetInt("kin_soak_channel", c);  // distinct channels (no subchannel sharing)
+    kin::client::ClientOptions client_options;
+    client_options.default_deadline = absl::Milliseconds(absl::GetFlag(FLAGS_deadline_ms));
     clients.push_back(std::make_unique<KinematicsClient>(
-        grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args)));
+        grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args),
+        client_options));
   }
   std::vector<Base> bases;
   for (int n : {2, 6, 7}) {

@@ -11,6 +11,7 @@
 // on UNAVAILABLE in the channel's service config).
 
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -107,6 +108,9 @@ class ServerProcess {
     pid_ = ::fork();
     if (pid_ < 0) return ::testing::AssertionFailure() << "fork failed";
     if (pid_ == 0) {
+      // Die with the test: a test process that crashes (or is halted by a sanitizer) must not
+      // leave its server running, holding CTest's output pipe open until the timeout.
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
       std::FILE* log = std::fopen(log_file_.c_str(), "w");
       if (log != nullptr) {
         ::dup2(::fileno(log), STDOUT_FILENO);
