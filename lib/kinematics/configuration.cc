@@ -62,11 +62,25 @@ double BoundedOr(Rng& rng, double lo, double hi, double dlo, double dhi) {
   return rng.Uniform(l, h);
 }
 
-// Rotation part of a ball/free joint: clamp its rotation vector per component.
+// Rotation part of a ball/free joint: clamp its rotation vector per component, into the box
+// and within kMaxLimitedRotation of zero. A box corner can lie farther than pi from zero, and
+// such a vector names a rotation whose own (shorter) rotation vector is outside the box. Then
+// the clamped vector is pulled back along the segment to the box's point nearest zero (which
+// validation keeps within kMaxLimitedRotation), staying in the box.
 bool ClampRotation(const Model& m, int v, double* quat_storage) {
   if (!HasLimits3(m, v)) return false;
   Eigen::Vector3d w = QuatLog(LoadQuat(quat_storage).normalized());
   if (!Clamp3(m, v, w)) return false;
+  const double r = kMaxLimitedRotation - 1e-9;
+  if (w.squaredNorm() > r * r) {
+    Eigen::Vector3d c;
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(0.0, m.lower[v + k], m.upper[v + k]);
+    const Eigen::Vector3d d = w - c;
+    // |c + t d| = r, the root in [0, 1].
+    const double a = d.squaredNorm(), b = c.dot(d), cc = c.squaredNorm() - r * r;
+    const double t = a > 0 ? (-b + std::sqrt(std::max(0.0, b * b - a * cc))) / a : 0.0;
+    w = c + std::clamp(t, 0.0, 1.0) * d;
+  }
   StoreQuat(QuatExp(w), quat_storage);
   return true;
 }

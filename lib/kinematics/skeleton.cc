@@ -174,6 +174,24 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
                                     Num(f.upper[k])));
       }
     }
+    // A ball (or a free joint's rotation) is limited by a box on its rotation vector, whose
+    // norm is at most pi for every rotation: a box with no such point admits no configuration.
+    if ((f.type == JointType::kBall || f.type == JointType::kFree) && !f.lower.empty()) {
+      const size_t r0 = f.type == JointType::kBall ? 0 : 3;
+      double closest2 = 0;  // squared norm of the box's point nearest the origin
+      for (size_t k = r0; k < r0 + 3; ++k) {
+        const double c = f.lower[k] > 0 ? f.lower[k] : (f.upper[k] < 0 ? f.upper[k] : 0.0);
+        closest2 += c * c;
+      }
+      if (!(std::sqrt(closest2) < kMaxLimitedRotation)) {
+        return Invalid(
+            f, absl::StrCat("lower/upper[", r0, "..", r0 + 2, "]"),
+            absl::StrFormat("bound the rotation vector to a box whose nearest point to zero has "
+                            "norm %.17g: a rotation vector's norm (the angle) is at most pi, so "
+                            "no rotation satisfies these limits",
+                            std::sqrt(closest2)));
+      }
+    }
     if (f.mimic) {
       if (!IsScalar(f.type)) {
         return Invalid(f, "mimic", absl::StrCat("is set on a ", JointTypeName(f.type),

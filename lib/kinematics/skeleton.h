@@ -50,6 +50,13 @@ struct Mimic {
   double offset = 0.0;  // radians or metres, as the joint
 };
 
+// kMaxLimitedRotation
+//
+// Ball-joint limits are a box on the rotation vector (log map, norm = angle <= pi). A limited
+// rotation is kept at most this angle (pi - 1e-6 rad): at pi itself the rotation vector's
+// sign is ambiguous. Validation refuses boxes that hold no rotation vector this short.
+inline constexpr double kMaxLimitedRotation = 3.14159265358979323846 - 1e-6;
+
 // FrameSpec
 //
 // One frame of the skeleton. The root frame has an empty `parent` and no joint (its type must
