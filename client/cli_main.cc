@@ -207,6 +207,27 @@ absl::Status ParseNumbers(const std::string& json, absl::string_view flag,
   return absl::OkStatus();
 }
 
+// Replaces `out` with the numbers of a JSON-list flag when the flag is given.
+absl::Status NumbersFlag(const absl::Flag<std::string>& flag, absl::string_view name,
+                         google::protobuf::RepeatedField<double>* out) {
+  const std::string json = absl::GetFlag(flag);
+  if (json.empty()) return absl::OkStatus();
+  out->Clear();
+  return ParseNumbers(json, name, out);
+}
+
+// Sets `out` from --point ([x, y, z]) when it is given.
+absl::Status PointFlag(v1::Vector3* out) {
+  google::protobuf::RepeatedField<double> p;
+  if (absl::Status s = NumbersFlag(FLAGS_point, "--point", &p); !s.ok()) return s;
+  if (absl::GetFlag(FLAGS_point).empty()) return absl::OkStatus();
+  if (p.size() != 3) return absl::InvalidArgumentError("--point: need [x, y, z]");
+  out->set_x(p[0]);
+  out->set_y(p[1]);
+  out->set_z(p[2]);
+  return absl::OkStatus();
+}
+
 // Sets the skeleton reference of a request from --skeleton_id / --skeleton.
 template <typename Request>
 absl::Status SetSkeletonRef(Request* request) {
@@ -257,10 +278,8 @@ int RunSession(KinematicsClient& client) {
   v1::IkSessionOpen open;
   if (absl::Status s = SetSkeletonRef(&open); !s.ok()) return Fail(s);
   if (absl::Status s = ParseOptions(open.mutable_options()); !s.ok()) return Fail(s);
-  if (!absl::GetFlag(FLAGS_seed).empty()) {
-    if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_seed), "--seed", open.mutable_seed());
-        !s.ok())
-      return Fail(s);
+  if (absl::Status s = NumbersFlag(FLAGS_seed, "--seed", open.mutable_seed()); !s.ok()) {
+    return Fail(s);
   }
   absl::StatusOr<std::unique_ptr<kin::client::IkSessionClient>> session =
       client.OpenIkSession(open);
@@ -392,23 +411,11 @@ int RunCartesianPath(KinematicsClient& client) {
   if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
   if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
   if (absl::Status s = ParseOptions(request.mutable_ik_options()); !s.ok()) return Fail(s);
-  if (!absl::GetFlag(FLAGS_start).empty()) {
-    request.clear_start();
-    if (absl::Status s =
-            ParseNumbers(absl::GetFlag(FLAGS_start), "--start", request.mutable_start());
-        !s.ok())
-      return Fail(s);
+  if (absl::Status s = NumbersFlag(FLAGS_start, "--start", request.mutable_start()); !s.ok()) {
+    return Fail(s);
   }
   if (!absl::GetFlag(FLAGS_frame).empty()) request.set_frame(absl::GetFlag(FLAGS_frame));
-  if (!absl::GetFlag(FLAGS_point).empty()) {
-    google::protobuf::RepeatedField<double> p;
-    if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_point), "--point", &p); !s.ok())
-      return Fail(s);
-    if (p.size() != 3) return Fail(absl::InvalidArgumentError("--point: need [x, y, z]"));
-    request.mutable_point()->set_x(p[0]);
-    request.mutable_point()->set_y(p[1]);
-    request.mutable_point()->set_z(p[2]);
-  }
+  if (absl::Status s = PointFlag(request.mutable_point()); !s.ok()) return Fail(s);
   if (!absl::GetFlag(FLAGS_waypoints).empty()) {
     request.clear_waypoints();
     if (absl::Status s = ParseRepeated(absl::GetFlag(FLAGS_waypoints), "waypoints",
@@ -485,12 +492,9 @@ int main(int argc, char** argv) {
     v1::ForwardKinematicsRequest request;
     if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
     if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
-    if (!absl::GetFlag(FLAGS_q).empty()) {
-      request.clear_configurations();
-      if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_q), "--q",
-                                        request.mutable_configurations());
-          !s.ok())
-        return Fail(s);
+    if (absl::Status s = NumbersFlag(FLAGS_q, "--q", request.mutable_configurations());
+        !s.ok()) {
+      return Fail(s);
     }
     for (const std::string& f : absl::GetFlag(FLAGS_frames)) request.add_frames(f);
     if (!absl::GetFlag(FLAGS_reference).empty()) {
@@ -505,23 +509,12 @@ int main(int argc, char** argv) {
     v1::ComputeJacobianRequest request;
     if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
     if (absl::Status s = SetSkeletonRef(&request); !s.ok()) return Fail(s);
-    if (!absl::GetFlag(FLAGS_q).empty()) {
-      request.clear_configuration();
-      if (absl::Status s =
-              ParseNumbers(absl::GetFlag(FLAGS_q), "--q", request.mutable_configuration());
-          !s.ok())
-        return Fail(s);
+    if (absl::Status s = NumbersFlag(FLAGS_q, "--q", request.mutable_configuration());
+        !s.ok()) {
+      return Fail(s);
     }
     if (!absl::GetFlag(FLAGS_frame).empty()) request.set_frame(absl::GetFlag(FLAGS_frame));
-    if (!absl::GetFlag(FLAGS_point).empty()) {
-      google::protobuf::RepeatedField<double> p;
-      if (absl::Status s = ParseNumbers(absl::GetFlag(FLAGS_point), "--point", &p); !s.ok())
-        return Fail(s);
-      if (p.size() != 3) return Fail(absl::InvalidArgumentError("--point: need [x, y, z]"));
-      request.mutable_point()->set_x(p[0]);
-      request.mutable_point()->set_y(p[1]);
-      request.mutable_point()->set_z(p[2]);
-    }
+    if (absl::Status s = PointFlag(request.mutable_point()); !s.ok()) return Fail(s);
     if (!absl::GetFlag(FLAGS_expressed_in).empty()) {
       request.set_expressed_in(absl::GetFlag(FLAGS_expressed_in));
     }
@@ -546,12 +539,9 @@ int main(int argc, char** argv) {
             return Fail(s);
         }
       }
-      if (!absl::GetFlag(FLAGS_seed).empty()) {
-        problem->clear_seed();
-        if (absl::Status s =
-                ParseNumbers(absl::GetFlag(FLAGS_seed), "--seed", problem->mutable_seed());
-            !s.ok())
-          return Fail(s);
+      if (absl::Status s = NumbersFlag(FLAGS_seed, "--seed", problem->mutable_seed());
+          !s.ok()) {
+        return Fail(s);
       }
     }
     absl::StatusOr<v1::SolveIkResponse> r = client.SolveIk(request);

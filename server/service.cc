@@ -53,6 +53,46 @@ absl::StatusOr<FrameIndex> LookupFrame(const Model& model, const std::string& na
 
 int PoseSize(v1::PoseLayout layout) { return layout == v1::POSE_LAYOUT_MATRIX_4X4 ? 16 : 7; }
 
+// PoseSelection: which frames' poses an answer holds, relative to which frame, in which layout
+// (the `layout`, `frames` and `reference_frame` fields ForwardKinematics and PlayMotion share).
+struct PoseSelection {
+  absl::InlinedVector<FrameIndex, 8> frames;  // empty request field: every frame
+  FrameIndex reference = kRootFrame;
+  int pose_size = 7;
+};
+
+template <typename Request>
+absl::StatusOr<PoseSelection> SelectPoses(const Model& model, const Request& req) {
+  switch (req.layout()) {
+    case v1::POSE_LAYOUT_UNSPECIFIED:
+    case v1::POSE_LAYOUT_POSITION_QUATERNION:
+    case v1::POSE_LAYOUT_MATRIX_4X4:
+      break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("layout: unknown PoseLayout value ", static_cast<int>(req.layout())));
+  }
+  PoseSelection selection;
+  if (req.frames().empty()) {
+    selection.frames.reserve(model.num_frames());
+    for (int i = 0; i < model.num_frames(); ++i) selection.frames.push_back(FrameIndex(i));
+  } else {
+    for (int i = 0; i < req.frames_size(); ++i) {
+      absl::StatusOr<FrameIndex> f =
+          LookupFrame(model, req.frames(i), absl::StrCat("frames[", i, "]"));
+      if (!f.ok()) return f.status();
+      selection.frames.push_back(*f);
+    }
+  }
+  if (!req.reference_frame().empty()) {
+    absl::StatusOr<FrameIndex> f = LookupFrame(model, req.reference_frame(), "reference_frame");
+    if (!f.ok()) return f.status();
+    selection.reference = *f;
+  }
+  selection.pose_size = PoseSize(req.layout());
+  return selection;
+}
+
 // Writes reference_T_frame in the layout of `pose_size` values.
 inline void WritePose(const Pose& p, int pose_size, double* out) {
   if (pose_size == 7) {
@@ -221,34 +261,11 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
                                                      "limit --max_batch = ",
                                                      options_.max_batch));
   }
-  switch (req.layout()) {
-    case v1::POSE_LAYOUT_UNSPECIFIED:
-    case v1::POSE_LAYOUT_POSITION_QUATERNION:
-    case v1::POSE_LAYOUT_MATRIX_4X4:
-      break;
-    default:
-      return absl::InvalidArgumentError(
-          absl::StrCat("layout: unknown PoseLayout value ", static_cast<int>(req.layout())));
-  }
-  absl::InlinedVector<FrameIndex, 8> frames;
-  if (req.frames().empty()) {
-    frames.reserve(model.num_frames());
-    for (int i = 0; i < model.num_frames(); ++i) frames.push_back(FrameIndex(i));
-  } else {
-    for (int i = 0; i < req.frames_size(); ++i) {
-      absl::StatusOr<FrameIndex> f =
-          LookupFrame(model, req.frames(i), absl::StrCat("frames[", i, "]"));
-      if (!f.ok()) return f.status();
-      frames.push_back(*f);
-    }
-  }
-  FrameIndex reference = kRootFrame;
-  if (!req.reference_frame().empty()) {
-    absl::StatusOr<FrameIndex> f = LookupFrame(model, req.reference_frame(), "reference_frame");
-    if (!f.ok()) return f.status();
-    reference = *f;
-  }
-  const int pose_size = PoseSize(req.layout());
+  absl::StatusOr<PoseSelection> selection = SelectPoses(model, req);
+  if (!selection.ok()) return selection.status();
+  const auto& frames = selection->frames;
+  const FrameIndex reference = selection->reference;
+  const int pose_size = selection->pose_size;
   const int64_t num_frames = static_cast<int64_t>(frames.size());
   const int64_t out_values = n * num_frames * pose_size;
   if (out_values * static_cast<int64_t>(sizeof(double)) >
@@ -956,33 +973,11 @@ absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
         "frame_count: ", played, " motion frames to play, more than the server's limit "
         "--max_batch = ", options_.max_batch, "; use first_frame / frame_count / stride"));
   }
-  switch (req.layout()) {
-    case v1::POSE_LAYOUT_UNSPECIFIED:
-    case v1::POSE_LAYOUT_POSITION_QUATERNION:
-    case v1::POSE_LAYOUT_MATRIX_4X4:
-      break;
-    default:
-      return absl::InvalidArgumentError(
-          absl::StrCat("layout: unknown PoseLayout value ", static_cast<int>(req.layout())));
-  }
-  absl::InlinedVector<FrameIndex, 8> frames;
-  if (req.frames().empty()) {
-    for (int i = 0; i < model.num_frames(); ++i) frames.push_back(FrameIndex(i));
-  } else {
-    for (int i = 0; i < req.frames_size(); ++i) {
-      absl::StatusOr<FrameIndex> f =
-          LookupFrame(model, req.frames(i), absl::StrCat("frames[", i, "]"));
-      if (!f.ok()) return f.status();
-      frames.push_back(*f);
-    }
-  }
-  FrameIndex reference = kRootFrame;
-  if (!req.reference_frame().empty()) {
-    absl::StatusOr<FrameIndex> f = LookupFrame(model, req.reference_frame(), "reference_frame");
-    if (!f.ok()) return f.status();
-    reference = *f;
-  }
-  const int pose_size = PoseSize(req.layout());
+  absl::StatusOr<PoseSelection> selection = SelectPoses(model, req);
+  if (!selection.ok()) return selection.status();
+  const auto& frames = selection->frames;
+  const FrameIndex reference = selection->reference;
+  const int pose_size = selection->pose_size;
   const int64_t num_frames = static_cast<int64_t>(frames.size());
   const int64_t out_values = played * num_frames * pose_size;
   if (out_values * static_cast<int64_t>(sizeof(double)) >

@@ -68,11 +68,7 @@ AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings
                                 task.sqrt_wp * task.sqrt_wp, &sa, &sb);
           }
           if (task.has_orientation) {
-            const Eigen::Matrix3d& r = ws.world_T_frame[task.frame].rotation;
-            for (int k = 0; k < 3; ++k) {
-              AccumulateAlignment(a, task.rotation.col(k), r.col(k), task.sqrt_wo * task.sqrt_wo,
-                                  &sa, &sb);
-            }
+            AccumulateOrientation(a, task, ws.world_T_frame[task.frame].rotation, &sa, &sb);
           }
         }
         if (sa == 0.0 && sb == 0.0) continue;

@@ -190,6 +190,15 @@ inline void AccumulateAlignment(const Eigen::Vector3d& axis, const Eigen::Vector
   *a += w * (u.dot(v) - u.dot(axis) * v.dot(axis));
   *b += w * u.dot(axis.cross(v));
 }
+// AccumulateOrientation adds the terms of `task`'s orientation target: its three target axes
+// against the frame's current ones (`frame_rotation`), weighted by the orientation weight.
+inline void AccumulateOrientation(const Eigen::Vector3d& axis, const Task& task,
+                                  const Eigen::Matrix3d& frame_rotation, double* a, double* b) {
+  const double w = task.sqrt_wo * task.sqrt_wo;
+  for (int k = 0; k < 3; ++k) {
+    AccumulateAlignment(axis, task.rotation.col(k), frame_rotation.col(k), w, a, b);
+  }
+}
 // Adds `delta` to scalar joint of column c (clamped when limits are respected).
 void AddToScalar(const IkWorkspace& ws, int c, double delta, bool respect_limits,
                  Eigen::VectorXd& q);

@@ -169,11 +169,7 @@ AttemptStop RunFabrik(const Model& model, IkWorkspace& ws, const Settings& setti
         }
         for (const Task& task : ws.tasks) {
           if (!task.has_orientation || !TaskUsesFrame(ws, task, col.frame)) continue;
-          const Eigen::Matrix3d& r = ws.world_T_frame[task.frame].rotation;
-          for (int k = 0; k < 3; ++k) {
-            AccumulateAlignment(a, task.rotation.col(k), r.col(k), task.sqrt_wo * task.sqrt_wo,
-                                &sa, &sb);
-          }
+          AccumulateOrientation(a, task, ws.world_T_frame[task.frame].rotation, &sa, &sb);
         }
         if (sa == 0.0 && sb == 0.0) continue;
         AddToScalar(ws, c, std::atan2(sb, sa), settings.respect_limits, ws.q);
