@@ -11,6 +11,13 @@
 // The argument is the chain index; the label names the chain. Our model is the chain alone
 // (base as root, the frames from base to tip), built from the same URDF as KDL's chain, so
 // both compute the same poses. Configurations cycle through 64 seeded random ones.
+//   WholeTreeBench/OursJacobian   kin::ComputeJacobian of one end frame of a whole robot tree
+//                              (what the service computes: TALOS' left gripper, ANYmal's LF
+//                              foot), which runs FK on the frame's ancestors only
+//   WholeTreeBench/OursFkAll      kin::ForwardKinematics of every frame of that tree (the cost
+//                              the Jacobian avoids)
+//   WholeTreeBench/KdlTreeJacobian KDL::TreeJntToJacSolver::JntToJac on KDL's tree of the same
+//                              URDF, same segment
 //   TreeBench/OursFk/N/0       kin::ForwardKinematics on seeded random trees of N joints
 //                              (every joint type), with Complexity(oN).
 //   TreeBench/OursFkRevoluteOnly/N/1  the same with revolute joints only (URDF-like arms).
@@ -30,8 +37,10 @@
 #include <kdl/jacobian.hpp>
 #include <kdl/jntarray.hpp>
 #include <kdl/tree.hpp>
+#include <kdl/treejnttojacsolver.hpp>
 #include <kdl_parser/kdl_parser.hpp>
 
+#include "absl/strings/str_cat.h"
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/jacobian.h"
@@ -263,6 +272,134 @@ BENCHMARK_REGISTER_F(ChainBench, KdlFkTip)->DenseRange(0, kNumChains - 1);
 BENCHMARK_REGISTER_F(ChainBench, KdlFkAll)->DenseRange(0, kNumChains - 1);
 BENCHMARK_REGISTER_F(ChainBench, OursJacobian)->DenseRange(0, kNumChains - 1);
 BENCHMARK_REGISTER_F(ChainBench, KdlJacobian)->DenseRange(0, kNumChains - 1);
+
+struct TreeSpec {
+  const char* name;
+  const char* file;
+  const char* end;
+};
+const TreeSpec kTrees[] = {
+    {"talos", "talos_full_v2.urdf", "gripper_left_base_link"},
+    {"anymal", "anymal_c.urdf", "LF_FOOT"},
+};
+constexpr int kNumTrees = sizeof(kTrees) / sizeof(kTrees[0]);
+
+class WholeTreeBench : public benchmark::Fixture {
+ public:
+  void SetUp(const benchmark::State& state) override {
+    const TreeSpec& t = kTrees[state.range(0)];
+    error_.clear();
+    const std::string path = ModelsDir() + "/urdf/" + t.file;
+    auto skeleton = LoadUrdfFile(path);
+    if (!skeleton.ok()) {
+      error_ = "shared models not found (set KIN_MODELS_DIR): " + skeleton.status().ToString();
+      return;
+    }
+    auto compiled = CompileSkeleton(*skeleton);
+    if (!compiled.ok()) {
+      error_ = compiled.status().ToString();
+      return;
+    }
+    model_ = *compiled;
+    ws_ = std::make_unique<Workspace>(*model_);
+    jac_.resize(6, model_->nv);
+    end_ = *model_->FindFrame(t.end);
+    label_ = absl::StrCat(t.name, " (", model_->num_frames(), " frames, nv ", model_->nv, ")");
+    if (!kdl_parser::treeFromFile(path, tree_)) {
+      error_ = "KDL could not read the tree";
+      return;
+    }
+    kdl_solver_ = std::make_unique<KDL::TreeJntToJacSolver>(tree_);
+    kdl_jac_ = KDL::Jacobian(tree_.getNrOfJoints());
+    // KDL's q by its tree's q numbers, from ours by joint name (KDL ignores mimic joints: those
+    // get their own value there; it changes no cost).
+    std::vector<int> kdl_to_q(tree_.getNrOfJoints(), -1);
+    for (const auto& [name, element] : tree_.getSegments()) {
+      const KDL::Joint& j = GetTreeElementSegment(element).getJoint();
+      if (j.getType() == KDL::Joint::Fixed) continue;
+      auto ours = model_->FindJoint(j.getName());
+      if (ours.ok() && model_->idx_q[ours->value] >= 0) {
+        kdl_to_q[GetTreeElementQNr(element)] = model_->idx_q[ours->value];
+      }
+    }
+    Rng rng(99);
+    q_.clear();
+    q_kdl_.clear();
+    for (int k = 0; k < kNumConfigs; ++k) {
+      q_.push_back(RandomConfiguration(*model_, rng));
+      KDL::JntArray a(tree_.getNrOfJoints());
+      for (unsigned j = 0; j < a.rows(); ++j) {
+        a(j) = kdl_to_q[j] >= 0 ? q_.back()[kdl_to_q[j]] : rng.Uniform(-1.0, 1.0);
+      }
+      q_kdl_.push_back(a);
+    }
+  }
+  void TearDown(const benchmark::State&) override {
+    kdl_solver_.reset();
+    ws_.reset();
+    model_.reset();
+  }
+
+ protected:
+  bool Ready(benchmark::State& state) {
+    state.SetLabel(label_);
+    if (!error_.empty()) state.SkipWithError(error_.c_str());
+    return error_.empty();
+  }
+
+  std::string label_, error_;
+  std::shared_ptr<const Model> model_;
+  std::unique_ptr<Workspace> ws_;
+  Eigen::MatrixXd jac_;
+  FrameIndex end_;
+  std::vector<Eigen::VectorXd> q_;
+  KDL::Tree tree_;
+  std::unique_ptr<KDL::TreeJntToJacSolver> kdl_solver_;
+  KDL::Jacobian kdl_jac_;
+  std::vector<KDL::JntArray> q_kdl_;
+};
+
+BENCHMARK_DEFINE_F(WholeTreeBench, OursJacobian)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  int k = 0;
+  for (auto _ : state) {
+    absl::Status s =
+        ComputeJacobian(*model_, *ws_, q_[k], end_, Eigen::Vector3d::Zero(), kRootFrame, jac_);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(jac_.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_DEFINE_F(WholeTreeBench, OursFkAll)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  int k = 0;
+  for (auto _ : state) {
+    absl::Status s = ForwardKinematics(*model_, *ws_, q_[k]);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(ws_->world_T_frame.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_DEFINE_F(WholeTreeBench, KdlTreeJacobian)(benchmark::State& state) {
+  if (!Ready(state)) return;
+  const std::string segment = kTrees[state.range(0)].end;
+  int k = 0;
+  for (auto _ : state) {
+    int r = kdl_solver_->JntToJac(q_kdl_[k], kdl_jac_, segment);
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(kdl_jac_.data.data());
+    benchmark::ClobberMemory();
+    k = (k + 1) & (kNumConfigs - 1);
+  }
+}
+
+BENCHMARK_REGISTER_F(WholeTreeBench, OursJacobian)->DenseRange(0, kNumTrees - 1);
+BENCHMARK_REGISTER_F(WholeTreeBench, OursFkAll)->DenseRange(0, kNumTrees - 1);
+BENCHMARK_REGISTER_F(WholeTreeBench, KdlTreeJacobian)->DenseRange(0, kNumTrees - 1);
 
 // Random trees of N joints with every joint type (the test suite's generator, fixed seed).
 class TreeBench : public benchmark::Fixture {

@@ -114,6 +114,26 @@ def main():
                 c["label"], what, fmt(ours), fmt(kdl),
                 "—" if ratio is None else "%.3f" % ratio,
                 "" if goal is None else "≤ %g" % goal, met))
+    wholes = {}
+    for name, (ns, label) in results.items():
+        parts = name.split("/")
+        if parts[0] == "WholeTreeBench" and len(parts) == 3:
+            w = wholes.setdefault(int(parts[2]), {"label": label})
+            w[parts[1]] = ns
+            if ns is not None:
+                w["label"] = label
+    if wholes:
+        print()
+        print("| whole robot | Jacobian of one end frame, ours (ns) | KDL TreeJntToJac (ns) | ratio |"
+              " ours FK of every frame (ns) |")
+        print("|---|---:|---:|---:|---:|")
+        for idx in sorted(wholes):
+            w = wholes[idx]
+            ours, kdl = w.get("OursJacobian"), w.get("KdlTreeJacobian")
+            ratio = ours / kdl if ours is not None and kdl else None
+            print("| %s | %s | %s | %s | %s |" % (w["label"], fmt(ours), fmt(kdl),
+                                                "—" if ratio is None else "%.3f" % ratio,
+                                                fmt(w.get("OursFkAll"))))
     print()
     print("| random tree | joints | ours FK (ns) | ns per joint | goal | met |")
     print("|---|---|---:|---:|---:|:-:|")

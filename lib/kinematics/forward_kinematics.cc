@@ -71,68 +71,88 @@ Pose JointMotion(const Model& m, int i, const double* q) {
   return motion;
 }
 
+namespace {
+
+// world_T_frame of one frame from its parent's (already computed) world pose.
+inline void UpdateFrame(const FkStep& st, const Pose& parent, const double* q, Pose& pose) {
+  // world_T_joint = world_T_parent * parent_T_joint, then the joint's own motion. Quarter-turn
+  // and identity rest rotations are column shuffles; a zero rest translation adds nothing.
+  switch (st.placement_kind) {
+    case PlacementKind::kIdentity:
+      pose.rotation = parent.rotation;
+      break;
+    case PlacementKind::kSignedPermutation:
+      for (int c = 0; c < 3; ++c) pose.rotation.col(c) = st.sign[c] * parent.rotation.col(st.perm[c]);
+      break;
+    case PlacementKind::kGeneral:
+      pose.rotation.noalias() = parent.rotation * st.parent_T_joint.rotation;
+      break;
+  }
+  if (st.has_translation) {
+    pose.translation.noalias() = parent.rotation * st.parent_T_joint.translation;
+    pose.translation += parent.translation;
+  } else {
+    pose.translation = parent.translation;
+  }
+  if (st.type == JointType::kFixed) return;
+  const double value = st.idx_q < 0 ? 0.0 : q[st.idx_q];
+  const double scalar = st.mimic ? st.mimic_multiplier * value + st.mimic_offset : value;
+  switch (st.type) {
+    case JointType::kFixed:
+      break;
+    case JointType::kRevolute:
+      switch (st.axis_kind) {
+        case AxisKind::kX: RotateColumns(pose.rotation, 1, 2, scalar); break;
+        case AxisKind::kY: RotateColumns(pose.rotation, 2, 0, scalar); break;
+        case AxisKind::kZ: RotateColumns(pose.rotation, 0, 1, scalar); break;
+        case AxisKind::kGeneral: {
+          const Eigen::Matrix3d r = pose.rotation * AxisAngle(st.axis, scalar);
+          pose.rotation = r;
+          break;
+        }
+      }
+      break;
+    case JointType::kPrismatic:
+      pose.translation.noalias() += pose.rotation * (st.axis * scalar);
+      break;
+    case JointType::kBall: {
+      const Eigen::Matrix3d r = pose.rotation * QuaternionRotation(q + st.idx_q);
+      pose.rotation = r;
+      break;
+    }
+    case JointType::kFree: {
+      const double* p = q + st.idx_q;
+      pose.translation.noalias() += pose.rotation * Eigen::Vector3d(p[0], p[1], p[2]);
+      const Eigen::Matrix3d r = pose.rotation * QuaternionRotation(p + 3);
+      pose.rotation = r;
+      break;
+    }
+  }
+}
+
+}  // namespace
+
 void ForwardKinematicsUnchecked(const Model& m, Workspace& ws, const double* q) {
   const int n = m.num_frames();
   Pose* out = ws.world_T_frame.data();
   const FkStep* steps = m.fk_steps.data();
   out[0] = Pose();
-  for (int i = 1; i < n; ++i) {
-    const FkStep& st = steps[i];
-    const Pose& parent = out[st.parent];
-    Pose& pose = out[i];
-    // world_T_joint = world_T_parent * parent_T_joint, then the joint's own motion. Quarter-turn
-    // and identity rest rotations are column shuffles; a zero rest translation adds nothing.
-    switch (st.placement_kind) {
-      case PlacementKind::kIdentity:
-        pose.rotation = parent.rotation;
-        break;
-      case PlacementKind::kSignedPermutation:
-        for (int c = 0; c < 3; ++c) pose.rotation.col(c) = st.sign[c] * parent.rotation.col(st.perm[c]);
-        break;
-      case PlacementKind::kGeneral:
-        pose.rotation.noalias() = parent.rotation * st.parent_T_joint.rotation;
-        break;
-    }
-    if (st.has_translation) {
-      pose.translation.noalias() = parent.rotation * st.parent_T_joint.translation;
-      pose.translation += parent.translation;
-    } else {
-      pose.translation = parent.translation;
-    }
-    if (st.type == JointType::kFixed) continue;
-    const double value = st.idx_q < 0 ? 0.0 : q[st.idx_q];
-    const double scalar = st.mimic ? st.mimic_multiplier * value + st.mimic_offset : value;
-    switch (st.type) {
-      case JointType::kFixed:
-        break;
-      case JointType::kRevolute:
-        switch (st.axis_kind) {
-          case AxisKind::kX: RotateColumns(pose.rotation, 1, 2, scalar); break;
-          case AxisKind::kY: RotateColumns(pose.rotation, 2, 0, scalar); break;
-          case AxisKind::kZ: RotateColumns(pose.rotation, 0, 1, scalar); break;
-          case AxisKind::kGeneral: {
-            const Eigen::Matrix3d r = pose.rotation * AxisAngle(st.axis, scalar);
-            pose.rotation = r;
-            break;
-          }
-        }
-        break;
-      case JointType::kPrismatic:
-        pose.translation.noalias() += pose.rotation * (st.axis * scalar);
-        break;
-      case JointType::kBall: {
-        const Eigen::Matrix3d r = pose.rotation * QuaternionRotation(q + st.idx_q);
-        pose.rotation = r;
-        break;
-      }
-      case JointType::kFree: {
-        const double* p = q + st.idx_q;
-        pose.translation.noalias() += pose.rotation * Eigen::Vector3d(p[0], p[1], p[2]);
-        const Eigen::Matrix3d r = pose.rotation * QuaternionRotation(p + 3);
-        pose.rotation = r;
-        break;
-      }
-    }
+  for (int i = 1; i < n; ++i) UpdateFrame(steps[i], out[steps[i].parent], q, out[i]);
+}
+
+void ForwardKinematicsToFrameUnchecked(const Model& m, Workspace& ws, const double* q,
+                                       int frame) {
+  // Frames are numbered parents first, so the path from the root is the parent chain read
+  // backwards. ws.path has room for every frame.
+  Pose* out = ws.world_T_frame.data();
+  const FkStep* steps = m.fk_steps.data();
+  int* path = ws.path.data();
+  int depth = 0;
+  for (int i = frame; i > 0; i = steps[i].parent) path[depth++] = i;
+  out[0] = Pose();
+  while (depth > 0) {
+    const int i = path[--depth];
+    UpdateFrame(steps[i], out[steps[i].parent], q, out[i]);
   }
 }
 
@@ -173,12 +193,21 @@ absl::Status CheckConfiguration(const Model& model, const Eigen::Ref<const Eigen
   return absl::OkStatus();
 }
 
-absl::Status ForwardKinematics(const Model& model, Workspace& ws,
-                               const Eigen::Ref<const Eigen::VectorXd>& q) {
+namespace internal {
+absl::Status CheckConfigurationAndWorkspace(const Model& model, const Workspace& ws,
+                                            const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (absl::Status s = CheckConfiguration(model, q); !s.ok()) return s;
-  if (ws.nq != model.nq || static_cast<int>(ws.world_T_frame.size()) != model.num_frames()) {
+  if (ws.nq != model.nq || static_cast<int>(ws.world_T_frame.size()) != model.num_frames() ||
+      ws.path.size() != ws.world_T_frame.size()) {
     return absl::InvalidArgumentError("workspace was not built for this model");
   }
+  return absl::OkStatus();
+}
+}  // namespace internal
+
+absl::Status ForwardKinematics(const Model& model, Workspace& ws,
+                               const Eigen::Ref<const Eigen::VectorXd>& q) {
+  if (absl::Status s = internal::CheckConfigurationAndWorkspace(model, ws, q); !s.ok()) return s;
   internal::ForwardKinematicsUnchecked(model, ws, q.data());
   return absl::OkStatus();
 }
@@ -198,8 +227,10 @@ absl::StatusOr<Pose> ComputeFramePose(const Model& model, Workspace& ws,
                                       FrameIndex frame, FrameIndex reference) {
   if (absl::Status s = CheckFrame(model, frame, "frame"); !s.ok()) return s;
   if (absl::Status s = CheckFrame(model, reference, "reference frame"); !s.ok()) return s;
-  if (absl::Status s = ForwardKinematics(model, ws, q); !s.ok()) return s;
+  if (absl::Status s = internal::CheckConfigurationAndWorkspace(model, ws, q); !s.ok()) return s;
+  internal::ForwardKinematicsToFrameUnchecked(model, ws, q.data(), frame.value);
   if (reference == kRootFrame) return ws.world_T_frame[frame.value];
+  internal::ForwardKinematicsToFrameUnchecked(model, ws, q.data(), reference.value);
   return ws.world_T_frame[reference.value].Inverse() * ws.world_T_frame[frame.value];
 }
 

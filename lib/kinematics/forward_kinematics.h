@@ -38,8 +38,9 @@ namespace kin {
 
 // ComputeFramePose
 //
-// reference_T_frame for configuration q. kInvalidArgument for a bad q, kOutOfRange for a frame
-// index outside the model.
+// reference_T_frame for configuration q. Only the ancestors of `frame` and `reference` are
+// computed, so afterwards ws.world_T_frame is up to date for those frames alone.
+// kInvalidArgument for a bad q, kOutOfRange for a frame index outside the model.
 [[nodiscard]] absl::StatusOr<Pose> ComputeFramePose(const Model& model, Workspace& ws,
                                                     const Eigen::Ref<const Eigen::VectorXd>& q,
                                                     FrameIndex frame,
@@ -58,6 +59,13 @@ namespace kin {
 namespace internal {
 // FK without any check of q (callers guarantee size and unit quaternions). Hot path of IK.
 void ForwardKinematicsUnchecked(const Model& model, Workspace& ws, const double* q);
+// The same for `frame` and its ancestors only (a hand of a humanoid: its arm, not the legs);
+// the other entries of ws.world_T_frame are left as they were.
+void ForwardKinematicsToFrameUnchecked(const Model& model, Workspace& ws, const double* q,
+                                       int frame);
+// CheckConfiguration, and that ws was built for model.
+absl::Status CheckConfigurationAndWorkspace(const Model& model, const Workspace& ws,
+                                            const Eigen::Ref<const Eigen::VectorXd>& q);
 // Motion of one joint: joint_T_child for the joint of frame i given the model's q.
 Pose JointMotion(const Model& model, int i, const double* q);
 }  // namespace internal

@@ -94,7 +94,13 @@ absl::Status ComputeJacobian(const Model& model, Workspace& ws,
   if (!point_in_frame.allFinite()) {
     return absl::InvalidArgumentError("point is not finite");
   }
-  if (absl::Status s = ForwardKinematics(model, ws, q); !s.ok()) return s;
+  if (absl::Status s = internal::CheckConfigurationAndWorkspace(model, ws, q); !s.ok()) return s;
+  // Only the joints between the root and `frame` move it: FK of that path alone (on TALOS, 9
+  // of 60 frames for a hand), and of expressed_in's.
+  internal::ForwardKinematicsToFrameUnchecked(model, ws, q.data(), frame.value);
+  if (expressed_in != kRootFrame) {
+    internal::ForwardKinematicsToFrameUnchecked(model, ws, q.data(), expressed_in.value);
+  }
   const Eigen::Vector3d point_world = ws.world_T_frame[frame.value].Act(point_in_frame);
   internal::JacobianFromPoses(model, ws, frame.value, point_world, jacobian);
   if (expressed_in != kRootFrame) {

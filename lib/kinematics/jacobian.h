@@ -24,7 +24,9 @@ namespace kin {
 // J of the point `point_in_frame` (metres, coordinates in `frame`) for configuration q. The
 // velocities are those relative to the world; with `expressed_in` other than the root their
 // coordinates are given in the axes of that frame (J_e = diag(R^T, R^T) J_world, R the world
-// rotation of `expressed_in`). `jacobian` must be 6 x nv. Runs FK itself; does not allocate.
+// rotation of `expressed_in`). `jacobian` must be 6 x nv. Runs FK itself on the ancestors of
+// `frame` and `expressed_in` only (ws.world_T_frame is up to date for those frames alone); does
+// not allocate.
 // kInvalidArgument for a bad q or wrong jacobian size, kOutOfRange for a frame index outside the
 // model.
 [[nodiscard]] absl::Status ComputeJacobian(const Model& model, Workspace& ws,

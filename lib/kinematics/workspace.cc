@@ -7,6 +7,7 @@ Workspace::Workspace(const Model& model)
       nv(model.nv),
       world_T_frame(model.num_frames()),
       jacobian(6, model.nv),
+      path(model.num_frames()),
       q_scratch(model.nq),
       v_scratch(model.nv) {
   jacobian.setZero();

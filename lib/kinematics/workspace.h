@@ -25,6 +25,8 @@ struct Workspace {
   std::vector<Pose> world_T_frame;
   // Jacobian scratch, 6 x nv.
   Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
+  // Frame-index scratch (one per frame): a root-to-frame path.
+  std::vector<int> path;
   // Configuration-sized and tangent-sized scratch vectors.
   Eigen::VectorXd q_scratch;
   Eigen::VectorXd v_scratch;

@@ -3,8 +3,10 @@
 // The FK entry points agree with each other and with poses composed here with Eigen: a pose in
 // a chosen reference frame is reference_T_world * world_T_frame ("changer l'origine de la
 // chaîne"); the batch call equals one call per configuration, for all frames or a subset;
-// internal::JointMotion is the joint's own motion.
+// internal::JointMotion is the joint's own motion. ComputeFramePose and ComputeJacobian, which
+// run FK on the frames' ancestors only, read nothing else from the workspace.
 
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -14,6 +16,7 @@
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
+#include "kinematics/jacobian.h"
 #include "kinematics/model.h"
 #include "kinematics/samples.h"
 #include "kinematics/workspace.h"
@@ -71,6 +74,42 @@ TEST_F(FkApiTest, PoseInAReferenceFrame) {
       EXPECT_LT(Distance(*self, Eigen::Isometry3d::Identity()), 1e-12);
     }
   }
+}
+
+// A workspace whose poses are all NaN (as if left from another computation) must not leak into
+// the answers: ComputeFramePose and ComputeJacobian equal the full-FK reference on a random tree
+// (30 joints of every kind, so most frames are not ancestors of a given one).
+TEST_F(FkApiTest, AncestorOnlyFkReadsNoStalePose) {
+  const Model& m = *model_;
+  Workspace full(m), stale(m);
+  Rng rng(5);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Eigen::MatrixXd jac_full(6, m.nv), jac_stale(6, m.nv);
+  int checked_pairs = 0;
+  for (int k = 0; k < 10; ++k) {
+    const Eigen::VectorXd q = RandomConfiguration(m, rng);
+    KIN_ASSERT_OK(ForwardKinematics(m, full, q));
+    for (int f = 0; f < m.num_frames(); ++f) {
+      const int r = (f * 11 + 3 * k) % m.num_frames();
+      for (Pose& p : stale.world_T_frame) {
+        p.rotation.setConstant(nan);
+        p.translation.setConstant(nan);
+      }
+      auto pose = ComputeFramePose(m, stale, q, FrameIndex(f), FrameIndex(r));
+      ASSERT_TRUE(pose.ok()) << pose.status();
+      EXPECT_LT(Distance(*pose, Iso(full.world_T_frame[r]).inverse() * Iso(full.world_T_frame[f])),
+                1e-12) << "frame " << f << " reference " << r;
+      for (Pose& p : stale.world_T_frame) p.translation.setConstant(nan);
+      const Eigen::Vector3d point(0.1, -0.2, 0.3);
+      KIN_ASSERT_OK(ComputeJacobian(m, stale, q, FrameIndex(f), point, FrameIndex(r), jac_stale));
+      // The reference: the same call on a workspace that holds the full FK of q.
+      KIN_ASSERT_OK(ComputeJacobian(m, full, q, FrameIndex(f), point, FrameIndex(r), jac_full));
+      ASSERT_TRUE(jac_stale.allFinite()) << "frame " << f;
+      EXPECT_LT((jac_stale - jac_full).cwiseAbs().maxCoeff(), 1e-12) << "frame " << f;
+      ++checked_pairs;
+    }
+  }
+  EXPECT_EQ(checked_pairs, 10 * m.num_frames());
 }
 
 TEST_F(FkApiTest, BatchEqualsSingleCalls) {
