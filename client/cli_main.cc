@@ -5,7 +5,8 @@
 // on error the status code and message on stderr and a non-zero status (the gRPC code, or 1).
 //
 //   kinematics-cli [--server=HOST:PORT] <command> [flags]
-//     health                                  grpc.health.v1 status of the server
+//     health [--service=NAME]                 grpc.health.v1 status of the server (or of one
+//                                             service, e.g. kinematics.v1.Kinematics)
 //     register FILE                           .urdf, .bvh or .json (kinematics.v1.Skeleton)
 //     get --skeleton_id=ID                    the normalized skeleton
 //     fk --skeleton_id=ID|--skeleton=FILE --q='[..]' | --q='[[..],[..]]' [--frames=a,b]
@@ -26,7 +27,9 @@
 //        --waypoints='[{"position":{"x":..},"orientation":{"w":1}}, ..]' [--point='[x,y,z]']
 //        [--max_step_m=M] [--max_step_rad=R] [--jump_threshold=J] [--free_orientation]
 //        [--method=..] [--options='{IkOptions JSON}']
-//   Any command also takes --request='{full request JSON}' (fields given by flags win).
+//   Any command also takes --request='{full request JSON}' (fields given by flags win), and
+//   --service_config='{gRPC service config JSON}' or --service_config=@FILE for the channel
+//   (load balancing, retries, per-method timeouts).
 
 #include <cstdio>
 #include <fstream>
@@ -53,6 +56,9 @@ ABSL_FLAG(std::string, tls_ca, "", "PEM CA bundle: use TLS and trust this CA.");
 ABSL_FLAG(std::string, tls_cert, "", "PEM client certificate (mutual TLS).");
 ABSL_FLAG(std::string, tls_key, "", "PEM client key (mutual TLS).");
 ABSL_FLAG(bool, tls, false, "Use TLS with the system roots (implied by --tls_ca).");
+ABSL_FLAG(std::string, service_config, "",
+          "gRPC service config of the channel: JSON text, or @FILE to read it from a file.");
+ABSL_FLAG(std::string, service, "", "health: the service asked about (\"\": the whole server).");
 ABSL_FLAG(std::string, skeleton_id, "", "Registered skeleton id.");
 ABSL_FLAG(std::string, skeleton, "", "Skeleton file sent inline (.urdf, .bvh, .json).");
 ABSL_FLAG(std::string, q, "", "Configuration(s) as JSON: [..] or [[..], ..].");
@@ -464,10 +470,21 @@ int main(int argc, char** argv) {
     if (!creds.ok()) return Fail(creds.status());
     options.credentials = *creds;
   }
+  std::string service_config = absl::GetFlag(FLAGS_service_config);
+  if (absl::StartsWith(service_config, "@")) {
+    absl::StatusOr<std::string> text = ReadFile(service_config.substr(1));
+    if (!text.ok()) return Fail(text.status());
+    service_config = *std::move(text);
+  }
+  if (absl::Status s = kin::client::ValidateServiceConfig(service_config); !s.ok()) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat("--service_config=", absl::GetFlag(FLAGS_service_config), ": ", s.message())));
+  }
+  options.service_config_json = service_config;
   KinematicsClient client(absl::GetFlag(FLAGS_server), options);
 
   if (command == "health") {
-    absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> status = client.Health();
+    absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> status = client.Health(absl::GetFlag(FLAGS_service));
     if (!status.ok()) return Fail(status.status());
     grpc::health::v1::HealthCheckResponse response;
     response.set_status(*status);

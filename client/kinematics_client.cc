@@ -7,6 +7,8 @@
 #include <sstream>
 #include <type_traits>
 
+#include <grpcpp/support/validate_service_config.h>
+
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 
@@ -53,6 +55,13 @@ absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> MakeTlsCredentials(
   return grpc::SslCredentials(ssl);
 }
 
+absl::Status ValidateServiceConfig(const std::string& json) {
+  if (json.empty()) return absl::OkStatus();
+  const std::string error = grpc::experimental::ValidateServiceConfigJSON(json);
+  if (error.empty()) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat("service config: ", error));
+}
+
 KinematicsClient::KinematicsClient(const std::string& target, ClientOptions options)
     : options_(std::move(options)) {
   grpc::ChannelArguments args;
@@ -60,6 +69,9 @@ KinematicsClient::KinematicsClient(const std::string& target, ClientOptions opti
   args.SetMaxSendMessageSize(options_.max_receive_message_bytes);
   args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 30000);
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
+  if (!options_.service_config_json.empty()) {
+    args.SetServiceConfigJSON(options_.service_config_json);
+  }
   channel_ = grpc::CreateCustomChannel(
       target,
       options_.credentials != nullptr ? options_.credentials : grpc::InsecureChannelCredentials(),

@@ -62,7 +62,19 @@ struct ClientOptions {
   bool reregister = true;
   // Largest message accepted from the server, bytes.
   int max_receive_message_bytes = 64 << 20;
+  // gRPC service config (JSON) of the channel made from a target: load balancing (e.g.
+  // round_robin over a headless DNS name), retry policies, per-method timeouts; see
+  // docs/deploy.md. Empty: gRPC's defaults. Check it first with ValidateServiceConfig: gRPC
+  // answers every call of a channel with an invalid one with an error. Not used by the
+  // constructor that takes a channel.
+  std::string service_config_json;
 };
+
+// ValidateServiceConfig
+//
+// OK when `json` is a service config gRPC accepts (or empty); otherwise kInvalidArgument with
+// gRPC's reason.
+[[nodiscard]] absl::Status ValidateServiceConfig(const std::string& json);
 
 // CallOptions: per-call settings.
 struct CallOptions {

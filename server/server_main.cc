@@ -76,6 +76,12 @@ ABSL_FLAG(std::string, tls_client_ca, "",
           "PEM CA bundle; when set, clients must present a certificate it signed (mutual TLS).");
 ABSL_FLAG(bool, log_errors, true, "Log one line per failed call.");
 ABSL_FLAG(int, keepalive_time_ms, 30000, "Server keepalive ping interval on idle connections.");
+ABSL_FLAG(int, max_connection_age_ms, 0,
+          "Close each client connection (HTTP/2 GOAWAY) after this long, ms, so that clients "
+          "re-resolve and spread over new replicas; 0: never.");
+ABSL_FLAG(int, max_connection_age_grace_ms, 10000,
+          "After --max_connection_age_ms, how long calls in flight on the old connection may "
+          "still run, ms.");
 
 namespace {
 
@@ -170,6 +176,14 @@ int main(int argc, char** argv) {
     LogLine(absl::StrCat("error: --offload=", offload, " is not auto, always or never"));
     return 2;
   }
+  const int max_connection_age_ms = absl::GetFlag(FLAGS_max_connection_age_ms);
+  const int max_connection_age_grace_ms = absl::GetFlag(FLAGS_max_connection_age_grace_ms);
+  if (max_connection_age_ms < 0 || max_connection_age_grace_ms < 0) {
+    LogLine(absl::StrCat("error: --max_connection_age_ms=", max_connection_age_ms,
+                         " and --max_connection_age_grace_ms=", max_connection_age_grace_ms,
+                         " must both be >= 0"));
+    return 2;
+  }
   int threads = absl::GetFlag(FLAGS_threads);
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
 
@@ -242,6 +256,10 @@ int main(int argc, char** argv) {
   // Accept client keepalive pings as often as every 10 s without data.
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 2);
+  if (max_connection_age_ms > 0) {
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, max_connection_age_ms);
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, max_connection_age_grace_ms);
+  }
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
     LogLine(absl::StrCat("error: cannot listen on ", listen));

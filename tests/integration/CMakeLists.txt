@@ -12,6 +12,7 @@ target_include_directories(kin-test-integration PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-integration PRIVATE
   KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
   KIN_CLI_BINARY="$<TARGET_FILE:kinematics-cli>"
+  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
   KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
 target_link_libraries(kin-test-integration PRIVATE kin_client kin_lib GTest::gtest_main
                       Threads::Threads)

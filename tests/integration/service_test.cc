@@ -11,6 +11,7 @@
 #include <cstdlib>
 
 #include <algorithm>
+#include <chrono>
 #include <atomic>
 #include <cstdio>
 #include <utility>
@@ -20,6 +21,8 @@
 #include <thread>
 #include <vector>
 
+#include <grpcpp/create_channel.h>
+#include <grpcpp/security/credentials.h>
 #include <gtest/gtest.h>
 
 #include "absl/strings/match.h"
@@ -972,6 +975,91 @@ TEST(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
   EXPECT_EQ(std::count(session_out.begin(), session_out.end(), '\n'), 2) << session_out;
   EXPECT_TRUE(absl::StrContains(session_out, "\"converged\":true")) << session_out;
   EXPECT_EQ(server.Stop(), 0);
+}
+
+
+TEST(ServiceCliTest, HealthOfOneServiceAndAServiceConfig) {
+  ServerProcess server({"--log_errors=false"});
+  ASSERT_TRUE(server.ok());
+  const std::string cli = std::string(KIN_CLI_BINARY) + " --server=" + server.address() + " ";
+  auto [ok_rc, ok_out] = RunCommand(cli + "health --service=kinematics.v1.Kinematics");
+  EXPECT_EQ(ok_rc, 0);
+  EXPECT_TRUE(absl::StrContains(ok_out, "SERVING")) << ok_out;
+  auto [unknown_rc, unknown_out] = RunCommand(cli + "health --service=no.such.Service 2>&1");
+  EXPECT_EQ(unknown_rc, 5) << unknown_out;  // NOT_FOUND, from the health service
+  EXPECT_TRUE(absl::StrContains(unknown_out, "NOT_FOUND")) << unknown_out;
+
+  // The service config is applied: a 1 ms per-method timeout fails the call (it has to connect
+  // first; gRPC rounds timeouts to whole ms, so 1 us would mean none), a retry policy and
+  // round_robin (from a file) let it through.
+  const std::string fk = " fk --skeleton=" + std::string(KIN_SAMPLES_DIR) +
+                         "/planar_2link.urdf --q='[0.5,0.3]' 2>&1";
+  auto [timeout_rc, timeout_out] = RunCommand(
+      cli + "--service_config='{\"methodConfig\":[{\"name\":[{\"service\":"
+            "\"kinematics.v1.Kinematics\"}],\"timeout\":\"0.001s\"}]}'" + fk);
+  EXPECT_EQ(timeout_rc, 4) << timeout_out;  // DEADLINE_EXCEEDED
+  const std::string config_file = ::testing::TempDir() + "/service_config.json";
+  {
+    std::FILE* f = std::fopen(config_file.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("{\"loadBalancingConfig\":[{\"round_robin\":{}}],\"methodConfig\":[{\"name\":[{"
+               "\"service\":\"kinematics.v1.Kinematics\"}],\"retryPolicy\":{\"maxAttempts\":3,"
+               "\"initialBackoff\":\"0.05s\",\"maxBackoff\":\"1s\",\"backoffMultiplier\":2,"
+               "\"retryableStatusCodes\":[\"UNAVAILABLE\"]}}]}",
+               f);
+    std::fclose(f);
+  }
+  auto [file_rc, file_out] = RunCommand(cli + "--service_config=@" + config_file + fk);
+  EXPECT_EQ(file_rc, 0) << file_out;
+  EXPECT_TRUE(absl::StrContains(file_out, "poses")) << file_out;
+  // Bad configs are refused before any call, naming the flag.
+  auto [bad_rc, bad_out] = RunCommand(cli + "--service_config='{\"methodConfig\": 7}'" + fk);
+  EXPECT_EQ(bad_rc, 3) << bad_out;  // INVALID_ARGUMENT
+  EXPECT_TRUE(absl::StrContains(bad_out, "--service_config=")) << bad_out;
+  EXPECT_TRUE(absl::StrContains(bad_out, "methodConfig")) << bad_out;
+  auto [json_rc, json_out] = RunCommand(cli + "--service_config='{not json'" + fk);
+  EXPECT_EQ(json_rc, 3) << json_out;
+  auto [missing_rc, missing_out] = RunCommand(cli + "--service_config=@/nonexistent/sc.json" + fk);
+  EXPECT_EQ(missing_rc, 5) << missing_out;  // NOT_FOUND
+  EXPECT_EQ(server.Stop(), 0);
+}
+
+// --max_connection_age_ms: the server closes each connection (GOAWAY) once it is that old; the
+// client's channel goes idle and reconnects on its next call, which succeeds. Without the flag
+// the connection stays up.
+TEST(ServiceConnectionAgeTest, OldConnectionsAreClosedAndClientsCarryOn) {
+  for (const bool aged : {true, false}) {
+    SCOPED_TRACE(aged ? "--max_connection_age_ms=300" : "no connection age");
+    std::vector<std::string> flags = {"--log_errors=false"};
+    if (aged) {
+      flags.push_back("--max_connection_age_ms=300");
+      flags.push_back("--max_connection_age_grace_ms=200");
+    }
+    ServerProcess server(flags);
+    ASSERT_TRUE(server.ok());
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);  // not the health probe's connection
+    std::shared_ptr<grpc::Channel> channel =
+        grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args);
+    KinematicsClient client(channel);
+    ASSERT_TRUE(client.Health().ok());
+    ASSERT_EQ(channel->GetState(false), GRPC_CHANNEL_READY);
+    // gRPC adds up to +-10 % jitter to the age; 1.5 s covers it and the grace. (A synchronous
+    // client reads the socket only while something polls: WaitForStateChange does, GetState
+    // does not.)
+    EXPECT_EQ(channel->WaitForStateChange(GRPC_CHANNEL_READY,
+                                          std::chrono::system_clock::now() +
+                                              std::chrono::milliseconds(1500)),
+              aged);
+    auto reg = client.RegisterSkeleton(ToProto(samples::PlanarTwoLink()));
+    EXPECT_TRUE(reg.ok()) << reg.status();
+    EXPECT_EQ(server.Stop(), 0);
+  }
+  // Negative values are refused at start.
+  auto [rc, out] = RunCommand(std::string(KIN_SERVER_BINARY) +
+                              " --listen=127.0.0.1:0 --max_connection_age_ms=-5 2>&1");
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_TRUE(absl::StrContains(out, "--max_connection_age_ms=-5")) << out;
 }
 
 }  // namespace
