@@ -1,9 +1,10 @@
 #include "kinematics/configuration.h"
 
-#include "kinematics/rotation.h"
-
 #include <algorithm>
 #include <cmath>
+
+#include "absl/strings/str_format.h"
+#include "kinematics/rotation.h"
 
 namespace kin {
 namespace {
@@ -238,10 +239,15 @@ bool ClampToLimits(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {
   return changed;
 }
 
-bool WithinLimits(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
-                  double tolerance) {
-  auto in = [&](double x, int v) {
-    return x >= model.lower[v] - tolerance && x <= model.upper[v] + tolerance;
+int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                         double tolerance,
+                         absl::FunctionRef<bool(const LimitViolation&)> visit) {
+  int count = 0;
+  // Visits (and counts) when x is outside; false when the visitor asked to stop.
+  auto check = [&](int f, int v, int component, double x) {
+    if (x >= model.lower[v] - tolerance && x <= model.upper[v] + tolerance) return true;
+    ++count;
+    return visit(LimitViolation{f, v, component, x});
   };
   for (int f : model.actuated_frames) {
     const int iq = model.idx_q[f], v = model.idx_v[f];
@@ -250,23 +256,50 @@ bool WithinLimits(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q
         break;
       case JointType::kRevolute:
       case JointType::kPrismatic:
-        if (!in(q[iq], v)) return false;
+        if (!check(f, v, 0, q[iq])) return count;
         break;
       case JointType::kBall:
       case JointType::kFree: {
         const bool free = model.joint_type[f] == JointType::kFree;
         if (free) {
-          for (int k = 0; k < 3; ++k) if (!in(q[iq + k], v + k)) return false;
+          for (int k = 0; k < 3; ++k) {
+            if (!check(f, v + k, k, q[iq + k])) return count;
+          }
         }
         const int vr = free ? v + 3 : v;
         if (!HasLimits3(model, vr)) break;
         const Eigen::Vector3d w = QuatLog(LoadQuat(q.data() + iq + (free ? 3 : 0)).normalized());
-        for (int k = 0; k < 3; ++k) if (!in(w[k], vr + k)) return false;
+        for (int k = 0; k < 3; ++k) {
+          if (!check(f, vr + k, (free ? 3 : 0) + k, w[k])) return count;
+        }
         break;
       }
     }
   }
-  return true;
+  return count;
+}
+
+bool WithinLimits(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                  double tolerance) {
+  return VisitLimitViolations(model, q, tolerance, [](const LimitViolation&) { return false; }) ==
+         0;
+}
+
+std::string Describe(const Model& model, const LimitViolation& violation) {
+  const std::string& joint = model.joint_names[violation.frame];
+  switch (model.joint_type[violation.frame]) {
+    case JointType::kBall:
+      return absl::StrFormat("joint '%s' rotation vector[%d] = %.9g", joint, violation.component,
+                             violation.value);
+    case JointType::kFree:
+      return violation.component < 3
+                 ? absl::StrFormat("joint '%s' position[%d] = %.9g", joint, violation.component,
+                                   violation.value)
+                 : absl::StrFormat("joint '%s' rotation vector[%d] = %.9g", joint,
+                                   violation.component - 3, violation.value);
+    default:
+      return absl::StrFormat("joint '%s' = %.9g", joint, violation.value);
+  }
 }
 
 void NormalizeQuaternions(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {

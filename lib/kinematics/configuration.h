@@ -12,8 +12,11 @@
 
 #include <cstdint>
 #include <random>
+#include <string>
 
 #include <Eigen/Core>
+
+#include "absl/functional/function_ref.h"
 
 #include "kinematics/model.h"
 
@@ -80,6 +83,27 @@ bool ClampToLimits(const Model& model, Eigen::Ref<Eigen::VectorXd> q);
 // True when every bounded value of q lies within its limits widened by `tolerance`.
 bool WithinLimits(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
                   double tolerance = 0.0);
+
+// LimitViolation: one bounded value of a configuration outside its limits.
+struct LimitViolation {
+  int frame = 0;          // the joint's frame
+  int tangent_index = 0;  // index into model.lower / model.upper
+  // 0 for a revolute / prismatic value; 0..2 = x, y, z of a free joint's position; 0..2 of a
+  // ball's (or 3..5 of a free joint's) rotation vector, the box the limits bound.
+  int component = 0;
+  double value = 0.0;
+};
+// Describe: "joint 'elbow' = 2.5", "joint 'hip' rotation vector[1] = 0.7",
+// "joint 'root' position[2] = -3".
+std::string Describe(const Model& model, const LimitViolation& violation);
+
+// VisitLimitViolations
+//
+// Calls `visit` for each bounded value of q outside its limits widened by `tolerance`, in
+// joint order, until `visit` returns false. Returns the number of violations visited.
+int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                         double tolerance,
+                         absl::FunctionRef<bool(const LimitViolation&)> visit);
 
 // NormalizeQuaternions
 //

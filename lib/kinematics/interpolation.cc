@@ -225,20 +225,17 @@ absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<c
   }
 
   // Limits: count every (sample, DOF) outside, clamp when asked.
+  // Every bounded value: scalars, free-joint positions and ball / free rotation vectors.
   for (size_t i = 0; i < n; ++i) {
-    for (int f : model.actuated_frames) {
-      const JointType t = model.joint_type[f];
-      if (t != JointType::kRevolute && t != JointType::kPrismatic) continue;
-      const int iq = model.idx_q[f], v = model.idx_v[f];
-      const double x = out.positions(iq, i);
-      if (x < model.lower[v] || x > model.upper[v]) {
-        if (out.limit_violations++ == 0) {
-          out.first_violation = absl::StrFormat(
-              "joint '%s' = %.9g at t = %g s is outside [%g, %g]", model.joint_names[f], x,
-              times[i], model.lower[v], model.upper[v]);
-        }
-      }
-    }
+    out.limit_violations += VisitLimitViolations(
+        model, out.positions.col(i), 0.0, [&](const LimitViolation& violation) {
+          if (out.first_violation.empty()) {
+            out.first_violation = absl::StrFormat(
+                "%s at t = %g s is outside [%g, %g]", Describe(model, violation), times[i],
+                model.lower[violation.tangent_index], model.upper[violation.tangent_index]);
+          }
+          return true;
+        });
     if (options.clamp_to_limits) ClampToLimits(model, out.positions.col(i));
   }
   return out;

@@ -2,6 +2,7 @@
 // constant angular speed; the cubic passes through the keys with continuous velocity; squad is
 // smooth at the keys; velocities agree with finite differences; limits are reported / clamped.
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -127,7 +128,9 @@ TEST_P(InterpolationTest, VelocitiesMatchFiniteDifferencesAndAreContinuousAtKeys
     const Eigen::VectorXd vl = around->velocities.col(0), vr = around->velocities.col(1);
     // Scalar DOFs: rev (0), pri (1), free position (5..7). Rotations: ball (2..4), free (8..10).
     for (int d : {0, 1, 5, 6, 7}) {
-      if (c1_scalar) EXPECT_NEAR(vl[d], vr[d], 1e-5) << "dof " << d << " key " << k;
+      if (c1_scalar) {
+        EXPECT_NEAR(vl[d], vr[d], 1e-5) << "dof " << d << " key " << k;
+      }
     }
     if (c1_rotation) {
       // Squad is C1 in the angular velocity expressed in the world: local velocities at the
@@ -183,6 +186,67 @@ TEST(CubicTest, NaturalSplineOvershootIsReportedAndClamped) {
   ASSERT_TRUE(clamped.ok());
   EXPECT_EQ(clamped->limit_violations, traj->limit_violations);
   EXPECT_LE(clamped->positions.row(0).maxCoeff(), 1.0);
+}
+
+// Ball and free limits are boxes on the rotation vector (and, for free joints, on the position):
+// a slerp from identity to a 1 rad turn about z leaves the box [-0.5, 0.5]^3 once its angle
+// (t rad, closed form) passes 0.5; a free joint's x sliding from 0 to 2 leaves [-1, 1] past 1.
+TEST(LimitsTest, BallAndFreeViolationsAreCountedNamedAndClamped) {
+  Skeleton s;
+  s.name = "ball_free";
+  FrameSpec root;
+  root.name = "root";
+  s.frames.push_back(root);
+  FrameSpec ball;
+  ball.name = "ball";
+  ball.parent = "root";
+  ball.type = JointType::kBall;
+  ball.lower = {-0.5, -0.5, -0.5};
+  ball.upper = {0.5, 0.5, 0.5};
+  s.frames.push_back(ball);
+  FrameSpec free;
+  free.name = "free";
+  free.parent = "ball";
+  free.type = JointType::kFree;
+  free.lower = {-1, -1, -1, -3, -3, -3};
+  free.upper = {1, 1, 1, 3, 3, 3};
+  s.frames.push_back(free);
+  auto compiled = CompileSkeleton(s);
+  ASSERT_TRUE(compiled.ok()) << compiled.status();
+  const Model& m = **compiled;
+  Eigen::VectorXd q0 = NeutralConfiguration(m), q1 = q0;
+  const Eigen::Quaterniond turn = QuatExp(Eigen::Vector3d(0, 0, 1.0));
+  q1.segment<4>(0) << turn.w(), turn.x(), turn.y(), turn.z();
+  q1[4] = 2.0;  // free position x
+  const std::vector<double> times = {0.0, 0.25, 0.45, 0.55, 0.75, 1.0};
+  auto traj = InterpolateKeyframes(m, {{0.0, q0}, {1.0, q1}}, times, {});
+  ASSERT_TRUE(traj.ok()) << traj.status();
+  // Rotation vector z = t: outside at 0.55, 0.75, 1.0. Position x = 2 t: outside at the same.
+  EXPECT_EQ(traj->limit_violations, 6);
+  EXPECT_THAT(traj->first_violation,
+              HasSubstr("joint 'ball' rotation vector[2] = 0.55"));
+  EXPECT_THAT(traj->first_violation, HasSubstr("at t = 0.55 s is outside [-0.5, 0.5]"));
+  for (size_t i = 0; i < times.size(); ++i) {
+    EXPECT_EQ(WithinLimits(m, traj->positions.col(i)), times[i] < 0.5) << times[i];
+  }
+  InterpolationOptions clamp;
+  clamp.clamp_to_limits = true;
+  auto clamped = InterpolateKeyframes(m, {{0.0, q0}, {1.0, q1}}, times, clamp);
+  ASSERT_TRUE(clamped.ok());
+  EXPECT_EQ(clamped->limit_violations, 6);
+  for (size_t i = 0; i < times.size(); ++i) {
+    EXPECT_TRUE(WithinLimits(m, clamped->positions.col(i), 1e-9)) << times[i];
+    const Eigen::Vector3d w = QuatLog(QuatAt(clamped->positions.col(i), 0));
+    EXPECT_NEAR(w.z(), std::min(times[i], 0.5), 1e-9) << times[i];
+    EXPECT_NEAR(clamped->positions(4, i), std::min(2.0 * times[i], 1.0), 1e-12) << times[i];
+  }
+  // The free joint alone: its position is named as such.
+  Eigen::VectorXd q2 = q0;
+  q2[4] = 2.0;
+  auto free_only = InterpolateKeyframes(m, {{0.0, q0}, {1.0, q2}}, {1.0}, {});
+  ASSERT_TRUE(free_only.ok());
+  EXPECT_EQ(free_only->limit_violations, 1);
+  EXPECT_THAT(free_only->first_violation, HasSubstr("joint 'free' position[0] = 2 at t = 1 s"));
 }
 
 TEST(InterpolationErrorsTest, NameTheField) {
