@@ -159,28 +159,27 @@ CallContext MakeCallContext(const grpc::ServerContextBase* ctx) {
 
 absl::StatusOr<EntryPtr> KinematicsCore::RegisterSkeleton(const Skeleton& skeleton,
                                                           absl::string_view field, bool* already) {
-  ValidationOptions validation;
-  validation.max_joints = options_.max_frames;
-  absl::StatusOr<std::shared_ptr<const Model>> model = CompileSkeleton(skeleton, validation);
-  if (!model.ok()) return Prefixed(model.status(), field);
-  if ((*model)->nv > options_.max_dof) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        field, ": skeleton '", skeleton.name, "' has ", (*model)->nv,
-        " degrees of freedom, more than the server's limit --max_dof = ", options_.max_dof));
-  }
+  absl::StatusOr<std::shared_ptr<const Model>> model = CompileChecked(skeleton, field);
+  if (!model.ok()) return model.status();
   return cache_->Insert(*std::move(model), /*source_key=*/"", already);
 }
 
 absl::StatusOr<EntryPtr> KinematicsCore::Register(const v1::SkeletonSource& source,
                                                   absl::string_view field, bool* already) {
-  const std::string key = SourceKey(source);
-  if (EntryPtr entry = cache_->FindBySource(key)) {
-    *already = true;
-    return entry;
-  }
-  absl::StatusOr<Skeleton> parsed = SkeletonFromSource(source, field, options_.max_frames);
-  if (!parsed.ok()) return parsed.status();
-  const Skeleton skeleton = *std::move(parsed);
+  // One parse + compile per distinct source, also when many clients send the same inline
+  // skeleton at once (their first requests wait for the one build).
+  return cache_->FindOrBuildBySource(
+      SourceKey(source),
+      [&]() -> absl::StatusOr<std::shared_ptr<const Model>> {
+        absl::StatusOr<Skeleton> parsed = SkeletonFromSource(source, field, options_.max_frames);
+        if (!parsed.ok()) return parsed.status();
+        return CompileChecked(*parsed, field);
+      },
+      already);
+}
+
+absl::StatusOr<std::shared_ptr<const Model>> KinematicsCore::CompileChecked(
+    const Skeleton& skeleton, absl::string_view field) const {
   ValidationOptions validation;
   validation.max_joints = options_.max_frames;
   absl::StatusOr<std::shared_ptr<const Model>> model = CompileSkeleton(skeleton, validation);
@@ -190,7 +189,7 @@ absl::StatusOr<EntryPtr> KinematicsCore::Register(const v1::SkeletonSource& sour
         field, ": skeleton '", skeleton.name, "' has ", (*model)->nv,
         " degrees of freedom, more than the server's limit --max_dof = ", options_.max_dof));
   }
-  return cache_->Insert(*std::move(model), key, already);
+  return model;
 }
 
 template <typename Request>

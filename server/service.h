@@ -137,6 +137,9 @@ class KinematicsCore {
  private:
   template <typename Request>
   absl::StatusOr<EntryPtr> Resolve(const Request& req);
+  // CompileSkeleton within --max_frames and --max_dof; errors prefixed with `field`.
+  absl::StatusOr<std::shared_ptr<const Model>> CompileChecked(const Skeleton& skeleton,
+                                                              absl::string_view field) const;
   // Deadline for an IK solve starting now with `budget`, inside the call's deadline.
   absl::StatusOr<absl::Time> IkDeadline(absl::Duration budget, const CallContext& cc) const;
 

@@ -134,16 +134,58 @@ absl::StatusOr<EntryPtr> SkeletonCache::Find(absl::string_view skeleton_id) {
   return it->second->entry;
 }
 
-EntryPtr SkeletonCache::FindBySource(absl::string_view source_key) {
-  std::lock_guard<std::mutex> lock(mu_);
-  auto it = by_source_.find(source_key);
-  if (it == by_source_.end()) {
-    ++stats_.misses;
-    return nullptr;
+absl::StatusOr<EntryPtr> SkeletonCache::FindOrBuildBySource(
+    const std::string& source_key,
+    absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build,
+    bool* already_cached) {
+  std::shared_ptr<Build> pending;
+  bool builder = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = by_source_.find(source_key);
+    if (it != by_source_.end()) {
+      ++stats_.hits;
+      lru_.splice(lru_.begin(), lru_, it->second);
+      *already_cached = true;
+      return it->second->entry;
+    }
+    auto [b, inserted] = builds_.try_emplace(source_key, nullptr);
+    if (inserted) {
+      b->second = std::make_shared<Build>();
+      builder = true;
+      ++stats_.misses;
+      ++stats_.builds;
+    } else {
+      ++stats_.shared_builds;
+    }
+    pending = b->second;
   }
-  ++stats_.hits;
-  lru_.splice(lru_.begin(), lru_, it->second);
-  return it->second->entry;
+  if (!builder) {
+    std::unique_lock<std::mutex> lock(pending->mu);
+    pending->done_cv.wait(lock, [&] { return pending->done; });
+    *already_cached = true;
+    return pending->result;
+  }
+  absl::StatusOr<EntryPtr> result;
+  absl::StatusOr<std::shared_ptr<const Model>> model = build();
+  if (model.ok()) {
+    result = Insert(*std::move(model), source_key, already_cached);
+  } else {
+    result = model.status();
+  }
+  {
+    // Inserted (or failed) first, then no longer pending: a caller arriving in between finds
+    // the entry by its source.
+    std::lock_guard<std::mutex> lock(mu_);
+    builds_.erase(source_key);
+  }
+  {
+    std::lock_guard<std::mutex> lock(pending->mu);
+    pending->result = result;
+    pending->done = true;
+  }
+  pending->done_cv.notify_all();
+  return result;
 }
 
 absl::StatusOr<EntryPtr> SkeletonCache::Insert(std::shared_ptr<const Model> model,

@@ -19,11 +19,13 @@
 #ifndef KINEMATICS_SERVER_SKELETON_CACHE_H_
 #define KINEMATICS_SERVER_SKELETON_CACHE_H_
 
+#include <condition_variable>
 #include <cstddef>
 #include <list>
 #include <memory>
 #include <mutex>
 #include <string>
+#include "absl/functional/function_ref.h"
 #include "absl/strings/string_view.h"
 #include <vector>
 
@@ -131,6 +133,8 @@ struct CacheStats {
   uint64_t misses = 0;     // lookups that found nothing
   uint64_t compiles = 0;   // entries inserted (each is one compilation)
   uint64_t evictions = 0;
+  uint64_t builds = 0;         // models built by FindOrBuildBySource (one per distinct source)
+  uint64_t shared_builds = 0;  // FindOrBuildBySource calls that waited for another's build
 };
 
 // SkeletonCache
@@ -144,10 +148,17 @@ class SkeletonCache {
   // register again, when unknown or evicted.
   [[nodiscard]] absl::StatusOr<EntryPtr> Find(absl::string_view skeleton_id);
 
-  // FindBySource
+  // FindOrBuildBySource
   //
-  // The entry whose raw input hashed to `source_key`, or null.
-  EntryPtr FindBySource(absl::string_view source_key);
+  // The entry whose raw input hashed to `source_key`; when there is none, `build` makes the
+  // model (outside the lock) and it is inserted as by Insert. Concurrent calls with the same key
+  // share one build: the first builds, the others wait for it and get its entry (or its error;
+  // errors are not cached, so a later call builds again). *already_cached is false only for
+  // the caller whose build inserted a new entry.
+  [[nodiscard]] absl::StatusOr<EntryPtr> FindOrBuildBySource(
+      const std::string& source_key,
+      absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build,
+      bool* already_cached);
 
   // Insert
   //
@@ -168,6 +179,13 @@ class SkeletonCache {
     std::vector<std::string> source_keys;
   };
   using List = std::list<Node>;
+  // One build in progress, awaited by the other callers with its key.
+  struct Build {
+    std::mutex mu;
+    std::condition_variable done_cv;
+    bool done = false;
+    absl::StatusOr<EntryPtr> result;
+  };
   void EvictLocked();
 
   const CacheOptions options_;
@@ -175,6 +193,7 @@ class SkeletonCache {
   List lru_;  // front = most recently used
   absl::flat_hash_map<std::string, List::iterator> by_id_;
   absl::flat_hash_map<std::string, List::iterator> by_source_;
+  absl::flat_hash_map<std::string, std::shared_ptr<Build>> builds_;  // by source key
   size_t bytes_ = 0;
   CacheStats stats_;
 };

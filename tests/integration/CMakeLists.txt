@@ -38,6 +38,7 @@ add_executable(kin-test-service-core core_cache_test.cc server_process.cc)
 target_include_directories(kin-test-service-core PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-service-core PRIVATE
   KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
+  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
   KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
 target_link_libraries(kin-test-service-core PRIVATE kin_server kin_client kin_lib
                       GTest::gtest_main Threads::Threads)

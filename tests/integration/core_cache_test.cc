@@ -6,8 +6,12 @@
 // binary). Also the content hash: canonical bytes independent of -0.0 and quaternion sign.
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <new>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -125,6 +129,106 @@ TEST_F(CoreCacheTest, CanonicalBytesIgnoreSignOfZeroAndQuaternion) {
   // Known-answer check of the hash itself (SHA-256 of "abc").
   EXPECT_EQ(Sha256Hex("abc"),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+// Concurrent first requests with the same source share one build. The build sleeps 50 ms so
+// that all 8 callers (started together) arrive while it runs: without sharing, 8 builds.
+TEST_F(CoreCacheTest, ConcurrentFirstLookupsOfOneSourceBuildOnce) {
+  SkeletonCache cache(CacheOptions{});
+  auto model = CompileSkeleton(samples::Iiwa14Dh());
+  ASSERT_TRUE(model.ok());
+  constexpr int kThreads = 8;
+  std::atomic<int> builds{0};
+  std::atomic<int> ready{0};
+  std::vector<absl::StatusOr<EntryPtr>> results(kThreads, absl::UnknownError("not run"));
+  bool already[kThreads] = {};
+  auto run = [&](const std::string& key, bool fail) {
+    builds = 0;
+    ready = 0;
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t) {
+      threads.emplace_back([&, t] {
+        ready.fetch_add(1);
+        while (ready.load() < kThreads) std::this_thread::yield();
+        bool a = false;
+        results[t] = cache.FindOrBuildBySource(
+            key,
+            [&]() -> absl::StatusOr<std::shared_ptr<const Model>> {
+              builds.fetch_add(1);
+              std::this_thread::sleep_for(std::chrono::milliseconds(50));
+              if (fail) return absl::InvalidArgumentError("source: broken on purpose");
+              return *model;
+            },
+            &a);
+        already[t] = a;
+      });
+    }
+    for (std::thread& th : threads) th.join();
+  };
+
+  run("key-a", /*fail=*/false);
+  EXPECT_EQ(builds.load(), 1);
+  int fresh = 0;
+  for (int t = 0; t < kThreads; ++t) {
+    ASSERT_TRUE(results[t].ok()) << results[t].status();
+    EXPECT_EQ(*results[t], *results[0]);  // the same entry for everyone
+    fresh += already[t] ? 0 : 1;
+  }
+  EXPECT_EQ(fresh, 1);
+  CacheStats stats = cache.stats();
+  EXPECT_EQ(stats.builds, 1u);
+  EXPECT_EQ(stats.compiles, 1u);
+  EXPECT_EQ(stats.entries, 1u);
+  // Those that arrived during the build waited for it; any that came after the insert hit.
+  EXPECT_EQ(stats.shared_builds + stats.hits, static_cast<uint64_t>(kThreads - 1));
+  EXPECT_GE(stats.shared_builds, 1u);
+
+  // A failing build: everyone waiting gets its error, nothing is cached, the next call retries.
+  run("key-broken", /*fail=*/true);
+  EXPECT_EQ(builds.load(), 1);
+  for (int t = 0; t < kThreads; ++t) {
+    EXPECT_EQ(results[t].status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_EQ(results[t].status().message(), "source: broken on purpose");
+  }
+  EXPECT_EQ(cache.stats().entries, 1u);
+  bool a = false;
+  int retried = 0;
+  auto again = cache.FindOrBuildBySource(
+      "key-broken",
+      [&]() -> absl::StatusOr<std::shared_ptr<const Model>> {
+        ++retried;
+        return absl::InvalidArgumentError("still broken");
+      },
+      &a);
+  EXPECT_EQ(retried, 1);
+  EXPECT_EQ(again.status().message(), "still broken");
+}
+
+// The same through the handler: 8 threads registering one URDF text at once get one id, and
+// it was parsed and compiled once.
+TEST_F(CoreCacheTest, ConcurrentRegistrationsOfOneUrdfCompileOnce) {
+  const std::string urdf = testing::ReadFileOrEmpty(std::string(KIN_SAMPLES_DIR) + "/planar_2link.urdf");
+  ASSERT_FALSE(urdf.empty());
+  constexpr int kThreads = 8;
+  std::atomic<int> ready{0};
+  std::vector<std::string> ids(kThreads);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      v1::RegisterSkeletonRequest reg;
+      reg.mutable_source()->set_urdf(urdf);
+      v1::RegisterSkeletonResponse resp;
+      ready.fetch_add(1);
+      while (ready.load() < kThreads) std::this_thread::yield();
+      absl::Status s = core_.RegisterSkeleton(reg, &resp, CallContext{});
+      ids[t] = s.ok() ? resp.info().skeleton_id() : s.ToString();
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  for (int t = 0; t < kThreads; ++t) EXPECT_EQ(ids[t], ids[0]);
+  EXPECT_EQ(ids[0].size(), 64u) << ids[0];
+  EXPECT_EQ(cache_.stats().builds, 1u);
+  EXPECT_EQ(cache_.stats().compiles, 1u);
 }
 
 TEST_F(CoreCacheTest, LruEvictsByCountAndMemory) {
