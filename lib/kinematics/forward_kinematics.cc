@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "absl/base/attributes.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "kinematics/sincos.h"
@@ -74,7 +75,8 @@ Pose JointMotion(const Model& m, int i, const double* q) {
 namespace {
 
 // world_T_frame of one frame from its parent's (already computed) world pose.
-inline void UpdateFrame(const FkStep& st, const Pose& parent, const double* q, Pose& pose) {
+ABSL_ATTRIBUTE_ALWAYS_INLINE inline void UpdateFrame(const FkStep& st, const Pose& parent,
+                                                     const double* q, Pose& pose) {
   // world_T_joint = world_T_parent * parent_T_joint, then the joint's own motion. Quarter-turn
   // and identity rest rotations are column shuffles; a zero rest translation adds nothing.
   switch (st.placement_kind) {
@@ -146,10 +148,14 @@ void ForwardKinematicsToFrameUnchecked(const Model& m, Workspace& ws, const doub
   // backwards. ws.path has room for every frame.
   Pose* out = ws.world_T_frame.data();
   const FkStep* steps = m.fk_steps.data();
+  out[0] = Pose();
+  if (steps[frame].chain_prefix) {  // every frame before it is an ancestor: no walk needed
+    for (int i = 1; i <= frame; ++i) UpdateFrame(steps[i], out[steps[i].parent], q, out[i]);
+    return;
+  }
   int* path = ws.path.data();
   int depth = 0;
   for (int i = frame; i > 0; i = steps[i].parent) path[depth++] = i;
-  out[0] = Pose();
   while (depth > 0) {
     const int i = path[--depth];
     UpdateFrame(steps[i], out[steps[i].parent], q, out[i]);

@@ -193,6 +193,7 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
     st.axis_kind = m.axis_kind[k];
     st.placement_kind = m.placement_kind[k];
     st.has_translation = m.placement_has_translation[k] != 0;
+    st.chain_prefix = k == 0 || (m.parent[k] == k - 1 && m.fk_steps[k - 1].chain_prefix);
   }
   m.lower = Eigen::Map<const Eigen::VectorXd>(lower.data(), lower.size());
   m.upper = Eigen::Map<const Eigen::VectorXd>(upper.data(), upper.size());

@@ -62,6 +62,9 @@ struct FkStep {
   PlacementKind placement_kind = PlacementKind::kGeneral;
   bool has_translation = true;
   bool mimic = false;
+  // True when the ancestors of this frame are exactly frames 0 .. i-1 (a chain so far): FK up
+  // to it is then the plain loop over those frames.
+  bool chain_prefix = false;
   std::array<int8_t, 3> perm = {0, 1, 2};
 };
 
