@@ -108,7 +108,85 @@ absl::StatusOr<Skeleton> ChainSkeleton(const Skeleton& full, const std::string& 
   return chain;
 }
 
-class ChainBench : public benchmark::Fixture {
+// What ChainBench and WholeTreeBench share: our compiled model with its workspace and the
+// frame whose pose / Jacobian is measured, seeded configurations for us and the same ones for
+// KDL, the skip-with-error label, and our FK / Jacobian loops.
+class RobotBench : public benchmark::Fixture {
+ public:
+  void TearDown(const benchmark::State&) override {
+    ws_.reset();
+    model_.reset();
+  }
+
+ protected:
+  bool Ready(benchmark::State& state) {
+    state.SetLabel(label_);
+    if (!error_.empty()) state.SkipWithError(error_.c_str());
+    return error_.empty();
+  }
+  // Compiles `skeleton` and measures frame `end`; false (with error_ set) when that fails.
+  bool UseModel(const Skeleton& skeleton, const std::string& end) {
+    auto compiled = CompileSkeleton(skeleton);
+    if (!compiled.ok()) {
+      error_ = compiled.status().ToString();
+      return false;
+    }
+    model_ = *compiled;
+    ws_ = std::make_unique<Workspace>(*model_);
+    jac_.resize(6, model_->nv);
+    end_ = *model_->FindFrame(end);
+    return true;
+  }
+  // kNumConfigs seeded random configurations; KDL's joint j takes our q[kdl_to_q[j]] (a joint
+  // we do not have, kdl_to_q[j] = -1, a random value: it changes no cost).
+  void MakeConfigurations(const std::vector<int>& kdl_to_q, uint64_t seed) {
+    Rng rng(seed);
+    q_.clear();
+    q_kdl_.clear();
+    for (int k = 0; k < kNumConfigs; ++k) {
+      q_.push_back(RandomConfiguration(*model_, rng));
+      KDL::JntArray a(kdl_to_q.size());
+      for (unsigned j = 0; j < a.rows(); ++j) {
+        a(j) = kdl_to_q[j] >= 0 ? q_.back()[kdl_to_q[j]] : rng.Uniform(-1.0, 1.0);
+      }
+      q_kdl_.push_back(a);
+    }
+  }
+  void RunOursFk(benchmark::State& state) {
+    if (!Ready(state)) return;
+    int k = 0;
+    for (auto _ : state) {
+      absl::Status s = ForwardKinematics(*model_, *ws_, q_[k]);
+      benchmark::DoNotOptimize(s);
+      benchmark::DoNotOptimize(ws_->world_T_frame.data());
+      benchmark::ClobberMemory();
+      k = (k + 1) & (kNumConfigs - 1);
+    }
+  }
+  void RunOursJacobian(benchmark::State& state) {
+    if (!Ready(state)) return;
+    int k = 0;
+    for (auto _ : state) {
+      absl::Status s =
+          ComputeJacobian(*model_, *ws_, q_[k], end_, Eigen::Vector3d::Zero(), kRootFrame, jac_);
+      benchmark::DoNotOptimize(s);
+      benchmark::DoNotOptimize(jac_.data());
+      benchmark::ClobberMemory();
+      k = (k + 1) & (kNumConfigs - 1);
+    }
+  }
+
+  std::string label_, error_;
+  std::shared_ptr<const Model> model_;
+  std::unique_ptr<Workspace> ws_;
+  Eigen::MatrixXd jac_;
+  FrameIndex end_;
+  std::vector<Eigen::VectorXd> q_;
+  KDL::Jacobian kdl_jac_;
+  std::vector<KDL::JntArray> q_kdl_;
+};
+
+class ChainBench : public RobotBench {
  public:
   void SetUp(const benchmark::State& state) override {
     const ChainSpec& c = kChains[state.range(0)];
@@ -125,15 +203,7 @@ class ChainBench : public benchmark::Fixture {
       error_ = chain_skeleton.status().ToString();
       return;
     }
-    auto compiled = CompileSkeleton(*chain_skeleton);
-    if (!compiled.ok()) {
-      error_ = compiled.status().ToString();
-      return;
-    }
-    model_ = *compiled;
-    ws_ = std::make_unique<Workspace>(*model_);
-    jac_.resize(6, model_->nv);
-    tip_ = *model_->FindFrame(c.tip);
+    if (!UseModel(*chain_skeleton, c.tip)) return;
 
     KDL::Tree tree;
     if (!kdl_parser::treeFromFile(path, tree) || !tree.getChain(c.base, c.tip, chain_)) {
@@ -155,55 +225,22 @@ class ChainBench : public benchmark::Fixture {
       if (s.getJoint().getType() == KDL::Joint::Fixed) continue;
       kdl_to_q.push_back(model_->idx_q[model_->FindJoint(s.getJoint().getName())->value]);
     }
-    Rng rng(1234);
-    q_.clear();
-    q_kdl_.clear();
-    for (int k = 0; k < kNumConfigs; ++k) {
-      q_.push_back(RandomConfiguration(*model_, rng));
-      KDL::JntArray a(nj);
-      for (unsigned j = 0; j < nj; ++j) a(j) = q_.back()[kdl_to_q[j]];
-      q_kdl_.push_back(a);
-    }
+    MakeConfigurations(kdl_to_q, 1234);
   }
-  void TearDown(const benchmark::State&) override {
+  void TearDown(const benchmark::State& state) override {
     fk_.reset();
     jac_solver_.reset();
-    ws_.reset();
-    model_.reset();
+    RobotBench::TearDown(state);
   }
 
  protected:
-  bool Ready(benchmark::State& state) {
-    state.SetLabel(label_);
-    if (!error_.empty()) state.SkipWithError(error_.c_str());
-    return error_.empty();
-  }
-
-  std::string label_, error_;
-  std::shared_ptr<const Model> model_;
-  std::unique_ptr<Workspace> ws_;
-  Eigen::MatrixXd jac_;
-  FrameIndex tip_;
-  std::vector<Eigen::VectorXd> q_;
   KDL::Chain chain_;
   std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk_;
   std::unique_ptr<KDL::ChainJntToJacSolver> jac_solver_;
-  KDL::Jacobian kdl_jac_;
   std::vector<KDL::Frame> kdl_frames_;
-  std::vector<KDL::JntArray> q_kdl_;
 };
 
-BENCHMARK_DEFINE_F(ChainBench, OursFk)(benchmark::State& state) {
-  if (!Ready(state)) return;
-  int k = 0;
-  for (auto _ : state) {
-    absl::Status s = ForwardKinematics(*model_, *ws_, q_[k]);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(ws_->world_T_frame.data());
-    benchmark::ClobberMemory();
-    k = (k + 1) & (kNumConfigs - 1);
-  }
-}
+BENCHMARK_DEFINE_F(ChainBench, OursFk)(benchmark::State& state) { RunOursFk(state); }
 
 BENCHMARK_DEFINE_F(ChainBench, OursFkUnchecked)(benchmark::State& state) {
   if (!Ready(state)) return;
@@ -242,16 +279,7 @@ BENCHMARK_DEFINE_F(ChainBench, KdlFkAll)(benchmark::State& state) {
 }
 
 BENCHMARK_DEFINE_F(ChainBench, OursJacobian)(benchmark::State& state) {
-  if (!Ready(state)) return;
-  int k = 0;
-  for (auto _ : state) {
-    absl::Status s =
-        ComputeJacobian(*model_, *ws_, q_[k], tip_, Eigen::Vector3d::Zero(), kRootFrame, jac_);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(jac_.data());
-    benchmark::ClobberMemory();
-    k = (k + 1) & (kNumConfigs - 1);
-  }
+  RunOursJacobian(state);
 }
 
 BENCHMARK_DEFINE_F(ChainBench, KdlJacobian)(benchmark::State& state) {
@@ -284,7 +312,7 @@ const TreeSpec kTrees[] = {
 };
 constexpr int kNumTrees = sizeof(kTrees) / sizeof(kTrees[0]);
 
-class WholeTreeBench : public benchmark::Fixture {
+class WholeTreeBench : public RobotBench {
  public:
   void SetUp(const benchmark::State& state) override {
     const TreeSpec& t = kTrees[state.range(0)];
@@ -295,15 +323,7 @@ class WholeTreeBench : public benchmark::Fixture {
       error_ = "shared models not found (set KIN_MODELS_DIR): " + skeleton.status().ToString();
       return;
     }
-    auto compiled = CompileSkeleton(*skeleton);
-    if (!compiled.ok()) {
-      error_ = compiled.status().ToString();
-      return;
-    }
-    model_ = *compiled;
-    ws_ = std::make_unique<Workspace>(*model_);
-    jac_.resize(6, model_->nv);
-    end_ = *model_->FindFrame(t.end);
+    if (!UseModel(*skeleton, t.end)) return;
     label_ = absl::StrCat(t.name, " (", model_->num_frames(), " frames, nv ", model_->nv, ")");
     if (!kdl_parser::treeFromFile(path, tree_)) {
       error_ = "KDL could not read the tree";
@@ -312,7 +332,7 @@ class WholeTreeBench : public benchmark::Fixture {
     kdl_solver_ = std::make_unique<KDL::TreeJntToJacSolver>(tree_);
     kdl_jac_ = KDL::Jacobian(tree_.getNrOfJoints());
     // KDL's q by its tree's q numbers, from ours by joint name (KDL ignores mimic joints: those
-    // get their own value there; it changes no cost).
+    // get their own value there).
     std::vector<int> kdl_to_q(tree_.getNrOfJoints(), -1);
     for (const auto& [name, element] : tree_.getSegments()) {
       const KDL::Joint& j = GetTreeElementSegment(element).getJoint();
@@ -322,67 +342,22 @@ class WholeTreeBench : public benchmark::Fixture {
         kdl_to_q[GetTreeElementQNr(element)] = model_->idx_q[ours->value];
       }
     }
-    Rng rng(99);
-    q_.clear();
-    q_kdl_.clear();
-    for (int k = 0; k < kNumConfigs; ++k) {
-      q_.push_back(RandomConfiguration(*model_, rng));
-      KDL::JntArray a(tree_.getNrOfJoints());
-      for (unsigned j = 0; j < a.rows(); ++j) {
-        a(j) = kdl_to_q[j] >= 0 ? q_.back()[kdl_to_q[j]] : rng.Uniform(-1.0, 1.0);
-      }
-      q_kdl_.push_back(a);
-    }
+    MakeConfigurations(kdl_to_q, 99);
   }
-  void TearDown(const benchmark::State&) override {
+  void TearDown(const benchmark::State& state) override {
     kdl_solver_.reset();
-    ws_.reset();
-    model_.reset();
+    RobotBench::TearDown(state);
   }
 
  protected:
-  bool Ready(benchmark::State& state) {
-    state.SetLabel(label_);
-    if (!error_.empty()) state.SkipWithError(error_.c_str());
-    return error_.empty();
-  }
-
-  std::string label_, error_;
-  std::shared_ptr<const Model> model_;
-  std::unique_ptr<Workspace> ws_;
-  Eigen::MatrixXd jac_;
-  FrameIndex end_;
-  std::vector<Eigen::VectorXd> q_;
   KDL::Tree tree_;
   std::unique_ptr<KDL::TreeJntToJacSolver> kdl_solver_;
-  KDL::Jacobian kdl_jac_;
-  std::vector<KDL::JntArray> q_kdl_;
 };
 
 BENCHMARK_DEFINE_F(WholeTreeBench, OursJacobian)(benchmark::State& state) {
-  if (!Ready(state)) return;
-  int k = 0;
-  for (auto _ : state) {
-    absl::Status s =
-        ComputeJacobian(*model_, *ws_, q_[k], end_, Eigen::Vector3d::Zero(), kRootFrame, jac_);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(jac_.data());
-    benchmark::ClobberMemory();
-    k = (k + 1) & (kNumConfigs - 1);
-  }
+  RunOursJacobian(state);
 }
-
-BENCHMARK_DEFINE_F(WholeTreeBench, OursFkAll)(benchmark::State& state) {
-  if (!Ready(state)) return;
-  int k = 0;
-  for (auto _ : state) {
-    absl::Status s = ForwardKinematics(*model_, *ws_, q_[k]);
-    benchmark::DoNotOptimize(s);
-    benchmark::DoNotOptimize(ws_->world_T_frame.data());
-    benchmark::ClobberMemory();
-    k = (k + 1) & (kNumConfigs - 1);
-  }
-}
+BENCHMARK_DEFINE_F(WholeTreeBench, OursFkAll)(benchmark::State& state) { RunOursFk(state); }
 
 BENCHMARK_DEFINE_F(WholeTreeBench, KdlTreeJacobian)(benchmark::State& state) {
   if (!Ready(state)) return;
