@@ -224,9 +224,10 @@ absl::Status NumbersFlag(const absl::Flag<std::string>& flag, absl::string_view 
 
 // Sets `out` from --point ([x, y, z]) when it is given.
 absl::Status PointFlag(v1::Vector3* out) {
+  const std::string json = absl::GetFlag(FLAGS_point);
+  if (json.empty()) return absl::OkStatus();
   google::protobuf::RepeatedField<double> p;
-  if (absl::Status s = NumbersFlag(FLAGS_point, "--point", &p); !s.ok()) return s;
-  if (absl::GetFlag(FLAGS_point).empty()) return absl::OkStatus();
+  if (absl::Status s = ParseNumbers(json, "--point", &p); !s.ok()) return s;
   if (p.size() != 3) return absl::InvalidArgumentError("--point: need [x, y, z]");
   out->set_x(p[0]);
   out->set_y(p[1]);
@@ -484,7 +485,8 @@ int main(int argc, char** argv) {
   KinematicsClient client(absl::GetFlag(FLAGS_server), options);
 
   if (command == "health") {
-    absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> status = client.Health(absl::GetFlag(FLAGS_service));
+    absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> status =
+        client.Health(absl::GetFlag(FLAGS_service));
     if (!status.ok()) return Fail(status.status());
     grpc::health::v1::HealthCheckResponse response;
     response.set_status(*status);

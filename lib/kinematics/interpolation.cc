@@ -224,8 +224,8 @@ absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<c
     }
   }
 
-  // Limits: count every (sample, DOF) outside, clamp when asked.
-  // Every bounded value: scalars, free-joint positions and ball / free rotation vectors.
+  // Limits: count every (sample, bounded value) outside — scalars, free-joint positions, ball /
+  // free rotation vectors — and clamp when asked.
   for (size_t i = 0; i < n; ++i) {
     out.limit_violations += VisitLimitViolations(
         model, out.positions.col(i), 0.0, [&](const LimitViolation& violation) {

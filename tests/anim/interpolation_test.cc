@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -19,37 +20,36 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// root -> revolute (limits +-1) -> prismatic -> ball -> free
-std::shared_ptr<const Model> MixedModel() {
+// A frame whose joint of `type` moves it relative to `parent`, with optional limits.
+FrameSpec Joint(const char* name, const char* parent, JointType type,
+                std::vector<double> lower = {}, std::vector<double> upper = {}) {
+  FrameSpec f;
+  f.name = name;
+  f.parent = parent;
+  f.type = type;
+  f.lower = std::move(lower);
+  f.upper = std::move(upper);
+  return f;
+}
+
+// Root frame followed by `joints`.
+Skeleton SkeletonOf(const char* name, std::vector<FrameSpec> joints) {
   Skeleton s;
-  s.name = "mixed";
+  s.name = name;
   FrameSpec root;
   root.name = "root";
   s.frames.push_back(root);
-  FrameSpec rev;
-  rev.name = "rev";
-  rev.parent = "root";
-  rev.type = JointType::kRevolute;
-  rev.lower = {-1.0};
-  rev.upper = {1.0};
-  s.frames.push_back(rev);
-  FrameSpec pri;
-  pri.name = "pri";
-  pri.parent = "rev";
-  pri.type = JointType::kPrismatic;
+  for (FrameSpec& f : joints) s.frames.push_back(std::move(f));
+  return s;
+}
+
+// root -> revolute (limits +-1) -> prismatic -> ball -> free
+std::shared_ptr<const Model> MixedModel() {
+  FrameSpec pri = Joint("pri", "rev", JointType::kPrismatic);
   pri.axis = Eigen::Vector3d(1, 1, 0);
-  s.frames.push_back(pri);
-  FrameSpec ball;
-  ball.name = "ball";
-  ball.parent = "pri";
-  ball.type = JointType::kBall;
-  s.frames.push_back(ball);
-  FrameSpec free;
-  free.name = "free";
-  free.parent = "ball";
-  free.type = JointType::kFree;
-  s.frames.push_back(free);
-  return *CompileSkeleton(s);
+  return *CompileSkeleton(SkeletonOf(
+      "mixed", {Joint("rev", "root", JointType::kRevolute, {-1.0}, {1.0}), pri,
+                Joint("ball", "pri", JointType::kBall), Joint("free", "ball", JointType::kFree)}));
 }
 
 // Keys at random configurations; times uniformly spaced or random.
@@ -192,26 +192,10 @@ TEST(CubicTest, NaturalSplineOvershootIsReportedAndClamped) {
 // a slerp from identity to a 1 rad turn about z leaves the box [-0.5, 0.5]^3 once its angle
 // (t rad, closed form) passes 0.5; a free joint's x sliding from 0 to 2 leaves [-1, 1] past 1.
 TEST(LimitsTest, BallAndFreeViolationsAreCountedNamedAndClamped) {
-  Skeleton s;
-  s.name = "ball_free";
-  FrameSpec root;
-  root.name = "root";
-  s.frames.push_back(root);
-  FrameSpec ball;
-  ball.name = "ball";
-  ball.parent = "root";
-  ball.type = JointType::kBall;
-  ball.lower = {-0.5, -0.5, -0.5};
-  ball.upper = {0.5, 0.5, 0.5};
-  s.frames.push_back(ball);
-  FrameSpec free;
-  free.name = "free";
-  free.parent = "ball";
-  free.type = JointType::kFree;
-  free.lower = {-1, -1, -1, -3, -3, -3};
-  free.upper = {1, 1, 1, 3, 3, 3};
-  s.frames.push_back(free);
-  auto compiled = CompileSkeleton(s);
+  auto compiled = CompileSkeleton(SkeletonOf(
+      "ball_free",
+      {Joint("ball", "root", JointType::kBall, {-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}),
+       Joint("free", "ball", JointType::kFree, {-1, -1, -1, -3, -3, -3}, {1, 1, 1, 3, 3, 3})}));
   ASSERT_TRUE(compiled.ok()) << compiled.status();
   const Model& m = **compiled;
   Eigen::VectorXd q0 = NeutralConfiguration(m), q1 = q0;

@@ -940,10 +940,15 @@ std::pair<int, std::string> RunCommand(const std::string& command) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
-TEST(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
-  ServerProcess server({"--log_errors=false"});
-  ASSERT_TRUE(server.ok());
+// kinematics-cli against a server of its own: `cli` is the command prefix.
+class ServiceCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_TRUE(server.ok()); }
+  ServerProcess server{{"--log_errors=false"}};
   const std::string cli = std::string(KIN_CLI_BINARY) + " --server=" + server.address() + " ";
+};
+
+TEST_F(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
   auto [health_rc, health_out] = RunCommand(cli + "health");
   EXPECT_EQ(health_rc, 0);
   EXPECT_TRUE(absl::StrContains(health_out, "SERVING")) << health_out;
@@ -977,11 +982,7 @@ TEST(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
-
-TEST(ServiceCliTest, HealthOfOneServiceAndAServiceConfig) {
-  ServerProcess server({"--log_errors=false"});
-  ASSERT_TRUE(server.ok());
-  const std::string cli = std::string(KIN_CLI_BINARY) + " --server=" + server.address() + " ";
+TEST_F(ServiceCliTest, HealthOfOneServiceAndAServiceConfig) {
   auto [ok_rc, ok_out] = RunCommand(cli + "health --service=kinematics.v1.Kinematics");
   EXPECT_EQ(ok_rc, 0);
   EXPECT_TRUE(absl::StrContains(ok_out, "SERVING")) << ok_out;
