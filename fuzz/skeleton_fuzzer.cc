@@ -1,12 +1,17 @@
 // Fuzz target: a skeleton built from fuzzed choices (parents, joint types, every number,
-// including NaN and infinities), validated and compiled; when valid, FK, the Jacobian,
+// including NaN, infinities and overflow-prone magnitudes such as 1e300, 1e9 + eps, denormals;
+// names made of arbitrary bytes, so invalid UTF-8, NUL and controls; optionally a long chain of
+// up to 5000 frames hung below), validated and compiled; when valid, FK, the Jacobian,
 // Integrate / Difference and clamping run on fuzzed configurations. Invariants checked: a
-// compiled model's valid configuration gives finite poses; clamped configurations are within
-// limits.
+// refusal is kInvalidArgument with a bounded message; a compiled model has clean names
+// (valid UTF-8, no controls) and its valid configurations -- random and at the limits -- give
+// finite poses and Jacobians; clamped configurations are within limits.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <string>
 
 #include <fuzzer/FuzzedDataProvider.h>
@@ -15,17 +20,28 @@
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/jacobian.h"
 #include "kinematics/model.h"
+#include "kinematics/text.h"
 
 namespace {
 
 double AnyDouble(FuzzedDataProvider& in) {
-  switch (in.ConsumeIntegralInRange<int>(0, 7)) {
+  switch (in.ConsumeIntegralInRange<int>(0, 11)) {
     case 0: return NAN;
     case 1: return INFINITY;
     case 2: return -INFINITY;
     case 3: return 0.0;
+    case 4: {  // overflow-prone magnitudes
+      static const double big[] = {1e300, -1e300, 1e9, 1.0000001e9, 5e8, 1e150, 1e-300, 4.9e-324,
+                                   1.7976931348623157e308};
+      return big[in.ConsumeIntegralInRange<int>(0, 8)];
+    }
     default: return in.ConsumeFloatingPointInRange<double>(-10.0, 10.0);
   }
+}
+
+bool Clean(const std::string& name) {
+  return kin::CheckName(name, "fuzz", static_cast<size_t>(-1)).ok() &&
+         std::memchr(name.data(), 0, name.size()) == nullptr;
 }
 
 }  // namespace
@@ -61,9 +77,44 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     s.frames.push_back(std::move(f));
   }
-  auto model = kin::CompileSkeleton(s);
-  if (!model.ok()) return 0;
+  if (in.ConsumeIntegralInRange<int>(0, 7) == 0) {  // a long chain below the last frame
+    const int extra = in.ConsumeIntegralInRange<int>(1, 5000);
+    const double step = AnyDouble(in);
+    for (int i = 0; i < extra; ++i) {
+      kin::FrameSpec f;
+      f.name = "chain" + std::to_string(i);
+      f.parent = i == 0 ? s.frames.back().name : "chain" + std::to_string(i - 1);
+      f.type = i % 2 ? kin::JointType::kRevolute : kin::JointType::kPrismatic;
+      f.position = Eigen::Vector3d(step, 0, 0);
+      if (f.type == kin::JointType::kPrismatic && i % 4 == 0) {
+        f.lower = {-std::abs(step)};
+        f.upper = {std::abs(step)};
+      }
+      s.frames.push_back(std::move(f));
+    }
+  }
+  if (in.ConsumeIntegralInRange<int>(0, 7) == 0) {  // a long name of arbitrary bytes
+    const size_t length = in.ConsumeIntegralInRange<size_t>(0, 1 << 20);
+    std::string name = in.ConsumeBytesAsString(std::min<size_t>(length, 64));
+    name.resize(length, 'n');
+    s.frames[in.ConsumeIntegralInRange<size_t>(0, s.frames.size() - 1)].name = name;
+  }
+  kin::ValidationOptions options;
+  options.max_joints = 8192;
+  auto model = kin::CompileSkeleton(s, options);
+  if (!model.ok()) {
+    if (model.status().code() != absl::StatusCode::kInvalidArgument) __builtin_trap();
+    if (model.status().message().size() > 1024) __builtin_trap();  // bounded messages
+    return 0;
+  }
   const kin::Model& m = **model;
+  if (!Clean(m.skeleton.name)) __builtin_trap();
+  for (const std::string& name : m.frame_names) {
+    if (!Clean(name)) __builtin_trap();
+  }
+  for (const std::string& name : m.joint_names) {
+    if (!Clean(name)) __builtin_trap();
+  }
   kin::Workspace ws(m);
   kin::Rng rng(in.ConsumeIntegral<uint64_t>());
   Eigen::VectorXd q = kin::RandomConfiguration(m, rng);
@@ -71,6 +122,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!kin::ForwardKinematics(m, ws, q).ok()) __builtin_trap();
   for (const kin::Pose& p : ws.world_T_frame) {
     if (!p.rotation.allFinite() || !p.translation.allFinite()) __builtin_trap();
+  }
+  // Every bounded scalar at a limit: the largest reach validation allows.
+  Eigen::MatrixXd corner_jacobian(6, m.nv);
+  for (int corner = 0; corner < 2; ++corner) {
+    Eigen::VectorXd qc = kin::NeutralConfiguration(m);
+    for (int f : m.actuated_frames) {
+      if (m.joint_type[f] != kin::JointType::kRevolute && m.joint_type[f] != kin::JointType::kPrismatic) continue;
+      const double b = corner ? m.upper[m.idx_v[f]] : m.lower[m.idx_v[f]];
+      if (std::isfinite(b)) qc[m.idx_q[f]] = b;
+    }
+    if (!kin::ForwardKinematics(m, ws, qc).ok()) __builtin_trap();
+    for (const kin::Pose& p : ws.world_T_frame) {
+      if (!p.rotation.allFinite() || !p.translation.allFinite()) __builtin_trap();
+    }
+    if (!kin::ComputeJacobian(m, ws, qc, kin::FrameIndex(m.num_frames() - 1), Eigen::Vector3d::Zero(),
+                              kin::kRootFrame, corner_jacobian).ok() ||
+        !corner_jacobian.allFinite()) {
+      __builtin_trap();
+    }
   }
   Eigen::VectorXd dq(m.nv);
   for (int k = 0; k < m.nv; ++k) dq[k] = in.ConsumeFloatingPointInRange<double>(-5.0, 5.0);

@@ -9,6 +9,7 @@ add_library(kin_lib
   kinematics/model.cc
   kinematics/samples.cc
   kinematics/skeleton.cc
+  kinematics/text.cc
   kinematics/urdf.cc
   kinematics/workspace.cc
 )

@@ -1,16 +1,22 @@
 #include "kinematics/bvh.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "kinematics/text.h"
 
 namespace kin {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+constexpr size_t kMaxDepth = 256;  // joints nested in one another below ROOT
+// A joint name leaves room for the ":Xrotation" suffix within kMaxNameBytes.
+constexpr size_t kMaxJointNameBytes = kMaxNameBytes - 10;
 
 struct Token {
   absl::string_view text;
@@ -41,6 +47,8 @@ class Tokenizer {
     return true;
   }
   int line() const { return line_; }
+  // Bytes not yet read.
+  size_t remaining() const { return text_.size() - pos_; }
 
  private:
   static bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
@@ -61,18 +69,18 @@ class Parser {
   absl::StatusOr<BvhClip> Parse() {
     Token t;
     if (!tok_.Next(&t) || t.text != "HIERARCHY") {
-      return Error(t.line, absl::StrCat("expected HIERARCHY, got '", t.text, "'"));
+      return Error(t.line, absl::StrCat("expected HIERARCHY, got ", Echo(t.text)));
     }
     if (!tok_.Next(&t) || t.text != "ROOT") {
-      return Error(t.line, absl::StrCat("expected ROOT, got '", t.text, "'"));
+      return Error(t.line, absl::StrCat("expected ROOT, got ", Echo(t.text)));
     }
     FrameSpec world;
     world.name = "world";
     clip_.skeleton.frames.push_back(world);
     clip_.skeleton.name = "bvh";
-    if (absl::Status s = ParseJoint("world", /*depth=*/0); !s.ok()) return s;
+    if (absl::Status s = ParseHierarchy(); !s.ok()) return s;
     if (!tok_.Next(&t) || t.text != "MOTION") {
-      return Error(t.line, absl::StrCat("expected MOTION after the hierarchy, got '", t.text, "'"));
+      return Error(t.line, absl::StrCat("expected MOTION after the hierarchy, got ", Echo(t.text)));
     }
     if (absl::Status s = ParseMotion(); !s.ok()) return s;
     return std::move(clip_);
@@ -82,16 +90,18 @@ class Parser {
   absl::Status Expect(absl::string_view word) {
     Token t;
     if (!tok_.Next(&t) || t.text != word) {
-      return Error(t.line, absl::StrCat("expected '", word, "', got '", t.text, "'"));
+      return Error(t.line, absl::StrCat("expected '", word, "', got ", Echo(t.text)));
     }
     return absl::OkStatus();
   }
 
   absl::Status Number(double* value, absl::string_view what) {
     Token t;
-    if (!tok_.Next(&t)) return Error(t.line, absl::StrCat("unexpected end of file, expected ", what));
+    if (!tok_.Next(&t)) {
+      return Error(t.line, absl::StrCat("unexpected end of file, expected ", what));
+    }
     if (!absl::SimpleAtod(t.text, value) || !std::isfinite(*value)) {
-      return Error(t.line, absl::StrCat(what, " '", t.text, "' is not a finite number"));
+      return Error(t.line, absl::StrCat(what, " ", Echo(t.text), " is not a finite number"));
     }
     return absl::OkStatus();
   }
@@ -105,13 +115,23 @@ class Parser {
     return absl::OkStatus();
   }
 
-  // After ROOT / JOINT: name { OFFSET CHANNELS (JOINT | End Site)* }
-  absl::Status ParseJoint(const std::string& parent, int depth) {
-    if (depth > 256) return Error(tok_.line(), "hierarchy nested deeper than 256 joints");
+  // One joint of the hierarchy whose '}' has not been read yet.
+  struct OpenJoint {
+    std::string joint;  // the BVH joint's name
+    std::string last;   // its last frame (the bone): children hang from it
+  };
+
+  // After ROOT / JOINT: name { OFFSET CHANNELS ... ; reads up to the channels and opens the
+  // joint (its children and '}' are read by ParseHierarchy).
+  absl::Status JointHeader(const std::string& parent, std::vector<OpenJoint>* open) {
     Token name;
     if (!tok_.Next(&name)) return Error(name.line, "unexpected end of file, expected a joint name");
+    if (name.text == "{" || name.text == "}") return Error(name.line, "missing joint name");
+    // Room for the ":Xrotation" suffix of the frames' joint names (kMaxNameBytes in all).
+    if (absl::Status s = CheckName(name.text, "joint name", kMaxJointNameBytes); !s.ok()) {
+      return Error(name.line, s.message());
+    }
     const std::string joint(name.text);
-    if (joint == "{" || joint == "}") return Error(name.line, "missing joint name");
     if (++joints_ > options_.max_joints) {
       return Error(name.line, absl::StrCat("more than ", options_.max_joints, " joints"));
     }
@@ -120,38 +140,39 @@ class Parser {
     if (absl::Status s = Offset(&offset); !s.ok()) return s;
     Token t;
     if (!tok_.Next(&t) || t.text != "CHANNELS") {
-      return Error(t.line, absl::StrCat("expected CHANNELS for joint '", joint, "', got '", t.text, "'"));
+      return Error(t.line, absl::StrCat("expected CHANNELS for joint ", Echo(joint), ", got ",
+                                        Echo(t.text)));
     }
     double count_value;
     if (absl::Status s = Number(&count_value, "channel count"); !s.ok()) return s;
-    const int count = static_cast<int>(count_value);
+    const int count = static_cast<int>(std::clamp(count_value, -1.0, 7.0));
     if (count != count_value || count < 0 || count > 6) {
-      return Error(t.line, absl::StrCat("joint '", joint, "' has ", count_value,
+      return Error(t.line, absl::StrCat("joint ", Echo(joint), " has ", FormatDouble(count_value),
                                         " channels: expected an integer in [0, 6]"));
     }
     std::string last = parent;
     for (int c = 0; c < count; ++c) {
       Token ch;
       if (!tok_.Next(&ch)) return Error(ch.line, "unexpected end of file in CHANNELS");
+      const absl::string_view channel = ch.text;
+      const bool known = channel.size() == 9 &&
+                         (channel[0] == 'X' || channel[0] == 'Y' || channel[0] == 'Z') &&
+                         (channel.substr(1) == "position" || channel.substr(1) == "rotation");
+      if (!known) {
+        return Error(ch.line, absl::StrCat("joint ", Echo(joint), ": unknown channel ",
+                                           Echo(channel),
+                                           " (expected [XYZ]position or [XYZ]rotation)"));
+      }
       FrameSpec f;
-      const std::string channel(ch.text);
       f.parent = last;
       f.name = c + 1 == count ? joint : absl::StrCat(joint, ":", channel);
       f.joint_name = absl::StrCat(joint, ":", channel);
-      if (channel.size() != 9 || (channel[0] != 'X' && channel[0] != 'Y' && channel[0] != 'Z')) {
-        return Error(ch.line, absl::StrCat("joint '", joint, "': unknown channel '", channel,
-                                           "' (expected [XYZ]position or [XYZ]rotation)"));
-      }
-      const absl::string_view kind = absl::string_view(channel).substr(1);
-      if (kind == "position") {
+      if (channel.substr(1) == "position") {
         f.type = JointType::kPrismatic;
         scales_.push_back(options_.scale);
-      } else if (kind == "rotation") {
+      } else {
         f.type = JointType::kRevolute;
         scales_.push_back(kDegToRad);
-      } else {
-        return Error(ch.line, absl::StrCat("joint '", joint, "': unknown channel '", channel,
-                                           "' (expected [XYZ]position or [XYZ]rotation)"));
       }
       f.axis = channel[0] == 'X'   ? Eigen::Vector3d::UnitX()
                : channel[0] == 'Y' ? Eigen::Vector3d::UnitY()
@@ -169,44 +190,79 @@ class Parser {
       clip_.skeleton.frames.push_back(f);
       last = joint;
     }
-    while (true) {
-      if (!tok_.Next(&t)) return Error(t.line, absl::StrCat("unexpected end of file: joint '", joint, "' is not closed with '}'"));
-      if (t.text == "}") return absl::OkStatus();
-      if (t.text == "JOINT") {
-        if (absl::Status s = ParseJoint(last, depth + 1); !s.ok()) return s;
+    open->push_back({joint, std::move(last)});
+    return absl::OkStatus();
+  }
+
+  // After ROOT: the whole hierarchy, with an explicit stack of open joints (no recursion, so
+  // the nesting limit protects nothing but the output size; any thread stack is fine).
+  absl::Status ParseHierarchy() {
+    std::vector<OpenJoint> open;
+    if (absl::Status s = JointHeader("world", &open); !s.ok()) return s;
+    while (!open.empty()) {
+      Token t;
+      if (!tok_.Next(&t)) {
+        return Error(t.line, absl::StrCat("unexpected end of file: joint ", Echo(open.back().joint),
+                                          " is not closed with '}'"));
+      }
+      if (t.text == "}") {
+        open.pop_back();
+      } else if (t.text == "JOINT") {
+        if (open.size() > kMaxDepth) {
+          return Error(t.line, absl::StrCat("hierarchy nested deeper than ", kMaxDepth, " joints"));
+        }
+        const std::string parent = open.back().last;  // JointHeader appends to `open`
+        if (absl::Status s = JointHeader(parent, &open); !s.ok()) return s;
       } else if (t.text == "End") {
         if (absl::Status s = Expect("Site"); !s.ok()) return s;
         if (absl::Status s = Expect("{"); !s.ok()) return s;
         FrameSpec f;
-        f.name = absl::StrCat(joint, "_End");
-        f.parent = last;
+        f.name = absl::StrCat(open.back().joint, "_End");
+        f.parent = open.back().last;
         if (absl::Status s = Offset(&f.position); !s.ok()) return s;
         if (absl::Status s = Expect("}"); !s.ok()) return s;
         clip_.skeleton.frames.push_back(std::move(f));
       } else {
-        return Error(t.line, absl::StrCat("in joint '", joint, "': expected JOINT, End Site or '}', got '", t.text, "'"));
+        return Error(t.line, absl::StrCat("in joint ", Echo(open.back().joint),
+                                          ": expected JOINT, End Site or '}', got ",
+                                          Echo(t.text)));
       }
     }
+    return absl::OkStatus();
   }
 
   absl::Status ParseMotion() {
     Token t;
     if (!tok_.Next(&t) || t.text != "Frames:") {
-      return Error(t.line, absl::StrCat("expected 'Frames:', got '", t.text, "'"));
+      return Error(t.line, absl::StrCat("expected 'Frames:', got ", Echo(t.text)));
     }
     double frames;
     if (absl::Status s = Number(&frames, "frame count"); !s.ok()) return s;
     if (frames != std::floor(frames) || frames < 0 || frames > options_.max_frames) {
-      return Error(t.line, absl::StrCat("frame count ", frames, " must be an integer in [0, ",
-                                        options_.max_frames, "]"));
+      return Error(t.line, absl::StrCat("frame count ", FormatDouble(frames),
+                                        " must be an integer in [0, ", options_.max_frames, "]"));
     }
     if (absl::Status s = Expect("Frame"); !s.ok()) return s;
     if (absl::Status s = Expect("Time:"); !s.ok()) return s;
     double frame_time;
     if (absl::Status s = Number(&frame_time, "frame time"); !s.ok()) return s;
-    if (!(frame_time > 0)) return Error(tok_.line(), absl::StrCat("frame time ", frame_time, " must be > 0"));
+    if (!(frame_time > 0)) {
+      return Error(tok_.line(),
+                   absl::StrCat("frame time ", FormatDouble(frame_time), " must be > 0"));
+    }
     const int n = static_cast<int>(frames);
     const int nq = static_cast<int>(scales_.size());
+    // Nothing is sized from the declared count before checking that the rest of the text can
+    // hold that many values: each takes at least 2 bytes (a digit and a separator), so k values
+    // need 2k - 1 bytes. The matrix is then at most 4 bytes per byte of input.
+    const uint64_t declared = static_cast<uint64_t>(n) * static_cast<uint64_t>(nq);
+    const uint64_t room = (static_cast<uint64_t>(tok_.remaining()) + 1) / 2;
+    if (declared > room) {
+      return Error(t.line, absl::StrCat("the header declares ", n, " frames x ", nq,
+                                        " channels = ", declared, " values, but only ",
+                                        tok_.remaining(), " bytes follow (at most ", room,
+                                        " values: each needs a digit and a separator)"));
+    }
     clip_.frame_count = n;
     clip_.frame_time = frame_time;
     clip_.frames.resize(nq, n);
@@ -219,15 +275,23 @@ class Parser {
         }
         double value;
         if (!absl::SimpleAtod(v.text, &value) || !std::isfinite(value)) {
-          return Error(v.line, absl::StrCat("frame ", k, " channel ", clip_.channels[c], ": '",
-                                            v.text, "' is not a finite number"));
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
+                                            ": ", Echo(v.text), " is not a finite number"));
         }
-        clip_.frames(c, k) = value * scales_[c];
+        const double scaled = value * scales_[c];
+        if (!(std::abs(scaled) <= kMaxCoordinate)) {  // FK stays finite (skeleton.h)
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
+                                            ": ", Echo(v.text), " (", FormatDouble(scaled),
+                                            " after scaling) is beyond the bound of ",
+                                            FormatDouble(kMaxCoordinate), " (kMaxCoordinate)"));
+        }
+        clip_.frames(c, k) = scaled;
       }
     }
     Token extra;
     if (tok_.Next(&extra)) {
-      return Error(extra.line, absl::StrCat("unexpected '", extra.text, "' after the last of ", n,
+      return Error(extra.line, absl::StrCat("unexpected ", Echo(extra.text),
+                                            " after the last of ", n,
                                             " frames (frame count and data disagree)"));
     }
     return absl::OkStatus();
@@ -244,14 +308,15 @@ class Parser {
 
 absl::StatusOr<BvhClip> ParseBvh(absl::string_view text, const BvhOptions& options) {
   if (!(options.scale > 0) || !std::isfinite(options.scale)) {
-    return absl::InvalidArgumentError(absl::StrCat("bvh scale ", options.scale, " must be > 0"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("bvh scale ", FormatDouble(options.scale), " must be > 0"));
   }
   return Parser(text, options).Parse();
 }
 
 absl::StatusOr<BvhClip> LoadBvhFile(const std::string& path, const BvhOptions& options) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read BVH file '", path, "'"));
+  if (!in) return absl::NotFoundError(absl::StrCat("cannot read BVH file ", Echo(path, 200)));
   std::stringstream buffer;
   buffer << in.rdbuf();
   return ParseBvh(buffer.str(), options);

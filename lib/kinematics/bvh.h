@@ -49,7 +49,17 @@ struct BvhClip {
 //
 // kInvalidArgument with the line number ("bvh line N: ...") for a malformed file: unknown
 // keywords, a missing brace, a bad channel name or count, a non-numeric value, a frame count
-// that disagrees with the number of values, and so on.
+// that disagrees with the number of values, and so on; also for:
+//   - a joint name that is not valid UTF-8, holds a control character or is longer than
+//     kMaxNameBytes - 10 bytes (room for the ":Xrotation" suffix; text.h CheckName),
+//   - joints nested deeper than 256 below ROOT, more than options.max_joints joints, more than
+//     options.max_frames frames,
+//   - a header that declares more frames x channels than the rest of the text can hold (each
+//     value needs at least 2 bytes): refused before anything is sized from it, so memory grows
+//     only with the input (the frame matrix is at most 4 bytes per input byte),
+//   - a value whose magnitude after scaling is beyond kMaxCoordinate (skeleton.h).
+// The hierarchy is read with an explicit stack (no recursion). Messages echo the file's words
+// bounded (Echo).
 [[nodiscard]] absl::StatusOr<BvhClip> ParseBvh(absl::string_view text,
                                                const BvhOptions& options = {});
 

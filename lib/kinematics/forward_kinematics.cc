@@ -4,6 +4,7 @@
 
 #include "absl/base/attributes.h"
 #include "absl/strings/str_cat.h"
+#include "kinematics/text.h"
 #include "absl/strings/str_format.h"
 #include "kinematics/sincos.h"
 
@@ -172,7 +173,7 @@ absl::Status CheckConfiguration(const Model& model, const Eigen::Ref<const Eigen
                                                    "' expects nq = ", model.nq));
   }
   for (int k = 0; k < model.nq; ++k) {
-    if (!std::isfinite(q[k])) {
+    if (!(std::abs(q[k]) <= kMaxConfigurationValue)) {  // also NaN
       // Name the joint owning index k.
       std::string joint;
       for (int f : model.actuated_frames) {
@@ -180,7 +181,10 @@ absl::Status CheckConfiguration(const Model& model, const Eigen::Ref<const Eigen
         if (k >= model.idx_q[f] && k < model.idx_q[f] + nq) joint = model.joint_names[f];
       }
       return absl::InvalidArgumentError(absl::StrFormat(
-          "configuration[%d] = %g (joint '%s') is not finite", k, q[k], joint));
+          "configuration[%d] = %s (joint %s) %s", k, FormatDouble(q[k]), Echo(joint),
+          std::isfinite(q[k]) ? absl::StrCat("is larger in magnitude than the limit ",
+                                             FormatDouble(kMaxConfigurationValue))
+                              : std::string("is not finite")));
     }
   }
   if (!model.has_quaternions) return absl::OkStatus();

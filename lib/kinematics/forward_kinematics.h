@@ -20,10 +20,18 @@
 
 namespace kin {
 
+// kMaxConfigurationValue
+//
+// Largest magnitude of a configuration value (radians or skeleton units). With the placement
+// and mimic bounds ValidateSkeleton enforces, it guarantees that FK, Jacobians and everything
+// built on them are finite for every accepted configuration: no product can overflow.
+inline constexpr double kMaxConfigurationValue = 1e9;
+
 // CheckConfiguration
 //
-// OK when q has model.nq finite values and every ball / free quaternion has a norm within
-// `tolerance` of 1. Otherwise kInvalidArgument naming the index, the joint and the value.
+// OK when q has model.nq finite values of magnitude at most kMaxConfigurationValue and every
+// ball / free quaternion has a norm within `tolerance` of 1. Otherwise kInvalidArgument naming
+// the index, the joint and the value.
 [[nodiscard]] absl::Status CheckConfiguration(const Model& model,
                                               const Eigen::Ref<const Eigen::VectorXd>& q,
                                               double tolerance = 1e-6);

@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "kinematics/text.h"
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/rotation.h"
@@ -109,10 +110,12 @@ absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<c
     if (!std::isfinite(keys[k].time)) {
       return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].time = ", keys[k].time, " is not finite"));
     }
-    if (k > 0 && !(keys[k].time > keys[k - 1].time)) {
+    if (k > 0 && !(keys[k].time - keys[k - 1].time >= kMinKeySpacing)) {
       return absl::InvalidArgumentError(absl::StrFormat(
-          "keyframes[%d].time = %g is not after keyframes[%d].time = %g: key times must increase",
-          k, keys[k].time, k - 1, keys[k - 1].time));
+          "keyframes[%d].time = %s is not at least %s s after keyframes[%d].time = %s: key "
+          "times must increase",
+          k, FormatDouble(keys[k].time), FormatDouble(kMinKeySpacing), k - 1,
+          FormatDouble(keys[k - 1].time)));
     }
     if (absl::Status s = CheckConfiguration(model, keys[k].q); !s.ok()) {
       return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].", s.message()));
@@ -237,6 +240,12 @@ absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<c
           return true;
         });
     if (options.clamp_to_limits) ClampToLimits(model, out.positions.col(i));
+  }
+  if (!out.positions.allFinite() || !out.velocities.allFinite() ||
+      !out.accelerations.allFinite()) {
+    return absl::InvalidArgumentError(
+        "keyframes: the interpolated curve is not finite (keys too close for the size of their "
+        "values)");
   }
   return out;
 }

@@ -56,11 +56,20 @@ struct Trajectory {
                                                               double rate_hz,
                                                               int max_samples = 1000000);
 
+// kMinKeySpacing
+//
+// Smallest time between two consecutive keys, seconds (a nanosecond). Closer keys make the
+// velocities and accelerations of a cubic overflow (key times a denormal apart gave NaN); with
+// this spacing and configuration values within kMaxConfigurationValue every sample is finite.
+inline constexpr double kMinKeySpacing = 1e-9;
+
 // InterpolateKeyframes
 //
-// Samples the curve through `keys` at `times`. Keys need strictly increasing finite times and
-// valid configurations; every sample time must lie within [first key, last key]. One key gives
-// a constant trajectory. kInvalidArgument naming the key / time index otherwise.
+// Samples the curve through `keys` at `times`. Keys need finite times increasing by at least
+// kMinKeySpacing and valid configurations; every sample time must lie within [first key, last
+// key]. One key gives a constant trajectory. kInvalidArgument naming the key / time index
+// otherwise, and when a sample would not be finite (it cannot, within the bounds above: that
+// check is the net under them). An OK trajectory holds finite numbers only.
 [[nodiscard]] absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model,
                                                               absl::Span<const Keyframe> keys,
                                                               absl::Span<const double> times,

@@ -76,14 +76,19 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
     FrameSpec f = skeleton.frames[order[k]];
     if (!f.parent.empty() && f.joint_name.empty()) f.joint_name = f.name;
     // Normalization is idempotent (a vector already unit to a few ulps is kept bit for bit), so
-    // registering a skeleton read back from GetSkeleton gives the same id; stableNorm avoids
-    // overflow for huge axes.
+    // registering a skeleton read back from GetSkeleton gives the same id.
     const double qn = f.orientation.norm();
     if (std::abs(qn - 1.0) > 4 * std::numeric_limits<double>::epsilon()) f.orientation.coeffs() /= qn;
     const bool scalar = f.type == JointType::kRevolute || f.type == JointType::kPrismatic;
     if (scalar) {
-      const double an = f.axis.stableNorm();
-      if (std::abs(an - 1.0) > 4 * std::numeric_limits<double>::epsilon()) f.axis /= an;
+      // Scale by the largest component first: exact for any finite non-zero length (1e-200,
+      // denormals, 1e300), which ValidateSkeleton accepts.
+      const double largest = f.axis.cwiseAbs().maxCoeff();
+      const Eigen::Vector3d scaled = f.axis / largest;
+      const double an = scaled.norm() * largest;
+      if (!(std::abs(an - 1.0) <= 4 * std::numeric_limits<double>::epsilon())) {
+        f.axis = scaled / scaled.norm();
+      }
     } else {
       f.axis = Eigen::Vector3d::UnitZ();  // unused by this joint type
     }

@@ -1,12 +1,15 @@
 #include "kinematics/skeleton.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "kinematics/text.h"
 
 namespace kin {
 
@@ -46,22 +49,62 @@ const char* JointTypeName(JointType type) {
 namespace {
 
 absl::Status Invalid(const FrameSpec& f, absl::string_view field, absl::string_view what) {
-  return absl::InvalidArgumentError(
-      absl::StrCat("frame '", f.name, "': ", field, " ", what));
+  return absl::InvalidArgumentError(absl::StrCat("frame ", Echo(f.name), ": ", field, " ", what));
 }
 
-std::string Num(double v) { return absl::StrFormat("%.17g", v); }
+std::string Num(double v) { return FormatDouble(v); }
+
+std::string FrameField(int i, absl::string_view field) {
+  return absl::StrCat("skeleton.frames[", i, "].", field);
+}
+
+constexpr absl::string_view kBoundText = " (kMaxCoordinate, in the skeleton's units)";
 
 absl::Status CheckFinite(const FrameSpec& f, absl::string_view field, const double* v, int n) {
   for (int i = 0; i < n; ++i) {
     if (!std::isfinite(v[i])) {
-      return Invalid(f, absl::StrCat(field, "[", i, "]"), absl::StrCat("= ", Num(v[i]), " is not finite"));
+      return Invalid(f, absl::StrCat(field, "[", i, "]"),
+                     absl::StrCat("= ", Num(v[i]), " is not finite"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Every component within kMaxCoordinate (call after CheckFinite).
+absl::Status CheckBounded(const FrameSpec& f, absl::string_view field, const double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (std::abs(v[i]) > kMaxCoordinate) {
+      return Invalid(f, absl::StrCat(field, "[", i, "]"),
+                     absl::StrCat("= ", Num(v[i]), " is beyond the bound of +-",
+                                  Num(kMaxCoordinate), kBoundText));
     }
   }
   return absl::OkStatus();
 }
 
 bool IsScalar(JointType t) { return t == JointType::kRevolute || t == JointType::kPrismatic; }
+
+// The largest |value| a scalar joint's limits admit, or +inf when a side is unbounded.
+double ScalarRange(const FrameSpec& f) {
+  if (f.lower.size() != 1 || f.upper.size() != 1) return HUGE_VAL;
+  return std::max(std::abs(f.lower[0]), std::abs(f.upper[0]));
+}
+
+absl::Status CheckNames(const Skeleton& skeleton) {
+  if (absl::Status s = CheckName(skeleton.name, "skeleton.name"); !s.ok()) return s;
+  for (int i = 0; i < static_cast<int>(skeleton.frames.size()); ++i) {
+    const FrameSpec& f = skeleton.frames[i];
+    if (absl::Status s = CheckName(f.name, FrameField(i, "name")); !s.ok()) return s;
+    if (absl::Status s = CheckName(f.parent, FrameField(i, "parent")); !s.ok()) return s;
+    if (absl::Status s = CheckName(f.joint_name, FrameField(i, "joint_name")); !s.ok()) return s;
+    if (f.mimic) {
+      if (absl::Status s = CheckName(f.mimic->leader, FrameField(i, "mimic.leader")); !s.ok()) {
+        return s;
+      }
+    }
+  }
+  return absl::OkStatus();
+}
 
 }  // namespace
 
@@ -73,9 +116,11 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
                                                    " joints exceed the maximum of ",
                                                    options.max_joints));
   }
-  absl::flat_hash_map<std::string, int> by_name;
-  absl::flat_hash_map<std::string, int> by_joint;
+  if (absl::Status s = CheckNames(skeleton); !s.ok()) return s;
+  absl::flat_hash_map<absl::string_view, int> by_name;
+  absl::flat_hash_map<absl::string_view, int> by_joint;
   by_name.reserve(n);
+  by_joint.reserve(n);
   int root = -1;
   for (int i = 0; i < n; ++i) {
     const FrameSpec& f = skeleton.frames[i];
@@ -83,14 +128,14 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
       return absl::InvalidArgumentError(absl::StrCat("skeleton.frames[", i, "].name is empty"));
     }
     if (!by_name.emplace(f.name, i).second) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("skeleton.frames[", i, "].name '", f.name, "' is a duplicate frame name"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "skeleton.frames[", i, "].name ", Echo(f.name), " is a duplicate frame name"));
     }
     if (f.parent.empty()) {
       if (root >= 0) {
         return absl::InvalidArgumentError(absl::StrCat(
-            "frames '", skeleton.frames[root].name, "' and '", f.name,
-            "' both have no parent: a skeleton has exactly one root"));
+            "frames ", Echo(skeleton.frames[root].name), " and ", Echo(f.name),
+            " both have no parent: a skeleton has exactly one root"));
       }
       root = i;
       if (f.type != JointType::kFixed) {
@@ -102,10 +147,10 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
       if (auto s = CheckFinite(f, "position", f.position.data(), 3); !s.ok()) return s;
       if (auto s = CheckFinite(f, "orientation", f.orientation.coeffs().data(), 4); !s.ok()) return s;
       if (!f.position.isZero(0.0)) {
-        return Invalid(f, "position", absl::StrFormat(
-            "= (%g, %g, %g) is set on the root frame, which is the world frame: it must be zero "
-            "(attach a fixed child frame to place things)", f.position.x(), f.position.y(),
-            f.position.z()));
+        return Invalid(f, "position", absl::StrCat(
+            "= (", Num(f.position.x()), ", ", Num(f.position.y()), ", ", Num(f.position.z()),
+            ") is set on the root frame, which is the world frame: it must be zero "
+            "(attach a fixed child frame to place things)"));
       }
       if (std::abs(f.orientation.w()) != 1.0 || !f.orientation.vec().isZero(0.0)) {
         return Invalid(f, "orientation", absl::StrFormat(
@@ -122,18 +167,22 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
         "skeleton has no root: every frame has a parent (exactly one frame must have an empty "
         "parent)");
   }
+  std::vector<int> parent_of(n, -1);
   for (int i = 0; i < n; ++i) {
     const FrameSpec& f = skeleton.frames[i];
     if (f.parent.empty()) continue;
-    if (!by_name.contains(f.parent)) {
-      return Invalid(f, "parent", absl::StrCat("'", f.parent, "' is not a frame of the skeleton"));
+    const auto parent = by_name.find(f.parent);
+    if (parent == by_name.end()) {
+      return Invalid(f, "parent", absl::StrCat(Echo(f.parent), " is not a frame of the skeleton"));
     }
     if (f.parent == f.name) return Invalid(f, "parent", "is the frame itself (a cycle)");
+    parent_of[i] = parent->second;
     const std::string& jn = f.joint_name.empty() ? f.name : f.joint_name;
     if (!by_joint.emplace(jn, i).second) {
-      return Invalid(f, "joint_name", absl::StrCat("'", jn, "' is a duplicate joint name"));
+      return Invalid(f, "joint_name", absl::StrCat(Echo(jn), " is a duplicate joint name"));
     }
     if (auto s = CheckFinite(f, "position", f.position.data(), 3); !s.ok()) return s;
+    if (auto s = CheckBounded(f, "position", f.position.data(), 3); !s.ok()) return s;
     if (auto s = CheckFinite(f, "orientation", f.orientation.coeffs().data(), 4); !s.ok()) return s;
     const double qn = f.orientation.norm();
     if (std::abs(qn - 1.0) > options.unit_quaternion_tolerance) {
@@ -142,10 +191,13 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
     }
     if (IsScalar(f.type)) {
       if (auto s = CheckFinite(f, "axis", f.axis.data(), 3); !s.ok()) return s;
-      const double axis_norm = f.axis.stableNorm();  // no overflow for huge finite axes
-      if (!(axis_norm >= 1e-12) || !std::isfinite(axis_norm)) {
-        return Invalid(f, "axis", absl::StrFormat("= (%g, %g, %g) is zero", f.axis.x(),
-                                                  f.axis.y(), f.axis.z()));
+      // Any finite non-zero length is normalized exactly (CompileSkeleton scales by the largest
+      // component first, so 1e-200 or 1e-310 is as good as 1).
+      if (f.axis.isZero(0.0)) {
+        return Invalid(f, "axis", absl::StrCat("= (", Num(f.axis.x()), ", ", Num(f.axis.y()),
+                                               ", ", Num(f.axis.z()),
+                                               ") is zero: an axis may have any finite non-zero "
+                                               "length, but not zero"));
       }
     }
     const size_t nv = JointNv(f.type);
@@ -156,7 +208,7 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
                                   " limits each"));
     }
     // One-sided limits: lower may be -inf and upper +inf; NaN and the other infinities are
-    // errors.
+    // errors. Finite limits are within kMaxCoordinate.
     for (size_t k = 0; k < f.lower.size(); ++k) {
       if (std::isnan(f.lower[k]) || f.lower[k] == HUGE_VAL) {
         return Invalid(f, absl::StrCat("lower[", k, "]"),
@@ -165,6 +217,15 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
       if (std::isnan(f.upper[k]) || f.upper[k] == -HUGE_VAL) {
         return Invalid(f, absl::StrCat("upper[", k, "]"),
                        absl::StrCat("= ", Num(f.upper[k]), " is not a number or +inf"));
+      }
+      for (const auto& [side, v] : {std::pair<const char*, double>{"lower", f.lower[k]},
+                                    std::pair<const char*, double>{"upper", f.upper[k]}}) {
+        if (std::isfinite(v) && std::abs(v) > kMaxCoordinate) {
+          return Invalid(f, absl::StrCat(side, "[", k, "]"),
+                         absl::StrCat("= ", Num(v), " is beyond the bound of +-",
+                                      Num(kMaxCoordinate), kBoundText,
+                                      " (use +-inf for an unbounded side)"));
+        }
       }
     }
     for (size_t k = 0; k < f.lower.size(); ++k) {
@@ -197,11 +258,16 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
         return Invalid(f, "mimic", absl::StrCat("is set on a ", JointTypeName(f.type),
                                                 " joint: only revolute and prismatic joints mimic"));
       }
-      if (!std::isfinite(f.mimic->multiplier)) {
-        return Invalid(f, "mimic.multiplier", absl::StrCat("= ", Num(f.mimic->multiplier), " is not finite"));
-      }
-      if (!std::isfinite(f.mimic->offset)) {
-        return Invalid(f, "mimic.offset", absl::StrCat("= ", Num(f.mimic->offset), " is not finite"));
+      for (const auto& [field, v] :
+           {std::pair<const char*, double>{"mimic.multiplier", f.mimic->multiplier},
+            std::pair<const char*, double>{"mimic.offset", f.mimic->offset}}) {
+        if (!std::isfinite(v)) {
+          return Invalid(f, field, absl::StrCat("= ", Num(v), " is not finite"));
+        }
+        if (std::abs(v) > kMaxCoordinate) {
+          return Invalid(f, field, absl::StrCat("= ", Num(v), " is beyond the bound of +-",
+                                                Num(kMaxCoordinate), kBoundText));
+        }
       }
     }
   }
@@ -211,22 +277,34 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
     if (f.parent.empty() || !f.mimic) continue;
     auto it = by_joint.find(f.mimic->leader);
     if (it == by_joint.end()) {
-      return Invalid(f, "mimic.leader", absl::StrCat("'", f.mimic->leader, "' is not a joint of the skeleton"));
+      return Invalid(f, "mimic.leader", absl::StrCat(Echo(f.mimic->leader),
+                                                     " is not a joint of the skeleton"));
     }
     const FrameSpec& leader = skeleton.frames[it->second];
     if (it->second == i) return Invalid(f, "mimic.leader", "is the joint itself");
     if (leader.mimic) {
-      return Invalid(f, "mimic.leader", absl::StrCat("'", f.mimic->leader,
-                                                     "' is itself a mimic joint"));
+      return Invalid(f, "mimic.leader", absl::StrCat(Echo(f.mimic->leader),
+                                                     " is itself a mimic joint"));
     }
     if (!IsScalar(leader.type)) {
-      return Invalid(f, "mimic.leader", absl::StrCat("'", f.mimic->leader, "' is a ",
+      return Invalid(f, "mimic.leader", absl::StrCat(Echo(f.mimic->leader), " is a ",
                                                      JointTypeName(leader.type),
                                                      " joint: a leader must be revolute or prismatic"));
     }
+    const double range = ScalarRange(leader);
+    if (std::isfinite(range)) {
+      const double reach = std::abs(f.mimic->multiplier) * range + std::abs(f.mimic->offset);
+      if (!(reach <= kMaxCoordinate)) {
+        return Invalid(f, "mimic", absl::StrCat(
+            "takes values up to |multiplier| * max(|lower|, |upper|) of leader ",
+            Echo(f.mimic->leader), " + |offset| = ", Num(std::abs(f.mimic->multiplier)), " * ",
+            Num(range), " + ", Num(std::abs(f.mimic->offset)), " = ", Num(reach),
+            ", beyond the bound of ", Num(kMaxCoordinate), kBoundText));
+      }
+    }
   }
-  // Cycles: walk up from every frame; a walk longer than n frames is a cycle. Memoized via
-  // depth so the whole check is O(n).
+  // Cycles: walk up from every frame; a walk that meets its own path is a cycle. Memoized via
+  // state so the whole check is O(n), iterative (no recursion however deep the tree).
   std::vector<int> state(n, 0);  // 0 unvisited, 1 on the current path, 2 reaches the root
   std::vector<int> path;
   for (int i = 0; i < n; ++i) {
@@ -235,16 +313,50 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
     while (state[cur] == 0) {
       state[cur] = 1;
       path.push_back(cur);
-      const FrameSpec& f = skeleton.frames[cur];
-      if (f.parent.empty()) break;
-      cur = by_name.at(f.parent);
+      if (parent_of[cur] < 0) break;
+      cur = parent_of[cur];
     }
-    if (state[cur] == 1 && !skeleton.frames[cur].parent.empty()) {
+    if (state[cur] == 1 && parent_of[cur] >= 0) {
       return Invalid(skeleton.frames[cur], "parent",
-                     absl::StrCat("'", skeleton.frames[cur].parent,
-                                  "' closes a cycle: the frames do not form a tree"));
+                     absl::StrCat(Echo(skeleton.frames[cur].parent),
+                                  " closes a cycle: the frames do not form a tree"));
     }
     for (int p : path) state[p] = 2;
+  }
+  // Reach of every root -> frame path (see kMaxCoordinate), memoized the same way.
+  std::vector<double> reach(n, -1.0);
+  reach[root] = 0.0;
+  for (int i = 0; i < n; ++i) {
+    path.clear();
+    for (int cur = i; reach[cur] < 0; cur = parent_of[cur]) path.push_back(cur);
+    for (auto it = path.rbegin(); it != path.rend(); ++it) {
+      const int k = *it;
+      const FrameSpec& f = skeleton.frames[k];
+      double own = f.position.norm();  // components are within kMaxCoordinate: no overflow
+      if (f.type == JointType::kPrismatic) {
+        if (f.mimic) {
+          const double range = ScalarRange(skeleton.frames[by_joint.at(f.mimic->leader)]);
+          own += std::abs(f.mimic->offset) +
+                 (std::isfinite(range) ? std::abs(f.mimic->multiplier) * range : 0.0);
+        } else if (std::isfinite(ScalarRange(f))) {
+          own += ScalarRange(f);
+        }
+      } else if (f.type == JointType::kFree && !f.lower.empty()) {
+        double r2 = 0;
+        for (int d = 0; d < 3; ++d) {
+          const double r = std::max(std::abs(f.lower[d]), std::abs(f.upper[d]));
+          if (std::isfinite(r)) r2 += r * r;
+        }
+        own += std::sqrt(r2);
+      }
+      reach[k] = reach[parent_of[k]] + own;
+      if (!(reach[k] <= kMaxCoordinate)) {
+        return Invalid(f, "position", absl::StrCat(
+            "makes the path from the root frame reach ", Num(reach[k]),
+            " (the sum of |position| and of the prismatic ranges from the root), beyond the "
+            "bound of ", Num(kMaxCoordinate), kBoundText));
+      }
+    }
   }
   return absl::OkStatus();
 }

@@ -6,6 +6,12 @@
 // into an immutable `Model` (model.h) before any computation.
 //
 // Units: metres and radians. Rest placements are expressed in the parent frame.
+//
+// Numeric closure: a skeleton that validates gives only finite forward kinematics and Jacobians
+// for every configuration within the joint limits whose values are at most 1e9 in magnitude
+// (CheckConfiguration's kMaxConfigurationValue, forward_kinematics.h, bounds the unbounded
+// joints). ValidateSkeleton enforces the bounds below so that no product or sum along a chain
+// can overflow.
 
 #ifndef KINEMATICS_SKELETON_H_
 #define KINEMATICS_SKELETON_H_
@@ -50,6 +56,20 @@ struct Mimic {
   double offset = 0.0;  // radians or metres, as the joint
 };
 
+// kMaxCoordinate
+//
+// Bound on lengths and coordinates, in the skeleton's units (metres for URDF, file units times
+// the scale for BVH): 1e9. ValidateSkeleton refuses
+//   - a rest position component or a finite joint limit of magnitude above it,
+//   - a |mimic multiplier| or |mimic offset| above it, and, when the leader's limits are both
+//     finite, |multiplier| * max(|leader lower|, |leader upper|) + |offset| above it,
+//   - a root -> leaf path whose reach (the sum over its frames of |rest position| plus, for a
+//     prismatic joint or a free joint's position, the largest |finite limit|, and for a
+//     prismatic mimic its bounded range above) is above it.
+// With every coordinate within it, every pose translation is below 2e9 and every angle is
+// finite, so FK and Jacobians stay finite.
+inline constexpr double kMaxCoordinate = 1e9;
+
 // kMaxLimitedRotation
 //
 // Ball-joint limits are a box on the rotation vector (log map, norm = angle <= pi). A limited
@@ -75,7 +95,8 @@ struct FrameSpec {
   // Rest placement of the joint frame in the parent frame.
   Eigen::Vector3d position = Eigen::Vector3d::Zero();                 // metres
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    // unit quaternion
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // revolute / prismatic only; any length > 0
+  // Revolute / prismatic only: any finite non-zero length (it is normalized; 1e-200 is fine).
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
   // Limits per degree of freedom, each of size JointNv(type), or both empty (unbounded, e.g.
   // URDF's continuous joint). Revolute: radians; prismatic: metres; ball: bounds on each
   // component of the rotation vector log(rotation) in radians; free: position (3, metres) then
@@ -105,11 +126,21 @@ struct ValidationOptions {
 // ValidateSkeleton
 //
 // Checks every rule a skeleton must follow. Returns kInvalidArgument, with a message naming the
-// frame, the field and the bad value, for: empty or duplicate names, unknown parent, a cycle,
-// zero or several roots, a non-finite number anywhere, a zero axis, a quaternion whose norm is
-// off 1 by more than the tolerance, limits of the wrong size, NaN, or lower > upper, a mimic on a
-// joint that cannot mimic, a missing leader or a leader that is itself a mimic or not scalar,
-// and more joints than `options.max_joints`.
+// frame, the field and the bad value (user strings echoed through Echo, so a message is short
+// whatever the input), for:
+//   - a name (skeleton.name, frames[i].name / parent / joint_name / mimic.leader) that is not
+//     valid UTF-8, holds a control character or is longer than kMaxNameBytes (CheckName, with
+//     the field "skeleton.frames[i].name" and so on),
+//   - empty or duplicate names, unknown parent, a cycle, zero or several roots,
+//   - a non-finite number anywhere, an axis that is exactly zero (any other finite length is
+//     accepted), a quaternion whose norm is off 1 by more than the tolerance,
+//   - limits of the wrong size, NaN, or lower > upper,
+//   - a mimic on a joint that cannot mimic, a missing leader or a leader that is itself a
+//     mimic or not scalar,
+//   - a number beyond kMaxCoordinate (see there: positions, limits, mimic ranges, path reach),
+//   - more joints than `options.max_joints`.
+// Runs in time linear in the number of frames and without recursion (a chain of any length is
+// fine).
 [[nodiscard]] absl::Status ValidateSkeleton(const Skeleton& skeleton,
                                             const ValidationOptions& options = {});
 

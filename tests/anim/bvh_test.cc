@@ -206,6 +206,10 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"bad value", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 nan 6\n", 11, "frame 1"},
         Malformed{"too few values", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 5\n", 11, "file ends in frame 1"},
         Malformed{"too many values", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3\n4\n", 11, "frame count and data disagree"},
+        Malformed{"declared frames beyond the data", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 2 Xrotation Yrotation\n}\nMOTION\nFrames: 1000000\nFrame Time: 0.1\n1 2 3 4 5 6 7 8 9 10\n", 8, "declares 1000000 frames x 2 channels = 2000000 values"},
+        Malformed{"joint name not UTF-8", "HIERARCHY\nROOT A\xFF\n{\n", 2, "joint name: byte 1 is not valid UTF-8"},
+        Malformed{"joint name with a control", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 0\n JOINT B\x7F\n", 6, "U+007F"},
+        Malformed{"value beyond the coordinate bound", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1e300\n", 10, "beyond the bound"},
         Malformed{"zero frame time", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 0\n}\nMOTION\nFrames: 1\nFrame Time: 0\n", 9, "must be > 0"}));
 
 TEST(BvhTest, ChannelOrderIsReproduced) {
@@ -221,6 +225,16 @@ TEST(BvhTest, ChannelOrderIsReproduced) {
   // Rx(90) Rz(90) maps x to Rx(90) y = z.
   const Pose& end = ws.world_T_frame[(*model)->FindFrame("A_End")->value];
   EXPECT_LT((end.translation - Eigen::Vector3d(1, 2, 4)).norm(), 1e-12);
+}
+
+// Issue 11: a huge token is echoed bounded, with its length.
+TEST(BvhTest, MessagesEchoBoundedPrefixes) {
+  const std::string huge(1 << 20, 'z');
+  auto clip = ParseBvh("HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 1 " + huge + "\n");
+  ASSERT_FALSE(clip.ok());
+  EXPECT_EQ(clip.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_LT(clip.status().message().size(), 300u) << clip.status();
+  EXPECT_THAT(std::string(clip.status().message()), HasSubstr("(1048576 bytes)"));
 }
 
 }  // namespace

@@ -8,6 +8,7 @@ set(KIN_CORE_TEST_DEFINITIONS KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../s
 add_executable(kin-test-core
   configuration_test.cc
   fk_api_test.cc
+  hostile_parse_test.cc
   jacobian_fd_test.cc
   kdl_compare_test.cc
   lecture_test.cc
@@ -44,6 +45,7 @@ add_library(kin_core_nomalloc_lib STATIC
   ${PROJECT_SOURCE_DIR}/lib/kinematics/model.cc
   ${PROJECT_SOURCE_DIR}/lib/kinematics/samples.cc
   ${PROJECT_SOURCE_DIR}/lib/kinematics/skeleton.cc
+  ${PROJECT_SOURCE_DIR}/lib/kinematics/text.cc
   ${PROJECT_SOURCE_DIR}/lib/kinematics/workspace.cc
 )
 target_include_directories(kin_core_nomalloc_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib)

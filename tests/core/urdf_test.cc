@@ -150,7 +150,7 @@ TEST(UrdfTest, LinkGraphThatIsNotATreeIsInvalidArgumentNamingTheLinks) {
   EXPECT_STATUS(SkeletonFromUrdf(robot(joint("j1", "b", "c") + joint("j2", "c", "d") +
                                        joint("j3", "d", "b")))
                     .status(),
-                absl::StatusCode::kInvalidArgument, {"cycle", "b -> c -> d -> b"});
+                absl::StatusCode::kInvalidArgument, {"cycle", "'b' -> 'c' -> 'd' -> 'b'"});
   // A link with two parent joints.
   EXPECT_STATUS(SkeletonFromUrdf(robot(joint("j1", "a", "b") + joint("j2", "a", "c") +
                                        joint("j3", "b", "d") + joint("j4", "c", "d")))
@@ -292,6 +292,60 @@ TEST(UrdfTest, EveryJointKindOriginAndLimits) {
   ASSERT_TRUE(pose.ok()) << pose.status();
   EXPECT_LT(MaxAbs(pose->rotation - expected.topLeftCorner<3, 3>()), 1e-12);
   EXPECT_LT((pose->translation - expected.topRightCorner<3, 1>()).norm(), 1e-12);
+}
+
+// Issue 11: DOCTYPE, a second <robot>, character references and the pre-scan's limits.
+TEST(UrdfTest, DoctypeIsAcceptedOrRefusedClearly) {
+  const std::string robot = R"(<robot name="r"><link name="a"/></robot>)";
+  for (const char* doctype : {"<!DOCTYPE robot>", "<!DOCTYPE robot SYSTEM \"urdf.dtd\">"}) {
+    absl::StatusOr<Skeleton> s = SkeletonFromUrdf(std::string(doctype) + "\n" + robot);
+    ASSERT_TRUE(s.ok()) << doctype << ": " << s.status();
+    EXPECT_EQ(s->frames.size(), 1u);
+  }
+  EXPECT_STATUS(SkeletonFromUrdf("<?xml version=\"1.0\"?>\n<!DOCTYPE robot [\n<!ENTITY big "
+                                 "\"x\">\n]>\n" + robot).status(),
+                absl::StatusCode::kInvalidArgument,
+                {"urdf line 2", "DOCTYPE with an internal subset (entities) is not supported"});
+}
+
+TEST(UrdfTest, ASecondRobotIsRefusedNotIgnored) {
+  EXPECT_STATUS(SkeletonFromUrdf(R"(<robot name="r"><link name="a"/></robot>
+<robot name="s"><link name="b"/></robot>)").status(),
+                absl::StatusCode::kInvalidArgument,
+                {"urdf line 2", "a second top-level element <robot>"});
+}
+
+// TinyXML reads a document without an encoding declaration as "legacy" text and used to
+// truncate each character reference to one byte ("j&#x141;k" became "jAk"): names are now
+// exactly what the document spells, or refused.
+TEST(UrdfTest, CharacterReferencesAreDecodedExactlyOrRefused) {
+  const auto doc = [](const std::string& joint) {
+    return "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/><joint name=\"" + joint +
+           "\" type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>";
+  };
+  absl::StatusOr<Skeleton> s = SkeletonFromUrdf(doc("j&#x141;k&#xE9;&#x1F600;&amp;"));
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->frames[1].joint_name, "j\xC5\x81k\xC3\xA9\xF0\x9F\x98\x80&");
+  EXPECT_STATUS(SkeletonFromUrdf(doc("j&#xD800;")).status(), absl::StatusCode::kInvalidArgument,
+                {"urdf line 1", "&#xD800;", "not an XML character"});
+  EXPECT_STATUS(SkeletonFromUrdf(doc("j&#0;k")).status(), absl::StatusCode::kInvalidArgument,
+                {"&#0;"});
+  EXPECT_STATUS(SkeletonFromUrdf(doc("j&#x9;")).status(), absl::StatusCode::kInvalidArgument,
+                {"urdf: <joint> name", "U+0009"});
+  EXPECT_STATUS(SkeletonFromUrdf(doc(std::string("j\0k", 3))).status(),
+                absl::StatusCode::kInvalidArgument, {"U+0000", "not allowed in XML"});
+}
+
+TEST(UrdfTest, FrameLimitIsCheckedWhileScanning) {
+  std::string doc = "<robot name=\"r\">\n";
+  for (int i = 0; i < 5000; ++i) doc += "<link name=\"l" + std::to_string(i) + "\"/>\n";
+  doc += "</robot>";
+  EXPECT_STATUS(SkeletonFromUrdf(doc).status(), absl::StatusCode::kInvalidArgument,
+                {"urdf line 4098", "more than 4096 <link> elements"});
+  UrdfOptions options;
+  options.max_frames = 5000;
+  EXPECT_STATUS(SkeletonFromUrdf(doc, options).status(), absl::StatusCode::kInvalidArgument,
+                {"not a valid urdf"});  // now urdfdom sees it: links without joints
 }
 
 }  // namespace

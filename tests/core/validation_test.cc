@@ -131,7 +131,7 @@ const std::vector<Rule>& Rules() {
        {"arm", "axis", "inf"}},
       {"ZeroAxis",
        [](Skeleton& s, ValidationOptions&) { Find(s, "arm").axis = Eigen::Vector3d::Zero(); },
-       {"arm", "axis", "zero"}},
+       {"arm", "axis = (0, 0, 0) is zero", "any finite non-zero length"}},
       {"ZeroPrismaticAxis",
        [](Skeleton& s, ValidationOptions&) { Find(s, "slider").axis = Eigen::Vector3d::Zero(); },
        {"slider", "axis", "zero"}},
@@ -223,6 +223,58 @@ const std::vector<Rule>& Rules() {
       {"NaNRootOrientation",
        [](Skeleton& s, ValidationOptions&) { Find(s, "world").orientation.w() = kNaN; },
        {"world", "orientation", "nan"}},
+      // Names: valid UTF-8, no controls, bounded; the field is named (issue 11).
+      {"FrameNameNotUtf8",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").name = "ti\xFFp"; },
+       {"skeleton.frames[6].name: byte 2 is not valid UTF-8", "'ti\\xFFp'"}},
+      {"FrameNameWithNul",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").name = std::string("ti\0p", 4); },
+       {"skeleton.frames[6].name", "U+0000"}},
+      {"ParentWithSurrogate",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").parent = "\xED\xA0\x80"; },
+       {"skeleton.frames[6].parent", "not valid UTF-8"}},
+      {"JointNameWithC1Control",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "arm").joint_name = "arm\xC2\x85"; },
+       {"skeleton.frames[2].joint_name", "U+0085"}},
+      {"MimicLeaderTooLong",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "follower").mimic->leader = std::string(300, 'x'); },
+       {"skeleton.frames[5].mimic.leader", "300 bytes", "maximum of 256"}},
+      {"SkeletonNameWithControl",
+       [](Skeleton& s, ValidationOptions&) { s.name = "a\x1B[31m"; },
+       {"skeleton.name", "U+001B"}},
+      // Numeric closure (kMaxCoordinate).
+      {"PositionBeyondTheBound",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").position.y() = 1e300; },
+       {"tip", "position[1] = 1e+300", "1e+09"}},
+      {"PathReachBeyondTheBound",
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "arm").position = {6e8, 0, 0};
+         Find(s, "tip").position = {6e8, 0, 0};
+       },
+       {"tip", "path from the root", "1e+09"}},
+      {"PrismaticLimitBeyondTheBound",
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "slider").lower = {0};
+         Find(s, "slider").upper = {2e9};
+       },
+       {"slider", "upper[0] = 2e+09", "1e+09"}},
+      {"PrismaticRangeMakesThePathTooLong",
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "slider").lower = {-9e8};
+         Find(s, "slider").upper = {0};
+         Find(s, "tip").position = {2e8, 0, 0};
+       },
+       {"tip", "path from the root"}},
+      {"MimicMultiplierHuge",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "follower").mimic->multiplier = 1e300; },
+       {"follower", "mimic.multiplier = 1e+300"}},
+      {"MimicRangeOverLeaderLimits",
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "arm").lower = {-1e9};
+         Find(s, "arm").upper = {1};
+         Find(s, "follower").mimic->multiplier = 10;
+       },
+       {"follower", "leader 'arm_joint'", "= 10000000000.1"}},
   };
   return *rules;
 }
@@ -264,6 +316,41 @@ TEST(ValidationTest, TheBaseSkeletonIsValid) {
   ASSERT_TRUE(m.ok()) << m.status();
   EXPECT_EQ((*m)->nq, 7 + 1 + 1 + 4);
   EXPECT_EQ((*m)->nv, 6 + 1 + 1 + 3);
+}
+
+// The proto promises an axis of any non-zero length: 1e-200 (whose squared norm underflows)
+// and denormals are accepted and normalized exactly; only an exact zero is refused.
+TEST(ValidationTest, TinyAxesAreAcceptedAndNormalized) {
+  for (const Eigen::Vector3d& axis : {Eigen::Vector3d(0, 1e-200, 1e-200),
+                                      Eigen::Vector3d(4.9e-324, 0, 0),
+                                      Eigen::Vector3d(1e300, 1e300, 0)}) {
+    Skeleton s = ValidSkeleton();
+    Find(s, "arm").axis = axis;
+    KIN_ASSERT_OK(ValidateSkeleton(s));
+    auto m = CompileSkeleton(s);
+    ASSERT_TRUE(m.ok()) << m.status();
+    const Eigen::Vector3d unit = (*m)->axis[(*(*m)->FindFrame("arm")).value];
+    const Eigen::Vector3d expected = (axis / axis.cwiseAbs().maxCoeff()).normalized();
+    EXPECT_NEAR((unit - expected).norm(), 0.0, 1e-15) << unit.transpose();
+  }
+}
+
+// Bounds are inclusive, and a message prints numbers exactly (no rounding of 1e9 + 0.0001).
+TEST(ValidationTest, CoordinateBoundIsInclusiveAndPrintedExactly) {
+  Skeleton s = ValidSkeleton();
+  Find(s, "slider").lower = {-kMaxCoordinate + 1};
+  Find(s, "slider").upper = {0};
+  Find(s, "base").position = {0, 0, 0};
+  Find(s, "arm").position = {0, 0, 0};
+  Find(s, "slider").position = {0, 0, 0};
+  Find(s, "ball").position = {0, 0, 0};
+  Find(s, "follower").position = {0, 0, 0};
+  Find(s, "tip").position = {0, 0, 0};
+  KIN_ASSERT_OK(ValidateSkeleton(s));
+  Find(s, "slider").upper = {1e9 + 0.0001};
+  Find(s, "slider").lower = {0};
+  EXPECT_STATUS(ValidateSkeleton(s), absl::StatusCode::kInvalidArgument,
+                {"upper[0] = 1000000000.0001"});
 }
 
 TEST(ValidationTest, LimitsAndToleranceBoundaries) {

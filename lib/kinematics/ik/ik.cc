@@ -12,6 +12,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "kinematics/text.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "kinematics/configuration.h"
@@ -148,7 +149,7 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
     absl::StatusOr<FrameIndex> f = model.FindJoint(name);
     if (!f.ok()) {
       return absl::NotFoundError(
-          absl::StrCat("locked_joints[", i, "]: unknown joint '", name, "'"));
+          absl::StrCat("locked_joints[", i, "]: unknown joint ", Echo(name)));
     }
     const int fi = f->value;
     if (model.joint_type[fi] == JointType::kFixed || model.idx_v[fi] < 0) {
@@ -171,7 +172,7 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
     absl::StatusOr<FrameIndex> f = model.FindFrame(target.frame);
     if (!f.ok()) {
       return absl::NotFoundError(
-          absl::StrCat(field, ".frame: unknown frame '", target.frame, "'"));
+          absl::StrCat(field, ".frame: unknown frame ", Echo(target.frame)));
     }
     if (!target.position.has_value() && !target.orientation.has_value()) {
       return absl::InvalidArgumentError(
