@@ -10,6 +10,7 @@ add_library(kin_server
   service.cc
   skeleton_cache.cc
   status_mapping.cc
+  tls.cc
 )
 target_include_directories(kin_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kin_server

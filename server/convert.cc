@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "kinematics/text.h"
 #include "kinematics/bvh.h"
 #include "kinematics/urdf.h"
 
@@ -42,7 +43,7 @@ absl::StatusOr<Skeleton> SkeletonFromProto(const v1::Skeleton& proto, absl::stri
   skeleton.frames.reserve(proto.frames_size());
   for (int i = 0; i < proto.frames_size(); ++i) {
     const v1::Frame& f = proto.frames(i);
-    const std::string where = absl::StrCat(field, ".frames[", i, "] ('", f.name(), "')");
+    const std::string where = absl::StrCat(field, ".frames[", i, "] (", Echo(f.name()), ")");
     FrameSpec spec;
     spec.name = f.name();
     spec.parent = f.parent();
@@ -88,12 +89,20 @@ absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
                                             absl::string_view field, int max_frames) {
   switch (source.kind_case()) {
     case v1::SkeletonSource::kSkeleton:
+      // Refused before anything is converted (a limit checked late costs what it guards).
+      if (source.skeleton().frames_size() > max_frames) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            field, ".skeleton.frames: ", source.skeleton().frames_size(),
+            " frames, more than the server's limit --max_frames = ", max_frames));
+      }
       return SkeletonFromProto(source.skeleton(), absl::StrCat(field, ".skeleton"));
     case v1::SkeletonSource::kUrdf: {
       if (source.urdf().empty()) {
         return absl::InvalidArgumentError(absl::StrCat(field, ".urdf: empty text"));
       }
-      absl::StatusOr<Skeleton> skeleton = SkeletonFromUrdf(source.urdf());
+      UrdfOptions urdf_options;
+      urdf_options.max_frames = max_frames;  // counted while scanning, before any parse
+      absl::StatusOr<Skeleton> skeleton = SkeletonFromUrdf(source.urdf(), urdf_options);
       if (!skeleton.ok()) {
         return absl::Status(skeleton.status().code(),
                             absl::StrCat(field, ".urdf: ", skeleton.status().message()));

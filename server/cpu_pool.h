@@ -1,24 +1,60 @@
 // File: server/cpu_pool.h
 //
-// A fixed pool of worker threads for the service's CPU work (IK, batch FK, skeleton
-// compilation), so that gRPC's own threads stay free to move bytes. FIFO, unbounded queue;
-// Shutdown() runs what is queued, then joins.
+// A pool of worker threads for the service's CPU work (IK, batch FK, skeleton compilation), so
+// that gRPC's own threads stay free to move bytes. FIFO queue, optionally bounded.
+//
+// Fairness: at most `threads` tasks run at normal priority at once. A task still running after
+// `long_after` is demoted: its worker thread's nice value is raised to `long_nice` and it stops
+// counting against `threads`, so the next queued task starts at once on another worker (a new
+// thread when none is idle). Short work therefore never waits behind long work — a few long IK
+// solves on a 2-thread pool no longer block every FK batch or small IK — and while both run,
+// the kernel gives the short work most of the CPU (nice 10 weighs about a tenth of nice 0).
+// At most `max_long` tasks are demoted at once (beyond that a long task keeps its slot), so the
+// pool never runs more than `threads` + `max_long` workers. A demoted worker exits when its task ends
+// (raising a thread's priority back needs CAP_SYS_NICE, which containers rarely have); fresh
+// workers are started by the pool's monitor thread, at normal priority.
+//
+// Shutdown() runs what is queued, then waits for every worker.
 
 #ifndef KINEMATICS_SERVER_CPU_POOL_H_
 #define KINEMATICS_SERVER_CPU_POOL_H_
 
+#include <sys/types.h>
+
+#include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <deque>
 #include <functional>
+#include <list>
 #include <mutex>
 #include <thread>
-#include <vector>
 
 namespace kin::server {
 
+struct CpuPoolOptions {
+  int threads = 1;        // tasks running at normal priority at once
+  size_t max_queue = 0;   // tasks waiting at most (TrySubmit refuses beyond); 0: unbounded
+  // A task running longer than this is demoted (see above); zero or negative: never.
+  std::chrono::microseconds long_after{2000};
+  int long_nice = 10;     // nice value of a demoted worker
+  int max_long = 0;       // demoted tasks at once; 0: 8 x threads
+};
+
+// CpuPoolStats: counters for tests, logs and metrics.
+struct CpuPoolStats {
+  int64_t tasks = 0;     // tasks started
+  int64_t demoted = 0;   // tasks demoted as long
+  int workers = 0;       // worker threads alive now
+  int running = 0;       // tasks running at normal priority now
+  int long_running = 0;  // demoted tasks running now
+  size_t queued = 0;
+};
+
 class CpuPool {
  public:
-  // `max_queue`: tasks waiting at most (TrySubmit refuses beyond); 0 means unbounded.
+  explicit CpuPool(const CpuPoolOptions& options);
+  // `max_queue`: as CpuPoolOptions; long tasks are demoted after the default 2 ms.
   explicit CpuPool(int num_threads, size_t max_queue = 0);
   ~CpuPool();
   CpuPool(const CpuPool&) = delete;
@@ -37,20 +73,44 @@ class CpuPool {
 
   // Shutdown
   //
-  // Finishes the queued tasks and joins the workers. Idempotent.
+  // Finishes the queued tasks and waits for the workers. Idempotent.
   void Shutdown();
 
-  int num_threads() const { return static_cast<int>(threads_.size()); }
+  int num_threads() const { return options_.threads; }
+  CpuPoolStats stats() const;
 
  private:
-  void Loop();
+  struct Worker {
+    std::thread thread;
+    pid_t tid = 0;
+    bool busy = false;
+    bool demoted = false;
+    bool done = false;  // Loop has returned; `thread` may be joined
+    std::chrono::steady_clock::time_point since;
+  };
+  void StartWorkerLocked();
+  void Loop(Worker* w);
+  void Monitor();
+  void JoinFinishedLocked(std::unique_lock<std::mutex>& lock);
+  enum class Enqueued { kYes, kFull, kStopped };
+  Enqueued Enqueue(std::function<void()>& task, bool bounded);
 
-  std::mutex mu_;
-  std::condition_variable cv_;
+  const CpuPoolOptions options_;
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;     // a task can start, or stopping
+  std::condition_variable monitor_cv_;  // a task started, or stopping
+  std::condition_variable exit_cv_;     // a worker returned
   std::deque<std::function<void()>> queue_;
+  std::list<Worker> workers_;  // stable addresses
+  int idle_ = 0;               // workers waiting for work
+  int normal_workers_ = 0;     // workers alive and not demoted
+  int running_ = 0;            // tasks running at normal priority
+  int long_running_ = 0;       // demoted tasks running
+  int64_t tasks_ = 0;
+  int64_t demoted_total_ = 0;
   bool stopping_ = false;
-  size_t max_queue_ = 0;
-  std::vector<std::thread> threads_;
+  bool monitor_waiting_ = false;  // the monitor sleeps until a task starts
+  std::thread monitor_;
 };
 
 }  // namespace kin::server

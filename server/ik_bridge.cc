@@ -5,15 +5,22 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "kinematics/forward_kinematics.h"
+#include "kinematics/text.h"
 
 namespace kin::server {
 namespace {
 
+// Finite and within kMaxConfigurationValue (the bound under which every error, Jacobian and
+// step of the solvers stays finite).
 bool Finite3(const v1::Vector3& v) {
-  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+  const auto ok = [](double x) { return std::abs(x) <= kMaxConfigurationValue; };  // NaN: false
+  return ok(v.x()) && ok(v.y()) && ok(v.z());
 }
 
-std::string Show(const v1::Vector3& v) { return absl::StrCat("(", v.x(), ", ", v.y(), ", ", v.z(), ")"); }
+std::string Show(const v1::Vector3& v) {
+  return absl::StrCat("(", FormatDouble(v.x()), ", ", FormatDouble(v.y()), ", ", FormatDouble(v.z()), ")");
+}
 
 }  // namespace
 
@@ -47,7 +54,7 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   auto tolerance = [&](double v, double def, const char* name, double* out) -> absl::Status {
     if (!std::isfinite(v) || v < 0) {
       return absl::InvalidArgumentError(
-          absl::StrCat(field, ".", name, ": ", v, " must be finite and >= 0 (0: default)"));
+          absl::StrCat(field, ".", name, ": ", FormatDouble(v), " must be finite and >= 0 (0: default)"));
     }
     *out = v == 0 ? def : v;
     return absl::OkStatus();
@@ -72,13 +79,13 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   r->max_attempt_iterations = o.max_attempt_iterations();
   if (!std::isfinite(o.timeout_ms()) || o.timeout_ms() < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
-        field, ".timeout_ms: ", o.timeout_ms(), " must be finite and >= 0 (0: server default)"));
+        field, ".timeout_ms: ", FormatDouble(o.timeout_ms()), " must be finite and >= 0 (0: server default)"));
   }
   if (o.timeout_ms() > limits.max_timeout_ms) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ".timeout_ms: ", o.timeout_ms(),
+    return absl::InvalidArgumentError(absl::StrCat(field, ".timeout_ms: ", FormatDouble(o.timeout_ms()),
                                                    " is above the server's limit "
                                                    "--max_ik_timeout_ms = ",
-                                                   limits.max_timeout_ms));
+                                                   FormatDouble(limits.max_timeout_ms)));
   }
   const double timeout_ms = o.timeout_ms() == 0 ? limits.default_timeout_ms : o.timeout_ms();
   *budget = absl::Microseconds(static_cast<int64_t>(timeout_ms * 1000.0));
@@ -106,12 +113,12 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   }
   if (!std::isfinite(o.step_length()) || o.step_length() < 0 || o.step_length() > 2) {
     return absl::InvalidArgumentError(absl::StrCat(
-        field, ".step_length: ", o.step_length(), " must be in (0, 2] (0: default 1)"));
+        field, ".step_length: ", FormatDouble(o.step_length()), " must be in (0, 2] (0: default 1)"));
   }
   r->step_length = o.step_length() == 0 ? defaults.step_length : o.step_length();
   if (!std::isfinite(o.initial_damping()) || o.initial_damping() < 0) {
     return absl::InvalidArgumentError(absl::StrCat(field, ".initial_damping: ",
-                                                   o.initial_damping(), " must be finite and >= 0"));
+                                                   FormatDouble(o.initial_damping()), " must be finite and >= 0"));
   }
   r->initial_damping = o.initial_damping();
   return absl::OkStatus();
@@ -132,12 +139,14 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
     }
     if (!t.has_position() && !t.has_orientation()) {
       return absl::InvalidArgumentError(absl::StrCat(
-          where, ": neither position nor orientation is set (frame '", t.frame(), "')"));
+          where, ": neither position nor orientation is set (frame ", Echo(t.frame()), ")"));
     }
     out.frame = t.frame();
     if (t.has_point() && !Finite3(t.point())) {
       return absl::InvalidArgumentError(
-          absl::StrCat(where, ".point: non-finite value ", Show(t.point())));
+          absl::StrCat(where, ".point: non-finite or out-of-range value ", Show(t.point()),
+                       " (each coordinate must be finite and within +-",
+                       FormatDouble(kMaxConfigurationValue), ")"));
     }
     out.point_in_frame = t.has_point()
                              ? Eigen::Vector3d(t.point().x(), t.point().y(), t.point().z())
@@ -145,7 +154,9 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
     if (t.has_position()) {
       if (!Finite3(t.position())) {
         return absl::InvalidArgumentError(
-            absl::StrCat(where, ".position: non-finite value ", Show(t.position())));
+            absl::StrCat(where, ".position: non-finite or out-of-range value ", Show(t.position()),
+                         " (each coordinate must be finite and within +-",
+                         FormatDouble(kMaxConfigurationValue), ")"));
       }
       out.position = Eigen::Vector3d(t.position().x(), t.position().y(), t.position().z());
     } else {
@@ -156,8 +167,9 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
       const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
       if (!quat.coeffs().allFinite() || std::abs(quat.norm() - 1.0) > 1e-6) {
         return absl::InvalidArgumentError(absl::StrCat(
-            where, ".orientation: (", q.w(), ", ", q.x(), ", ", q.y(), ", ", q.z(),
-            ") is not a unit quaternion (norm ", quat.norm(), ")"));
+            where, ".orientation: (", FormatDouble(q.w()), ", ", FormatDouble(q.x()), ", ",
+            FormatDouble(q.y()), ", ", FormatDouble(q.z()), ") is not a unit quaternion (norm ",
+            FormatDouble(quat.norm()), ")"));
       }
       out.orientation = quat;
     } else {
@@ -166,7 +178,7 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
     auto weight = [&](double w, const char* name, double* dst) -> absl::Status {
       if (!std::isfinite(w) || w < 0) {
         return absl::InvalidArgumentError(
-            absl::StrCat(where, ".", name, ": ", w, " must be finite and >= 0 (0: 1)"));
+            absl::StrCat(where, ".", name, ": ", FormatDouble(w), " must be finite and >= 0 (0: 1)"));
       }
       *dst = w == 0 ? 1.0 : w;
       return absl::OkStatus();

@@ -8,6 +8,7 @@
 #include <netinet/in.h>
 #include <pthread.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
@@ -34,6 +35,7 @@
 #include "kinematics/samples.h"
 #include "server/log.h"
 #include "server/service.h"
+#include "server/tls.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
           "Address to listen on (host:port; port 0 picks a free port, see --port_file).");
@@ -53,6 +55,10 @@ ABSL_FLAG(double, ik_deadline_margin_ms, 20,
           "that is sooner), so that the answer arrives in time.");
 ABSL_FLAG(double, default_ik_timeout_ms, 50, "IK time budget when a request gives none, ms.");
 ABSL_FLAG(int, max_sessions, 1024, "Maximum concurrent IkSession streams.");
+ABSL_FLAG(double, long_task_ms, 2,
+          "A call still running on the CPU pool after this long is demoted (its thread's nice "
+          "value raised to --long_task_nice) and frees its slot for short calls; 0: never.");
+ABSL_FLAG(int, long_task_nice, 10, "Nice value of demoted long calls (0..19).");
 ABSL_FLAG(int, max_queue, 4096,
           "Maximum heavy calls waiting for a CPU thread; beyond, RESOURCE_EXHAUSTED (0: no "
           "limit).");
@@ -63,7 +69,8 @@ ABSL_FLAG(bool, preload_samples, true,
           "Preload the built-in samples: planar_2link (the lecture's 2-link arm), "
           "planar_3link, ur5 (DH) and iiwa14 (DH).");
 ABSL_FLAG(int, grace_period_ms, 5000,
-          "On SIGTERM / SIGINT, time given to calls in flight before they are cancelled.");
+          "On SIGTERM / SIGINT, time given to calls in flight before they are cancelled; the "
+          "process exits when it is over, whatever still runs (a second signal: at once).");
 ABSL_FLAG(std::string, offload, "auto",
           "Where handlers run: auto (heavy calls on the CPU pool, cheap ones inline on gRPC's "
           "threads), always (all on the pool), never (all inline).");
@@ -75,6 +82,9 @@ ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
 ABSL_FLAG(std::string, tls_client_ca, "",
           "PEM CA bundle; when set, clients must present a certificate it signed (mutual TLS).");
 ABSL_FLAG(bool, log_errors, true, "Log one line per failed call.");
+ABSL_FLAG(int, testing_stall_register_ms, 0,
+          "Tests only (fault injection): every registration sleeps this long before parsing, "
+          "ignoring deadlines, cancellation and shutdown. Never set it in production.");
 ABSL_FLAG(int, keepalive_time_ms, 30000, "Server keepalive ping interval on idle connections.");
 ABSL_FLAG(int, max_connection_age_ms, 0,
           "Close each client connection (HTTP/2 GOAWAY) after this long, ms, so that clients "
@@ -165,6 +175,8 @@ int main(int argc, char** argv) {
   options.ik.default_timeout_ms =
       std::min(absl::GetFlag(FLAGS_default_ik_timeout_ms), options.ik.max_timeout_ms);
   options.log_errors = absl::GetFlag(FLAGS_log_errors);
+  options.testing_register_stall =
+      absl::Milliseconds(std::max(0, absl::GetFlag(FLAGS_testing_stall_register_ms)));
   const std::string offload = absl::GetFlag(FLAGS_offload);
   if (offload == "auto") {
     options.offload = kin::server::Offload::kAuto;
@@ -193,8 +205,19 @@ int main(int argc, char** argv) {
                             << 20;
   cache_options.max_idle_scratch = static_cast<size_t>(threads) * 2;
   kin::server::SkeletonCache cache(cache_options);
-  kin::server::CpuPool pool(threads,
-                           static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_max_queue))));
+  kin::server::CpuPoolOptions pool_options;
+  pool_options.threads = threads;
+  pool_options.max_queue = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_max_queue)));
+  const double long_task_ms = absl::GetFlag(FLAGS_long_task_ms);
+  const int long_task_nice = absl::GetFlag(FLAGS_long_task_nice);
+  if (!(long_task_ms >= 0 && long_task_ms <= 3.6e6) || long_task_nice < 0 || long_task_nice > 19) {
+    LogLine(absl::StrCat("error: --long_task_ms=", long_task_ms, " must be in [0, 3600000] and "
+                         "--long_task_nice=", long_task_nice, " in [0, 19]"));
+    return 2;
+  }
+  pool_options.long_after = std::chrono::microseconds(static_cast<int64_t>(long_task_ms * 1000));
+  pool_options.long_nice = long_task_nice;
+  kin::server::CpuPool pool(pool_options);
   kin::server::KinematicsService service(&cache, &pool, options);
 
   std::shared_ptr<grpc::ServerCredentials> credentials;
@@ -226,6 +249,12 @@ int main(int argc, char** argv) {
                            !cert.ok() ? cert.status().message() : key.status().message()));
       return 1;
     }
+    // gRPC reports a bad pair only as a failure to listen; say what is wrong instead.
+    if (absl::Status pair = kin::server::CheckTlsKeyPair(*cert, *key, tls_cert, tls_key);
+        !pair.ok()) {
+      LogLine(absl::StrCat("error: ", pair.message()));
+      return 2;
+    }
     grpc::SslServerCredentialsOptions ssl(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
     ssl.pem_key_cert_pairs.push_back({*key, *cert});
     if (!tls_client_ca.empty()) {
@@ -233,6 +262,12 @@ int main(int argc, char** argv) {
       if (!ca.ok()) {
         LogLine(absl::StrCat("error: --tls_client_ca: ", ca.status().message()));
         return 1;
+      }
+      if (absl::Status bundle = kin::server::CheckPemCertificates(*ca, "--tls_client_ca",
+                                                                   tls_client_ca);
+          !bundle.ok()) {
+        LogLine(absl::StrCat("error: ", bundle.message()));
+        return 2;
       }
       ssl.pem_root_certs = *ca;
       ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
@@ -339,18 +374,35 @@ int main(int argc, char** argv) {
   const int grace_ms = absl::GetFlag(FLAGS_grace_period_ms);
   LogLine(absl::StrCat("stopping on signal ", signal_number, " (grace period ", grace_ms, " ms)"));
   const absl::Time start = absl::Now();
+  // Hard stop: when the grace period is over (or on a second signal) the process exits,
+  // whatever is still running — a parse or a solve that ignores cancellation cannot keep it.
+  std::thread([stop_signals, grace_ms] {
+    const int64_t ms = std::max(0, grace_ms);
+    timespec timeout{static_cast<time_t>(ms / 1000), static_cast<long>((ms % 1000) * 1000000)};
+    const int again = sigtimedwait(&stop_signals, nullptr, &timeout);
+    LogLine(again > 0 ? absl::StrCat("second signal ", again, ": exiting now")
+                      : absl::StrCat("grace period of ", grace_ms,
+                                     " ms over and still not stopped: exiting now"));
+    std::fflush(nullptr);
+    _exit(0);
+  }).detach();
   health->SetServingStatus(false);
   health->SetServingStatus(kServiceName, false);
   // New calls are refused (UNAVAILABLE) while those in flight finish, for at most the grace
   // period; then gRPC shuts down, cancelling whatever is left.
   service.StartDraining();
-  const bool idle = service.WaitIdle(absl::Milliseconds(grace_ms));
+  // Calls in flight get the grace period less a fifth (at most 500 ms) kept for cancelling
+  // what is left and stopping the threads.
+  const absl::Duration grace = absl::Milliseconds(std::max(0, grace_ms));
+  const absl::Duration reserve = std::min(grace / 5, absl::Milliseconds(500));
+  const bool idle = service.WaitIdle(grace - reserve);
   if (!idle) {
     LogLine(absl::StrCat("grace period over: cancelling ",
                          service.in_flight(),
                          " calls still in flight"));
   }
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(idle ? 0 : 100));
+  server->Shutdown(std::chrono::system_clock::now() +
+                   (idle ? std::chrono::milliseconds(0) : absl::ToChronoMilliseconds(reserve / 2)));
   pool.Shutdown();
   server->Wait();
   const kin::server::CacheStats stats = cache.stats();

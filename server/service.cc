@@ -21,6 +21,7 @@
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/interpolation.h"
 #include "kinematics/jacobian.h"
+#include "kinematics/text.h"
 #include "server/convert.h"
 #include "server/log.h"
 #include "server/status_mapping.h"
@@ -45,8 +46,9 @@ absl::StatusOr<FrameIndex> LookupFrame(const Model& model, const std::string& na
                                        absl::string_view field) {
   auto it = model.frame_by_name.find(name);
   if (it == model.frame_by_name.end()) {
-    return absl::NotFoundError(absl::StrCat(field, ": '", name, "' is not a frame of skeleton '",
-                                            model.skeleton.name, "'"));
+    return absl::NotFoundError(absl::StrCat(field, ": ", Echo(name),
+                                            " is not a frame of skeleton ",
+                                            Echo(model.skeleton.name)));
   }
   return FrameIndex(it->second);
 }
@@ -165,21 +167,39 @@ absl::StatusOr<EntryPtr> KinematicsCore::RegisterSkeleton(const Skeleton& skelet
 }
 
 absl::StatusOr<EntryPtr> KinematicsCore::Register(const v1::SkeletonSource& source,
-                                                  absl::string_view field, bool* already) {
+                                                  absl::string_view field, bool* already,
+                                                  const CallContext* cc) {
+  const auto live = [&](absl::string_view phase) {
+    return cc == nullptr ? absl::OkStatus() : cc->Check(absl::StrCat(field, ": ", phase));
+  };
   // One parse + compile per distinct source, also when many clients send the same inline
   // skeleton at once (their first requests wait for the one build).
   return cache_->FindOrBuildBySource(
       SourceKey(source),
       [&]() -> absl::StatusOr<std::shared_ptr<const Model>> {
+        if (absl::Status s = live("before parsing"); !s.ok()) return s;
+        if (options_.testing_register_stall > absl::ZeroDuration()) {
+          absl::SleepFor(options_.testing_register_stall);
+        }
         absl::StatusOr<Skeleton> parsed = SkeletonFromSource(source, field, options_.max_frames);
         if (!parsed.ok()) return parsed.status();
-        return CompileChecked(*parsed, field);
+        if (absl::Status s = live("after parsing, before compiling"); !s.ok()) return s;
+        absl::StatusOr<std::shared_ptr<const Model>> model = CompileChecked(*parsed, field);
+        if (!model.ok()) return model.status();
+        if (absl::Status s = live("after compiling"); !s.ok()) return s;
+        return model;
       },
-      already);
+      already, cc == nullptr ? absl::InfiniteFuture() : cc->deadline);
 }
 
 absl::StatusOr<std::shared_ptr<const Model>> KinematicsCore::CompileChecked(
     const Skeleton& skeleton, absl::string_view field) const {
+  // --max_frames counts frames (links, bones, BVH channels and end sites), not joints.
+  if (skeleton.frames.size() > static_cast<size_t>(options_.max_frames)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        field, ": skeleton ", Echo(skeleton.name), " has ", skeleton.frames.size(),
+        " frames, more than the server's limit --max_frames = ", options_.max_frames));
+  }
   ValidationOptions validation;
   validation.max_joints = options_.max_frames;
   absl::StatusOr<std::shared_ptr<const Model>> model = CompileSkeleton(skeleton, validation);
@@ -193,10 +213,10 @@ absl::StatusOr<std::shared_ptr<const Model>> KinematicsCore::CompileChecked(
 }
 
 template <typename Request>
-absl::StatusOr<EntryPtr> KinematicsCore::Resolve(const Request& req) {
+absl::StatusOr<EntryPtr> KinematicsCore::Resolve(const Request& req, const CallContext& cc) {
   if (req.has_inline_skeleton()) {
     bool already = false;
-    return Register(req.inline_skeleton(), "inline_skeleton", &already);
+    return Register(req.inline_skeleton(), "inline_skeleton", &already, &cc);
   }
   if (req.skeleton_id().empty()) {
     return absl::InvalidArgumentError(
@@ -207,12 +227,12 @@ absl::StatusOr<EntryPtr> KinematicsCore::Resolve(const Request& req) {
 
 absl::Status KinematicsCore::RegisterSkeleton(const v1::RegisterSkeletonRequest& req,
                                               v1::RegisterSkeletonResponse* resp,
-                                              const CallContext& /*cc*/) {
+                                              const CallContext& cc) {
   if (!req.has_source()) {
     return absl::InvalidArgumentError("source: not set; give a skeleton, urdf or bvh");
   }
   bool already = false;
-  absl::StatusOr<EntryPtr> entry = Register(req.source(), "source", &already);
+  absl::StatusOr<EntryPtr> entry = Register(req.source(), "source", &already, &cc);
   if (!entry.ok()) return entry.status();
   FillSkeletonInfo((*entry)->model(), (*entry)->id(), resp->mutable_info());
   resp->set_already_registered(already);
@@ -232,7 +252,7 @@ absl::Status KinematicsCore::GetSkeleton(const v1::GetSkeletonRequest& req,
 absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsRequest& req,
                                                v1::ForwardKinematicsResponse* resp,
                                                const CallContext& cc) {
-  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req, cc);
   if (!entry_or.ok()) return entry_or.status();
   const EntryPtr entry = *std::move(entry_or);
   const Model& model = entry->model();
@@ -380,8 +400,8 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
 
 absl::Status KinematicsCore::ComputeJacobian(const v1::ComputeJacobianRequest& req,
                                              v1::ComputeJacobianResponse* resp,
-                                             const CallContext& /*cc*/) {
-  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+                                             const CallContext& cc) {
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req, cc);
   if (!entry_or.ok()) return entry_or.status();
   const EntryPtr entry = *std::move(entry_or);
   const Model& model = entry->model();
@@ -426,6 +446,35 @@ absl::Status KinematicsCore::ComputeJacobian(const v1::ComputeJacobianRequest& r
   return absl::OkStatus();
 }
 
+void KinematicsCore::DecayingPeak::Observe(absl::Duration sample) {
+  const absl::Time now = absl::Now();
+  std::lock_guard<std::mutex> lock(mu_);
+  const absl::Duration decayed =
+      at_ == absl::InfinitePast() ? absl::ZeroDuration()
+                                  : peak_ * std::exp2(-absl::ToDoubleSeconds(now - at_));
+  peak_ = std::max(sample, decayed);
+  at_ = now;
+}
+
+absl::Duration KinematicsCore::DecayingPeak::Get() const {
+  const absl::Time now = absl::Now();
+  std::lock_guard<std::mutex> lock(mu_);
+  if (at_ == absl::InfinitePast()) return absl::ZeroDuration();
+  return peak_ * std::exp2(-absl::ToDoubleSeconds(now - at_));
+}
+
+void KinematicsCore::ObserveSchedulingDelay(absl::Duration delay) { delay_peak_.Observe(delay); }
+
+void KinematicsCore::ObserveIkOvershoot(absl::Duration overshoot) {
+  overshoot_peak_.Observe(overshoot);
+}
+
+absl::Duration KinematicsCore::IkMargin(absl::Duration remaining) const {
+  const absl::Duration load = 2 * std::max(delay_peak_.Get(), overshoot_peak_.Get());
+  const absl::Duration margin = std::max({options_.ik_deadline_margin, load, remaining / 10});
+  return std::min(margin, remaining / 2);
+}
+
 absl::StatusOr<absl::Time> KinematicsCore::IkDeadline(absl::Duration budget,
                                                       const CallContext& cc) const {
   const absl::Time now = absl::Now();
@@ -435,17 +484,15 @@ absl::StatusOr<absl::Time> KinematicsCore::IkDeadline(absl::Duration budget,
     if (remaining <= absl::ZeroDuration()) {
       return absl::DeadlineExceededError("the call's deadline passed before IK could start");
     }
-    // Leave time to send the answer (and for the solver's coarse deadline checks):
-    // --ik_deadline_margin_ms (20 ms), or half of what remains when that is less.
-    const absl::Duration margin = std::min(remaining / 2, options_.ik_deadline_margin);
-    deadline = std::min(deadline, cc.deadline - margin);
+    // Leave time to send the answer (and for the solver's coarse deadline checks).
+    deadline = std::min(deadline, cc.deadline - IkMargin(remaining));
   }
   return deadline;
 }
 
 absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkResponse* resp,
                                      const CallContext& cc) {
-  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req, cc);
   if (!entry_or.ok()) return entry_or.status();
   const EntryPtr entry = *std::move(entry_or);
   const Model& model = entry->model();
@@ -483,6 +530,9 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
     ik.cancelled = [&cc] { return cc.Cancelled(); };
     absl::StatusOr<IkResult> result = kin::SolveIk(model, lease->ik.ws, ik);
     ik.cancelled = nullptr;
+    // Ran to its stop time (stopped for it, or cancelled past it): the transport measures how
+    // late the answer leaves.
+    if (absl::Now() > ik.deadline) cc.ik_stop = ik.deadline;
     if (cc.Cancelled()) return absl::CancelledError(absl::StrCat(field, ": call cancelled"));
     if (!result.ok()) return Prefixed(result.status(), field);
     IkResultToProto(*result, resp->add_results());
@@ -500,7 +550,7 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
       return absl::FailedPreconditionError("open: the session is already open; send targets");
     }
     const v1::IkSessionOpen& open = req.open();
-    absl::StatusOr<EntryPtr> entry = core_->Resolve(open);
+    absl::StatusOr<EntryPtr> entry = core_->Resolve(open, cc);
     if (!entry.ok()) return Prefixed(entry.status(), "open");
     SkeletonEntry::Lease lease = (*entry)->Acquire();
     IkRequest& ik = lease->ik.request;
@@ -547,6 +597,7 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
   absl::StatusOr<IkResult> result = kin::SolveIk(model, (*lease_)->ik.ws, ik);
   ik.cancelled = nullptr;
   if (!result.ok()) return Prefixed(result.status(), "targets");
+  if (absl::Now() > ik.deadline) cc.ik_stop = ik.deadline;
   // Continuity across 2 pi: the solver compares unbounded revolute joints modulo 2 pi, so a
   // solution may come back wound by whole turns; bring each to the turn nearest the previous
   // value (same poses, no jump in the joint trajectory).
@@ -572,7 +623,7 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
 
 absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
                                          v1::InterpolateResponse* resp, const CallContext& cc) {
-  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req, cc);
   if (!entry_or.ok()) return entry_or.status();
   const EntryPtr entry = *std::move(entry_or);
   const Model& model = entry->model();
@@ -593,10 +644,11 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
       return absl::InvalidArgumentError(
           absl::StrCat("keyframes[", i, "].time: ", k.time(), " is not finite"));
     }
-    if (i > 0 && !(k.time() > keys[i - 1].time)) {
+    if (i > 0 && !(k.time() - keys[i - 1].time >= kMinKeySpacing)) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "keyframes[", i, "].time: ", k.time(), " s is not after keyframes[", i - 1,
-          "].time = ", keys[i - 1].time, " s (times must increase strictly)"));
+          "keyframes[", i, "].time: ", FormatDouble(k.time()), " s is not at least ",
+          FormatDouble(kMinKeySpacing), " s after keyframes[", i - 1,
+          "].time = ", FormatDouble(keys[i - 1].time), " s (times must increase)"));
     }
     if (k.configuration_size() != nq) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -756,7 +808,7 @@ absl::StatusOr<double> PositiveOr(double value, double fallback, absl::string_vi
 absl::Status KinematicsCore::ComputeCartesianPath(const v1::ComputeCartesianPathRequest& req,
                                                   v1::ComputeCartesianPathResponse* resp,
                                                   const CallContext& cc) {
-  absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+  absl::StatusOr<EntryPtr> entry_or = Resolve(req, cc);
   if (!entry_or.ok()) return entry_or.status();
   const EntryPtr entry = *std::move(entry_or);
   const Model& model = entry->model();
@@ -846,7 +898,11 @@ absl::Status KinematicsCore::ComputeCartesianPath(const v1::ComputeCartesianPath
   absl::StatusOr<absl::Time> deadline = IkDeadline(budget, cc);
   if (!deadline.ok()) return deadline.status();
   path.ik.deadline = *deadline;
+  // Every step's solve polls the call's cancellation (the request must not keep it after).
+  path.ik.cancelled = [&cc] { return cc.Cancelled(); };
   absl::StatusOr<CartesianPathResult> result = kin::ComputeCartesianPath(model, lease->ik.ws, path);
+  path.ik.cancelled = nullptr;
+  if (cc.Cancelled()) return absl::CancelledError("ComputeCartesianPath: call cancelled");
   if (!result.ok()) return result.status();
   const int count = static_cast<int>(result->configurations.size());
   if (static_cast<int64_t>(count) * nq * static_cast<int64_t>(sizeof(double)) >
@@ -902,7 +958,7 @@ absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
     source.set_bvh(req.bvh());
     source.set_bvh_scale(req.bvh_scale());
     bool already = false;
-    absl::StatusOr<EntryPtr> registered = Register(source, "bvh", &already);
+    absl::StatusOr<EntryPtr> registered = Register(source, "bvh", &already, &cc);
     if (!registered.ok()) return registered.status();
     entry = *std::move(registered);
     if (clip->frames.rows() != entry->model().nq) {
@@ -919,7 +975,7 @@ absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
       return absl::InvalidArgumentError(
           "skeleton_id: empty; give bvh, a registered skeleton_id or an inline_skeleton");
     }
-    absl::StatusOr<EntryPtr> entry_or = Resolve(req);
+    absl::StatusOr<EntryPtr> entry_or = Resolve(req, cc);
     if (!entry_or.ok()) return entry_or.status();
     entry = *std::move(entry_or);
     const int nq = entry->model().nq;
@@ -1042,15 +1098,17 @@ KinematicsService::KinematicsService(SkeletonCache* cache, CpuPool* pool,
 void KinematicsService::LogFailure(const char* method, const absl::Status& status) const {
   if (!core_.options().log_errors) return;
   LogLine(absl::StrCat("error ", method, ": ", absl::StatusCodeToString(status.code()), ": ",
-                       status.message()));
+                       BoundedMessage(status.message())));
+}
+
+bool KinematicsService::Pooled(bool heavy) const {
+  const Offload offload = core_.options().offload;
+  return offload == Offload::kAlways || (offload == Offload::kAuto && heavy);
 }
 
 template <typename Fn>
-bool KinematicsService::Run(bool heavy, Fn&& fn) {
-  const Offload offload = core_.options().offload;
-  if (offload == Offload::kAlways || (offload == Offload::kAuto && heavy)) {
-    return pool_->TrySubmit(std::forward<Fn>(fn));
-  }
+bool KinematicsService::Run(bool pooled, Fn&& fn) {
+  if (pooled) return pool_->TrySubmit(std::forward<Fn>(fn));
   fn();
   return true;
 }
@@ -1201,19 +1259,27 @@ grpc::ServerUnaryReactor* KinematicsService::Dispatch(
     call->Complete(live);
     return call;
   }
-  const absl::Status parsed = ParseRaw(*raw, absl::StrCat(method, ": the request"), &call->request);
+  absl::Status parsed = ParseRaw(*raw, absl::StrCat(method, ": the request"), &call->request);
+  if (!parsed.ok() && ctx->IsCancelled()) {
+    // A call cancelled before its request arrived has no bytes to decode: say so.
+    parsed = absl::CancelledError(absl::StrCat(method, ": the call was cancelled"));
+  }
   if (!parsed.ok()) {
     LogFailure(method, parsed);
     call->Complete(parsed);
     return call;
   }
   ++in_flight_;
-  const bool queued = Run(heavy(call->request), [this, ctx, call, method, handler]() {
+  const bool pooled = Pooled(heavy(call->request));
+  const absl::Time queued_at = pooled ? absl::Now() : absl::InfinitePast();
+  const bool queued = Run(pooled, [this, ctx, call, method, handler, pooled, queued_at]() {
+    if (pooled) core_.ObserveSchedulingDelay(absl::Now() - queued_at);
     const CallContext cc = MakeCallContext(ctx);
     absl::Status status = cc.Check(method);
     if (status.ok()) status = (core_.*handler)(call->request, &call->response, cc);
     if (!status.ok()) LogFailure(method, status);
     call->Complete(status);
+    if (cc.ik_stop != absl::InfinitePast()) core_.ObserveIkOvershoot(absl::Now() - cc.ik_stop);
     --in_flight_;
   });
   if (!queued) {
@@ -1280,20 +1346,25 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
   SessionReactor(KinematicsService* service, grpc::CallbackServerContext* ctx)
       : service_(service), ctx_(ctx), session_(&service->core_) {
     ++service_->in_flight_;
-    const int active = ++service_->sessions_;
     if (service_->draining_.load()) {
       Finish(ToGrpcStatus(
           absl::UnavailableError("the server is shutting down; retry on another replica")));
       return;
     }
-    if (active > service_->core_.options().max_sessions) {
-      const absl::Status status = absl::ResourceExhaustedError(absl::StrCat(
-          "IkSession: ", active - 1, " sessions already open, the server's limit is "
-          "--max_sessions = ", service_->core_.options().max_sessions));
-      service_->LogFailure("IkSession", status);
-      Finish(ToGrpcStatus(status));
-      return;
-    }
+    // Only admitted sessions count, so refused ones never inflate the number in the message.
+    const int max_sessions = service_->core_.options().max_sessions;
+    int open = service_->sessions_.load();
+    do {
+      if (open >= max_sessions) {
+        const absl::Status status = absl::ResourceExhaustedError(absl::StrCat(
+            "IkSession: ", open, " sessions are open, the server's limit --max_sessions = ",
+            max_sessions, "; close one or retry later"));
+        service_->LogFailure("IkSession", status);
+        Finish(ToGrpcStatus(status));
+        return;
+      }
+    } while (!service_->sessions_.compare_exchange_weak(open, open + 1));
+    admitted_ = true;
     HandOff(this);
     StartRead(&raw_request_);
   }
@@ -1313,7 +1384,11 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
       Finish(ToGrpcStatus(parsed));
       return;
     }
-    if (!service_->Run(/*heavy=*/true, [this] { Step(); })) {
+    const absl::Time queued_at = absl::Now();
+    if (!service_->Run(service_->Pooled(/*heavy=*/true), [this, queued_at] {
+          service_->core_.ObserveSchedulingDelay(absl::Now() - queued_at);
+          Step();
+        })) {
       const absl::Status status = Overloaded("IkSession");
       service_->LogFailure("IkSession", status);
       Finish(ToGrpcStatus(status));
@@ -1332,7 +1407,7 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
 
   void OnDone() override {
     TakeOver(this);
-    --service_->sessions_;
+    if (admitted_) --service_->sessions_;
     --service_->in_flight_;
     delete this;
   }
@@ -1344,6 +1419,9 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
     absl::Status status = cc.Check("IkSession");
     if (status.ok()) status = session_.Handle(request_, &response_, cc);
     if (status.ok()) status = SerializeRaw(response_, &raw_response_);
+    if (cc.ik_stop != absl::InfinitePast()) {
+      service_->core_.ObserveIkOvershoot(absl::Now() - cc.ik_stop);
+    }
     HandOff(this);
     if (!status.ok()) {
       service_->LogFailure("IkSession", status);
@@ -1357,6 +1435,7 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
   grpc::CallbackServerContext* ctx_;
   KinematicsCore::Session session_;
   int64_t messages_ = 0;
+  bool admitted_ = false;  // counted in sessions_
   Raw raw_request_;
   Raw raw_response_;
   v1::IkSessionRequest request_;

@@ -18,6 +18,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <mutex>
 #include <optional>
 #include <string>
 #include "absl/strings/string_view.h"
@@ -51,14 +52,20 @@ struct ServiceOptions {
   size_t max_message_bytes = size_t{64} << 20;  // request and response size
   int max_sessions = 1024;                 // concurrent IkSession streams
   IkLimits ik;
-  // IK under a call deadline stops this long before it (at most half the time left), so that
-  // its answer arrives in time.
+  // IK under a call deadline stops early enough for its answer to arrive in time: this long
+  // before the deadline at least, more under load (twice the recent peak of the CPU pool's
+  // scheduling delay and of the solves' overshoot past their stop time, and at least a tenth
+  // of the time left), at most half the time left.
   absl::Duration ik_deadline_margin = absl::Milliseconds(20);
   Offload offload = Offload::kAuto;
   // kAuto: FK calls with at most this many configuration values (e.g. 18 Panda configurations
   // of 7) run inline.
   int inline_max_values = 128;
   bool log_errors = true;  // one stderr line per failed call
+  // Fault injection, for tests only: every registration's parse first sleeps this long,
+  // deaf to deadlines, cancellation and shutdown (to exercise the hard stop after
+  // --grace_period_ms). Zero in production.
+  absl::Duration testing_register_stall = absl::ZeroDuration();
 };
 
 // CallContext: the deadline and cancellation of the call being handled.
@@ -66,6 +73,9 @@ struct CallContext {
   absl::Time deadline = absl::InfiniteFuture();
   const grpc::ServerContextBase* grpc_context = nullptr;  // may be null (in-process use)
   bool Cancelled() const { return grpc_context != nullptr && grpc_context->IsCancelled(); }
+  // Set by an IK handler whose solve stopped for the call's deadline: the time it was told to
+  // stop. The transport measures from it how late the answer left (ObserveIkOvershoot).
+  mutable absl::Time ik_stop = absl::InfinitePast();
   // kDeadlineExceeded / kCancelled when the call should stop now; `what` names the work.
   absl::Status Check(absl::string_view what) const;
 };
@@ -81,12 +91,28 @@ class KinematicsCore {
   // Optional: lets a large batch FK use idle pool workers too.
   void set_pool(CpuPool* pool) { pool_ = pool; }
 
+  // ObserveSchedulingDelay
+  //
+  // Reports how long a call waited for a CPU worker. The recent peak (it decays by 1/16 per
+  // observation) widens the IK deadline margin under load.
+  void ObserveSchedulingDelay(absl::Duration delay);
+  // ObserveIkOvershoot
+  //
+  // Reports how long after its stop time an IK solve stopped for its deadline actually came
+  // back (a loaded machine deschedules the solving thread). Its recent peak widens the margin.
+  void ObserveIkOvershoot(absl::Duration overshoot);
+  // IkMargin: how long before the call's deadline an IK solve stops, `remaining` before it.
+  absl::Duration IkMargin(absl::Duration remaining) const;
+
   // Register
   //
   // The cache entry of `source` (parsed, compiled and inserted unless an identical source or
-  // an identical normalized skeleton is already cached). `field` prefixes messages.
+  // an identical normalized skeleton is already cached). `field` prefixes messages. With `cc`,
+  // each phase (parse, compile, waiting for another call's build of the same source) stops at
+  // the call's deadline or cancellation.
   [[nodiscard]] absl::StatusOr<EntryPtr> Register(const v1::SkeletonSource& source,
-                                                  absl::string_view field, bool* already);
+                                                  absl::string_view field, bool* already,
+                                                  const CallContext* cc = nullptr);
   // RegisterSkeleton (library form, for preloading).
   [[nodiscard]] absl::StatusOr<EntryPtr> RegisterSkeleton(const Skeleton& skeleton,
                                                           absl::string_view field, bool* already);
@@ -136,7 +162,7 @@ class KinematicsCore {
 
  private:
   template <typename Request>
-  absl::StatusOr<EntryPtr> Resolve(const Request& req);
+  absl::StatusOr<EntryPtr> Resolve(const Request& req, const CallContext& cc);
   // CompileSkeleton within --max_frames and --max_dof; errors prefixed with `field`.
   absl::StatusOr<std::shared_ptr<const Model>> CompileChecked(const Skeleton& skeleton,
                                                               absl::string_view field) const;
@@ -146,6 +172,19 @@ class KinematicsCore {
   SkeletonCache* cache_;
   const ServiceOptions options_;
   CpuPool* pool_ = nullptr;
+  // Recent peaks (halving every second) of the pool's scheduling delay and of IK overshoot.
+  class DecayingPeak {
+   public:
+    void Observe(absl::Duration sample);
+    absl::Duration Get() const;
+
+   private:
+    mutable std::mutex mu_;
+    absl::Duration peak_;  // as of `at_`
+    absl::Time at_ = absl::InfinitePast();
+  };
+  DecayingPeak delay_peak_;
+  DecayingPeak overshoot_peak_;
 };
 
 // RawKinematicsService: every method of kinematics.v1.Kinematics on the callback API with raw
@@ -219,10 +258,12 @@ class KinematicsService final : public RawKinematicsService {
       grpc::CallbackServerContext* ctx, const char* method, const Raw* raw, Raw* raw_response,
       absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&),
       Heavy heavy);
-  // Runs `fn` on the pool when `heavy` (per the offload policy), else inline. False when the
-  // pool's queue is full (`fn` not run).
+  // Whether a call runs on the pool: `heavy` per the offload policy.
+  bool Pooled(bool heavy) const;
+  // Runs `fn` on the pool when `pooled`, else inline. False when the pool's queue is full
+  // (`fn` not run).
   template <typename Fn>
-  [[nodiscard]] bool Run(bool heavy, Fn&& fn);
+  [[nodiscard]] bool Run(bool pooled, Fn&& fn);
   void LogFailure(const char* method, const absl::Status& status) const;
 
   KinematicsCore core_;

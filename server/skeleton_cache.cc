@@ -2,6 +2,8 @@
 
 #include "server/skeleton_cache.h"
 
+#include "kinematics/text.h"
+
 #include <cstdint>
 #include <cstring>
 
@@ -125,8 +127,8 @@ absl::StatusOr<EntryPtr> SkeletonCache::Find(absl::string_view skeleton_id) {
   if (it == by_id_.end()) {
     ++stats_.misses;
     return absl::NotFoundError(absl::StrCat(
-        "skeleton_id '", skeleton_id,
-        "' is not registered on this server (unknown, evicted or from before a restart): "
+        "skeleton_id ", Echo(skeleton_id),
+        " is not registered on this server (unknown, evicted or from before a restart): "
         "register the skeleton again"));
   }
   ++stats_.hits;
@@ -137,55 +139,71 @@ absl::StatusOr<EntryPtr> SkeletonCache::Find(absl::string_view skeleton_id) {
 absl::StatusOr<EntryPtr> SkeletonCache::FindOrBuildBySource(
     const std::string& source_key,
     absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build,
-    bool* already_cached) {
-  std::shared_ptr<Build> pending;
-  bool builder = false;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    auto it = by_source_.find(source_key);
-    if (it != by_source_.end()) {
-      ++stats_.hits;
-      lru_.splice(lru_.begin(), lru_, it->second);
+    bool* already_cached, absl::Time wait_deadline) {
+  for (;;) {
+    std::shared_ptr<Build> pending;
+    bool builder = false;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      auto it = by_source_.find(source_key);
+      if (it != by_source_.end()) {
+        ++stats_.hits;
+        lru_.splice(lru_.begin(), lru_, it->second);
+        *already_cached = true;
+        return it->second->entry;
+      }
+      auto [b, inserted] = builds_.try_emplace(source_key, nullptr);
+      if (inserted) {
+        b->second = std::make_shared<Build>();
+        builder = true;
+        ++stats_.misses;
+        ++stats_.builds;
+      } else {
+        ++stats_.shared_builds;
+      }
+      pending = b->second;
+    }
+    if (!builder) {
+      absl::StatusOr<EntryPtr> result;
+      {
+        std::unique_lock<std::mutex> lock(pending->mu);
+        const auto done = [&] { return pending->done; };
+        if (wait_deadline == absl::InfiniteFuture()) {
+          pending->done_cv.wait(lock, done);
+        } else if (!pending->done_cv.wait_until(lock, absl::ToChronoTime(wait_deadline), done)) {
+          return absl::DeadlineExceededError(
+              "the call's deadline passed while another call registered the same skeleton");
+        }
+        result = pending->result;
+      }
+      const absl::StatusCode code = result.status().code();
+      if (code == absl::StatusCode::kDeadlineExceeded || code == absl::StatusCode::kCancelled) {
+        continue;  // the builder's own deadline, not this caller's: try again
+      }
       *already_cached = true;
-      return it->second->entry;
+      return result;
     }
-    auto [b, inserted] = builds_.try_emplace(source_key, nullptr);
-    if (inserted) {
-      b->second = std::make_shared<Build>();
-      builder = true;
-      ++stats_.misses;
-      ++stats_.builds;
+    absl::StatusOr<EntryPtr> result;
+    absl::StatusOr<std::shared_ptr<const Model>> model = build();
+    if (model.ok()) {
+      result = Insert(*std::move(model), source_key, already_cached);
     } else {
-      ++stats_.shared_builds;
+      result = model.status();
     }
-    pending = b->second;
+    {
+      // Inserted (or failed) first, then no longer pending: a caller arriving in between finds
+      // the entry by its source.
+      std::lock_guard<std::mutex> lock(mu_);
+      builds_.erase(source_key);
+    }
+    {
+      std::lock_guard<std::mutex> lock(pending->mu);
+      pending->result = result;
+      pending->done = true;
+    }
+    pending->done_cv.notify_all();
+    return result;
   }
-  if (!builder) {
-    std::unique_lock<std::mutex> lock(pending->mu);
-    pending->done_cv.wait(lock, [&] { return pending->done; });
-    *already_cached = true;
-    return pending->result;
-  }
-  absl::StatusOr<EntryPtr> result;
-  absl::StatusOr<std::shared_ptr<const Model>> model = build();
-  if (model.ok()) {
-    result = Insert(*std::move(model), source_key, already_cached);
-  } else {
-    result = model.status();
-  }
-  {
-    // Inserted (or failed) first, then no longer pending: a caller arriving in between finds
-    // the entry by its source.
-    std::lock_guard<std::mutex> lock(mu_);
-    builds_.erase(source_key);
-  }
-  {
-    std::lock_guard<std::mutex> lock(pending->mu);
-    pending->result = result;
-    pending->done = true;
-  }
-  pending->done_cv.notify_all();
-  return result;
 }
 
 absl::StatusOr<EntryPtr> SkeletonCache::Insert(std::shared_ptr<const Model> model,

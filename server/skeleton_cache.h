@@ -33,6 +33,7 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
+#include "absl/time/time.h"
 #include "kinematics/model.h"
 #include "kinematics/pose.h"
 #include "kinematics/workspace.h"
@@ -154,11 +155,13 @@ class SkeletonCache {
   // model (outside the lock) and it is inserted as by Insert. Concurrent calls with the same key
   // share one build: the first builds, the others wait for it and get its entry (or its error;
   // errors are not cached, so a later call builds again). *already_cached is false only for
-  // the caller whose build inserted a new entry.
+  // the caller whose build inserted a new entry. A waiter waits until `wait_deadline` at most
+  // (then kDeadlineExceeded); when the build it waited for stopped at its own caller's
+  // deadline or cancellation, the waiter tries again (and may build itself).
   [[nodiscard]] absl::StatusOr<EntryPtr> FindOrBuildBySource(
       const std::string& source_key,
       absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build,
-      bool* already_cached);
+      bool* already_cached, absl::Time wait_deadline = absl::InfiniteFuture());
 
   // Insert
   //

@@ -2,7 +2,11 @@
 
 #include "server/status_mapping.h"
 
+#include <algorithm>
 #include <string>
+
+#include "absl/strings/str_cat.h"
+#include "kinematics/text.h"
 
 namespace kin::server {
 
@@ -31,7 +35,30 @@ grpc::Status ToGrpcStatus(const absl::Status& status) {
     case absl::StatusCode::kUnauthenticated: code = grpc::StatusCode::UNAUTHENTICATED; break;
     default: code = grpc::StatusCode::UNKNOWN; break;
   }
-  return grpc::Status(code, std::string(status.message()));
+  return grpc::Status(code, BoundedMessage(status.message()));
+}
+
+std::string BoundedMessage(absl::string_view message, size_t max) {
+  std::string out;
+  out.reserve(std::min(message.size(), max) + 32);
+  size_t pos = 0;
+  while (pos < message.size() && out.size() < max) {
+    char32_t c = 0;
+    const size_t n = DecodeUtf8(message, pos, &c);
+    if (n == 0 || IsControl(c)) {
+      const size_t bad = n == 0 ? 1 : n;
+      for (size_t k = 0; k < bad; ++k) {
+        absl::StrAppend(&out, "\\x", absl::Hex(static_cast<unsigned char>(message[pos + k]),
+                                                absl::kZeroPad2));
+      }
+      pos += bad;
+    } else {
+      out.append(message.data() + pos, n);
+      pos += n;
+    }
+  }
+  if (pos < message.size()) absl::StrAppend(&out, "… (", message.size(), " bytes in all)");
+  return out;
 }
 
 }  // namespace kin::server

@@ -15,6 +15,14 @@
 //   session    IkSession messages: a target moving on a 5 cm circle, warm-started solves
 //   check_under_ik  (not in the default list) Health/Check latency on one stream while
 //              `streams` other streams run SolveIk
+//   check_under_long_ik, fk_under_long_ik, ik_under_long_ik  (not in the default list; issue 11,
+//              fairness) one stream of Health/Check, FK or small (reachable) SolveIk while
+//              `streams` other streams run long SolveIk calls (two conflicting targets, a
+//              --long_ik_ms budget): short work must not wait behind long work. Compare with
+//              --server_flags=--long_task_ms=0 (no demotion of long calls) in the same session.
+//   ik_deadline  (not in the default list) `streams` streams of SolveIk with two conflicting
+//              targets, a 10 s budget and a --deadline_ms call deadline: the answer must be
+//              the best so far (OK) before the deadline; errors = answers that missed it.
 //
 // By default it starts build/bin/kinematics-server itself on a free loopback port (pass
 // --server=HOST:PORT to use a running one; --server_flags to give the spawned server flags).
@@ -70,6 +78,8 @@ ABSL_FLAG(int, batch, 4096, "Configurations per batch_fk call.");
 ABSL_FLAG(bool, paired, true,
           "Also measure fk and jacobian interleaved call by call with Health/Check on the same "
           "streams (the ratio then holds under background load).");
+ABSL_FLAG(double, long_ik_ms, 200, "Budget of the background calls of the *_under_long_ik scenarios.");
+ABSL_FLAG(double, deadline_ms, 100, "Call deadline of the ik_deadline scenario.");
 ABSL_FLAG(bool, json, false, "Also print one JSON object per line per measurement.");
 
 namespace {
@@ -136,9 +146,10 @@ class UnaryLoop {
         recorder_(recorder),
         baseline_(baseline),
         baseline_recorder_(baseline_recorder) {}
+  void set_deadline(std::chrono::microseconds d) { deadline_ = d; }
   void Kick() {
     ctx_ = std::make_unique<grpc::ClientContext>();
-    ctx_->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    ctx_->set_deadline(std::chrono::system_clock::now() + deadline_);
     const bool is_baseline = baseline_ != nullptr && (turn_++ % 2 == 1);
     Recorder* recorder = is_baseline ? baseline_recorder_ : recorder_;
     Issue* issue = is_baseline ? baseline_ : issue_;
@@ -164,6 +175,7 @@ class UnaryLoop {
   Recorder* baseline_recorder_;
   uint64_t iteration_ = 0;
   uint64_t turn_ = 0;
+  std::chrono::microseconds deadline_ = std::chrono::seconds(30);
   std::unique_ptr<grpc::ClientContext> ctx_;
   Clock::time_point t0_;
 };
@@ -231,6 +243,44 @@ std::pair<Stats, Stats> MeasureInterleaved(const std::string& scenario, int stre
   });
   Stats paired = Summarize("check(paired)", streams, baseline, main.seconds);
   return {main, paired};
+}
+
+// Two position targets 10 cm apart on the same frame: no configuration reaches both, so the
+// solver runs until its budget or the call's deadline stops it.
+void AddConflictingTargets(const v1::IkTarget& reachable, v1::IkProblem* problem) {
+  for (double dx : {0.0, 0.1}) {
+    v1::IkTarget* t = problem->add_targets();
+    t->set_frame(reachable.frame());
+    *t->mutable_position() = reachable.position();
+    t->mutable_position()->set_x(reachable.position().x() + dx);
+  }
+}
+
+// One stream of `foreground` calls while `streams` other streams run `background` calls;
+// returns the foreground's stats (streams 1..N use buffers 1..N, the foreground buffer 0).
+Stats MeasureUnder(const std::string& scenario, int streams, Issue* foreground,
+                   Issue* background) {
+  std::vector<std::unique_ptr<UnaryLoop>> loops;
+  std::vector<Recorder> background_recorders(streams + 1);
+  Phase phase;
+  std::vector<Recorder> one(1);
+  for (int s = 1; s <= streams; ++s) {
+    loops.push_back(std::make_unique<UnaryLoop>(s, background, &phase, &background_recorders[s]));
+    loops.back()->Kick();
+  }
+  loops.push_back(std::make_unique<UnaryLoop>(0, foreground, &phase, &one[0]));
+  loops.back()->Kick();
+  std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_warmup_s)));
+  const Clock::time_point begin = Clock::now();
+  phase.value.store(1);
+  std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_duration_s)));
+  phase.value.store(2);
+  const double seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+  {
+    std::unique_lock<std::mutex> lock(phase.mu);
+    phase.cv.wait(lock, [&] { return phase.finished == streams + 1; });
+  }
+  return Summarize(scenario, streams, one, seconds);
 }
 
 // One IkSession stream: open, then one target per response, closed loop.
@@ -575,29 +625,63 @@ int main(int argc, char** argv) {
           b.ik.set_skeleton_id(id);
           if (b.ik.problems().empty()) b.ik.add_problems();
         }
+        stats = MeasureUnder(scenario, streams, &check, &ik);
+      } else if (absl::EndsWith(scenario, "_under_long_ik")) {
+        // Background: `streams` streams of SolveIk that run their whole --long_ik_ms budget (two
+        // conflicting targets). Foreground, one stream: Check, FK or a reachable SolveIk.
+        buffers.resize(streams + 1);
+        for (Buffers& b : buffers) {
+          b.fk.set_skeleton_id(id);
+          if (b.fk.frames().empty()) b.fk.add_frames(tip);
+          b.ik.set_skeleton_id(id);
+          if (b.ik.problems().empty()) b.ik.add_problems();
+        }
+        std::vector<v1::SolveIkRequest> long_ik(streams + 1);
+        for (v1::SolveIkRequest& r : long_ik) {
+          r.set_skeleton_id(id);
+          r.mutable_options()->set_timeout_ms(absl::GetFlag(FLAGS_long_ik_ms));
+          r.mutable_options()->set_max_iterations(2000000000);
+          r.mutable_options()->set_max_restarts(1000000000);
+          AddConflictingTargets(ik_targets[0], r.add_problems());
+        }
+        Issue background = [&](int s, uint64_t, grpc::ClientContext* ctx,
+                               std::function<void(grpc::Status)> done) {
+          stub(s)->async()->SolveIk(ctx, &long_ik[s], &buffers[s].ik_resp, std::move(done));
+        };
+        Issue small_ik = [&](int s, uint64_t it, grpc::ClientContext* ctx,
+                             std::function<void(grpc::Status)> done) {
+          v1::IkProblem* p = buffers[s].ik.mutable_problems(0);
+          p->clear_targets();
+          *p->add_targets() = ik_targets[(it * 7 + s) % kInputs];
+          stub(s)->async()->SolveIk(ctx, &buffers[s].ik, &buffers[s].ik_resp, std::move(done));
+        };
+        Issue* foreground = absl::StartsWith(scenario, "check") ? &check
+                            : absl::StartsWith(scenario, "fk") ? &fk
+                                                               : &small_ik;
+        stats = MeasureUnder(scenario, streams, foreground, &background);
+      } else if (scenario == "ik_deadline") {
+        // Lateness under load: every answer should be OK (best so far, stop reason DEADLINE)
+        // before the call deadline; DEADLINE_EXCEEDED counts as an error.
+        const auto deadline =
+            std::chrono::microseconds(static_cast<int64_t>(absl::GetFlag(FLAGS_deadline_ms) * 1000));
+        std::vector<v1::SolveIkRequest> reqs(streams);
+        for (v1::SolveIkRequest& r : reqs) {
+          r.set_skeleton_id(id);
+          r.mutable_options()->set_timeout_ms(10000);
+          r.mutable_options()->set_max_iterations(2000000000);
+          r.mutable_options()->set_max_restarts(1000000000);
+          AddConflictingTargets(ik_targets[0], r.add_problems());
+        }
+        Issue issue = [&](int s, uint64_t, grpc::ClientContext* ctx,
+                          std::function<void(grpc::Status)> done) {
+          stub(s)->async()->SolveIk(ctx, &reqs[s], &buffers[s].ik_resp, std::move(done));
+        };
         std::vector<std::unique_ptr<UnaryLoop>> loops;
-        std::vector<Recorder> background(streams + 1);
-        Phase phase;
-        Recorder foreground;
-        for (int s = 1; s <= streams; ++s) {
-          loops.push_back(std::make_unique<UnaryLoop>(s, &ik, &phase, &background[s]));
+        stats = Measure(scenario, streams, [&](int s, Phase* phase, Recorder* recorder) {
+          loops.push_back(std::make_unique<UnaryLoop>(s, &issue, phase, recorder));
+          loops.back()->set_deadline(deadline);
           loops.back()->Kick();
-        }
-        loops.push_back(std::make_unique<UnaryLoop>(0, &check, &phase, &foreground));
-        loops.back()->Kick();
-        std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_warmup_s)));
-        const Clock::time_point begin = Clock::now();
-        phase.value.store(1);
-        std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_duration_s)));
-        phase.value.store(2);
-        const double seconds = std::chrono::duration<double>(Clock::now() - begin).count();
-        {
-          std::unique_lock<std::mutex> lock(phase.mu);
-          phase.cv.wait(lock, [&] { return phase.finished == streams + 1; });
-        }
-        std::vector<Recorder> one(1);
-        one[0] = std::move(foreground);
-        stats = Summarize(scenario, streams, one, seconds);
+        });
       } else if (scenario == "batch_fk") {
         for (Buffers& b : buffers) {
           auto* c = b.fk.mutable_configurations();

@@ -17,6 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!req.has_inline_skeleton()) s.MapId(req.mutable_skeleton_id());
   v1::ForwardKinematicsResponse resp;
   const absl::Status status = s.core.ForwardKinematics(req, &resp, kin::server::CallContext());
+  CheckOutcome(status, resp);
   if (!status.ok()) return 0;
   Check(resp.pose_size() == 7 || resp.pose_size() == 16);
   Check(resp.num_configurations() >= 1 && resp.num_configurations() <= 8);

@@ -16,6 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   s.MapId(req.mutable_skeleton_id());
   v1::GetSkeletonResponse resp;
   const absl::Status status = s.core.GetSkeleton(req, &resp, kin::server::CallContext());
+  CheckOutcome(status, resp);
   if (!status.ok()) return 0;
   Check(resp.info().skeleton_id() == req.skeleton_id());
   Check(resp.skeleton().frames_size() == resp.info().frame_names_size());

@@ -29,6 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const bool was_open = session.is_open();
     v1::IkSessionResponse resp;
     const absl::Status status = session.Handle(req, &resp, kin::server::CallContext());
+    CheckOutcome(status, resp);
     if (!status.ok()) return 0;
     if (req.kind_case() == v1::IkSessionRequest::kOpen) {
       Check(!was_open && session.is_open());

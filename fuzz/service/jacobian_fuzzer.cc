@@ -26,6 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   v1::ComputeJacobianResponse resp;
   const absl::Status status = s.core.ComputeJacobian(req, &resp, kin::server::CallContext());
+  CheckOutcome(status, resp);
   if (!status.ok()) return 0;
   Check(resp.rows() == 6);
   Check(resp.jacobian_size() == 6 * resp.cols());

@@ -20,6 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!Decode(data, size, &req)) return 0;
   v1::RegisterSkeletonResponse resp;
   const absl::Status status = s.core.RegisterSkeleton(req, &resp, kin::server::CallContext());
+  CheckOutcome(status, resp);
   if (!status.ok()) {
     Check(status.code() != absl::StatusCode::kOk && !status.message().empty());
     return 0;

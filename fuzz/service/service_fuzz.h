@@ -12,7 +12,10 @@
 // receives), which must refuse undecodable bytes with INVALID_ARGUMENT and nothing else.
 //
 // The fuzzers check the handlers never crash (ASan / UBSan) and, on OK answers, the shape of
-// the response (sizes agree with the request), trapping otherwise.
+// the response (sizes agree with the request), trapping otherwise. Every fuzzer also checks,
+// through CheckOutcome, what issue 11 promises for every input: an OK answer holds only finite
+// numbers (but the documented infinite limits of unbounded joints) and valid UTF-8 strings without control characters; an error has a documented code
+// and a bounded message (user text is echoed as a short prefix).
 
 #ifndef KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
 #define KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
@@ -25,7 +28,13 @@
 #include <grpcpp/support/byte_buffer.h>
 #include <grpcpp/support/slice.h>
 
+#include <cmath>
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/message.h>
+
 #include "kinematics/samples.h"
+#include "kinematics/text.h"
 #include "server/service.h"
 #include "server/skeleton_cache.h"
 
@@ -83,6 +92,75 @@ inline FuzzServer& Server() {
 
 inline void Check(bool condition) {
   if (!condition) __builtin_trap();
+}
+
+// Whether every double / float in `m` (recursively) is finite and every string valid UTF-8
+// without control characters. The one documented exception: joint limits (`lower` / `upper`)
+// are -Infinity / +Infinity when unbounded; NaN is never allowed.
+inline bool FiniteOrLimit(double v, const google::protobuf::FieldDescriptor* f) {
+  if (std::isfinite(v)) return true;
+  return !std::isnan(v) && (f->name() == "lower" || f->name() == "upper");
+}
+inline bool AnswerIsClean(const google::protobuf::Message& m) {
+  using google::protobuf::FieldDescriptor;
+  const google::protobuf::Reflection* r = m.GetReflection();
+  std::vector<const FieldDescriptor*> fields;
+  r->ListFields(m, &fields);
+  for (const FieldDescriptor* f : fields) {
+    const int n = f->is_repeated() ? r->FieldSize(m, f) : 1;
+    for (int i = 0; i < n; ++i) {
+      const bool rep = f->is_repeated();
+      switch (f->cpp_type()) {
+        case FieldDescriptor::CPPTYPE_DOUBLE: {
+          const double v = rep ? r->GetRepeatedDouble(m, f, i) : r->GetDouble(m, f);
+          if (!FiniteOrLimit(v, f)) return false;
+          break;
+        }
+        case FieldDescriptor::CPPTYPE_FLOAT: {
+          const float v = rep ? r->GetRepeatedFloat(m, f, i) : r->GetFloat(m, f);
+          if (!FiniteOrLimit(v, f)) return false;
+          break;
+        }
+        case FieldDescriptor::CPPTYPE_STRING: {
+          if (f->type() == FieldDescriptor::TYPE_BYTES) break;
+          const std::string v = rep ? r->GetRepeatedString(m, f, i) : r->GetString(m, f);
+          if (!CheckName(v, "answer", v.size()).ok()) return false;
+          break;
+        }
+        case FieldDescriptor::CPPTYPE_MESSAGE: {
+          const google::protobuf::Message& sub =
+              rep ? r->GetRepeatedMessage(m, f, i) : r->GetMessage(m, f);
+          if (!AnswerIsClean(sub)) return false;
+          break;
+        }
+        default:
+          break;
+      }
+    }
+  }
+  return true;
+}
+
+// CheckOutcome: on OK, `answer` is clean (AnswerIsClean); otherwise the code is one the API
+// documents and the message is non-empty and bounded (16 KiB: every echo of user text is cut
+// at 64 bytes, so only the server's own words remain).
+inline void CheckOutcome(const absl::Status& status, const google::protobuf::Message& answer) {
+  if (status.ok()) {
+    Check(AnswerIsClean(answer));
+    return;
+  }
+  switch (status.code()) {
+    case absl::StatusCode::kInvalidArgument:
+    case absl::StatusCode::kNotFound:
+    case absl::StatusCode::kResourceExhausted:
+    case absl::StatusCode::kFailedPrecondition:
+    case absl::StatusCode::kDeadlineExceeded:
+    case absl::StatusCode::kCancelled:
+      break;
+    default:
+      __builtin_trap();  // kInternal, kUnknown, ...: not a documented answer to any input
+  }
+  Check(!status.message().empty() && status.message().size() <= 16384);
 }
 
 // Decodes `data` as the service does; false (after checking the error's code) when it does not

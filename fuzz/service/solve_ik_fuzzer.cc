@@ -17,6 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!req.has_inline_skeleton()) s.MapId(req.mutable_skeleton_id());
   v1::SolveIkResponse resp;
   const absl::Status status = s.core.SolveIk(req, &resp, kin::server::CallContext());
+  CheckOutcome(status, resp);
   if (!status.ok()) return 0;
   Check(resp.results_size() == req.problems_size());
   if (resp.results_size() == 0) return 0;

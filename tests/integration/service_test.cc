@@ -628,13 +628,14 @@ TEST_F(ServiceTest, IkAnswersWithinTheCallDeadline) {
   req.mutable_options()->set_max_iterations(2000000000);
   req.mutable_options()->set_max_restarts(1000000000);
   AddConflictingTargets(req.add_problems());
-  const absl::Time start = absl::Now();
   auto r = client_->SolveIk(req, {absl::Seconds(1)});
-  const absl::Duration took = absl::Now() - start;
+  // OK (not DEADLINE_EXCEEDED, which the client's own deadline would give) means the answer
+  // arrived before the 1 s deadline, far below the 5 s budget; STOP_REASON_DEADLINE that the
+  // solver stopped for the call's deadline. No wall-clock bound: a loaded machine may take
+  // long to run this test, and the semantics hold all the same (lateness under load is
+  // measured by kin-loadgen's ik_deadline scenario instead).
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_EQ(r->results(0).stop_reason(), v1::STOP_REASON_DEADLINE);
-  // OK (not DEADLINE_EXCEEDED) means it arrived in time; far below the 5 s budget.
-  EXPECT_LT(took, absl::Milliseconds(1500));
 }
 
 // ---------------------------------------------------------------------------------------------

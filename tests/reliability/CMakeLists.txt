@@ -18,6 +18,7 @@ add_executable(kin-test-reliability
   limits_test.cc
   deadline_test.cc
   fault_test.cc
+  hostile_test.cc
   tls_test.cc
 )
 target_link_libraries(kin-test-reliability PRIVATE kin_rel_support kin_client GTest::gtest_main

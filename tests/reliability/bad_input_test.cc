@@ -375,7 +375,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"register: DOF past --max_dof (17 > 16)",
                [](Stub& s) { return RegisterSkel(s, ChainSkeleton(17, 0.1, "too_many_dof")); }, RE,
                "--max_dof = 16"});
-  c.push_back({"register: frames past --max_frames (70 > 64)",
+  c.push_back({"register: frames past --max_frames (71 > 64)",
                [](Stub& s) {
                  v1::Skeleton sk;
                  sk.set_name("too_many_frames");
@@ -388,7 +388,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                  }
                  return RegisterSkel(s, sk);
                },
-               IA, "skeleton.frames: 70 joints exceed the maximum of 64"});
+               IA, "source.skeleton.frames: 71 frames, more than the server's limit --max_frames = 64"});
 
   // ---- RegisterSkeleton: URDF and BVH text ---------------------------------------------------
   c.push_back({"register: empty URDF text",
@@ -659,7 +659,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                "targets[0].frame: unknown frame 'ghost'"});
   c.push_back({"ik: position.x NaN",
                ik([target](auto* r) { target(r)->mutable_position()->set_x(kNan); }), IA,
-               "problems[0].targets[0].position: non-finite value (nan"});
+               "problems[0].targets[0].position: non-finite or out-of-range value (nan"});
   c.push_back({"ik: position.y +Inf",
                ik([target](auto* r) { target(r)->mutable_position()->set_y(kInf); }), IA,
                "problems[0].targets[0].position: non-finite"});

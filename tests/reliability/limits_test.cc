@@ -95,7 +95,8 @@ TEST(Limits, DofAndFrames) {
   *inline_fk.mutable_inline_skeleton()->mutable_skeleton() = ChainSkeleton(9, 0.1, "dof9b");
   for (int i = 0; i < 9; ++i) inline_fk.add_configurations(0);
   EXPECT_STATUS(s.client->ForwardKinematics(inline_fk), kResourceExhausted, "--max_dof = 8");
-  // Frames: 32 joints is the limit (the root has none); a fixed-only tree has no DOF.
+  // Frames: --max_frames=32 counts frames, the root included (issue 11: it used to count
+  // joints, one more); a fixed-only tree has no DOF.
   auto fixed_tree = [](int joints) {
     v1::Skeleton sk;
     sk.set_name(absl::StrCat("fixed", joints));
@@ -108,9 +109,9 @@ TEST(Limits, DofAndFrames) {
     }
     return sk;
   };
-  EXPECT_TRUE(s.client->RegisterSkeleton(fixed_tree(32)).ok());
-  EXPECT_STATUS(s.client->RegisterSkeleton(fixed_tree(33)), kInvalidArgument,
-                "33 joints exceed the maximum of 32");
+  EXPECT_TRUE(s.client->RegisterSkeleton(fixed_tree(31)).ok());  // 32 frames
+  EXPECT_STATUS(s.client->RegisterSkeleton(fixed_tree(32)), kInvalidArgument,
+                "33 frames, more than the server's limit --max_frames = 32");
 }
 
 TEST(Limits, BatchSizeForFkAndIk) {

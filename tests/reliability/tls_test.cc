@@ -234,6 +234,40 @@ TEST_F(Tls, CertificateWithoutKeyIsRefusedAtStartup) {
   EXPECT_TRUE(absl::StrContains(server.log(), "--tls_cert / --tls_key")) << server.log();
 }
 
+// A certificate with another certificate's key (issue 11): refused at startup naming both files
+// and saying they do not match — not "cannot listen".
+TEST_F(Tls, MismatchedCertificateAndKeyAreNamedAtStartup) {
+  ServerOptions options;
+  options.flags = {"--tls_cert=" + F("server.pem"), "--tls_key=" + F("client.key")};
+  options.start_timeout = absl::Seconds(10);
+  ServerProcess server(options);
+  EXPECT_FALSE(server.ok());
+  EXPECT_EQ(server.Wait(), 2);
+  EXPECT_TRUE(absl::StrContains(server.log(), "is not the private key of the certificate"))
+      << server.log();
+  EXPECT_FALSE(absl::StrContains(server.log(), "cannot listen")) << server.log();
+}
+
+// A file that holds no certificate given as --tls_cert or --tls_client_ca: named at startup.
+TEST_F(Tls, FilesWithoutCertificatesAreNamedAtStartup) {
+  ServerOptions options;
+  options.flags = {"--tls_cert=" + F("server.key"), "--tls_key=" + F("server.key")};
+  options.start_timeout = absl::Seconds(10);
+  ServerProcess server(options);
+  EXPECT_FALSE(server.ok());
+  EXPECT_EQ(server.Wait(), 2);
+  EXPECT_TRUE(absl::StrContains(server.log(), "no PEM certificate")) << server.log();
+
+  ServerOptions mtls;
+  mtls.flags = {"--tls_cert=" + F("server.pem"), "--tls_key=" + F("server.key"),
+                "--tls_client_ca=" + F("client.key")};
+  mtls.start_timeout = absl::Seconds(10);
+  ServerProcess server2(mtls);
+  EXPECT_FALSE(server2.ok());
+  EXPECT_EQ(server2.Wait(), 2);
+  EXPECT_TRUE(absl::StrContains(server2.log(), "--tls_client_ca")) << server2.log();
+}
+
 // --tls_client_ca given without --tls_cert / --tls_key: the operator asked for mutual TLS, so
 // the server must not start in plaintext (it should refuse to start, naming the flags).
 TEST_F(Tls, ClientCaWithoutServerCertificateDoesNotFallBackToPlaintext) {
