@@ -34,6 +34,19 @@ v1::JointType JointTypeToProto(JointType type) {
 }
 
 absl::StatusOr<Skeleton> SkeletonFromProto(const v1::Skeleton& proto, absl::string_view field) {
+  // Names are checked before they are copied (ValidateSkeleton checks them again, with the
+  // same rule): a 10 MB name then costs no further copies.
+  if (absl::Status s = CheckName(proto.name(), absl::StrCat(field, ".name")); !s.ok()) return s;
+  for (int i = 0; i < proto.frames_size(); ++i) {
+    const v1::Frame& f = proto.frames(i);
+    const std::string at = absl::StrCat(field, ".frames[", i, "].");
+    for (const auto& [name, value] : {std::pair<const char*, const std::string*>{"name", &f.name()},
+                                      {"parent", &f.parent()},
+                                      {"joint_name", &f.joint_name()},
+                                      {"mimic.leader", &f.mimic().leader()}}) {
+      if (absl::Status s = CheckName(*value, absl::StrCat(at, name)); !s.ok()) return s;
+    }
+  }
   Skeleton skeleton;
   skeleton.name = proto.name();
   if (proto.frames_size() == 0) {

@@ -287,6 +287,20 @@ class PreScanner {
         return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
                                         Tag(name), "> is not closed"));
       }
+      // Names (name / link / joint attributes) reach the model and are refused beyond
+      // kMaxNameBytes anyway; refusing them here, before TinyXML and urdfdom copy them, keeps a
+      // 10 MB name from costing ten copies. (16 raw bytes per name byte covers any character
+      // reference spelling.) Other values are capped at 64 KiB: mesh paths, numbers.
+      const size_t value_bytes = end - pos_ - 1;
+      const bool is_name = attribute == "name" || attribute == "link" || attribute == "joint";
+      const size_t max_value = is_name ? 16 * kMaxNameBytes : size_t{64} << 10;
+      if (value_bytes > max_value) {
+        return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
+                                        Tag(name), "> is ", value_bytes, " bytes, more than ",
+                                        max_value, is_name ? " (a name is at most " : "",
+                                        is_name ? absl::StrCat(kMaxNameBytes, " bytes)") : "",
+                                        ": ", Echo(s_.substr(pos_ + 1, value_bytes))));
+      }
       ++pos_;
       while (pos_ < end) {
         if (s_[pos_] == '<') {

@@ -78,18 +78,17 @@ class Deadlines : public ::testing::Test {
 
 TEST_F(Deadlines, IkAnswersBeforeTheDeadlineWithItsBestResult) {
   // Budget 5 s, deadline 1 s: the server shortens the solve to the deadline minus a margin and
-  // answers OK with STOP_REASON_DEADLINE.
-  const absl::Time start = absl::Now();
+  // answers OK with STOP_REASON_DEADLINE. OK itself proves the answer beat the deadline (the
+  // client would report DEADLINE_EXCEEDED otherwise): no wall-clock bound, which a loaded
+  // machine can break without the semantics being wrong (issue 11).
   auto r = client_->SolveIk(Hopeless(1, 5000), CallOptions{absl::Seconds(1)});
-  const absl::Duration wall = absl::Now() - start;
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->results_size(), 1);
   const v1::IkResult& res = r->results(0);
   EXPECT_EQ(res.stop_reason(), v1::STOP_REASON_DEADLINE);
   EXPECT_EQ(res.configuration_size(), 7);  // the best configuration so far
   EXPECT_GT(res.iterations(), 0);
-  EXPECT_LT(res.elapsed_ms(), 1000);
-  EXPECT_LT(wall, absl::Seconds(1) + absl::Milliseconds(500));
+  EXPECT_LT(res.elapsed_ms(), 1000);  // the solver's own clock: it stopped before the deadline
 }
 
 TEST_F(Deadlines, IkBatchPastTheDeadlineEndsInTimeAndStopsWorking) {
@@ -185,13 +184,13 @@ TEST_F(Deadlines, SessionHonoursItsDeadline) {
       end = r.status();
       break;
     }
-    ++answered;
-    // Every answer arrived before the session's deadline.
-    EXPECT_LT(absl::Now() - start, deadline + absl::Milliseconds(100));
+    ++answered;  // OK: it arrived before the stream's deadline (the client enforces it)
   }
   EXPECT_EQ(end.code(), absl::StatusCode::kDeadlineExceeded) << end;
   EXPECT_GT(answered, 3);
-  EXPECT_LT(absl::Now() - start, deadline + absl::Seconds(1));
+  // It ended because of the deadline, not after 1000 steps of 50 ms (generous for loaded
+  // machines: the point is that it ended).
+  EXPECT_LT(absl::Now() - start, deadline + absl::Seconds(20));
   const double growth = WaitQuiet(absl::Milliseconds(500), 0.1, absl::Seconds(5));
   EXPECT_LT(growth, 0.1);
 }

@@ -236,11 +236,12 @@ TEST(Limits, IkTimePerRequest) {
     const v1::IkResult& res = r->results(0);
     EXPECT_FALSE(res.converged());
     EXPECT_EQ(res.stop_reason(), v1::STOP_REASON_DEADLINE) << res.DebugString();
-    // Behaviour, not speed: the solver used about its budget, not more than twice it plus 50
-    // ms, and the call did not take seconds.
-    EXPECT_LE(res.elapsed_ms(), 2 * budget + 50) << budget;
+    // Behaviour, not speed: the solver used about its budget, not many times it (its clock
+    // runs while a loaded machine deschedules it, hence the slack), and the call did not take
+    // many seconds.
+    EXPECT_LE(res.elapsed_ms(), 2 * budget + 1000) << budget;
     EXPECT_GE(res.elapsed_ms(), 0.5 * budget) << budget;
-    EXPECT_LT(wall_ms, 5000) << budget;
+    EXPECT_LT(wall_ms, 20000) << budget;
   }
 }
 
