@@ -121,7 +121,9 @@ void CpuPool::Monitor() {
       ++long_running_;
       ++demoted_total_;
       // Best effort: a sandbox may forbid it, and the slot is freed all the same.
-      (void)setpriority(PRIO_PROCESS, static_cast<id_t>(w.tid), options_.long_nice);
+      if (options_.long_nice != 0) {
+        (void)setpriority(PRIO_PROCESS, static_cast<id_t>(w.tid), options_.long_nice);
+      }
       // Keep `threads` workers at normal priority (running or idle).
       while (normal_workers_ < options_.threads) StartWorkerLocked();
       work_cv_.notify_one();

@@ -4,15 +4,17 @@
 // that gRPC's own threads stay free to move bytes. FIFO queue, optionally bounded.
 //
 // Fairness: at most `threads` tasks run at normal priority at once. A task still running after
-// `long_after` is demoted: its worker thread's nice value is raised to `long_nice` and it stops
-// counting against `threads`, so the next queued task starts at once on another worker (a new
-// thread when none is idle). Short work therefore never waits behind long work — a few long IK
-// solves on a 2-thread pool no longer block every FK batch or small IK — and while both run,
-// the kernel gives the short work most of the CPU (nice 10 weighs about a tenth of nice 0).
+// `long_after` is demoted: it stops counting against `threads` (and its worker thread's nice
+// value becomes `long_nice` when that is not 0), so the next queued task starts at once on
+// another worker (a new thread when none is idle). Short work therefore never waits behind long
+// work — a few long IK solves on a 2-thread pool no longer block every FK batch or small IK.
+// While both run, the kernel shares the CPUs between them; with `long_nice` = 10 it gives the
+// short work most of it (nice 10 weighs about a tenth of nice 0), at the price of letting other
+// processes starve the long work, hence 0 by default.
 // At most `max_long` tasks are demoted at once (beyond that a long task keeps its slot), so the
-// pool never runs more than `threads` + `max_long` workers. A demoted worker exits when its task ends
-// (raising a thread's priority back needs CAP_SYS_NICE, which containers rarely have); fresh
-// workers are started by the pool's monitor thread, at normal priority.
+// pool never runs more than `threads` + `max_long` workers. A demoted worker exits when its
+// task ends (raising a thread's priority back needs CAP_SYS_NICE, which containers rarely
+// have); fresh workers are started by the pool's monitor thread, at normal priority.
 //
 // Shutdown() runs what is queued, then waits for every worker.
 
@@ -37,7 +39,7 @@ struct CpuPoolOptions {
   size_t max_queue = 0;   // tasks waiting at most (TrySubmit refuses beyond); 0: unbounded
   // A task running longer than this is demoted (see above); zero or negative: never.
   std::chrono::microseconds long_after{2000};
-  int long_nice = 10;     // nice value of a demoted worker
+  int long_nice = 0;      // nice value of a demoted worker (see --long_task_nice)
   int max_long = 0;       // demoted tasks at once; 0: 8 x threads
 };
 

@@ -56,9 +56,12 @@ ABSL_FLAG(double, ik_deadline_margin_ms, 20,
 ABSL_FLAG(double, default_ik_timeout_ms, 50, "IK time budget when a request gives none, ms.");
 ABSL_FLAG(int, max_sessions, 1024, "Maximum concurrent IkSession streams.");
 ABSL_FLAG(double, long_task_ms, 2,
-          "A call still running on the CPU pool after this long is demoted (its thread's nice "
-          "value raised to --long_task_nice) and frees its slot for short calls; 0: never.");
-ABSL_FLAG(int, long_task_nice, 10, "Nice value of demoted long calls (0..19).");
+          "A call still running on the CPU pool after this long is demoted: it frees its slot "
+          "for short calls (and its thread's nice value becomes --long_task_nice); 0: never.");
+ABSL_FLAG(int, long_task_nice, 0,
+          "Nice value of demoted long calls (0..19). 10 halves the tail latency of short calls "
+          "while long ones run, but lets other processes on the host starve the long calls "
+          "past their deadlines: use it where the server has its CPUs (or cgroup) to itself.");
 ABSL_FLAG(int, max_queue, 4096,
           "Maximum heavy calls waiting for a CPU thread; beyond, RESOURCE_EXHAUSTED (0: no "
           "limit).");

@@ -657,7 +657,7 @@ TEST(ErrorSizeTest, HugeNamesGiveShortMessagesWithTheByteCount) {
   // URDF and BVH.
   EXPECT_TRUE(RefusedCleanly(
       SkeletonFromUrdf("<robot name=\"r\"><link name=\"" + huge + "\"/></robot>").status(),
-      {"<link> name", count}));
+      {"attribute 'name' of <link>", count}));
   EXPECT_TRUE(RefusedCleanly(ParseBvh(BvhHeader(huge, 0)).status(), {"joint name", count}));
   EXPECT_TRUE(RefusedCleanly(ParseBvh("HIERARCHY\nROOT a\n{\nOFFSET " + huge).status(),
                              {"OFFSET value", count}));

@@ -791,9 +791,51 @@ TEST(ServiceLimitsTest, MessageSizeAndSessionLimits) {
   EXPECT_EQ(server.Stop(), 0);
 }
 
+// Fairness (issue 11): on a 1-thread pool busy with two 5 s solves, a small solve under a 3 s
+// deadline is answered OK and converged — it does not wait behind them (each long call gives
+// up its slot after --long_task_ms). Without demotion it would wait ~10 s and miss its deadline.
+TEST(ServiceLimitsTest, ShortCallsDoNotWaitBehindLongOnes) {
+  ServerProcess server({"--threads=1", "--max_ik_timeout_ms=5000", "--log_errors=false"});
+  ASSERT_TRUE(server.ok());
+  KinematicsClient client(server.address());
+  auto reg = client.RegisterSkeleton(ToProto(samples::Iiwa14Dh()));
+  ASSERT_TRUE(reg.ok());
+  v1::SolveIkRequest hopeless;
+  hopeless.set_skeleton_id(reg->info().skeleton_id());
+  hopeless.mutable_options()->set_timeout_ms(5000);
+  hopeless.mutable_options()->set_max_iterations(2000000000);
+  hopeless.mutable_options()->set_max_restarts(1000000000);
+  AddConflictingTargets(hopeless.add_problems());
+  std::vector<std::thread> long_calls;
+  for (int i = 0; i < 2; ++i) {
+    long_calls.emplace_back([&] { (void)client.SolveIk(hopeless, {absl::Seconds(30)}); });
+  }
+  absl::SleepFor(absl::Milliseconds(300));  // both long solves running (or queued)
+  auto model = CompileSkeleton(samples::Iiwa14Dh());
+  ASSERT_TRUE(model.ok());
+  Workspace ws(**model);
+  Eigen::VectorXd q = MidRangeConfiguration(**model);
+  q[1] += 0.3;
+  auto pose = ComputeFramePose(**model, ws, q, *(*model)->FindFrame("flange"));
+  ASSERT_TRUE(pose.ok());
+  v1::SolveIkRequest small;
+  small.set_skeleton_id(reg->info().skeleton_id());
+  v1::IkTarget* t = small.add_problems()->add_targets();
+  t->set_frame("flange");
+  t->mutable_position()->set_x(pose->translation.x());
+  t->mutable_position()->set_y(pose->translation.y());
+  t->mutable_position()->set_z(pose->translation.z());
+  auto r = client.SolveIk(small, {absl::Seconds(3)});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r->results(0).converged());
+  for (std::thread& c : long_calls) c.join();
+  EXPECT_EQ(server.Stop(), 0);
+}
+
 TEST(ServiceLimitsTest, FullCpuQueueAnswersResourceExhausted) {
   // One CPU thread, one waiting slot: of 6 simultaneous 300 ms solves, at most 2 are accepted.
-  ServerProcess server({"--threads=1", "--max_queue=1", "--log_errors=false"});
+  // (Without demotion of long calls, which frees their slot: ShortCallsDoNotWaitBehindLongOnes.)
+  ServerProcess server({"--threads=1", "--max_queue=1", "--long_task_ms=0", "--log_errors=false"});
   ASSERT_TRUE(server.ok());
   KinematicsClient client(server.address());
   auto reg = client.RegisterSkeleton(ToProto(samples::Iiwa14Dh()));
