@@ -205,12 +205,9 @@ Stats Summarize(const std::string& scenario, int streams, std::vector<Recorder>&
   return stats;
 }
 
-// Runs warm-up + measurement with `start(stream, phase, recorder)` launching each stream.
-template <typename Start>
-Stats Measure(const std::string& scenario, int streams, Start start) {
-  Phase phase;
-  std::vector<Recorder> recorders(streams);
-  for (int s = 0; s < streams; ++s) start(s, &phase, &recorders[s]);
+// Warm-up, then the measured phase, then stop: waits until `loops` loops have finished and
+// returns the measured seconds.
+double RunPhases(Phase& phase, int loops) {
   std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_warmup_s)));
   const Clock::time_point begin = Clock::now();
   phase.value.store(1);
@@ -218,7 +215,17 @@ Stats Measure(const std::string& scenario, int streams, Start start) {
   phase.value.store(2);
   const double seconds = std::chrono::duration<double>(Clock::now() - begin).count();
   std::unique_lock<std::mutex> lock(phase.mu);
-  phase.cv.wait(lock, [&] { return phase.finished == streams; });
+  phase.cv.wait(lock, [&] { return phase.finished == loops; });
+  return seconds;
+}
+
+// Runs warm-up + measurement with `start(stream, phase, recorder)` launching each stream.
+template <typename Start>
+Stats Measure(const std::string& scenario, int streams, Start start) {
+  Phase phase;
+  std::vector<Recorder> recorders(streams);
+  for (int s = 0; s < streams; ++s) start(s, &phase, &recorders[s]);
+  const double seconds = RunPhases(phase, streams);
   return Summarize(scenario, streams, recorders, seconds);
 }
 
@@ -270,16 +277,7 @@ Stats MeasureUnder(const std::string& scenario, int streams, Issue* foreground,
   }
   loops.push_back(std::make_unique<UnaryLoop>(0, foreground, &phase, &one[0]));
   loops.back()->Kick();
-  std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_warmup_s)));
-  const Clock::time_point begin = Clock::now();
-  phase.value.store(1);
-  std::this_thread::sleep_for(std::chrono::duration<double>(absl::GetFlag(FLAGS_duration_s)));
-  phase.value.store(2);
-  const double seconds = std::chrono::duration<double>(Clock::now() - begin).count();
-  {
-    std::unique_lock<std::mutex> lock(phase.mu);
-    phase.cv.wait(lock, [&] { return phase.finished == streams + 1; });
-  }
+  const double seconds = RunPhases(phase, streams + 1);
   return Summarize(scenario, streams, one, seconds);
 }
 
