@@ -1,14 +1,22 @@
-# kin_server: the service implementation (proto <-> lib conversion, skeleton cache, handlers);
-# kinematics-server: its main().
+# kin_server: the service implementation (proto <-> lib conversion, skeleton cache, handlers,
+# the gRPC service; service.h says which file holds which RPC). kinematics-server: its main().
 find_package(OpenSSL REQUIRED GLOBAL)
 
 add_library(kin_server
+  animation_handlers.cc
   convert.cc
+  core.cc
   cpu_pool.cc
-  ik_bridge.cc
+  fk_handlers.cc
+  ik_convert.cc
+  ik_handlers.cc
   log.cc
+  pose_output.cc
+  raw_codec.cc
   service.cc
+  session_reactor.cc
   skeleton_cache.cc
+  skeleton_handlers.cc
   status_mapping.cc
   tls.cc
 )

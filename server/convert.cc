@@ -189,4 +189,81 @@ void FillSkeletonInfo(const Model& model, const std::string& skeleton_id, v1::Sk
   }
 }
 
+absl::StatusOr<Eigen::Vector3d> FiniteVectorFromProto(const v1::Vector3& v,
+                                                      absl::string_view field) {
+  const Eigen::Vector3d p = FromProto(v);
+  if (!p.allFinite()) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ": non-finite value (", p.x(), ", ",
+                                                   p.y(), ", ", p.z(), ")"));
+  }
+  return p;
+}
+
+absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose,
+                                                    absl::string_view field) {
+  if (!pose.has_position()) {
+    return absl::InvalidArgumentError(absl::StrCat(field, ".position: not set"));
+  }
+  absl::StatusOr<Eigen::Vector3d> p =
+      FiniteVectorFromProto(pose.position(), absl::StrCat(field, ".position"));
+  if (!p.ok()) return p.status();
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  if (pose.has_orientation()) {
+    q = Eigen::Quaterniond(pose.orientation().w(), pose.orientation().x(), pose.orientation().y(),
+                           pose.orientation().z());
+    const double norm = q.norm();
+    if (!q.coeffs().allFinite() || std::abs(norm - 1.0) > 1e-6) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          field, ".orientation: (", q.w(), ", ", q.x(), ", ", q.y(), ", ", q.z(),
+          ") is not a unit quaternion (norm ", norm, ")"));
+    }
+    q.normalize();
+  }
+  CartesianWaypoint waypoint;
+  waypoint.position = *p;
+  waypoint.orientation = q;
+  return waypoint;
+}
+
+absl::StatusOr<ScalarInterpolation> ScalarInterpolationFromProto(v1::ScalarInterpolation scalar) {
+  switch (scalar) {
+    case v1::SCALAR_INTERPOLATION_UNSPECIFIED:
+    case v1::SCALAR_INTERPOLATION_LINEAR:
+      return ScalarInterpolation::kLinear;
+    case v1::SCALAR_INTERPOLATION_CUBIC:
+      return ScalarInterpolation::kCubic;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("scalar: unknown ScalarInterpolation value ", static_cast<int>(scalar)));
+  }
+}
+
+absl::StatusOr<RotationInterpolation> RotationInterpolationFromProto(
+    v1::RotationInterpolation rotation) {
+  switch (rotation) {
+    case v1::ROTATION_INTERPOLATION_UNSPECIFIED:
+    case v1::ROTATION_INTERPOLATION_SLERP:
+      return RotationInterpolation::kSlerp;
+    case v1::ROTATION_INTERPOLATION_SQUAD:
+      return RotationInterpolation::kSquad;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "rotation: unknown RotationInterpolation value ", static_cast<int>(rotation)));
+  }
+}
+
+v1::CartesianPathStop CartesianStopToProto(CartesianPathStop stop) {
+  switch (stop) {
+    case CartesianPathStop::kCompleted:
+      return v1::CARTESIAN_PATH_STOP_COMPLETED;
+    case CartesianPathStop::kIkFailed:
+      return v1::CARTESIAN_PATH_STOP_IK_FAILED;
+    case CartesianPathStop::kJump:
+      return v1::CARTESIAN_PATH_STOP_JUMP;
+    case CartesianPathStop::kDeadline:
+      return v1::CARTESIAN_PATH_STOP_DEADLINE;
+  }
+  return v1::CARTESIAN_PATH_STOP_UNSPECIFIED;
+}
+
 }  // namespace kin::server

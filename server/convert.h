@@ -1,7 +1,8 @@
 // File: server/convert.h
 //
-// proto <-> library conversions for skeletons and skeleton descriptions. The library knows
-// nothing of protobuf; this file is where the two meet (IK conversions live in ik_convert.h).
+// proto <-> library conversions: skeletons and skeleton descriptions, vectors, poses, the
+// interpolation and Cartesian-path enums. The library knows nothing of protobuf; this file is
+// where the two meet (IK conversions live in ik_convert.h, pose answers in pose_output.h).
 // Every error is kInvalidArgument naming the proto field (e.g. "skeleton.frames[3].type") and
 // the bad value.
 
@@ -12,6 +13,8 @@
 #include "absl/strings/string_view.h"
 
 #include "absl/status/statusor.h"
+#include "kinematics/cartesian_path.h"
+#include "kinematics/interpolation.h"
 #include "kinematics/model.h"
 #include "kinematics/skeleton.h"
 #include "kinematics/v1/kinematics.pb.h"
@@ -46,8 +49,35 @@ void SkeletonToProto(const Skeleton& skeleton, v1::Skeleton* proto);
 // Names, sizes, configuration layout and limits of `model`, registered under `skeleton_id`.
 void FillSkeletonInfo(const Model& model, const std::string& skeleton_id, v1::SkeletonInfo* info);
 
-// JointTypeToProto / JointTypeFromProto
+// JointTypeToProto
 v1::JointType JointTypeToProto(JointType type);
+
+// FiniteVectorFromProto
+//
+// `v` as a vector; kInvalidArgument "<field>: non-finite value (x, y, z)" when a coordinate is
+// NaN or infinite.
+[[nodiscard]] absl::StatusOr<Eigen::Vector3d> FiniteVectorFromProto(const v1::Vector3& v,
+                                                                    absl::string_view field);
+
+// WaypointFromProto
+//
+// A world pose of a Cartesian path: position required and finite, orientation (unset:
+// identity) a unit quaternion within 1e-6, normalized. kInvalidArgument naming
+// "<field>.position" or "<field>.orientation" otherwise.
+[[nodiscard]] absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose,
+                                                                  absl::string_view field);
+
+// ScalarInterpolationFromProto / RotationInterpolationFromProto
+//
+// UNSPECIFIED means linear / slerp. kInvalidArgument naming the field `scalar` / `rotation`
+// for a value the enum does not have.
+[[nodiscard]] absl::StatusOr<ScalarInterpolation> ScalarInterpolationFromProto(
+    v1::ScalarInterpolation scalar);
+[[nodiscard]] absl::StatusOr<RotationInterpolation> RotationInterpolationFromProto(
+    v1::RotationInterpolation rotation);
+
+// CartesianStopToProto
+v1::CartesianPathStop CartesianStopToProto(CartesianPathStop stop);
 
 }  // namespace kin::server
 

@@ -7,6 +7,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <utility>
 
 namespace kin::server {
 
@@ -56,6 +60,60 @@ bool CpuPool::TrySubmit(std::function<void()> task) {
   }
   task();
   return true;
+}
+
+absl::Status CpuPool::ParallelFor(
+    int64_t n, int64_t chunk,
+    const std::function<absl::Status(int64_t begin, int64_t end)>& body) {
+  // A helper that starts after the work is done returns at once; this thread waits only for
+  // helpers busy with a claimed chunk, so a full queue cannot deadlock it.
+  struct Job {
+    std::atomic<int64_t> next{0};
+    std::mutex mu;
+    std::condition_variable cv;
+    bool done = false;
+    int active = 0;
+    int64_t error_at = INT64_MAX;
+    absl::Status error;
+  };
+  auto job = std::make_shared<Job>();
+  auto run = [&, job](bool helper) {
+    if (helper) {
+      std::lock_guard<std::mutex> lock(job->mu);
+      if (job->done) return;
+      ++job->active;
+    }
+    for (;;) {
+      const int64_t k0 = job->next.fetch_add(chunk);
+      if (k0 >= n) break;
+      absl::Status s = body(k0, std::min(n, k0 + chunk));
+      if (!s.ok()) {
+        std::lock_guard<std::mutex> lock(job->mu);
+        if (k0 < job->error_at) {
+          job->error_at = k0;
+          job->error = std::move(s);  // moved, never shared between threads
+        }
+        job->next.store(n);  // stop everyone
+        break;
+      }
+    }
+    if (helper) {
+      std::lock_guard<std::mutex> lock(job->mu);
+      if (--job->active == 0) job->cv.notify_all();
+    }
+  };
+  const int helpers = static_cast<int>(std::min<int64_t>(num_threads() - 1, n / chunk - 1));
+  for (int h = 0; h < helpers; ++h) {
+    // `run` refers to this frame's locals: safe because this thread waits below for every
+    // helper that got past the `done` check.
+    // Optional help: when the queue is full the owner does the work alone.
+    (void)TrySubmit([run]() mutable { run(true); });
+  }
+  run(false);
+  std::unique_lock<std::mutex> lock(job->mu);
+  job->done = true;
+  job->cv.wait(lock, [&] { return job->active == 0; });
+  return std::move(job->error);
 }
 
 void CpuPool::Loop(Worker* w) {

@@ -32,6 +32,8 @@
 #include <mutex>
 #include <thread>
 
+#include "absl/status/status.h"
+
 namespace kin::server {
 
 struct CpuPoolOptions {
@@ -72,6 +74,20 @@ class CpuPool {
   // As Submit, but returns false (and drops `task`) when `max_queue` tasks are already
   // waiting: the caller answers "overloaded" instead of queueing without bound.
   [[nodiscard]] bool TrySubmit(std::function<void()> task);
+
+  // ParallelFor
+  //
+  // Runs body(begin, end) over [0, n) in chunks of `chunk` items, which this thread and idle
+  // workers claim in turn: the caller works too, and offers the work to at most
+  // min(num_threads() - 1, n / chunk - 1) helpers. Help is optional: a helper is queued with
+  // TrySubmit, so a full queue leaves the caller doing the work alone, and a helper that
+  // starts after the work is done returns at once; the caller waits only for helpers busy
+  // with a claimed chunk, so a full queue cannot deadlock it. The first error stops every
+  // participant and, by chunk order (the lowest `begin` among the failed chunks), is returned.
+  // `body` may run on several threads at once.
+  [[nodiscard]] absl::Status ParallelFor(
+      int64_t n, int64_t chunk,
+      const std::function<absl::Status(int64_t begin, int64_t end)>& body);
 
   // Shutdown
   //

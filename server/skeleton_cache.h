@@ -37,7 +37,7 @@
 #include "kinematics/model.h"
 #include "kinematics/pose.h"
 #include "kinematics/workspace.h"
-#include "server/ik_bridge.h"
+#include "server/ik_convert.h"
 
 namespace kin::server {
 
@@ -60,7 +60,7 @@ struct Scratch {
   explicit Scratch(const Model& model);
   Workspace ws;
   Eigen::MatrixXd jacobian;  // 6 x nv
-  IkScratch ik;              // IK solver state (see ik_bridge.h)
+  IkScratch ik;              // IK solver state (see ik_convert.h)
 };
 
 // SkeletonEntry

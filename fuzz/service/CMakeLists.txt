@@ -1,5 +1,5 @@
 # Request-handler fuzzers: arbitrary bytes decoded into each request message and run through
-# the server's handlers in-process (KinematicsCore, server/service.h). Seeds:
+# the server's handlers in-process (KinematicsCore, server/core.h). Seeds:
 # fuzz/corpus/<name>/ (written by build/bin/kin-fuzz-seeds, tests/reliability/make_fuzz_seeds.cc).
 foreach(name register get_skeleton forward_kinematics jacobian solve_ik ik_session hostile_register)
   kin_fuzzer(fuzz_${name} ${name}_fuzzer.cc)

@@ -1,6 +1,6 @@
 // File: fuzz/service/service_fuzz.h
 //
-// Shared by the request-handler fuzzers: an in-process KinematicsCore (server/service.h, the
+// Shared by the request-handler fuzzers: an in-process KinematicsCore (server/core.h, the
 // same handlers the gRPC service runs) over a small skeleton cache, with tight limits so that
 // every input is handled in milliseconds (IK budget 1-2 ms, at most 8 problems / 64
 // configurations, 64 frames / DOF). The built-in samples are preloaded; a fuzzed skeleton_id
@@ -35,7 +35,8 @@
 
 #include "kinematics/samples.h"
 #include "kinematics/text.h"
-#include "server/service.h"
+#include "server/core.h"
+#include "server/raw_codec.h"
 #include "server/skeleton_cache.h"
 
 namespace kin::fuzz {

@@ -17,7 +17,7 @@
 
 #include "kinematics/model.h"
 #include "kinematics/samples.h"
-#include "server/service.h"
+#include "server/core.h"
 #include "tests/integration/server_process.h"
 
 namespace {

@@ -1,11 +1,11 @@
-// File: server/ik_bridge.h
+// File: server/ik_convert.h
 //
 // The server's side of inverse kinematics: the per-request IK scratch kept in the skeleton
 // cache's pools, and the proto <-> library conversion of IK options, targets and results.
 // Errors are kInvalidArgument naming the proto field and value ("problems[2].targets[0].frame").
 
-#ifndef KINEMATICS_SERVER_IK_BRIDGE_H_
-#define KINEMATICS_SERVER_IK_BRIDGE_H_
+#ifndef KINEMATICS_SERVER_IK_CONVERT_H_
+#define KINEMATICS_SERVER_IK_CONVERT_H_
 
 #include "absl/strings/string_view.h"
 
@@ -73,4 +73,4 @@ v1::IkMethod IkMethodToProto(IkMethod method);
 
 }  // namespace kin::server
 
-#endif  // KINEMATICS_SERVER_IK_BRIDGE_H_
+#endif  // KINEMATICS_SERVER_IK_CONVERT_H_

@@ -1,6 +1,6 @@
-// File: server/ik_bridge.cc
+// File: server/ik_convert.cc
 
-#include "server/ik_bridge.h"
+#include "server/ik_convert.h"
 
 #include <cmath>
 
