@@ -2,7 +2,8 @@
 //
 // kinematics-server: the Kinematics gRPC service with the standard health service and server
 // reflection. Options are absl flags (--help lists them). SIGTERM / SIGINT: stop accepting,
-// let calls in flight finish within --grace_period_ms, exit 0.
+// let calls in flight finish within --grace_period_ms, exit 0. main reads top to bottom: options
+// from the flags, credentials, build the server, preload, port file, serve until a signal, stop.
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -10,9 +11,12 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -27,6 +31,8 @@
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "absl/strings/match.h"
 #include "absl/strings/strip.h"
 #include "absl/strings/str_cat.h"
@@ -148,21 +154,44 @@ absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path) {
   return source;
 }
 
-}  // namespace
+// ExitCode: 2 for a usage error (a flag or a file that is wrong), 1 for a failure to start.
+int ExitCode(const absl::Status& status) {
+  return status.code() == absl::StatusCode::kInvalidArgument ? 2 : 1;
+}
 
-int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage(
-      "kinematics-server: FK, Jacobian and IK over gRPC (package kinematics.v1).");
-  absl::ParseCommandLine(argc, argv);
+// Fail: logs "error: <message>" and returns the exit code of `status`.
+int Fail(const absl::Status& status) {
+  LogLine(absl::StrCat("error: ", status.message()));
+  return ExitCode(status);
+}
 
-  // Block the stop signals in every thread (threads inherit the mask); main waits for them.
+// BlockStopSignals
+//
+// Blocks SIGTERM and SIGINT in this thread and so in every thread started after it (threads
+// inherit the mask); main waits for them with sigwait. Returns the set.
+sigset_t BlockStopSignals() {
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGTERM);
   sigaddset(&stop_signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  return stop_signals;
+}
 
-  kin::server::ServiceOptions options;
+// Options: what the flags configure.
+struct Options {
+  kin::server::ServiceOptions service;
+  kin::server::CacheOptions cache;
+  kin::server::CpuPoolOptions pool;
+  std::string offload;  // the flag as given, for the ready line
+  int max_connection_age_ms = 0;
+  int max_connection_age_grace_ms = 0;
+};
+
+// ParseOptions: the options from the flags; kInvalidArgument naming a flag out of range.
+absl::StatusOr<Options> ParseOptions() {
+  Options o;
+  kin::server::ServiceOptions& options = o.service;
   options.max_dof = absl::GetFlag(FLAGS_max_dof);
   options.max_frames = absl::GetFlag(FLAGS_max_frames);
   options.max_batch = absl::GetFlag(FLAGS_max_batch);
@@ -170,9 +199,8 @@ int main(int argc, char** argv) {
   options.max_sessions = absl::GetFlag(FLAGS_max_sessions);
   options.ik.max_timeout_ms = absl::GetFlag(FLAGS_max_ik_timeout_ms);
   if (!(absl::GetFlag(FLAGS_ik_deadline_margin_ms) >= 0)) {
-    LogLine(absl::StrCat("error: --ik_deadline_margin_ms=",
-                         absl::GetFlag(FLAGS_ik_deadline_margin_ms), " is not >= 0"));
-    return 2;
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--ik_deadline_margin_ms=", absl::GetFlag(FLAGS_ik_deadline_margin_ms), " is not >= 0"));
   }
   options.ik_deadline_margin = absl::Milliseconds(absl::GetFlag(FLAGS_ik_deadline_margin_ms));
   options.ik.default_timeout_ms =
@@ -180,205 +208,230 @@ int main(int argc, char** argv) {
   options.log_errors = absl::GetFlag(FLAGS_log_errors);
   options.testing_register_stall =
       absl::Milliseconds(std::max(0, absl::GetFlag(FLAGS_testing_stall_register_ms)));
-  const std::string offload = absl::GetFlag(FLAGS_offload);
-  if (offload == "auto") {
+  o.offload = absl::GetFlag(FLAGS_offload);
+  if (o.offload == "auto") {
     options.offload = kin::server::Offload::kAuto;
-  } else if (offload == "always") {
+  } else if (o.offload == "always") {
     options.offload = kin::server::Offload::kAlways;
-  } else if (offload == "never") {
+  } else if (o.offload == "never") {
     options.offload = kin::server::Offload::kNever;
   } else {
-    LogLine(absl::StrCat("error: --offload=", offload, " is not auto, always or never"));
-    return 2;
+    return absl::InvalidArgumentError(
+        absl::StrCat("--offload=", o.offload, " is not auto, always or never"));
   }
-  const int max_connection_age_ms = absl::GetFlag(FLAGS_max_connection_age_ms);
-  const int max_connection_age_grace_ms = absl::GetFlag(FLAGS_max_connection_age_grace_ms);
-  if (max_connection_age_ms < 0 || max_connection_age_grace_ms < 0) {
-    LogLine(absl::StrCat("error: --max_connection_age_ms=", max_connection_age_ms,
-                         " and --max_connection_age_grace_ms=", max_connection_age_grace_ms,
-                         " must both be >= 0"));
-    return 2;
+  o.max_connection_age_ms = absl::GetFlag(FLAGS_max_connection_age_ms);
+  o.max_connection_age_grace_ms = absl::GetFlag(FLAGS_max_connection_age_grace_ms);
+  if (o.max_connection_age_ms < 0 || o.max_connection_age_grace_ms < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--max_connection_age_ms=", o.max_connection_age_ms,
+        " and --max_connection_age_grace_ms=", o.max_connection_age_grace_ms,
+        " must both be >= 0"));
   }
   int threads = absl::GetFlag(FLAGS_threads);
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
 
-  kin::server::CacheOptions cache_options;
-  cache_options.max_entries = std::max(1, absl::GetFlag(FLAGS_max_skeletons));
-  cache_options.max_bytes = static_cast<size_t>(std::max(1, absl::GetFlag(FLAGS_max_cache_mb)))
-                            << 20;
-  cache_options.max_idle_scratch = static_cast<size_t>(threads) * 2;
-  kin::server::SkeletonCache cache(cache_options);
-  kin::server::CpuPoolOptions pool_options;
-  pool_options.threads = threads;
-  pool_options.max_queue = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_max_queue)));
+  o.cache.max_entries = std::max(1, absl::GetFlag(FLAGS_max_skeletons));
+  o.cache.max_bytes = static_cast<size_t>(std::max(1, absl::GetFlag(FLAGS_max_cache_mb))) << 20;
+  o.cache.max_idle_scratch = static_cast<size_t>(threads) * 2;
+
+  o.pool.threads = threads;
+  o.pool.max_queue = static_cast<size_t>(std::max(0, absl::GetFlag(FLAGS_max_queue)));
   const double long_task_ms = absl::GetFlag(FLAGS_long_task_ms);
   const int long_task_nice = absl::GetFlag(FLAGS_long_task_nice);
   if (!(long_task_ms >= 0 && long_task_ms <= 3.6e6) || long_task_nice < 0 || long_task_nice > 19) {
-    LogLine(absl::StrCat("error: --long_task_ms=", long_task_ms, " must be in [0, 3600000] and "
-                         "--long_task_nice=", long_task_nice, " in [0, 19]"));
-    return 2;
+    return absl::InvalidArgumentError(
+        absl::StrCat("--long_task_ms=", long_task_ms, " must be in [0, 3600000] and "
+                     "--long_task_nice=", long_task_nice, " in [0, 19]"));
   }
-  pool_options.long_after = std::chrono::microseconds(static_cast<int64_t>(long_task_ms * 1000));
-  pool_options.long_nice = long_task_nice;
-  kin::server::CpuPool pool(pool_options);
-  kin::server::KinematicsService service(&cache, &pool, options);
+  o.pool.long_after = std::chrono::microseconds(static_cast<int64_t>(long_task_ms * 1000));
+  o.pool.long_nice = long_task_nice;
+  return o;
+}
 
+// Credentials: how the server listens, and how the ready line names it.
+struct Credentials {
   std::shared_ptr<grpc::ServerCredentials> credentials;
+  const char* kind = "plaintext";  // "plaintext", "TLS" or "mutual TLS"
+};
+
+// MakeCredentials
+//
+// TLS from --tls_cert / --tls_key (mutual with --tls_client_ca), or plaintext: on a loopback
+// `listen` address, or anywhere with --plaintext. kInvalidArgument for contradicting flags,
+// plaintext on a reachable address without --plaintext, or a certificate / key / CA that does
+// not fit; kNotFound for a file that cannot be read.
+absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
   const std::string tls_cert = absl::GetFlag(FLAGS_tls_cert);
   const std::string tls_key = absl::GetFlag(FLAGS_tls_key);
   const std::string tls_client_ca = absl::GetFlag(FLAGS_tls_client_ca);
   if (!tls_client_ca.empty() && (tls_cert.empty() || tls_key.empty())) {
     // Never fall back to plaintext when the operator asked for client certificates.
-    LogLine("error: --tls_client_ca needs --tls_cert and --tls_key (mutual TLS is TLS first)");
-    return 2;
+    return absl::InvalidArgumentError(
+        "--tls_client_ca needs --tls_cert and --tls_key (mutual TLS is TLS first)");
   }
-  const std::string listen = absl::GetFlag(FLAGS_listen);
   const bool tls = !tls_cert.empty() || !tls_key.empty();
   if (tls && absl::GetFlag(FLAGS_plaintext)) {
-    LogLine("error: --plaintext and --tls_cert / --tls_key contradict each other; give one");
-    return 2;
+    return absl::InvalidArgumentError(
+        "--plaintext and --tls_cert / --tls_key contradict each other; give one");
   }
   if (!tls && !absl::GetFlag(FLAGS_plaintext) && !IsLoopbackAddress(listen)) {
-    LogLine(absl::StrCat("error: --listen=", listen, " is reachable from other machines and no "
-                         "--tls_cert / --tls_key is given: pass --plaintext to serve it without "
-                         "TLS on purpose, or give a certificate"));
-    return 2;
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--listen=", listen, " is reachable from other machines and no --tls_cert / --tls_key "
+        "is given: pass --plaintext to serve it without TLS on purpose, or give a certificate"));
   }
-  if (tls) {
-    absl::StatusOr<std::string> cert = ReadFile(tls_cert);
-    absl::StatusOr<std::string> key = ReadFile(tls_key);
-    if (!cert.ok() || !key.ok()) {
-      LogLine(absl::StrCat("error: --tls_cert / --tls_key: ",
-                           !cert.ok() ? cert.status().message() : key.status().message()));
-      return 1;
-    }
-    // gRPC reports a bad pair only as a failure to listen; say what is wrong instead.
-    if (absl::Status pair = kin::server::CheckTlsKeyPair(*cert, *key, tls_cert, tls_key);
-        !pair.ok()) {
-      LogLine(absl::StrCat("error: ", pair.message()));
-      return 2;
-    }
-    grpc::SslServerCredentialsOptions ssl(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
-    ssl.pem_key_cert_pairs.push_back({*key, *cert});
-    if (!tls_client_ca.empty()) {
-      absl::StatusOr<std::string> ca = ReadFile(tls_client_ca);
-      if (!ca.ok()) {
-        LogLine(absl::StrCat("error: --tls_client_ca: ", ca.status().message()));
-        return 1;
-      }
-      if (absl::Status bundle = kin::server::CheckPemCertificates(*ca, "--tls_client_ca",
-                                                                   tls_client_ca);
-          !bundle.ok()) {
-        LogLine(absl::StrCat("error: ", bundle.message()));
-        return 2;
-      }
-      ssl.pem_root_certs = *ca;
-      ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
-    }
-    credentials = grpc::SslServerCredentials(ssl);
-  } else {
-    credentials = grpc::InsecureServerCredentials();
-  }
+  if (!tls) return Credentials{grpc::InsecureServerCredentials(), "plaintext"};
 
+  absl::StatusOr<std::string> cert = ReadFile(tls_cert);
+  absl::StatusOr<std::string> key = ReadFile(tls_key);
+  if (!cert.ok() || !key.ok()) {
+    const absl::Status& failed = !cert.ok() ? cert.status() : key.status();
+    return absl::Status(failed.code(),
+                        absl::StrCat("--tls_cert / --tls_key: ", failed.message()));
+  }
+  // gRPC reports a bad pair only as a failure to listen; say what is wrong instead.
+  if (absl::Status pair = kin::server::CheckTlsKeyPair(*cert, *key, tls_cert, tls_key);
+      !pair.ok()) {
+    return pair;
+  }
+  grpc::SslServerCredentialsOptions ssl(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
+  ssl.pem_key_cert_pairs.push_back({*key, *cert});
+  if (!tls_client_ca.empty()) {
+    absl::StatusOr<std::string> ca = ReadFile(tls_client_ca);
+    if (!ca.ok()) {
+      return absl::Status(ca.status().code(),
+                          absl::StrCat("--tls_client_ca: ", ca.status().message()));
+    }
+    if (absl::Status bundle =
+            kin::server::CheckPemCertificates(*ca, "--tls_client_ca", tls_client_ca);
+        !bundle.ok()) {
+      return bundle;
+    }
+    ssl.pem_root_certs = *ca;
+    ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+  }
+  return Credentials{grpc::SslServerCredentials(ssl), tls_client_ca.empty() ? "TLS" : "mutual TLS"};
+}
+
+// BuildServer
+//
+// The started server with `service`, the health service and reflection, listening on `listen`;
+// `*port` receives the port bound. kUnavailable when it cannot listen.
+absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(
+    const Options& options, const std::string& listen, const Credentials& credentials,
+    grpc::Service* service, int* port) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(listen, credentials, &port);
-  builder.RegisterService(&service);
-  builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_message_bytes));
-  builder.SetMaxSendMessageSize(static_cast<int>(options.max_message_bytes));
+  builder.AddListeningPort(listen, credentials.credentials, port);
+  builder.RegisterService(service);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(options.service.max_message_bytes));
+  builder.SetMaxSendMessageSize(static_cast<int>(options.service.max_message_bytes));
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, absl::GetFlag(FLAGS_keepalive_time_ms));
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
   // Accept client keepalive pings as often as every 10 s without data.
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 2);
-  if (max_connection_age_ms > 0) {
-    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, max_connection_age_ms);
-    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS, max_connection_age_grace_ms);
+  if (options.max_connection_age_ms > 0) {
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_MS, options.max_connection_age_ms);
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS,
+                               options.max_connection_age_grace_ms);
   }
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0) {
-    LogLine(absl::StrCat("error: cannot listen on ", listen));
-    return 1;
+  if (server == nullptr || *port == 0) {
+    return absl::UnavailableError(absl::StrCat("cannot listen on ", listen));
   }
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  constexpr char kServiceName[] = "kinematics.v1.Kinematics";
-  health->SetServingStatus(false);
-  health->SetServingStatus(kServiceName, false);
+  return server;
+}
 
-  // Preload.
-  std::vector<std::string> preloaded;
-  kin::server::KinematicsCore& core = service.core();
-  std::string demo_id;
+// SetServing: the health status of "" and of kinematics.v1.Kinematics.
+void SetServing(grpc::Server& server, bool serving) {
+  grpc::HealthCheckServiceInterface* health = server.GetHealthCheckService();
+  health->SetServingStatus(serving);
+  health->SetServingStatus("kinematics.v1.Kinematics", serving);
+}
+
+// Preloaded: the first skeleton preloaded, for the example in the ready line.
+struct Preloaded {
+  std::string demo_id;  // empty: none
   int demo_nq = 0;
+};
+
+// PreloadItem: a built-in sample ("sample ur5") or a --skeleton file (its path).
+struct PreloadItem {
+  std::string name;
+  std::optional<kin::Skeleton> sample;  // unset: `name` is a file
+};
+
+// Preload
+//
+// Registers the built-in samples (--preload_samples) and the --skeleton files, logging one
+// line each. kFailedPrecondition naming the first that fails.
+absl::StatusOr<Preloaded> Preload(kin::server::KinematicsCore& core) {
+  std::vector<PreloadItem> items;
   if (absl::GetFlag(FLAGS_preload_samples)) {
-    const std::pair<const char*, kin::Skeleton> samples[] = {
-        {"planar_2link", kin::samples::PlanarTwoLink()},
-        {"planar_3link", kin::samples::PlanarThreeLink()},
-        {"ur5", kin::samples::Ur5Dh()},
-        {"iiwa14", kin::samples::Iiwa14Dh()},
-    };
-    for (const auto& [label, skeleton] : samples) {
-      bool already = false;
-      absl::StatusOr<kin::server::EntryPtr> entry =
-          core.RegisterSkeleton(skeleton, absl::StrCat("sample ", label), &already);
-      if (!entry.ok()) {
-        LogLine(absl::StrCat("error: preloading sample ", label, ": ", entry.status().message()));
-        return 1;
-      }
-      if (demo_id.empty()) {
-        demo_id = (*entry)->id();
-        demo_nq = (*entry)->model().nq;
-      }
-      preloaded.push_back(absl::StrCat(label, "=", (*entry)->id()));
-      LogLine(absl::StrCat("preloaded sample ", label, " '", (*entry)->model().skeleton.name,
-                           "' nq=", (*entry)->model().nq, " id ", (*entry)->id()));
-    }
+    items.push_back({"sample planar_2link", kin::samples::PlanarTwoLink()});
+    items.push_back({"sample planar_3link", kin::samples::PlanarThreeLink()});
+    items.push_back({"sample ur5", kin::samples::Ur5Dh()});
+    items.push_back({"sample iiwa14", kin::samples::Iiwa14Dh()});
   }
-  for (const std::string& path : absl::GetFlag(FLAGS_skeleton)) {
-    absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(path);
-    // (A StatusOr may not be built from an OK status: Debian's Abseil aborts.)
+  for (const std::string& path : absl::GetFlag(FLAGS_skeleton)) items.push_back({path, {}});
+
+  Preloaded preloaded;
+  for (const PreloadItem& item : items) {
     bool already = false;
-    absl::StatusOr<kin::server::EntryPtr> entry =
-        source.ok() ? core.Register(*source, absl::StrCat("--skeleton=", path), &already)
-                    : absl::StatusOr<kin::server::EntryPtr>(source.status());
+    absl::StatusOr<kin::server::EntryPtr> entry;
+    if (item.sample.has_value()) {
+      entry = core.RegisterSkeleton(*item.sample, item.name, &already);
+    } else if (absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(item.name);
+               source.ok()) {
+      entry = core.Register(*source, absl::StrCat("--skeleton=", item.name), &already);
+    } else {
+      entry = source.status();
+    }
     if (!entry.ok()) {
-      LogLine(absl::StrCat("error: preloading ", path, ": ", entry.status().message()));
-      return 1;
+      return absl::FailedPreconditionError(
+          absl::StrCat("preloading ", item.name, ": ", entry.status().message()));
     }
-    if (demo_id.empty()) {
-      demo_id = (*entry)->id();
-      demo_nq = (*entry)->model().nq;
+    const kin::Model& model = (*entry)->model();
+    if (preloaded.demo_id.empty()) {
+      preloaded.demo_id = (*entry)->id();
+      preloaded.demo_nq = model.nq;
     }
-    LogLine(absl::StrCat("preloaded ", path, " '", (*entry)->model().skeleton.name,
-                         "' nq=", (*entry)->model().nq, " id ", (*entry)->id()));
+    LogLine(absl::StrCat("preloaded ", item.name, " '", model.skeleton.name, "' nq=", model.nq,
+                         " id ", (*entry)->id()));
   }
-  health->SetServingStatus(true);
-  health->SetServingStatus(kServiceName, true);
+  return preloaded;
+}
 
+// WritePortFile: the port bound, into --port_file when set (written aside, then renamed).
+void WritePortFile(int port) {
   const std::string port_file = absl::GetFlag(FLAGS_port_file);
-  if (!port_file.empty()) {
-    const std::string tmp = port_file + ".tmp";
-    { std::ofstream(tmp) << port << "\n"; }
-    std::rename(tmp.c_str(), port_file.c_str());
-  }
-  std::string host = listen.substr(0, listen.rfind(':'));
-  LogLine(absl::StrCat(
-      "serving kinematics.v1.Kinematics on ", host, ":", port, " (", tls_cert.empty() ? "plaintext" : tls_client_ca.empty() ? "TLS" : "mutual TLS",
-      ", ", threads, " CPU threads, offload=", offload, ", ", cache_options.max_entries,
-      " skeletons / ", cache_options.max_bytes >> 20, " MiB cache); try: kinematics-cli --server=",
-      host, ":", port, " fk --skeleton_id=", demo_id.empty() ? "<id>" : demo_id, " --q='[",
-      absl::StrJoin(std::vector<std::string>(std::max(demo_nq, 1), "0.5"), ","), "]'"));
+  if (port_file.empty()) return;
+  const std::string tmp = port_file + ".tmp";
+  { std::ofstream(tmp) << port << "\n"; }
+  std::rename(tmp.c_str(), port_file.c_str());
+}
 
-  int signal_number = 0;
-  sigwait(&stop_signals, &signal_number);
-  const int grace_ms = absl::GetFlag(FLAGS_grace_period_ms);
-  LogLine(absl::StrCat("stopping on signal ", signal_number, " (grace period ", grace_ms, " ms)"));
-  const absl::Time start = absl::Now();
-  // Hard stop: when the grace period is over (or on a second signal) the process exits,
-  // whatever is still running — a parse or a solve that ignores cancellation cannot keep it.
+// LogReady: the "serving ..." line, with a command to try.
+void LogReady(const Options& options, const std::string& listen, int port,
+              const Credentials& credentials, const Preloaded& preloaded) {
+  const std::string host = listen.substr(0, listen.rfind(':'));
+  LogLine(absl::StrCat(
+      "serving kinematics.v1.Kinematics on ", host, ":", port, " (", credentials.kind, ", ",
+      options.pool.threads, " CPU threads, offload=", options.offload, ", ",
+      options.cache.max_entries, " skeletons / ", options.cache.max_bytes >> 20,
+      " MiB cache); try: kinematics-cli --server=", host, ":", port, " fk --skeleton_id=",
+      preloaded.demo_id.empty() ? "<id>" : preloaded.demo_id, " --q='[",
+      absl::StrJoin(std::vector<std::string>(std::max(preloaded.demo_nq, 1), "0.5"), ","),
+      "]'"));
+}
+
+// StartHardStop
+//
+// Hard stop: when the grace period is over (or on a second signal) the process exits,
+// whatever is still running — a parse or a solve that ignores cancellation cannot keep it.
+void StartHardStop(const sigset_t& stop_signals, int grace_ms) {
   std::thread([stop_signals, grace_ms] {
     const int64_t ms = std::max(0, grace_ms);
     timespec timeout{static_cast<time_t>(ms / 1000), static_cast<long>((ms % 1000) * 1000000)};
@@ -389,8 +442,20 @@ int main(int argc, char** argv) {
     std::fflush(nullptr);
     _exit(0);
   }).detach();
-  health->SetServingStatus(false);
-  health->SetServingStatus(kServiceName, false);
+}
+
+// Stop
+//
+// After a stop signal: NOT_SERVING, draining, Shutdown once the calls in flight are done or
+// the grace period (less a reserve) is over, then the CPU pool; logs the cache's counters.
+void Stop(int signal_number, const sigset_t& stop_signals, grpc::Server& server,
+          kin::server::KinematicsService& service, kin::server::CpuPool& pool,
+          const kin::server::SkeletonCache& cache) {
+  const int grace_ms = absl::GetFlag(FLAGS_grace_period_ms);
+  LogLine(absl::StrCat("stopping on signal ", signal_number, " (grace period ", grace_ms, " ms)"));
+  const absl::Time start = absl::Now();
+  StartHardStop(stop_signals, grace_ms);
+  SetServing(server, false);
   // New calls are refused (UNAVAILABLE) while those in flight finish, for at most the grace
   // period; then gRPC shuts down, cancelling whatever is left.
   service.StartDraining();
@@ -400,18 +465,51 @@ int main(int argc, char** argv) {
   const absl::Duration reserve = std::min(grace / 5, absl::Milliseconds(500));
   const bool idle = service.WaitIdle(grace - reserve);
   if (!idle) {
-    LogLine(absl::StrCat("grace period over: cancelling ",
-                         service.in_flight(),
+    LogLine(absl::StrCat("grace period over: cancelling ", service.in_flight(),
                          " calls still in flight"));
   }
-  server->Shutdown(std::chrono::system_clock::now() +
-                   (idle ? std::chrono::milliseconds(0) : absl::ToChronoMilliseconds(reserve / 2)));
+  server.Shutdown(std::chrono::system_clock::now() +
+                  (idle ? std::chrono::milliseconds(0) : absl::ToChronoMilliseconds(reserve / 2)));
   pool.Shutdown();
-  server->Wait();
+  server.Wait();
   const kin::server::CacheStats stats = cache.stats();
   LogLine(absl::StrCat("stopped after ", absl::FormatDuration(absl::Now() - start), "; cache: ",
                        stats.entries, " skeletons, ", stats.compiles, " compiled, ",
                        stats.evictions, " evicted, ", stats.hits, " hits, ", stats.misses,
                        " misses"));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "kinematics-server: FK, Jacobian and IK over gRPC (package kinematics.v1).");
+  absl::ParseCommandLine(argc, argv);
+  const sigset_t stop_signals = BlockStopSignals();
+
+  absl::StatusOr<Options> options = ParseOptions();
+  if (!options.ok()) return Fail(options.status());
+  kin::server::SkeletonCache cache(options->cache);
+  kin::server::CpuPool pool(options->pool);
+  kin::server::KinematicsService service(&cache, &pool, options->service);
+
+  const std::string listen = absl::GetFlag(FLAGS_listen);
+  absl::StatusOr<Credentials> credentials = MakeCredentials(listen);
+  if (!credentials.ok()) return Fail(credentials.status());
+  int port = 0;
+  absl::StatusOr<std::unique_ptr<grpc::Server>> server =
+      BuildServer(*options, listen, *credentials, &service, &port);
+  if (!server.ok()) return Fail(server.status());
+
+  SetServing(**server, false);  // until the skeletons are preloaded
+  absl::StatusOr<Preloaded> preloaded = Preload(service.core());
+  if (!preloaded.ok()) return Fail(preloaded.status());
+  SetServing(**server, true);
+  WritePortFile(port);
+  LogReady(*options, listen, port, *credentials, *preloaded);
+
+  int signal_number = 0;
+  sigwait(&stop_signals, &signal_number);
+  Stop(signal_number, stop_signals, **server, service, pool, cache);
   return 0;
 }
