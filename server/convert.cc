@@ -141,7 +141,7 @@ absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
       break;
   }
   return absl::InvalidArgumentError(
-      absl::StrCat(field, ": no skeleton given (set 'skeleton' or 'urdf')"));
+      absl::StrCat(field, ": no skeleton given (set 'skeleton', 'urdf' or 'bvh')"));
 }
 
 void SkeletonToProto(const Skeleton& skeleton, v1::Skeleton* proto) {

@@ -51,8 +51,9 @@ ABSL_FLAG(int, max_batch, 1 << 20,
 ABSL_FLAG(int, max_message_mb, 64, "Maximum request and response size, MiB.");
 ABSL_FLAG(double, max_ik_timeout_ms, 10000, "Maximum IK time budget a request may ask for, ms.");
 ABSL_FLAG(double, ik_deadline_margin_ms, 20,
-          "IK under a call deadline stops this long before it (or at half the time left when "
-          "that is sooner), so that the answer arrives in time.");
+          "IK under a call deadline stops at least this long before it, more under load (a "
+          "tenth of the time left, twice the recent scheduling delay / overshoot peak), at most "
+          "half the time left, so that the answer arrives in time.");
 ABSL_FLAG(double, default_ik_timeout_ms, 50, "IK time budget when a request gives none, ms.");
 ABSL_FLAG(int, max_sessions, 1024, "Maximum concurrent IkSession streams.");
 ABSL_FLAG(double, long_task_ms, 2,

@@ -93,8 +93,8 @@ class KinematicsCore {
 
   // ObserveSchedulingDelay
   //
-  // Reports how long a call waited for a CPU worker. The recent peak (it decays by 1/16 per
-  // observation) widens the IK deadline margin under load.
+  // Reports how long a call waited for a CPU worker. The recent peak (it halves every second)
+  // widens the IK deadline margin under load.
   void ObserveSchedulingDelay(absl::Duration delay);
   // ObserveIkOvershoot
   //

@@ -8,8 +8,8 @@
 //   skeleton id = SHA-256 (hex) of CanonicalSkeletonBytes(model.skeleton), the normalized
 //                 skeleton serialized field by field in a fixed order (no protobuf, no map
 //                 iteration), so every replica and every restart computes the same id;
-//   source key  = SHA-256 of the raw input (URDF text, or the deterministic serialization of a
-//                 skeleton message), an alias that lets a repeated registration or an inline
+//   source key  = SHA-256 of the deterministic serialization of the SkeletonSource as sent
+//                 (URDF or BVH text with bvh_scale, or a skeleton message), an alias that lets a repeated registration or an inline
 //                 skeleton find its entry without parsing or compiling anything.
 //
 // Bounded by entry count and by approximate memory (Model::MemoryBytes plus the scratch pool);

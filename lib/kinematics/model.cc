@@ -5,14 +5,15 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "kinematics/text.h"
 
 namespace kin {
 
 absl::StatusOr<FrameIndex> Model::FindFrame(absl::string_view name) const {
   auto it = frame_by_name.find(name);
   if (it == frame_by_name.end()) {
-    return absl::NotFoundError(absl::StrCat("frame '", name, "' is not in skeleton '",
-                                            skeleton.name, "'"));
+    return absl::NotFoundError(
+        absl::StrCat("frame ", Echo(name), " is not in skeleton ", Echo(skeleton.name)));
   }
   return FrameIndex(it->second);
 }
@@ -22,8 +23,8 @@ absl::StatusOr<FrameIndex> Model::FindJoint(absl::string_view name) const {
   if (it != joint_frame_by_name.end()) return FrameIndex(it->second);
   auto f = frame_by_name.find(name);
   if (f != frame_by_name.end() && f->second != 0) return FrameIndex(f->second);
-  return absl::NotFoundError(absl::StrCat("joint '", name, "' is not in skeleton '",
-                                          skeleton.name, "'"));
+  return absl::NotFoundError(
+      absl::StrCat("joint ", Echo(name), " is not in skeleton ", Echo(skeleton.name)));
 }
 
 size_t Model::MemoryBytes() const {
