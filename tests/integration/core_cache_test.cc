@@ -1,6 +1,6 @@
 // File: tests/integration/core_cache_test.cc
 //
-// In-process tests of the server's handler layer (server/service.h KinematicsCore) and its
+// In-process tests of the server's handler layer (server/core.h KinematicsCore) and its
 // skeleton cache: what a request costs once a skeleton is cached — no compilation, no new
 // scratch, and how many heap allocations (counted by replacing the global operator new in this
 // binary). Also the content hash: canonical bytes independent of -0.0 and quaternion sign.
