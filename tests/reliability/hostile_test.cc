@@ -43,6 +43,20 @@ namespace {
 
 using Stub = v1::Kinematics::Stub;
 
+// Under ThreadSanitizer the client's handling of multi-megabyte strings is slow enough (minutes)
+// to hit the per-test timeout, so the sizes shrink there. Every shrunken input is still far past
+// the limit it probes (names of 256 bytes, 4 096 raw attribute bytes, 132 096 XML nodes, depth 64
+// / 256): the same classes, the same codes; the full sizes run in the Release and ASan suites.
+#if defined(__SANITIZE_THREAD__)
+constexpr size_t kHugeBytes = size_t{256} << 10;
+constexpr int kManyElements = 200000;
+constexpr int kDeep = 10000;
+#else
+constexpr size_t kHugeBytes = size_t{10} << 20;
+constexpr int kManyElements = 3000000;
+constexpr int kDeep = 100000;
+#endif
+
 // Longest message the server promises (server/status_mapping.h: 2048 bytes, plus the "… (N
 // bytes in all)" tail).
 constexpr size_t kMessageBound = 2048 + 64;
@@ -204,12 +218,12 @@ std::vector<Case> Catalogue() {
     return [source](Stub& s) { return Register(s, source); };
   };
   // 1. Deep structure.
-  for (int depth : {65, 1000, 100000}) {
+  for (int depth : {65, 1000, kDeep}) {
     c.push_back({absl::StrCat("urdf: ", depth, " nested elements"), reg(Urdf(DeepUrdf(depth))), IA,
                  "urdf"});
   }
   c.push_back({"urdf: 30 nested elements (allowed)", reg(Urdf(DeepUrdf(30))), OK, ""});
-  for (int depth : {257, 100000}) {
+  for (int depth : {257, kDeep}) {
     c.push_back({absl::StrCat("bvh: ", depth, " nested joints"), reg(Bvh(DeepBvh(depth))), IA,
                  "bvh"});
   }
@@ -244,15 +258,16 @@ std::vector<Case> Catalogue() {
                  "frames[1].name"});
   }
   // 4. Error size.
-  const std::string huge(10 << 20, 'n');
+  const std::string huge(kHugeBytes, 'n');
+  const std::string huge_count = absl::StrCat("(", kHugeBytes, " bytes)");
   {
     v1::Skeleton sk = ChainSkeleton(2);
     sk.mutable_frames(1)->set_name(huge);
     sk.mutable_frames(2)->set_parent(huge);
-    c.push_back({"skeleton: 10 MB frame name", reg(Proto(sk)), IA, "frames[1].name"});
+    c.push_back({"skeleton: huge frame name", reg(Proto(sk)), IA, "frames[1].name"});
   }
-  c.push_back({"urdf: 10 MB link name", reg(Urdf(UrdfWithLinkName(huge))), IA, "urdf"});
-  c.push_back({"fk: 10 MB skeleton_id",
+  c.push_back({"urdf: huge link name", reg(Urdf(UrdfWithLinkName(huge))), IA, "urdf"});
+  c.push_back({"fk: huge skeleton_id",
                [huge](Stub& s) {
                  grpc::ClientContext ctx;
                  ctx.set_deadline(DeadlineIn(absl::Seconds(30)));
@@ -261,8 +276,8 @@ std::vector<Case> Catalogue() {
                  v1::ForwardKinematicsResponse resp;
                  return s.ForwardKinematics(&ctx, req, &resp);
                },
-               NF, "(10485760 bytes)"});
-  c.push_back({"fk: 10 MB frame name",
+               NF, huge_count});
+  c.push_back({"fk: huge frame name",
                [huge](Stub& s) {
                  grpc::ClientContext ctx;
                  ctx.set_deadline(DeadlineIn(absl::Seconds(30)));
@@ -274,7 +289,7 @@ std::vector<Case> Catalogue() {
                  v1::ForwardKinematicsResponse resp;
                  return s.ForwardKinematics(&ctx, req, &resp);
                },
-               NF, "(10485760 bytes)"});
+               NF, huge_count});
   // 6. Numeric closure.
   c.push_back({"interpolate: cubic keys a denormal apart",
                [](Stub& s) {
@@ -328,9 +343,10 @@ std::vector<Case> Catalogue() {
   }
   {
     std::string body = "<link name=\"base\"/>";
-    body.reserve(13 << 20);
-    for (int i = 0; i < 3000000; ++i) body += "<a/>";
-    c.push_back({"urdf: 3 million small elements (12 MB)", reg(Urdf(Robot(body))), IA, "urdf"});
+    body.reserve(4 * static_cast<size_t>(kManyElements) + 64);
+    for (int i = 0; i < kManyElements; ++i) body += "<a/>";
+    c.push_back({absl::StrCat("urdf: ", kManyElements, " small elements"), reg(Urdf(Robot(body))),
+                 IA, "urdf"});
   }
   // 10. Off-by-ones.
   {
@@ -373,13 +389,13 @@ TEST_F(Hostile, EveryClassGetsItsCodeABoundedMessageAndTheServerKeepsServing) {
               "KiB\n",
               cases.size(), passed, rss_start, server_->VmHwmKb());
   EXPECT_TRUE(server_->Alive());
-  // Log lines are bounded too (the messages above echoed 10 MB names).
+  // Log lines are bounded too (the messages above echoed the huge names).
   size_t longest = 0;
   for (absl::string_view line : absl::StrSplit(server_->log(), '\n')) {
     longest = std::max(longest, line.size());
   }
   EXPECT_LT(longest, 4096u);
-  // Peak memory: the largest input is 13 MB; the server must not have blown up on any of them.
+  // Peak memory: the largest input is 12 MB; the server must not have blown up on any of them.
   EXPECT_LT(server_->VmHwmKb(), 512L * 1024) << "peak RSS " << server_->VmHwmKb() << " KiB";
 }
 
