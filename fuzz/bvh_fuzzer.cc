@@ -4,7 +4,7 @@
 //
 // The first byte chooses how the rest is decoded (issue 11's hostile classes):
 //   0..3  the rest is the file, as is
-//   4     deep hierarchy: depth from 3 bytes (up to 100000) of nested JOINTs
+//   4     deep hierarchy: depth from 3 bytes (up to 2000, past the limit of 256) of nested JOINTs
 //   5     declared vs actual: a frame count (4 bytes) and a number of values (2 bytes) follow a
 //         valid 3-channel hierarchy
 //   6     a joint name: the rest's bytes (white space dropped) name the root joint
@@ -40,7 +40,7 @@ std::string Decode(const uint8_t* data, size_t size) {
   const std::string channels = " CHANNELS 3 Zrotation Yrotation Xposition\n";
   switch (mode) {
     case 4: {
-      const int depth = in.ConsumeIntegralInRange<int>(0, 100000);
+      const int depth = in.ConsumeIntegralInRange<int>(0, 2000);  // past the 256 limit
       std::string s = "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n" + channels;
       for (int i = 0; i < depth; ++i) s += "JOINT j" + std::to_string(i) + "\n{\n OFFSET 0 1 0\n" + channels;
       for (int i = 0; i < depth; ++i) s += "}\n";
@@ -113,7 +113,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return true;
   };
   for (int f : {0, clip->frame_count - 1}) {
-    if (f < 0) continue;
+    if (f < 0 || f >= clip->frame_count) continue;  // a clip may have no frames
     if (!kin::ForwardKinematics(m, ws, clip->frames.col(f)).ok() || !finite()) __builtin_trap();
   }
   return 0;

@@ -1,7 +1,7 @@
 // Fuzz target: a skeleton built from fuzzed choices (parents, joint types, every number,
 // including NaN, infinities and overflow-prone magnitudes such as 1e300, 1e9 + eps, denormals;
 // names made of arbitrary bytes, so invalid UTF-8, NUL and controls; optionally a long chain of
-// up to 5000 frames hung below), validated and compiled; when valid, FK, the Jacobian,
+// up to 600 frames hung below), validated and compiled; when valid, FK, the Jacobian,
 // Integrate / Difference and clamping run on fuzzed configurations. Invariants checked: a
 // refusal is kInvalidArgument with a bounded message; a compiled model has clean names
 // (valid UTF-8, no controls) and its valid configurations -- random and at the limits -- give
@@ -78,7 +78,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     s.frames.push_back(std::move(f));
   }
   if (in.ConsumeIntegralInRange<int>(0, 7) == 0) {  // a long chain below the last frame
-    const int extra = in.ConsumeIntegralInRange<int>(1, 5000);
+    const int extra = in.ConsumeIntegralInRange<int>(1, 600);
     const double step = AnyDouble(in);
     for (int i = 0; i < extra; ++i) {
       kin::FrameSpec f;
@@ -94,7 +94,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   }
   if (in.ConsumeIntegralInRange<int>(0, 7) == 0) {  // a long name of arbitrary bytes
-    const size_t length = in.ConsumeIntegralInRange<size_t>(0, 1 << 20);
+    const size_t length = in.ConsumeIntegralInRange<size_t>(0, 1 << 14);  // past the 256-byte limit
     std::string name = in.ConsumeBytesAsString(std::min<size_t>(length, 64));
     name.resize(length, 'n');
     s.frames[in.ConsumeIntegralInRange<size_t>(0, s.frames.size() - 1)].name = name;

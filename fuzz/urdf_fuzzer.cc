@@ -4,14 +4,14 @@
 // The first byte chooses how the rest is decoded (so libFuzzer reaches each hostile class of
 // issue 11 by itself, not only malformed values):
 //   0..3  the rest is the document, as is
-//   4     deep nesting: depth from 3 bytes (up to ~16M... capped at 200000), element text from
+//   4     deep nesting: depth from 3 bytes (up to ~16M... capped at 5000: past the depth limit of 64, cheap enough for thousands of runs a second), element text from
 //         the rest, inside a valid robot
 //   5     a name: the rest, as raw bytes or as character references (per byte choice), becomes
 //         a link and joint name
 //   6     many small elements / attributes: counts from 2 bytes each
 //   7     numbers: a chain of links whose origins, limits and mimic multiplier are decoded
 //         doubles (1e300 and friends included)
-//   8     declared size: N links (from 2 bytes, up to 65535) of a chain
+//   8     declared size: N links (from 2 bytes, up to 400: past the fuzzer's max_frames of 256) of a chain
 // Oracles (abort on violation): an OK import has only valid-UTF-8 names without controls; a
 // compiled model gives finite FK and Jacobians for in-limit configurations; any status is
 // otherwise fine; crashes, leaks, UB and blow-ups (-rss_limit_mb / -malloc_limit_mb) are not.
@@ -112,7 +112,7 @@ std::string Decode(const uint8_t* data, size_t size) {
   FuzzedDataProvider in(data + 1, size - 1);
   switch (mode) {
     case 4: {
-      const int depth = in.ConsumeIntegralInRange<int>(0, 200000);
+      const int depth = in.ConsumeIntegralInRange<int>(0, 5000);
       const std::string tag = in.ConsumeBool() ? "x" : "visual";
       std::string nested;
       for (int i = 0; i < depth; ++i) nested += "<" + tag + ">";
@@ -135,7 +135,7 @@ std::string Decode(const uint8_t* data, size_t size) {
              "\" type=\"continuous\"><parent link=\"a\"/><child link=\"" + name + "\"/></joint></robot>";
     }
     case 6: {
-      const int elements = in.ConsumeIntegralInRange<int>(0, 200000);
+      const int elements = in.ConsumeIntegralInRange<int>(0, 12000);  // past 9 216 nodes
       const int attributes = in.ConsumeIntegralInRange<int>(0, 8);
       std::string one = "<a";
       for (int k = 0; k < attributes; ++k) one += " a" + std::to_string(k) + "=''";
@@ -165,7 +165,7 @@ std::string Decode(const uint8_t* data, size_t size) {
       return s + "</robot>";
     }
     case 8:
-      return Chain(in.ConsumeIntegralInRange<int>(1, 65535), "");
+      return Chain(in.ConsumeIntegralInRange<int>(1, 400), "");  // past max_frames 256
     default:
       return std::string(reinterpret_cast<const char*>(data), size);
   }
@@ -175,7 +175,12 @@ std::string Decode(const uint8_t* data, size_t size) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text = Decode(data, size);
-  auto skeleton = kin::SkeletonFromUrdf(text);
+  // Small limits (256 frames: 9 216 nodes, 18 432 attributes) so the generators cross every limit
+  // with inputs small enough for thousands of runs a second; the defaults are exercised by the
+  // tests (tests/core/hostile_parse_test.cc) and the hostile-client suite.
+  kin::UrdfOptions options;
+  options.max_frames = 256;  // the shared robot models (TALOS, ANYmal) fit
+  auto skeleton = kin::SkeletonFromUrdf(text, options);
   if (!skeleton.ok()) {
     if (skeleton.status().code() != absl::StatusCode::kInvalidArgument) __builtin_trap();
     if (skeleton.status().message().size() > 1024) __builtin_trap();  // bounded messages
