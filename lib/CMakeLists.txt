@@ -11,6 +11,7 @@ add_library(kin_lib
   kinematics/skeleton.cc
   kinematics/text.cc
   kinematics/urdf.cc
+  kinematics/urdf_scan.cc
   kinematics/workspace.cc
 )
 # The IK methods (one file each) add their sources to kin_lib from their own folder.
