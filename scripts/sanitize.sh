@@ -20,7 +20,12 @@ supp="$PWD/fuzz/lsan.supp"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export LSAN_OPTIONS="suppressions=$supp"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp"
+# ignore_noninstrumented_modules: Debian's gRPC, protobuf and libstdc++ are not built with
+# -fsanitize=thread, so TSan sees their memcpy/memset calls (through its interceptors) but none of
+# their locks. A TLS handshake that fails, for example, makes gRPC's event-engine thread copy a
+# channel-argument string the main thread wrote under gRPC's own mutex: reported as a race whose
+# stacks hold no frame of ours. Accesses made by our (instrumented) code are still all checked.
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:ignore_noninstrumented_modules=1:suppressions=$PWD/tests/tsan.supp"
 cd "$dir"
 start=$(date +%s)
 if [ "$kind" = thread ]; then

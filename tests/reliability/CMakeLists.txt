@@ -10,7 +10,7 @@ target_include_directories(kin_rel_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin_rel_support PRIVATE
   KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
   KIN_CLI_BINARY="$<TARGET_FILE:kinematics-cli>")
-target_link_libraries(kin_rel_support PUBLIC kin_client absl::strings absl::time)
+target_link_libraries(kin_rel_support PUBLIC kin_client absl::strings absl::time GTest::gtest)
 add_dependencies(kin_rel_support kinematics-server kinematics-cli)
 
 add_executable(kin-test-reliability

@@ -16,6 +16,8 @@
 #include <sstream>
 #include <thread>
 
+#include <gtest/gtest.h>
+
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -111,6 +113,16 @@ ServerProcess::ServerProcess(ServerOptions options) {
 }
 
 ServerProcess::~ServerProcess() {
+  // A sanitizer report inside the server (it halts on the first one) would otherwise show only
+  // as a client-side "Socket closed"; name it, with the server's log, in whatever test ran it.
+  const std::string text = log();
+  for (const char* marker : {"WARNING: ThreadSanitizer", "ERROR: AddressSanitizer",
+                             "ERROR: LeakSanitizer", "runtime error:"}) {
+    if (text.find(marker) != std::string::npos) {
+      ADD_FAILURE() << "the server reported \"" << marker << "\"; its log:\n" << text;
+      break;
+    }
+  }
   if (pid_ > 0 && !exited_) {
     ::kill(pid_, SIGKILL);
     Wait();
