@@ -21,6 +21,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -182,9 +183,11 @@ class KinematicsClient {
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Kinematics::Stub> stub_;
   std::unique_ptr<grpc::health::v1::Health::Stub> health_stub_;
-  std::mutex mu_;
-  absl::flat_hash_map<std::string, v1::SkeletonSource> sources_;  // id -> what registered it
-  absl::flat_hash_map<std::string, int> inline_calls_left_;  // id -> calls still sent inline
+  std::mutex mu_;  // guards both maps (calls run concurrently on one client)
+  // id -> what registered it
+  absl::flat_hash_map<std::string, v1::SkeletonSource> sources_ ABSL_GUARDED_BY(mu_);
+  // id -> calls still sent inline
+  absl::flat_hash_map<std::string, int> inline_calls_left_ ABSL_GUARDED_BY(mu_);
   std::atomic<int> reregistrations_{0};
 };
 

@@ -1,18 +1,26 @@
 # kin_lib: the kinematics library. Eigen + Abseil (+ urdfdom for the importer); no protobuf, no gRPC.
+#
+# The core (skeletons, models, FK, the Jacobian, configuration utilities) is listed once, here:
+# tests/core compiles the same list a second time with EIGEN_RUNTIME_NO_MALLOC, so it is also
+# handed to the parent scope as KIN_LIB_CORE_SOURCES.
+set(KIN_LIB_CORE_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/configuration.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/forward_kinematics.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/jacobian.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/model.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/samples.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/skeleton.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/text.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/workspace.cc
+)
+set(KIN_LIB_CORE_SOURCES ${KIN_LIB_CORE_SOURCES} PARENT_SCOPE)
 add_library(kin_lib
+  ${KIN_LIB_CORE_SOURCES}
   kinematics/bvh.cc
   kinematics/cartesian_path.cc
-  kinematics/configuration.cc
-  kinematics/forward_kinematics.cc
   kinematics/interpolation.cc
-  kinematics/jacobian.cc
-  kinematics/model.cc
-  kinematics/samples.cc
-  kinematics/skeleton.cc
-  kinematics/text.cc
   kinematics/urdf.cc
   kinematics/urdf_scan.cc
-  kinematics/workspace.cc
 )
 # The IK methods (one file each) add their sources to kin_lib from their own folder.
 add_subdirectory(kinematics/ik)

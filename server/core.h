@@ -18,6 +18,7 @@
 
 #include <grpcpp/server_context.h>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -188,9 +189,9 @@ class KinematicsCore {
     absl::Duration Get() const;
 
    private:
-    mutable std::mutex mu_;
-    absl::Duration peak_;  // as of `at_`
-    absl::Time at_ = absl::InfinitePast();
+    mutable std::mutex mu_;  // guards both fields
+    absl::Duration peak_ ABSL_GUARDED_BY(mu_);  // as of `at_`
+    absl::Time at_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
   };
   DecayingPeak delay_peak_;
   DecayingPeak overshoot_peak_;

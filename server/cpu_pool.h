@@ -32,6 +32,7 @@
 #include <mutex>
 #include <thread>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 
 namespace kin::server {
@@ -98,7 +99,7 @@ class CpuPool {
   CpuPoolStats stats() const;
 
  private:
-  struct Worker {
+  struct Worker {  // fields other than `thread` and `tid` are guarded by mu_
     std::thread thread;
     pid_t tid = 0;
     bool busy = false;
@@ -106,29 +107,32 @@ class CpuPool {
     bool done = false;  // Loop has returned; `thread` may be joined
     std::chrono::steady_clock::time_point since;
   };
-  void StartWorkerLocked();
+  void StartWorkerLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void Loop(Worker* w);
   void Monitor();
-  void JoinFinishedLocked(std::unique_lock<std::mutex>& lock);
+  void JoinFinishedLocked(std::unique_lock<std::mutex>& lock) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   enum class Enqueued { kYes, kFull, kStopped };
   Enqueued Enqueue(std::function<void()>& task, bool bounded);
 
   const CpuPoolOptions options_;
+  // Guards the queue, the workers (their state fields included) and every count below; the
+  // condition variables wait on it. Never held while a task runs.
   mutable std::mutex mu_;
   std::condition_variable work_cv_;     // a task can start, or stopping
   std::condition_variable monitor_cv_;  // a task started, or stopping
   std::condition_variable exit_cv_;     // a worker returned
-  std::deque<std::function<void()>> queue_;
-  std::list<Worker> workers_;  // stable addresses
-  int idle_ = 0;               // workers waiting for work
-  int normal_workers_ = 0;     // workers alive and not demoted
-  int running_ = 0;            // tasks running at normal priority
-  int long_running_ = 0;       // demoted tasks running
-  int64_t tasks_ = 0;
-  int64_t demoted_total_ = 0;
-  bool stopping_ = false;
-  bool monitor_waiting_ = false;  // the monitor sleeps until a task starts
-  std::thread monitor_;
+  std::deque<std::function<void()>> queue_ ABSL_GUARDED_BY(mu_);
+  std::list<Worker> workers_ ABSL_GUARDED_BY(mu_);  // stable addresses
+  int idle_ ABSL_GUARDED_BY(mu_) = 0;               // workers waiting for work
+  int normal_workers_ ABSL_GUARDED_BY(mu_) = 0;     // workers alive and not demoted
+  int running_ ABSL_GUARDED_BY(mu_) = 0;            // tasks running at normal priority
+  int long_running_ ABSL_GUARDED_BY(mu_) = 0;       // demoted tasks running
+  int64_t tasks_ ABSL_GUARDED_BY(mu_) = 0;
+  int64_t demoted_total_ ABSL_GUARDED_BY(mu_) = 0;
+  bool stopping_ ABSL_GUARDED_BY(mu_) = false;
+  // The monitor sleeps until a task starts.
+  bool monitor_waiting_ ABSL_GUARDED_BY(mu_) = false;
+  std::thread monitor_;  // started by the constructor, joined by Shutdown
 };
 
 }  // namespace kin::server

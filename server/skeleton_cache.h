@@ -25,6 +25,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include "absl/base/thread_annotations.h"
 #include "absl/functional/function_ref.h"
 #include "absl/strings/string_view.h"
 #include <vector>
@@ -111,9 +112,9 @@ class SkeletonEntry {
   const std::shared_ptr<const Model> model_;
   const size_t max_idle_;
   size_t bytes_ = 0;
-  mutable std::mutex mu_;
-  std::vector<std::unique_ptr<Scratch>> idle_;
-  size_t created_ = 0;
+  mutable std::mutex mu_;  // guards the idle list and the count
+  std::vector<std::unique_ptr<Scratch>> idle_ ABSL_GUARDED_BY(mu_);
+  size_t created_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
 using EntryPtr = std::shared_ptr<SkeletonEntry>;
@@ -184,21 +185,24 @@ class SkeletonCache {
   using List = std::list<Node>;
   // One build in progress, awaited by the other callers with its key.
   struct Build {
-    std::mutex mu;
+    std::mutex mu;  // guards done and result; done_cv signals done
     std::condition_variable done_cv;
-    bool done = false;
-    absl::StatusOr<EntryPtr> result;
+    bool done ABSL_GUARDED_BY(mu) = false;
+    absl::StatusOr<EntryPtr> result ABSL_GUARDED_BY(mu);
   };
-  void EvictLocked();
+  void EvictLocked() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const CacheOptions options_;
+  // Guards the index (list and maps), the builds in progress, the byte count and the stats;
+  // never held while a model is built or a Build is awaited.
   mutable std::mutex mu_;
-  List lru_;  // front = most recently used
-  absl::flat_hash_map<std::string, List::iterator> by_id_;
-  absl::flat_hash_map<std::string, List::iterator> by_source_;
-  absl::flat_hash_map<std::string, std::shared_ptr<Build>> builds_;  // by source key
-  size_t bytes_ = 0;
-  CacheStats stats_;
+  List lru_ ABSL_GUARDED_BY(mu_);  // front = most recently used
+  absl::flat_hash_map<std::string, List::iterator> by_id_ ABSL_GUARDED_BY(mu_);
+  absl::flat_hash_map<std::string, List::iterator> by_source_ ABSL_GUARDED_BY(mu_);
+  // By source key.
+  absl::flat_hash_map<std::string, std::shared_ptr<Build>> builds_ ABSL_GUARDED_BY(mu_);
+  size_t bytes_ ABSL_GUARDED_BY(mu_) = 0;
+  CacheStats stats_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace kin::server

@@ -10,10 +10,7 @@ add_dependencies(kin-loadgen kinematics-server)
 
 # kin-bench-motion: FK of the 994-frame CMU clip through PlayMotion vs frame by frame in the
 # library, same run (Google Benchmark; starts its own kinematics-server).
-add_executable(kin-bench-motion motion_bench.cc ${PROJECT_SOURCE_DIR}/tests/integration/server_process.cc)
+add_executable(kin-bench-motion motion_bench.cc)
 target_include_directories(kin-bench-motion PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(kin-bench-motion PRIVATE
-  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
-  KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
-target_link_libraries(kin-bench-motion PRIVATE kin_client kin_lib benchmark::benchmark)
-add_dependencies(kin-bench-motion kinematics-server)
+target_link_libraries(kin-bench-motion PRIVATE kin_test_support kin_client kin_lib
+                      benchmark::benchmark)

@@ -27,7 +27,8 @@
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/model.h"
 #include "kinematics/workspace.h"
-#include "tests/integration/server_process.h"
+#include "tests/support/files.h"
+#include "tests/support/server_process.h"
 
 namespace kin {
 namespace {

@@ -36,18 +36,9 @@ gtest_discover_tests(kin-test-core-alloc DISCOVERY_TIMEOUT 60)
 # the library code too, so the FK / Jacobian sources are compiled here a second time with it
 # (this executable does not link kin_lib, so there is one definition of everything), and
 # eigen_assert is routed to a counter (eigen_malloc_hook.h) so the check also fires in Release.
-# Keep the list in step with lib/CMakeLists.txt (only what FK, the Jacobian and the
-# configuration utilities need; not the URDF importer).
-add_library(kin_core_nomalloc_lib STATIC
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/configuration.cc
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/forward_kinematics.cc
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/jacobian.cc
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/model.cc
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/samples.cc
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/skeleton.cc
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/text.cc
-  ${PROJECT_SOURCE_DIR}/lib/kinematics/workspace.cc
-)
+# The list is lib/CMakeLists.txt's KIN_LIB_CORE_SOURCES (FK, the Jacobian, the configuration
+# utilities and what they need; not the URDF importer).
+add_library(kin_core_nomalloc_lib STATIC ${KIN_LIB_CORE_SOURCES})
 target_include_directories(kin_core_nomalloc_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 target_compile_definitions(kin_core_nomalloc_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(kin_core_nomalloc_lib PUBLIC

@@ -5,17 +5,14 @@ find_package(Threads REQUIRED)
 
 add_executable(kin-test-integration
   animation_test.cc
-  server_process.cc
   service_test.cc
+  skeleton_proto.cc
 )
 target_include_directories(kin-test-integration PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-integration PRIVATE
-  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
-  KIN_CLI_BINARY="$<TARGET_FILE:kinematics-cli>"
-  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
-  KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
-target_link_libraries(kin-test-integration PRIVATE kin_client kin_lib GTest::gtest_main
-                      Threads::Threads)
+  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+target_link_libraries(kin-test-integration PRIVATE kin_test_support kin_client kin_lib
+                      GTest::gtest_main Threads::Threads)
 add_dependencies(kin-test-integration kinematics-server kinematics-cli)
 gtest_discover_tests(kin-test-integration
   TEST_PREFIX "integration."
@@ -34,14 +31,12 @@ set_tests_properties(integration.python_client PROPERTIES
 
 # In-process tests of the handler layer and the skeleton cache (compilations, scratch reuse,
 # heap allocations per request counted with a replaced operator new, LRU, canonical hash).
-add_executable(kin-test-service-core core_cache_test.cc server_process.cc)
+add_executable(kin-test-service-core core_cache_test.cc skeleton_proto.cc)
 target_include_directories(kin-test-service-core PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-service-core PRIVATE
-  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
-  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
-  KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
-target_link_libraries(kin-test-service-core PRIVATE kin_server kin_client kin_lib
-                      GTest::gtest_main Threads::Threads)
+  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+target_link_libraries(kin-test-service-core PRIVATE kin_server kin_test_support kin_client
+                      kin_lib GTest::gtest_main Threads::Threads)
 gtest_discover_tests(kin-test-service-core
   TEST_PREFIX "integration."
   DISCOVERY_TIMEOUT 60

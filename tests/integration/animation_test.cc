@@ -28,13 +28,16 @@
 #include "kinematics/model.h"
 #include "kinematics/samples.h"
 #include "kinematics/workspace.h"
-#include "tests/integration/server_process.h"
+#include "tests/integration/skeleton_proto.h"
+#include "tests/support/files.h"
+#include "tests/support/server_process.h"
 
 namespace kin {
 namespace {
 
 namespace v1 = ::kinematics::v1;
 using client::KinematicsClient;
+using testing::RunStdout;
 using testing::ServerProcess;
 using testing::ToProto;
 
@@ -82,17 +85,6 @@ Eigen::Quaterniond RandomUnitQuaternion(std::mt19937& rng) {
   q.normalize();
   if (q.w() < 0) q.coeffs() = -q.coeffs();
   return q;
-}
-
-std::pair<int, std::string> RunCommand(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {-1, ""};
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
 class AnimationTest : public ::testing::Test {
@@ -593,13 +585,13 @@ TEST(AnimationClientTest, ReRegistersAnEvictedSkeleton) {
 class AnimationCliTest : public AnimationTest {
  protected:
   std::string Cli() const {
-    return std::string(KIN_CLI_BINARY) + " --server=" + server_->address() + " --compact ";
+    return testing::CliBinary() + " --server=" + server_->address() + " --compact ";
   }
 };
 
 TEST_F(AnimationCliTest, Interpolate) {
   const std::string id = RegisterOrDie(samples::PlanarTwoLink());
-  auto [rc, out] = RunCommand(
+  auto [rc, out] = RunStdout(
       Cli() + "interpolate --skeleton_id=" + id +
       " --keys='[{\"time\":0,\"configuration\":[0,0]},{\"time\":1,\"configuration\":[1,-1]}]'"
       " --rate=4");
@@ -607,7 +599,7 @@ TEST_F(AnimationCliTest, Interpolate) {
   EXPECT_TRUE(absl::StrContains(out, "\"count\":5")) << out;
   EXPECT_TRUE(absl::StrContains(out, "\"positions\":[0,0,0.25,-0.25,0.5,-0.5,0.75,-0.75,1,-1]"))
       << out;
-  auto [bad_rc, bad_out] = RunCommand(Cli() + "interpolate --skeleton_id=" + id +
+  auto [bad_rc, bad_out] = RunStdout(Cli() + "interpolate --skeleton_id=" + id +
                                       " --keys='[{\"time\":0,\"configuration\":[0,0]}]'"
                                       " --scalar=quintic 2>&1");
   EXPECT_EQ(bad_rc, 3) << bad_out;  // INVALID_ARGUMENT
@@ -621,13 +613,13 @@ TEST_F(AnimationCliTest, Motion) {
     GTEST_SKIP() << "BVH clip absent (" << path << "): CLI motion test skipped";
   }
   auto [rc, out] =
-      RunCommand(Cli() + "motion --bvh=" + path + " --frames=Hips,LeftAnkle --every=10");
+      RunStdout(Cli() + "motion --bvh=" + path + " --frames=Hips,LeftAnkle --every=10");
   EXPECT_EQ(rc, 0) << out.substr(0, 500);
   EXPECT_TRUE(absl::StrContains(out, "\"clip_frames\":994")) << out.substr(0, 500);
   EXPECT_TRUE(absl::StrContains(out, "\"frames\":[\"Hips\",\"LeftAnkle\"]")) << out.substr(0, 500);
   EXPECT_TRUE(absl::StrContains(out, ",980,990]")) << out.substr(0, 500);  // 100 frames played
   auto [bad_rc, bad_out] =
-      RunCommand(Cli() + "motion --bvh=" + path + " --frames=NoSuchBone 2>&1");
+      RunStdout(Cli() + "motion --bvh=" + path + " --frames=NoSuchBone 2>&1");
   EXPECT_EQ(bad_rc, 5) << bad_out;  // NOT_FOUND
 }
 
@@ -646,13 +638,13 @@ TEST_F(AnimationCliTest, CartesianPath) {
       "[{\"position\":{\"x\":", p.translation.x(), ",\"y\":", p.translation.y(),
       ",\"z\":", p.translation.z() - 0.1, "},\"orientation\":{\"w\":", o.w(), ",\"x\":", o.x(),
       ",\"y\":", o.y(), ",\"z\":", o.z(), "}}]");
-  auto [rc, out] = RunCommand(Cli() + "cartesian-path --skeleton_id=" + id +
+  auto [rc, out] = RunStdout(Cli() + "cartesian-path --skeleton_id=" + id +
                               " --start='[0.1,-1.2,1.4,-1.5,-1.57,0.2]' --frame=tool0"
                               " --waypoints='" + waypoint + "'");
   EXPECT_EQ(rc, 0) << out;
   EXPECT_TRUE(absl::StrContains(out, "CARTESIAN_PATH_STOP_COMPLETED")) << out;
   EXPECT_TRUE(absl::StrContains(out, "\"fraction\":1")) << out;
-  auto [bad_rc, bad_out] = RunCommand(Cli() + "cartesian-path --skeleton_id=" + id +
+  auto [bad_rc, bad_out] = RunStdout(Cli() + "cartesian-path --skeleton_id=" + id +
                                       " --start='[0.1,-1.2,1.4,-1.5,-1.57,0.2]' --frame=tool0"
                                       " --waypoints='[]' 2>&1");
   EXPECT_EQ(bad_rc, 3) << bad_out;  // INVALID_ARGUMENT: no waypoints

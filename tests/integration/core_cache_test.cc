@@ -18,7 +18,8 @@
 #include "kinematics/model.h"
 #include "kinematics/samples.h"
 #include "server/core.h"
-#include "tests/integration/server_process.h"
+#include "tests/integration/skeleton_proto.h"
+#include "tests/support/files.h"
 
 namespace {
 std::atomic<long> g_allocations{0};

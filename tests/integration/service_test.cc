@@ -34,13 +34,16 @@
 #include "kinematics/jacobian.h"
 #include "kinematics/model.h"
 #include "kinematics/samples.h"
-#include "tests/integration/server_process.h"
+#include "tests/integration/skeleton_proto.h"
+#include "tests/support/files.h"
+#include "tests/support/server_process.h"
 
 namespace kin {
 namespace {
 
 namespace v1 = ::kinematics::v1;
 using client::KinematicsClient;
+using testing::RunStdout;
 using testing::ServerProcess;
 using testing::ToProto;
 
@@ -930,10 +933,11 @@ TEST(ServiceTlsTest, MutualTlsAcceptsOnlyClientsWithACertificate) {
       "; openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key -CAcreateserial"
       " -out client.pem -days 1";
   ASSERT_EQ(std::system(("(" + script + ") > /dev/null 2>&1").c_str()), 0);
-  ServerProcess server({"--tls_cert=" + dir + "/server.pem", "--tls_key=" + dir + "/server.key",
-                        "--tls_client_ca=" + dir + "/ca.pem", "--log_errors=false"},
-                       /*probe_health=*/false);
-  // ServerProcess's readiness probe is plaintext, so it cannot see SERVING: wait for the port.
+  testing::ServerOptions options = testing::WithFlags(
+      {"--tls_cert=" + dir + "/server.pem", "--tls_key=" + dir + "/server.key",
+       "--tls_client_ca=" + dir + "/ca.pem", "--log_errors=false"});
+  options.probe_health = false;  // the port file alone: this test probes with its own clients
+  ServerProcess server(options);
   auto connect = [&](const client::TlsOptions& tls) {
     client::ClientOptions options;
     options.default_deadline = absl::Seconds(3);
@@ -971,28 +975,16 @@ TEST(ServiceTlsTest, MutualTlsAcceptsOnlyClientsWithACertificate) {
 namespace kin {
 namespace {
 
-// Runs `command` with a shell, returns {exit status, stdout}.
-std::pair<int, std::string> RunCommand(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {-1, ""};
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
 // kinematics-cli against a server of its own: `cli` is the command prefix.
 class ServiceCliTest : public ::testing::Test {
  protected:
   void SetUp() override { ASSERT_TRUE(server.ok()); }
   ServerProcess server{{"--log_errors=false"}};
-  const std::string cli = std::string(KIN_CLI_BINARY) + " --server=" + server.address() + " ";
+  const std::string cli = testing::CliBinary() + " --server=" + server.address() + " ";
 };
 
 TEST_F(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
-  auto [health_rc, health_out] = RunCommand(cli + "health");
+  auto [health_rc, health_out] = RunStdout(cli + "health");
   EXPECT_EQ(health_rc, 0);
   EXPECT_TRUE(absl::StrContains(health_out, "SERVING")) << health_out;
 
@@ -1001,21 +993,21 @@ TEST_F(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
   ASSERT_TRUE(reg.ok());
   const std::string id = reg->info().skeleton_id();
   auto [fk_rc, fk_out] =
-      RunCommand(cli + "--compact fk --skeleton_id=" + id + " --q='[0,0]' --frames=tip");
+      RunStdout(cli + "--compact fk --skeleton_id=" + id + " --q='[0,0]' --frames=tip");
   EXPECT_EQ(fk_rc, 0);
   EXPECT_TRUE(absl::StrContains(fk_out, "\"poses\":[2,0,0,1,0,0,0]")) << fk_out;
 
   // NOT_FOUND is gRPC code 5: the exit status; the message goes to stderr.
   auto [bad_rc, bad_out] =
-      RunCommand(cli + "fk --skeleton_id=" + std::string(64, 'e') + " --q='[0,0]' 2>&1");
+      RunStdout(cli + "fk --skeleton_id=" + std::string(64, 'e') + " --q='[0,0]' 2>&1");
   EXPECT_EQ(bad_rc, 5);
   EXPECT_TRUE(absl::StrContains(bad_out, "NOT_FOUND")) << bad_out;
-  auto [arg_rc, arg_out] = RunCommand(cli + "fk --skeleton_id=" + id + " --q='[0,0,0]' 2>&1");
+  auto [arg_rc, arg_out] = RunStdout(cli + "fk --skeleton_id=" + id + " --q='[0,0,0]' 2>&1");
   EXPECT_EQ(arg_rc, 3);  // INVALID_ARGUMENT
   EXPECT_TRUE(absl::StrContains(arg_out, "configurations")) << arg_out;
 
   // session: one JSON target per stdin line, one JSON response per stdout line.
-  auto [session_rc, session_out] = RunCommand(
+  auto [session_rc, session_out] = RunStdout(
       "printf '%s\\n' '{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' "
       "'{\"targets\":[{\"frame\":\"tip\",\"position\":{\"x\":1.21,\"y\":0.52}}]}' | " +
       cli + "session --skeleton_id=" + id + " --seed='[0.3,0.8]'");
@@ -1026,10 +1018,10 @@ TEST_F(ServiceCliTest, CommandsPrintJsonAndFailWithTheCode) {
 }
 
 TEST_F(ServiceCliTest, HealthOfOneServiceAndAServiceConfig) {
-  auto [ok_rc, ok_out] = RunCommand(cli + "health --service=kinematics.v1.Kinematics");
+  auto [ok_rc, ok_out] = RunStdout(cli + "health --service=kinematics.v1.Kinematics");
   EXPECT_EQ(ok_rc, 0);
   EXPECT_TRUE(absl::StrContains(ok_out, "SERVING")) << ok_out;
-  auto [unknown_rc, unknown_out] = RunCommand(cli + "health --service=no.such.Service 2>&1");
+  auto [unknown_rc, unknown_out] = RunStdout(cli + "health --service=no.such.Service 2>&1");
   EXPECT_EQ(unknown_rc, 5) << unknown_out;  // NOT_FOUND, from the health service
   EXPECT_TRUE(absl::StrContains(unknown_out, "NOT_FOUND")) << unknown_out;
 
@@ -1038,7 +1030,7 @@ TEST_F(ServiceCliTest, HealthOfOneServiceAndAServiceConfig) {
   // round_robin (from a file) let it through.
   const std::string fk = " fk --skeleton=" + std::string(KIN_SAMPLES_DIR) +
                          "/planar_2link.urdf --q='[0.5,0.3]' 2>&1";
-  auto [timeout_rc, timeout_out] = RunCommand(
+  auto [timeout_rc, timeout_out] = RunStdout(
       cli + "--service_config='{\"methodConfig\":[{\"name\":[{\"service\":"
             "\"kinematics.v1.Kinematics\"}],\"timeout\":\"0.001s\"}]}'" + fk);
   EXPECT_EQ(timeout_rc, 4) << timeout_out;  // DEADLINE_EXCEEDED
@@ -1053,17 +1045,17 @@ TEST_F(ServiceCliTest, HealthOfOneServiceAndAServiceConfig) {
                f);
     std::fclose(f);
   }
-  auto [file_rc, file_out] = RunCommand(cli + "--service_config=@" + config_file + fk);
+  auto [file_rc, file_out] = RunStdout(cli + "--service_config=@" + config_file + fk);
   EXPECT_EQ(file_rc, 0) << file_out;
   EXPECT_TRUE(absl::StrContains(file_out, "poses")) << file_out;
   // Bad configs are refused before any call, naming the flag.
-  auto [bad_rc, bad_out] = RunCommand(cli + "--service_config='{\"methodConfig\": 7}'" + fk);
+  auto [bad_rc, bad_out] = RunStdout(cli + "--service_config='{\"methodConfig\": 7}'" + fk);
   EXPECT_EQ(bad_rc, 3) << bad_out;  // INVALID_ARGUMENT
   EXPECT_TRUE(absl::StrContains(bad_out, "--service_config=")) << bad_out;
   EXPECT_TRUE(absl::StrContains(bad_out, "methodConfig")) << bad_out;
-  auto [json_rc, json_out] = RunCommand(cli + "--service_config='{not json'" + fk);
+  auto [json_rc, json_out] = RunStdout(cli + "--service_config='{not json'" + fk);
   EXPECT_EQ(json_rc, 3) << json_out;
-  auto [missing_rc, missing_out] = RunCommand(cli + "--service_config=@/nonexistent/sc.json" + fk);
+  auto [missing_rc, missing_out] = RunStdout(cli + "--service_config=@/nonexistent/sc.json" + fk);
   EXPECT_EQ(missing_rc, 5) << missing_out;  // NOT_FOUND
   EXPECT_EQ(server.Stop(), 0);
 }
@@ -1100,7 +1092,7 @@ TEST(ServiceConnectionAgeTest, OldConnectionsAreClosedAndClientsCarryOn) {
     EXPECT_EQ(server.Stop(), 0);
   }
   // Negative values are refused at start.
-  auto [rc, out] = RunCommand(std::string(KIN_SERVER_BINARY) +
+  auto [rc, out] = RunStdout(testing::ServerBinary() +
                               " --listen=127.0.0.1:0 --max_connection_age_ms=-5 2>&1");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_TRUE(absl::StrContains(out, "--max_connection_age_ms=-5")) << out;

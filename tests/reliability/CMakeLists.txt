@@ -7,11 +7,7 @@ find_package(Threads REQUIRED)
 
 add_library(kin_rel_support STATIC rel_support.cc)
 target_include_directories(kin_rel_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(kin_rel_support PRIVATE
-  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
-  KIN_CLI_BINARY="$<TARGET_FILE:kinematics-cli>")
-target_link_libraries(kin_rel_support PUBLIC kin_client absl::strings absl::time GTest::gtest)
-add_dependencies(kin_rel_support kinematics-server kinematics-cli)
+target_link_libraries(kin_rel_support PUBLIC kin_test_support kin_client absl::strings absl::time)
 
 add_executable(kin-test-reliability
   bad_input_test.cc

@@ -1,9 +1,6 @@
 # Interchangeable replicas: three kinematics-server processes behind one round_robin channel.
 # The test starts the real server binary, so it depends on it.
 add_executable(replicas_test replicas_test.cc)
-target_link_libraries(replicas_test PRIVATE kin_client GTest::gtest_main absl::strings
-                      absl::time absl::synchronization)
-target_compile_definitions(replicas_test PRIVATE
-  KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>")
-add_dependencies(replicas_test kinematics-server)
+target_link_libraries(replicas_test PRIVATE kin_test_support kin_client GTest::gtest_main
+                      absl::strings absl::time absl::synchronization)
 gtest_discover_tests(replicas_test PROPERTIES LABELS "replicas;integration" TIMEOUT 120)

@@ -11,20 +11,15 @@
 // on UNAVAILABLE in the channel's service config).
 
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/types.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <random>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -42,12 +37,14 @@
 #include "absl/time/time.h"
 #include "client/kinematics_client.h"
 #include "gtest/gtest.h"
+#include "tests/support/server_process.h"
 
 namespace kin {
 namespace {
 
 namespace v1 = ::kinematics::v1;
 using client::KinematicsClient;
+using testing::ServerProcess;
 
 constexpr double kLengths[3] = {0.5, 0.4, 0.3};  // planar 3-link arm, metres
 constexpr double kTol = 1e-9;
@@ -72,100 +69,6 @@ constexpr char kServiceConfig[] = R"json({
     }
   }]
 })json";
-
-// ServerProcess
-//
-// One kinematics-server child process on 127.0.0.1:<free port> (--listen=127.0.0.1:0, the
-// bound port read from --port_file), its stderr in a log file.
-class ServerProcess {
- public:
-  ServerProcess() = default;
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
-  ~ServerProcess() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      int status = 0;
-      ::waitpid(pid_, &status, 0);
-    }
-    if (!dir_.empty()) std::system(absl::StrCat("rm -rf '", dir_, "'").c_str());
-  }
-
-  // Start: forks and execs the server; waits (at most 20 s) for its port file.
-  ::testing::AssertionResult Start(const std::vector<std::string>& extra_args) {
-    char dir_template[] = "/tmp/kin-replica-XXXXXX";
-    if (::mkdtemp(dir_template) == nullptr) return ::testing::AssertionFailure() << "mkdtemp";
-    dir_ = dir_template;
-    const std::string port_file = dir_ + "/port";
-    log_file_ = dir_ + "/server.log";
-    std::vector<std::string> args = {KIN_SERVER_BINARY, "--listen=127.0.0.1:0",
-                                     absl::StrCat("--port_file=", port_file), "--threads=1",
-                                     "--preload_samples=false"};
-    args.insert(args.end(), extra_args.begin(), extra_args.end());
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_ = ::fork();
-    if (pid_ < 0) return ::testing::AssertionFailure() << "fork failed";
-    if (pid_ == 0) {
-      // Die with the test: a test process that crashes (or is halted by a sanitizer) must not
-      // leave its server running, holding CTest's output pipe open until the timeout.
-      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-      std::FILE* log = std::fopen(log_file_.c_str(), "w");
-      if (log != nullptr) {
-        ::dup2(::fileno(log), STDOUT_FILENO);
-        ::dup2(::fileno(log), STDERR_FILENO);
-      }
-      ::execv(argv[0], argv.data());
-      std::_Exit(127);
-    }
-    const absl::Time give_up = absl::Now() + absl::Seconds(20);
-    while (absl::Now() < give_up) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return ::testing::AssertionFailure() << "kinematics-server exited early:\n" << Log();
-      }
-      std::ifstream in(port_file);
-      if (in >> port_ && port_ > 0) return ::testing::AssertionSuccess();
-      port_ = 0;
-      absl::SleepFor(absl::Milliseconds(20));
-    }
-    return ::testing::AssertionFailure() << "no port file within 20 s:\n" << Log();
-  }
-
-  // Signal + wait (at most `timeout`); returns the wait status, or -1 on timeout.
-  int Stop(int signal_number, absl::Duration timeout = absl::Seconds(10)) {
-    if (pid_ <= 0) return -1;
-    ::kill(pid_, signal_number);
-    const absl::Time give_up = absl::Now() + timeout;
-    while (absl::Now() < give_up) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return status;
-      }
-      absl::SleepFor(absl::Milliseconds(10));
-    }
-    return -1;
-  }
-
-  std::string Log() const {
-    std::ifstream in(log_file_);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
-
-  int port() const { return port_; }
-  std::string address() const { return absl::StrCat("127.0.0.1:", port_); }
-
- private:
-  pid_t pid_ = -1;
-  int port_ = 0;
-  std::string dir_;
-  std::string log_file_;
-};
 
 // PeerStats: per peer ("ipv4:127.0.0.1:P") and per status code, the FK calls answered.
 class PeerStats {
@@ -273,8 +176,9 @@ class ReplicasTest : public ::testing::Test {
  protected:
   void SetUp() override {
     for (auto& s : servers_) {
-      s = std::make_unique<ServerProcess>();
-      ASSERT_TRUE(s->Start({}));
+      s = std::make_unique<ServerProcess>(
+          std::vector<std::string>{"--threads=1", "--preload_samples=false"});
+      ASSERT_TRUE(s->ok()) << s->log();
     }
     const std::string target =
         absl::StrCat("ipv4:", servers_[0]->address(), ",", servers_[1]->address(), ",",
@@ -368,8 +272,7 @@ TEST_F(ReplicasTest, CallsSpreadOverAllReplicasWhichHoldTheSameSkeletonId) {
   client_.reset();
   channel_.reset();
   for (auto& s : servers_) {
-    const int status = s->Stop(SIGTERM);
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << s->Log();
+    EXPECT_EQ(s->Stop(SIGTERM, absl::Seconds(10)), 0) << s->log();
   }
 }
 
@@ -401,13 +304,9 @@ void ReplicasTest::RunStopOneReplicaMidRun(int signal_number) {
   const bool reached = kill_now.WaitForNotificationWithTimeout(absl::Seconds(60));
   EXPECT_TRUE(reached) << kKillAfter << " calls not done within 60 s";
   const int before_kill[3] = {OkOn(0), OkOn(1), OkOn(2)};
-  const int status = reached ? servers_[1]->Stop(signal_number) : -1;
+  const int status = reached ? servers_[1]->Stop(signal_number, absl::Seconds(10)) : -1000;
   for (std::thread& t : threads) t.join();
-  if (signal_number == SIGKILL) {
-    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
-  } else {
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << servers_[1]->Log();
-  }
+  ASSERT_EQ(status, signal_number == SIGKILL ? -SIGKILL : 0) << servers_[1]->log();
 
   EXPECT_EQ(failures.load(), 0) << stats_.DebugString();
   EXPECT_EQ(OkOn(0) + OkOn(1) + OkOn(2), kThreads * kCallsPerThread) << stats_.DebugString();
@@ -423,8 +322,7 @@ void ReplicasTest::RunStopOneReplicaMidRun(int signal_number) {
   client_.reset();
   channel_.reset();
   for (int r : {0, 2}) {
-    const int s = servers_[r]->Stop(SIGTERM);
-    EXPECT_TRUE(WIFEXITED(s) && WEXITSTATUS(s) == 0) << servers_[r]->Log();
+    EXPECT_EQ(servers_[r]->Stop(SIGTERM, absl::Seconds(10)), 0) << servers_[r]->log();
   }
 }
 
