@@ -31,7 +31,7 @@ namespace kin {
 // The closed set of joints. Number of configuration values (nq) and of velocity / tangent
 // values (nv) of each:
 //   kFixed      nq 0, nv 0   rigid attachment (tool points, end sites)
-//   kRevolute   nq 1, nv 1   rotation about `axis` (the lecture's pin), radians
+//   kRevolute   nq 1, nv 1   rotation about `axis` (a hinge), radians
 //   kPrismatic  nq 1, nv 1   translation along `axis`, metres
 //   kBall       nq 4, nv 3   any rotation, a unit quaternion (w, x, y, z)
 //   kFree       nq 7, nv 6   position (x, y, z) in the joint frame, then a unit quaternion
@@ -44,6 +44,9 @@ int JointNq(JointType type);
 int JointNv(JointType type);
 // "fixed", "revolute", ... as used in messages.
 const char* JointTypeName(JointType type);
+// Revolute or prismatic: one value, about / along `axis` (the joints that have an axis, may
+// mimic and may lead a mimic).
+bool IsScalarJoint(JointType type);
 
 // Mimic
 //
