@@ -1,8 +1,11 @@
 #include "kinematics/model.h"
 
+#include <array>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "kinematics/text.h"
@@ -38,13 +41,12 @@ size_t Model::MemoryBytes() const {
   return bytes;
 }
 
-absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& skeleton,
-                                                             const ValidationOptions& options) {
-  if (absl::Status s = ValidateSkeleton(skeleton, options); !s.ok()) return s;
-  const int n = static_cast<int>(skeleton.frames.size());
+namespace {
 
-  // Depth-first order from the root, children in input order: parents before children and
-  // each chain contiguous in memory.
+// Depth-first order from the root, children in input order: parents before children and each
+// chain contiguous in memory. `skeleton` is valid.
+std::vector<int> DepthFirstOrder(const Skeleton& skeleton) {
+  const int n = static_cast<int>(skeleton.frames.size());
   absl::flat_hash_map<std::string, int> input_index;
   for (int i = 0; i < n; ++i) input_index.emplace(skeleton.frames[i].name, i);
   std::vector<std::vector<int>> children(n);
@@ -66,89 +68,102 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
     order.push_back(i);
     for (auto it = children[i].rbegin(); it != children[i].rend(); ++it) stack.push_back(*it);
   }
+  return order;
+}
 
-  auto model = std::make_shared<Model>();
-  Model& m = *model;
-  m.skeleton.name = skeleton.name;
-  m.skeleton.frames.reserve(n);
-  m.frame_names.reserve(n);
-  absl::flat_hash_map<std::string, int> model_index;
-  for (int k = 0; k < n; ++k) {
-    FrameSpec f = skeleton.frames[order[k]];
-    if (!f.parent.empty() && f.joint_name.empty()) f.joint_name = f.name;
-    // Normalization is idempotent (a vector already unit to a few ulps is kept bit for bit), so
-    // registering a skeleton read back from GetSkeleton gives the same id.
-    const double qn = f.orientation.norm();
-    if (std::abs(qn - 1.0) > 4 * std::numeric_limits<double>::epsilon()) f.orientation.coeffs() /= qn;
-    const bool scalar = f.type == JointType::kRevolute || f.type == JointType::kPrismatic;
-    if (scalar) {
-      // Scale by the largest component first: exact for any finite non-zero length (1e-200,
-      // denormals, 1e300), which ValidateSkeleton accepts.
-      const double largest = f.axis.cwiseAbs().maxCoeff();
-      const Eigen::Vector3d scaled = f.axis / largest;
-      const double an = scaled.norm() * largest;
-      if (!(std::abs(an - 1.0) <= 4 * std::numeric_limits<double>::epsilon())) {
-        f.axis = scaled / scaled.norm();
-      }
-    } else {
-      f.axis = Eigen::Vector3d::UnitZ();  // unused by this joint type
+// The frame as the model keeps it: joint name filled in, unit quaternion, unit axis (+z for
+// the joints that have none).
+FrameSpec NormalizedFrame(FrameSpec f) {
+  if (!f.parent.empty() && f.joint_name.empty()) f.joint_name = f.name;
+  // Normalization is idempotent (a vector already unit to a few ulps is kept bit for bit), so
+  // compiling a model's normalized skeleton again gives the same skeleton.
+  const double qn = f.orientation.norm();
+  if (std::abs(qn - 1.0) > 4 * std::numeric_limits<double>::epsilon()) f.orientation.coeffs() /= qn;
+  if (IsScalarJoint(f.type)) {
+    // Scale by the largest component first: exact for any finite non-zero length (1e-200,
+    // denormals, 1e300), which ValidateSkeleton accepts.
+    const double largest = f.axis.cwiseAbs().maxCoeff();
+    const Eigen::Vector3d scaled = f.axis / largest;
+    const double an = scaled.norm() * largest;
+    if (!(std::abs(an - 1.0) <= 4 * std::numeric_limits<double>::epsilon())) {
+      f.axis = scaled / scaled.norm();
     }
-    model_index.emplace(f.name, k);
-    m.frame_names.push_back(f.name);
-    m.joint_names.push_back(f.joint_name);
-    m.parent.push_back(f.parent.empty() ? -1 : model_index.at(f.parent));
-    m.joint_type.push_back(f.type);
-    Pose placement;
-    placement.rotation = f.orientation.toRotationMatrix();
-    placement.translation = f.position;
-    // Classify the rest rotation (see PlacementKind).
-    PlacementKind placement_kind = PlacementKind::kGeneral;
-    std::array<int8_t, 3> perm = {0, 1, 2};
-    std::array<double, 3> sign = {1, 1, 1};
-    bool permutation = true;
-    for (int c = 0; c < 3 && permutation; ++c) {
-      int nonzero = -1;
-      for (int r = 0; r < 3; ++r) {
-        const double x = placement.rotation(r, c);
-        if (std::abs(x) <= 1e-12) continue;
-        if (std::abs(std::abs(x) - 1.0) <= 1e-12 && nonzero < 0) {
-          nonzero = r;
-        } else {
-          permutation = false;
-        }
-      }
-      if (nonzero < 0) permutation = false;
-      if (permutation) {
-        perm[c] = static_cast<int8_t>(nonzero);
-        sign[c] = placement.rotation(nonzero, c) > 0 ? 1.0 : -1.0;
-      }
-    }
-    if (permutation) {
-      placement.rotation.setZero();
-      for (int c = 0; c < 3; ++c) placement.rotation(perm[c], c) = sign[c];
-      const bool identity = perm == std::array<int8_t, 3>{0, 1, 2} && sign[0] > 0 &&
-                            sign[1] > 0 && sign[2] > 0;
-      placement_kind = identity ? PlacementKind::kIdentity : PlacementKind::kSignedPermutation;
-    }
-    m.placement_kind.push_back(placement_kind);
-    m.placement_perm.push_back(perm);
-    m.placement_sign.push_back(sign);
-    m.placement_has_translation.push_back(placement.translation.isZero(0.0) ? 0 : 1);
-    m.parent_T_joint.push_back(placement);
-    m.axis.push_back(f.axis);
-    AxisKind kind = AxisKind::kGeneral;
-    if (scalar) {
-      if (f.axis == Eigen::Vector3d::UnitX()) kind = AxisKind::kX;
-      if (f.axis == Eigen::Vector3d::UnitY()) kind = AxisKind::kY;
-      if (f.axis == Eigen::Vector3d::UnitZ()) kind = AxisKind::kZ;
-    }
-    m.axis_kind.push_back(kind);
-    m.frame_by_name.emplace(f.name, k);
-    if (!f.parent.empty()) m.joint_frame_by_name.emplace(f.joint_name, k);
-    m.skeleton.frames.push_back(std::move(f));
+  } else {
+    f.axis = Eigen::Vector3d::UnitZ();  // unused by this joint type
   }
+  return f;
+}
 
-  // Configuration layout: non-mimic joints in model order, then mimics share their leader's.
+// Classifies the rest rotation (see PlacementKind). For a signed permutation, sets `perm` and
+// `sign` and makes the rotation's entries exactly 0 / +-1.
+PlacementKind ClassifyRotation(Eigen::Matrix3d* rotation, std::array<int8_t, 3>* perm,
+                               std::array<double, 3>* sign) {
+  *perm = {0, 1, 2};
+  *sign = {1, 1, 1};
+  bool permutation = true;
+  for (int c = 0; c < 3 && permutation; ++c) {
+    int nonzero = -1;
+    for (int r = 0; r < 3; ++r) {
+      const double x = (*rotation)(r, c);
+      if (std::abs(x) <= 1e-12) continue;
+      if (std::abs(std::abs(x) - 1.0) <= 1e-12 && nonzero < 0) {
+        nonzero = r;
+      } else {
+        permutation = false;
+      }
+    }
+    if (nonzero < 0) permutation = false;
+    if (permutation) {
+      (*perm)[c] = static_cast<int8_t>(nonzero);
+      (*sign)[c] = (*rotation)(nonzero, c) > 0 ? 1.0 : -1.0;
+    }
+  }
+  if (!permutation) return PlacementKind::kGeneral;
+  rotation->setZero();
+  for (int c = 0; c < 3; ++c) (*rotation)((*perm)[c], c) = (*sign)[c];
+  const bool identity = *perm == std::array<int8_t, 3>{0, 1, 2} && (*sign)[0] > 0 &&
+                        (*sign)[1] > 0 && (*sign)[2] > 0;
+  return identity ? PlacementKind::kIdentity : PlacementKind::kSignedPermutation;
+}
+
+AxisKind ClassifyAxis(const FrameSpec& f) {
+  AxisKind kind = AxisKind::kGeneral;
+  if (IsScalarJoint(f.type)) {
+    if (f.axis == Eigen::Vector3d::UnitX()) kind = AxisKind::kX;
+    if (f.axis == Eigen::Vector3d::UnitY()) kind = AxisKind::kY;
+    if (f.axis == Eigen::Vector3d::UnitZ()) kind = AxisKind::kZ;
+  }
+  return kind;
+}
+
+// Appends frame `f` as model frame k (its parent is already in the model).
+void AppendFrame(FrameSpec f, int k, Model* model) {
+  Model& m = *model;
+  m.frame_names.push_back(f.name);
+  m.joint_names.push_back(f.joint_name);
+  m.parent.push_back(f.parent.empty() ? -1 : m.frame_by_name.at(f.parent));
+  m.joint_type.push_back(f.type);
+  Pose placement;
+  placement.rotation = f.orientation.toRotationMatrix();
+  placement.translation = f.position;
+  std::array<int8_t, 3> perm;
+  std::array<double, 3> sign;
+  m.placement_kind.push_back(ClassifyRotation(&placement.rotation, &perm, &sign));
+  m.placement_perm.push_back(perm);
+  m.placement_sign.push_back(sign);
+  m.placement_has_translation.push_back(placement.translation.isZero(0.0) ? 0 : 1);
+  m.parent_T_joint.push_back(placement);
+  m.axis.push_back(f.axis);
+  m.axis_kind.push_back(ClassifyAxis(f));
+  m.frame_by_name.emplace(f.name, k);
+  if (!f.parent.empty()) m.joint_frame_by_name.emplace(f.joint_name, k);
+  m.skeleton.frames.push_back(std::move(f));
+}
+
+// Configuration layout: non-mimic joints in model order, then mimics share their leader's.
+void LayOutConfiguration(Model* model) {
+  Model& m = *model;
+  const int n = m.num_frames();
   m.idx_q.assign(n, -1);
   m.idx_v.assign(n, -1);
   m.mimic_leader.assign(n, -1);
@@ -183,6 +198,14 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
     m.idx_q[k] = m.idx_q[leader];
     m.idx_v[k] = m.idx_v[leader];
   }
+  m.lower = Eigen::Map<const Eigen::VectorXd>(lower.data(), lower.size());
+  m.upper = Eigen::Map<const Eigen::VectorXd>(upper.data(), upper.size());
+}
+
+// Packs the per-frame arrays into the records FK walks.
+void PackFkSteps(Model* model) {
+  Model& m = *model;
+  const int n = m.num_frames();
   m.fk_steps.resize(n);
   for (int k = 0; k < n; ++k) {
     FkStep& st = m.fk_steps[k];
@@ -201,8 +224,24 @@ absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& ske
     st.has_translation = m.placement_has_translation[k] != 0;
     st.chain_prefix = k == 0 || (m.parent[k] == k - 1 && m.fk_steps[k - 1].chain_prefix);
   }
-  m.lower = Eigen::Map<const Eigen::VectorXd>(lower.data(), lower.size());
-  m.upper = Eigen::Map<const Eigen::VectorXd>(upper.data(), upper.size());
+}
+
+}  // namespace
+
+absl::StatusOr<std::shared_ptr<const Model>> CompileSkeleton(const Skeleton& skeleton,
+                                                             const ValidationOptions& options) {
+  if (absl::Status s = ValidateSkeleton(skeleton, options); !s.ok()) return s;
+  const int n = static_cast<int>(skeleton.frames.size());
+  const std::vector<int> order = DepthFirstOrder(skeleton);
+  auto model = std::make_shared<Model>();
+  model->skeleton.name = skeleton.name;
+  model->skeleton.frames.reserve(n);
+  model->frame_names.reserve(n);
+  for (int k = 0; k < n; ++k) {
+    AppendFrame(NormalizedFrame(skeleton.frames[order[k]]), k, model.get());
+  }
+  LayOutConfiguration(model.get());
+  PackFkSteps(model.get());
   return std::shared_ptr<const Model>(std::move(model));
 }
 
