@@ -40,6 +40,31 @@ std::mutex& ParseMutex() {
 
 Eigen::Vector3d ToEigen(const urdf::Vector3& v) { return Eigen::Vector3d(v.x, v.y, v.z); }
 
+// At most 8 of `links`, each echoed bounded, joined by `separator`; `*shown` is how many.
+std::string EchoSome(const std::vector<std::string>& links, absl::string_view separator,
+                     size_t* shown) {
+  *shown = std::min<size_t>(links.size(), 8);
+  return absl::StrJoin(links.begin(), links.begin() + *shown, separator,
+                       [](std::string* out, const std::string& link) {
+                         out->append(Echo(link, 32));
+                       });
+}
+
+// The error for the cycle closed by `path` (links from child to parent) when its last link's
+// parent is `back` (which is on the path).
+absl::Status CycleError(const std::vector<std::string>& path, const std::string& back) {
+  // The cycle parent -> child, starting from its first link in name order.
+  std::vector<std::string> cycle(std::find(path.begin(), path.end(), back), path.end());
+  std::reverse(cycle.begin(), cycle.end());
+  std::rotate(cycle.begin(), std::min_element(cycle.begin(), cycle.end()), cycle.end());
+  cycle.push_back(cycle.front());
+  size_t shown;
+  std::string text = EchoSome(cycle, " -> ", &shown);
+  if (shown < cycle.size()) absl::StrAppend(&text, " -> ... (", cycle.size() - 1, " links)");
+  return absl::InvalidArgumentError(absl::StrCat(
+      "urdf: the links form a cycle (", text, "); a URDF skeleton is a tree"));
+}
+
 // CheckLinkTree
 //
 // urdfdom (3.0) accepts a link that is the child of two joints (the second parent silently
@@ -84,23 +109,7 @@ absl::Status CheckLinkTree(const std::string& xml) {
     while (true) {
       const auto up = parent_of.find(path.back());
       if (up == parent_of.end() || acyclic.contains(up->second.link)) break;
-      if (!on_path.insert(up->second.link).second) {
-        // The cycle parent -> child, starting from its first link in name order.
-        std::vector<std::string> cycle(std::find(path.begin(), path.end(), up->second.link),
-                                       path.end());
-        std::reverse(cycle.begin(), cycle.end());
-        std::rotate(cycle.begin(), std::min_element(cycle.begin(), cycle.end()), cycle.end());
-        cycle.push_back(cycle.front());
-        // At most 8 links of it, each echoed bounded.
-        const size_t shown = std::min<size_t>(cycle.size(), 8);
-        std::string text = absl::StrJoin(cycle.begin(), cycle.begin() + shown, " -> ",
-                                         [](std::string* out, const std::string& link) {
-                                           out->append(Echo(link, 32));
-                                         });
-        if (shown < cycle.size()) absl::StrAppend(&text, " -> ... (", cycle.size() - 1, " links)");
-        return absl::InvalidArgumentError(absl::StrCat(
-            "urdf: the links form a cycle (", text, "); a URDF skeleton is a tree"));
-      }
+      if (!on_path.insert(up->second.link).second) return CycleError(path, up->second.link);
       path.push_back(up->second.link);
     }
     acyclic.insert(path.begin(), path.end());
@@ -116,19 +125,18 @@ std::string UrdfdomReasons(const std::vector<std::string>& messages) {
   return absl::StrCat(" (", text, ")");
 }
 
-}  // namespace
-
-absl::StatusOr<Skeleton> SkeletonFromUrdf(absl::string_view urdf_xml, const UrdfOptions& options) {
-  if (absl::Status scan = internal::ScanUrdf(urdf_xml, options); !scan.ok()) return scan;
-  // TinyXML reads a document without a byte order mark or an encoding="UTF-8" declaration as
-  // "legacy" text and then writes a character reference above U+00FF as one truncated byte
-  // ("j&#x141;k" became "jAk", "&#x100;" a NUL that cut the name): names silently changed. The
-  // scan has checked that the text is UTF-8, so say so with a byte order mark, which makes
-  // TinyXML decode references as UTF-8 whatever the declaration says.
+// TinyXML reads a document without a byte order mark or an encoding="UTF-8" declaration as
+// "legacy" text and then writes a character reference above U+00FF as one truncated byte
+// ("j&#x141;k" became "jAk", "&#x100;" a NUL that cut the name): names silently changed. The
+// scan has checked that the text is UTF-8, so say so with a byte order mark, which makes
+// TinyXML decode references as UTF-8 whatever the declaration says.
+std::string WithByteOrderMark(absl::string_view urdf_xml) {
   constexpr absl::string_view kBom = "\xEF\xBB\xBF";
-  const std::string xml =
-      absl::StartsWith(urdf_xml, kBom) ? std::string(urdf_xml) : absl::StrCat(kBom, urdf_xml);
-  if (absl::Status tree = CheckLinkTree(xml); !tree.ok()) return tree;
+  return absl::StartsWith(urdf_xml, kBom) ? std::string(urdf_xml) : absl::StrCat(kBom, urdf_xml);
+}
+
+// urdfdom's model of `xml`, with urdfdom's reasons in the error when it refuses it.
+absl::StatusOr<urdf::ModelInterfaceSharedPtr> ParseWithUrdfdom(const std::string& xml) {
   urdf::ModelInterfaceSharedPtr urdf_model;
   CapturingHandler handler;
   {
@@ -141,108 +149,122 @@ absl::StatusOr<Skeleton> SkeletonFromUrdf(absl::string_view urdf_xml, const Urdf
     return absl::InvalidArgumentError(
         absl::StrCat("urdf: not a valid URDF document", UrdfdomReasons(handler.messages)));
   }
-  const urdf::LinkConstSharedPtr root = urdf_model->getRoot();
-  if (!root) return absl::InvalidArgumentError("urdf: the document has no root link");
-  if (absl::Status s = CheckName(urdf_model->getName(), "urdf: <robot> name"); !s.ok()) return s;
+  return urdf_model;
+}
 
+// The joint type a URDF joint becomes; planar and unknown joints have none.
+absl::StatusOr<JointType> ConvertJointType(const urdf::Joint& joint) {
+  switch (joint.type) {
+    case urdf::Joint::REVOLUTE: return JointType::kRevolute;
+    case urdf::Joint::CONTINUOUS: return JointType::kRevolute;
+    case urdf::Joint::PRISMATIC: return JointType::kPrismatic;
+    case urdf::Joint::FIXED: return JointType::kFixed;
+    case urdf::Joint::FLOATING: return JointType::kFree;
+    case urdf::Joint::PLANAR:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "urdf: joint ", Echo(joint.name),
+          " is planar, which this service cannot represent exactly (use two prismatic and "
+          "one revolute joint instead)"));
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("urdf: joint ", Echo(joint.name), " has an unknown type"));
+  }
+}
+
+// The frame of `joint`'s child link, hanging from `parent_link`.
+absl::StatusOr<FrameSpec> FrameFromJoint(const urdf::Joint& joint, const std::string& parent_link) {
+  if (absl::Status s = CheckName(joint.name, "urdf: <joint> name"); !s.ok()) return s;
+  if (absl::Status s = CheckName(joint.child_link_name, "urdf: <link> name"); !s.ok()) return s;
+  FrameSpec f;
+  f.name = joint.child_link_name;
+  f.parent = parent_link;
+  f.joint_name = joint.name;
+  const urdf::Pose& origin = joint.parent_to_joint_origin_transform;
+  f.position = ToEigen(origin.position);
+  f.orientation = Eigen::Quaterniond(origin.rotation.w, origin.rotation.x, origin.rotation.y,
+                                     origin.rotation.z);
+  f.axis = ToEigen(joint.axis);
+  absl::StatusOr<JointType> type = ConvertJointType(joint);
+  if (!type.ok()) return type.status();
+  f.type = *type;
+  // Revolute and prismatic joints keep their limits; a continuous joint is unbounded.
+  if ((joint.type == urdf::Joint::REVOLUTE || joint.type == urdf::Joint::PRISMATIC) &&
+      joint.limits) {
+    f.lower = {joint.limits->lower};
+    f.upper = {joint.limits->upper};
+  }
+  if (f.type == JointType::kFixed || f.type == JointType::kFree) {
+    f.axis = Eigen::Vector3d::UnitZ();  // URDF's axis is meaningless for these joints
+  }
+  if (joint.mimic && IsScalarJoint(f.type)) {
+    if (absl::Status s = CheckName(joint.mimic->joint_name,
+                                   absl::StrCat("urdf: <joint> ", Echo(joint.name),
+                                                " <mimic> joint"));
+        !s.ok()) {
+      return s;
+    }
+    f.mimic = Mimic{joint.mimic->joint_name, joint.mimic->multiplier, joint.mimic->offset};
+    // A mimic joint's own limits do not constrain anything: it has no DOF.
+  }
+  return f;
+}
+
+// Every link must have been reached from the root (CheckLinkTree rules out the cycles that
+// could hide links from it): nothing the user sent is dropped.
+absl::Status CheckAllLinksReached(const Skeleton& skeleton, const urdf::ModelInterface& model) {
+  if (skeleton.frames.size() == model.links_.size()) return absl::OkStatus();
+  absl::flat_hash_set<absl::string_view> reached;
+  for (const FrameSpec& f : skeleton.frames) reached.insert(f.name);
+  std::vector<std::string> unreached;
+  for (const auto& [name, link] : model.links_) {
+    if (!reached.contains(name)) unreached.push_back(name);
+  }
+  std::sort(unreached.begin(), unreached.end());
+  size_t shown;
+  std::string text = EchoSome(unreached, ", ", &shown);
+  if (shown < unreached.size()) {
+    absl::StrAppend(&text, " and ", unreached.size() - shown, " more");
+  }
+  return absl::InvalidArgumentError(absl::StrCat(
+      "urdf: links not connected to the root link ", Echo(skeleton.frames[0].name), ": ", text));
+}
+
+// Converts urdfdom's model: the root link is the root frame, then breadth-first over the link
+// tree, children in urdfdom's (joint-name) order.
+absl::StatusOr<Skeleton> ConvertModel(const urdf::ModelInterface& urdf_model) {
+  const urdf::LinkConstSharedPtr root = urdf_model.getRoot();
+  if (!root) return absl::InvalidArgumentError("urdf: the document has no root link");
+  if (absl::Status s = CheckName(urdf_model.getName(), "urdf: <robot> name"); !s.ok()) return s;
   Skeleton skeleton;
-  skeleton.name = urdf_model->getName();
+  skeleton.name = urdf_model.getName();
   FrameSpec root_frame;
   root_frame.name = root->name;
   if (absl::Status s = CheckName(root->name, "urdf: <link> name"); !s.ok()) return s;
   skeleton.frames.push_back(root_frame);
-
-  // Breadth-first over the link tree, children in urdfdom's (joint-name) order.
   std::vector<urdf::LinkConstSharedPtr> queue = {root};
   for (size_t head = 0; head < queue.size(); ++head) {
     const urdf::LinkConstSharedPtr link = queue[head];
     for (const urdf::JointSharedPtr& joint : link->child_joints) {
-      if (absl::Status s = CheckName(joint->name, "urdf: <joint> name"); !s.ok()) return s;
-      if (absl::Status s = CheckName(joint->child_link_name, "urdf: <link> name"); !s.ok()) {
-        return s;
-      }
-      FrameSpec f;
-      f.name = joint->child_link_name;
-      f.parent = link->name;
-      f.joint_name = joint->name;
-      const urdf::Pose& origin = joint->parent_to_joint_origin_transform;
-      f.position = ToEigen(origin.position);
-      f.orientation = Eigen::Quaterniond(origin.rotation.w, origin.rotation.x, origin.rotation.y,
-                                         origin.rotation.z);
-      f.axis = ToEigen(joint->axis);
-      switch (joint->type) {
-        case urdf::Joint::REVOLUTE:
-          f.type = JointType::kRevolute;
-          if (joint->limits) {
-            f.lower = {joint->limits->lower};
-            f.upper = {joint->limits->upper};
-          }
-          break;
-        case urdf::Joint::CONTINUOUS:
-          f.type = JointType::kRevolute;
-          break;
-        case urdf::Joint::PRISMATIC:
-          f.type = JointType::kPrismatic;
-          if (joint->limits) {
-            f.lower = {joint->limits->lower};
-            f.upper = {joint->limits->upper};
-          }
-          break;
-        case urdf::Joint::FIXED:
-          f.type = JointType::kFixed;
-          break;
-        case urdf::Joint::FLOATING:
-          f.type = JointType::kFree;
-          break;
-        case urdf::Joint::PLANAR:
-          return absl::InvalidArgumentError(absl::StrCat(
-              "urdf: joint ", Echo(joint->name),
-              " is planar, which this service cannot represent exactly (use two prismatic and "
-              "one revolute joint instead)"));
-        default:
-          return absl::InvalidArgumentError(
-              absl::StrCat("urdf: joint ", Echo(joint->name), " has an unknown type"));
-      }
-      if (f.type == JointType::kFixed || f.type == JointType::kFree) {
-        f.axis = Eigen::Vector3d::UnitZ();  // URDF's axis is meaningless for these joints
-      }
-      if (joint->mimic && (f.type == JointType::kRevolute || f.type == JointType::kPrismatic)) {
-        if (absl::Status s = CheckName(joint->mimic->joint_name,
-                                       absl::StrCat("urdf: <joint> ", Echo(joint->name),
-                                                    " <mimic> joint"));
-            !s.ok()) {
-          return s;
-        }
-        f.mimic = Mimic{joint->mimic->joint_name, joint->mimic->multiplier, joint->mimic->offset};
-        // A mimic joint's own limits do not constrain anything: it has no DOF.
-      }
-      skeleton.frames.push_back(std::move(f));
-      urdf::LinkConstSharedPtr child = urdf_model->getLink(joint->child_link_name);
+      absl::StatusOr<FrameSpec> frame = FrameFromJoint(*joint, link->name);
+      if (!frame.ok()) return frame.status();
+      skeleton.frames.push_back(*std::move(frame));
+      urdf::LinkConstSharedPtr child = urdf_model.getLink(joint->child_link_name);
       if (child) queue.push_back(child);
     }
   }
-  // Every link must have been reached from the root (CheckLinkTree rules out the cycles that
-  // could hide links from it): nothing the user sent is dropped.
-  if (skeleton.frames.size() != urdf_model->links_.size()) {
-    absl::flat_hash_set<absl::string_view> reached;
-    for (const FrameSpec& f : skeleton.frames) reached.insert(f.name);
-    std::vector<std::string> unreached;
-    for (const auto& [name, link] : urdf_model->links_) {
-      if (!reached.contains(name)) unreached.push_back(name);
-    }
-    std::sort(unreached.begin(), unreached.end());
-    const size_t shown = std::min<size_t>(unreached.size(), 8);
-    std::string text = absl::StrJoin(unreached.begin(), unreached.begin() + shown, ", ",
-                                     [](std::string* out, const std::string& link) {
-                                       out->append(Echo(link, 32));
-                                     });
-    if (shown < unreached.size()) {
-      absl::StrAppend(&text, " and ", unreached.size() - shown, " more");
-    }
-    return absl::InvalidArgumentError(absl::StrCat(
-        "urdf: links not connected to the root link ", Echo(root->name), ": ", text));
-  }
+  if (absl::Status s = CheckAllLinksReached(skeleton, urdf_model); !s.ok()) return s;
   return skeleton;
+}
+
+}  // namespace
+
+absl::StatusOr<Skeleton> SkeletonFromUrdf(absl::string_view urdf_xml, const UrdfOptions& options) {
+  if (absl::Status scan = internal::ScanUrdf(urdf_xml, options); !scan.ok()) return scan;
+  const std::string xml = WithByteOrderMark(urdf_xml);
+  if (absl::Status tree = CheckLinkTree(xml); !tree.ok()) return tree;
+  absl::StatusOr<urdf::ModelInterfaceSharedPtr> urdf_model = ParseWithUrdfdom(xml);
+  if (!urdf_model.ok()) return urdf_model.status();
+  return ConvertModel(**urdf_model);
 }
 
 absl::StatusOr<Skeleton> LoadUrdfFile(const std::string& path, const UrdfOptions& options) {
