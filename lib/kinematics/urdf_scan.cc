@@ -2,7 +2,9 @@
 
 #include "kinematics/urdf_scan.h"
 
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -237,63 +239,77 @@ class PreScanner {
         return Error(start, absl::StrCat("the tag <", Tag(name), " is not closed"));
       }
       if (s_[pos_] == '>' || absl::StartsWith(s_.substr(pos_), "/>")) break;
-      const absl::string_view attribute = Name(pos_);
-      if (attribute.empty()) {
-        return Error(pos_, absl::StrCat("unexpected ", Echo(s_.substr(pos_, 1)), " in the tag <",
-                                        Tag(name), ">"));
-      }
-      if (++attributes_ > options_.max_attributes()) {
-        return Error(pos_, absl::StrCat("more than ", options_.max_attributes(),
-                                        " attributes (the limit is 2 per XML node, see "
-                                        "UrdfOptions::max_attributes)"));
-      }
-      pos_ += attribute.size();
-      SkipSpace();
-      if (pos_ >= s_.size() || s_[pos_] != '=') {
-        return Error(pos_, absl::StrCat("attribute ", Echo(attribute), " of <", Tag(name),
-                                        "> has no value"));
-      }
-      ++pos_;
-      SkipSpace();
-      if (pos_ >= s_.size() || (s_[pos_] != '"' && s_[pos_] != '\'')) {
-        return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
-                                        Tag(name), "> must be quoted"));
-      }
-      const size_t end = s_.find(s_[pos_], pos_ + 1);
-      if (end == absl::string_view::npos) {
-        return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
-                                        Tag(name), "> is not closed"));
-      }
-      // Names (name / link / joint attributes) reach the model and are refused beyond
-      // kMaxNameBytes anyway; refusing them here, before TinyXML and urdfdom copy them, keeps a
-      // 10 MB name from costing ten copies. (16 raw bytes per name byte covers any character
-      // reference spelling.) Other values are capped at 64 KiB: mesh paths, numbers.
-      const size_t value_bytes = end - pos_ - 1;
-      const bool is_name = attribute == "name" || attribute == "link" || attribute == "joint";
-      const size_t max_value = is_name ? 16 * kMaxNameBytes : size_t{64} << 10;
-      if (value_bytes > max_value) {
-        return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
-                                        Tag(name), "> is ", value_bytes, " bytes, more than ",
-                                        max_value, is_name ? " (a name is at most " : "",
-                                        is_name ? absl::StrCat(kMaxNameBytes, " bytes)") : "",
-                                        ": ", Echo(s_.substr(pos_ + 1, value_bytes))));
-      }
-      ++pos_;
-      while (pos_ < end) {
-        if (s_[pos_] == '<') {
-          return Error(pos_, absl::StrCat("'<' in the value of attribute ", Echo(attribute),
-                                          " of <", Tag(name), "> (write &lt;)"));
-        }
-        if (s_[pos_] == '&') {
-          if (absl::Status st = Reference(end); !st.ok()) return st;
-        } else {
-          ++pos_;
-        }
-      }
-      ++pos_;  // the closing quote
+      if (absl::Status st = Attribute(name); !st.ok()) return st;
     }
     const bool empty = s_[pos_] == '/';
     pos_ += empty ? 2 : 1;
+    if (absl::Status st = PlaceElement(name, start); !st.ok()) return st;
+    if (!empty) open_.push_back({name, start});
+    return absl::OkStatus();
+  }
+
+  // At an attribute of the tag <`element`: name = "value", up to after the closing quote.
+  absl::Status Attribute(absl::string_view element) {
+    const absl::string_view attribute = Name(pos_);
+    if (attribute.empty()) {
+      return Error(pos_, absl::StrCat("unexpected ", Echo(s_.substr(pos_, 1)), " in the tag <",
+                                      Tag(element), ">"));
+    }
+    if (++attributes_ > options_.max_attributes()) {
+      return Error(pos_, absl::StrCat("more than ", options_.max_attributes(),
+                                      " attributes (the limit is 2 per XML node, see "
+                                      "UrdfOptions::max_attributes)"));
+    }
+    pos_ += attribute.size();
+    SkipSpace();
+    if (pos_ >= s_.size() || s_[pos_] != '=') {
+      return Error(pos_, absl::StrCat("attribute ", Echo(attribute), " of <", Tag(element),
+                                      "> has no value"));
+    }
+    ++pos_;
+    SkipSpace();
+    if (pos_ >= s_.size() || (s_[pos_] != '"' && s_[pos_] != '\'')) {
+      return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
+                                      Tag(element), "> must be quoted"));
+    }
+    const size_t end = s_.find(s_[pos_], pos_ + 1);
+    if (end == absl::string_view::npos) {
+      return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
+                                      Tag(element), "> is not closed"));
+    }
+    // Names (name / link / joint attributes) reach the model and are refused beyond
+    // kMaxNameBytes anyway; refusing them here, before TinyXML and urdfdom copy them, keeps a
+    // 10 MB name from costing ten copies. (16 raw bytes per name byte covers any character
+    // reference spelling.) Other values are capped at 64 KiB: mesh paths, numbers.
+    const size_t value_bytes = end - pos_ - 1;
+    const bool is_name = attribute == "name" || attribute == "link" || attribute == "joint";
+    const size_t max_value = is_name ? 16 * kMaxNameBytes : size_t{64} << 10;
+    if (value_bytes > max_value) {
+      return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
+                                      Tag(element), "> is ", value_bytes, " bytes, more than ",
+                                      max_value, is_name ? " (a name is at most " : "",
+                                      is_name ? absl::StrCat(kMaxNameBytes, " bytes)") : "",
+                                      ": ", Echo(s_.substr(pos_ + 1, value_bytes))));
+    }
+    ++pos_;
+    while (pos_ < end) {
+      if (s_[pos_] == '<') {
+        return Error(pos_, absl::StrCat("'<' in the value of attribute ", Echo(attribute),
+                                        " of <", Tag(element), "> (write &lt;)"));
+      }
+      if (s_[pos_] == '&') {
+        if (absl::Status st = Reference(end); !st.ok()) return st;
+      } else {
+        ++pos_;
+      }
+    }
+    ++pos_;  // the closing quote
+    return absl::OkStatus();
+  }
+
+  // Where element <`name`> (its tag at `start`) stands: one <robot> at the top, the <link> and
+  // <joint> counts directly in it, the nesting depth.
+  absl::Status PlaceElement(absl::string_view name, size_t start) {
     const int depth = static_cast<int>(open_.size());  // of this element's parent
     if (depth == 0) {
       if (seen_root_) {
@@ -318,7 +334,6 @@ class PreScanner {
       return Error(start, absl::StrCat("elements nested deeper than ", options_.max_depth,
                                        " levels (UrdfOptions::max_depth)"));
     }
-    if (!empty) open_.push_back({name, start});
     return absl::OkStatus();
   }
 
