@@ -121,35 +121,10 @@ class Parser {
     std::string last;   // its last frame (the bone): children hang from it
   };
 
-  // After ROOT / JOINT: name { OFFSET CHANNELS ... ; reads up to the channels and opens the
-  // joint (its children and '}' are read by ParseHierarchy).
-  absl::Status JointHeader(const std::string& parent, std::vector<OpenJoint>* open) {
-    Token name;
-    if (!tok_.Next(&name)) return Error(name.line, "unexpected end of file, expected a joint name");
-    if (name.text == "{" || name.text == "}") return Error(name.line, "missing joint name");
-    // Room for the ":Xrotation" suffix of the frames' joint names (kMaxNameBytes in all).
-    if (absl::Status s = CheckName(name.text, "joint name", kMaxJointNameBytes); !s.ok()) {
-      return Error(name.line, s.message());
-    }
-    const std::string joint(name.text);
-    if (++joints_ > options_.max_joints) {
-      return Error(name.line, absl::StrCat("more than ", options_.max_joints, " joints"));
-    }
-    if (absl::Status s = Expect("{"); !s.ok()) return s;
-    Eigen::Vector3d offset;
-    if (absl::Status s = Offset(&offset); !s.ok()) return s;
-    Token t;
-    if (!tok_.Next(&t) || t.text != "CHANNELS") {
-      return Error(t.line, absl::StrCat("expected CHANNELS for joint ", Echo(joint), ", got ",
-                                        Echo(t.text)));
-    }
-    double count_value;
-    if (absl::Status s = Number(&count_value, "channel count"); !s.ok()) return s;
-    const int count = static_cast<int>(std::clamp(count_value, -1.0, 7.0));
-    if (count != count_value || count < 0 || count > 6) {
-      return Error(t.line, absl::StrCat("joint ", Echo(joint), " has ", FormatDouble(count_value),
-                                        " channels: expected an integer in [0, 6]"));
-    }
+  // The frames of a joint's `count` channels (read from the file), chained below `parent`;
+  // the first carries `offset`. Without channels, one fixed frame. Returns the last frame.
+  absl::StatusOr<std::string> ChannelFrames(const std::string& joint, const std::string& parent,
+                                            const Eigen::Vector3d& offset, int count) {
     std::string last = parent;
     for (int c = 0; c < count; ++c) {
       Token ch;
@@ -190,7 +165,41 @@ class Parser {
       clip_.skeleton.frames.push_back(f);
       last = joint;
     }
-    open->push_back({joint, std::move(last)});
+    return last;
+  }
+
+  // After ROOT / JOINT: name { OFFSET CHANNELS ... ; reads up to the channels and opens the
+  // joint (its children and '}' are read by ParseHierarchy).
+  absl::Status JointHeader(const std::string& parent, std::vector<OpenJoint>* open) {
+    Token name;
+    if (!tok_.Next(&name)) return Error(name.line, "unexpected end of file, expected a joint name");
+    if (name.text == "{" || name.text == "}") return Error(name.line, "missing joint name");
+    // Room for the ":Xrotation" suffix of the frames' joint names (kMaxNameBytes in all).
+    if (absl::Status s = CheckName(name.text, "joint name", kMaxJointNameBytes); !s.ok()) {
+      return Error(name.line, s.message());
+    }
+    const std::string joint(name.text);
+    if (++joints_ > options_.max_joints) {
+      return Error(name.line, absl::StrCat("more than ", options_.max_joints, " joints"));
+    }
+    if (absl::Status s = Expect("{"); !s.ok()) return s;
+    Eigen::Vector3d offset;
+    if (absl::Status s = Offset(&offset); !s.ok()) return s;
+    Token t;
+    if (!tok_.Next(&t) || t.text != "CHANNELS") {
+      return Error(t.line, absl::StrCat("expected CHANNELS for joint ", Echo(joint), ", got ",
+                                        Echo(t.text)));
+    }
+    double count_value;
+    if (absl::Status s = Number(&count_value, "channel count"); !s.ok()) return s;
+    const int count = static_cast<int>(std::clamp(count_value, -1.0, 7.0));
+    if (count != count_value || count < 0 || count > 6) {
+      return Error(t.line, absl::StrCat("joint ", Echo(joint), " has ", FormatDouble(count_value),
+                                        " channels: expected an integer in [0, 6]"));
+    }
+    absl::StatusOr<std::string> last = ChannelFrames(joint, parent, offset, count);
+    if (!last.ok()) return last.status();
+    open->push_back({joint, *std::move(last)});
     return absl::OkStatus();
   }
 
@@ -231,6 +240,34 @@ class Parser {
     return absl::OkStatus();
   }
 
+  // The n x nq values of the MOTION section into clip_.frames, scaled, each within
+  // kMaxCoordinate.
+  absl::Status ReadFrameValues(int n, int nq) {
+    for (int k = 0; k < n; ++k) {
+      for (int c = 0; c < nq; ++c) {
+        Token v;
+        if (!tok_.Next(&v)) {
+          return Error(v.line, absl::StrCat("file ends in frame ", k, " of ", n, ": expected ",
+                                            nq, " values per frame"));
+        }
+        double value;
+        if (!absl::SimpleAtod(v.text, &value) || !std::isfinite(value)) {
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
+                                            ": ", Echo(v.text), " is not a finite number"));
+        }
+        const double scaled = value * scales_[c];
+        if (!(std::abs(scaled) <= kMaxCoordinate)) {  // FK stays finite (skeleton.h)
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
+                                            ": ", Echo(v.text), " (", FormatDouble(scaled),
+                                            " after scaling) is beyond the bound of ",
+                                            FormatDouble(kMaxCoordinate), " (kMaxCoordinate)"));
+        }
+        clip_.frames(c, k) = scaled;
+      }
+    }
+    return absl::OkStatus();
+  }
+
   absl::Status ParseMotion() {
     Token t;
     if (!tok_.Next(&t) || t.text != "Frames:") {
@@ -266,28 +303,7 @@ class Parser {
     clip_.frame_count = n;
     clip_.frame_time = frame_time;
     clip_.frames.resize(nq, n);
-    for (int k = 0; k < n; ++k) {
-      for (int c = 0; c < nq; ++c) {
-        Token v;
-        if (!tok_.Next(&v)) {
-          return Error(v.line, absl::StrCat("file ends in frame ", k, " of ", n, ": expected ",
-                                            nq, " values per frame"));
-        }
-        double value;
-        if (!absl::SimpleAtod(v.text, &value) || !std::isfinite(value)) {
-          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
-                                            ": ", Echo(v.text), " is not a finite number"));
-        }
-        const double scaled = value * scales_[c];
-        if (!(std::abs(scaled) <= kMaxCoordinate)) {  // FK stays finite (skeleton.h)
-          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
-                                            ": ", Echo(v.text), " (", FormatDouble(scaled),
-                                            " after scaling) is beyond the bound of ",
-                                            FormatDouble(kMaxCoordinate), " (kMaxCoordinate)"));
-        }
-        clip_.frames(c, k) = scaled;
-      }
-    }
+    if (absl::Status s = ReadFrameValues(n, nq); !s.ok()) return s;
     Token extra;
     if (tok_.Next(&extra)) {
       return Error(extra.line, absl::StrCat("unexpected ", Echo(extra.text),
