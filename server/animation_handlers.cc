@@ -25,20 +25,21 @@
 
 namespace kin::server {
 
-absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
-                                         v1::InterpolateResponse* resp, const CallContext& cc) {
-  EntryPtr entry;
-  if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
-  const Model& model = entry->model();
-  const int nq = model.nq;
-  const int nv = model.nv;
+namespace {
+
+// Interpolate's phases.
+
+// The request's keyframes: finite, increasing times at least kMinKeySpacing apart, each with a
+// valid configuration of `model`; at most `max_batch` of them.
+absl::StatusOr<std::vector<Keyframe>> KeyframesFromProto(const v1::InterpolateRequest& req,
+                                                         const Model& model, int max_batch) {
   if (req.keyframes().empty()) {
     return absl::InvalidArgumentError("keyframes: empty, give at least one keyframe");
   }
-  if (req.keyframes_size() > options_.max_batch) {
+  if (req.keyframes_size() > max_batch) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "keyframes: ", req.keyframes_size(),
-        " keyframes, more than the server's limit --max_batch = ", options_.max_batch));
+        " keyframes, more than the server's limit --max_batch = ", max_batch));
   }
   std::vector<Keyframe> keys(req.keyframes_size());
   for (int i = 0; i < req.keyframes_size(); ++i) {
@@ -59,11 +60,16 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
       return s;
     }
     keys[i].time = k.time();
-    keys[i].q = Eigen::Map<const Eigen::VectorXd>(k.configuration().data(), nq);
+    keys[i].q = Eigen::Map<const Eigen::VectorXd>(k.configuration().data(), model.nq);
     if (absl::Status s = CheckConfiguration(model, keys[i].q); !s.ok()) {
       return Prefixed(s, absl::StrCat("keyframes[", i, "].configuration"));
     }
   }
+  return keys;
+}
+
+absl::StatusOr<InterpolationOptions> InterpolationOptionsFromProto(
+    const v1::InterpolateRequest& req) {
   InterpolationOptions options;
   absl::StatusOr<ScalarInterpolation> scalar = ScalarInterpolationFromProto(req.scalar());
   if (!scalar.ok()) return scalar.status();
@@ -72,21 +78,25 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
   if (!rotation.ok()) return rotation.status();
   options.rotation = *rotation;
   options.clamp_to_limits = req.clamp_to_limits();
-  const double t0 = keys.front().time;
-  const double t1 = keys.back().time;
-  std::vector<double> times;
+  return options;
+}
+
+// The sample times: the request's own (inside [t0, t1]) or `rate_hz` over [t0, t1]; one of the
+// two, at most `max_batch` samples.
+absl::StatusOr<std::vector<double>> SampleTimesFromProto(const v1::InterpolateRequest& req,
+                                                         double t0, double t1, int max_batch) {
   if (!req.sample_times().empty()) {
     if (req.rate_hz() != 0.0) {
       return absl::InvalidArgumentError(absl::StrCat(
           "rate_hz: ", req.rate_hz(), " given together with ", req.sample_times_size(),
           " sample_times; give one of them"));
     }
-    if (req.sample_times_size() > options_.max_batch) {
+    if (req.sample_times_size() > max_batch) {
       return absl::ResourceExhaustedError(absl::StrCat(
           "sample_times: ", req.sample_times_size(),
-          " samples, more than the server's limit --max_batch = ", options_.max_batch));
+          " samples, more than the server's limit --max_batch = ", max_batch));
     }
-    times.assign(req.sample_times().begin(), req.sample_times().end());
+    std::vector<double> times(req.sample_times().begin(), req.sample_times().end());
     for (size_t i = 0; i < times.size(); ++i) {
       if (!(times[i] >= t0 && times[i] <= t1)) {
         return absl::InvalidArgumentError(absl::StrCat(
@@ -94,31 +104,33 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
             ", ", t1, "] s"));
       }
     }
-  } else {
-    const double rate = req.rate_hz();
-    if (!std::isfinite(rate) || rate <= 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "rate_hz: ", rate, " must be finite and > 0 when sample_times is empty"));
-    }
-    const double estimate = (t1 - t0) * rate + 1.0;
-    if (!(estimate <= static_cast<double>(options_.max_batch) + 1.0)) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "rate_hz: ", rate, " Hz over [", t0, ", ", t1, "] s gives about ", estimate,
-          " samples, more than the server's limit --max_batch = ", options_.max_batch));
-    }
-    absl::StatusOr<std::vector<double>> sampled =
-        SampleTimes(t0, t1, rate, options_.max_batch);
-    if (!sampled.ok()) return Prefixed(sampled.status(), "rate_hz");
-    times = *std::move(sampled);
+    return times;
   }
-  const int64_t count = static_cast<int64_t>(times.size());
-  if (count * (1 + nq + 2 * nv) * static_cast<int64_t>(sizeof(double)) >
-      static_cast<int64_t>(options_.max_message_bytes)) {
+  const double rate = req.rate_hz();
+  if (!std::isfinite(rate) || rate <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("rate_hz: ", rate, " must be finite and > 0 when sample_times is empty"));
+  }
+  const double estimate = (t1 - t0) * rate + 1.0;
+  if (!(estimate <= static_cast<double>(max_batch) + 1.0)) {
     return absl::ResourceExhaustedError(absl::StrCat(
-        "sample_times: the answer (", count, " samples x (1 + ", nq, " + 2 x ", nv,
-        ") values) would exceed the server's message limit --max_message_mb = ",
-        options_.max_message_bytes >> 20));
+        "rate_hz: ", rate, " Hz over [", t0, ", ", t1, "] s gives about ", estimate,
+        " samples, more than the server's limit --max_batch = ", max_batch));
   }
+  absl::StatusOr<std::vector<double>> sampled = SampleTimes(t0, t1, rate, max_batch);
+  if (!sampled.ok()) return Prefixed(sampled.status(), "rate_hz");
+  return sampled;
+}
+
+// Samples the curve in chunks, the deadline checked between them (the curve depends on the
+// keys only, so chunking changes nothing in the values); positions, velocities, accelerations
+// and the limit violations into `resp`.
+absl::Status WriteTrajectory(const Model& model, const std::vector<Keyframe>& keys,
+                             const std::vector<double>& times, const InterpolationOptions& options,
+                             const CallContext& cc, v1::InterpolateResponse* resp) {
+  const int nq = model.nq;
+  const int nv = model.nv;
+  const int64_t count = static_cast<int64_t>(times.size());
   resp->mutable_positions()->Resize(static_cast<int>(count * nq), 0.0);
   resp->mutable_velocities()->Resize(static_cast<int>(count * nv), 0.0);
   resp->mutable_accelerations()->Resize(static_cast<int>(count * nv), 0.0);
@@ -127,8 +139,6 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
   double* acc = resp->mutable_accelerations()->mutable_data();
   int violations = 0;
   std::string first_violation;
-  // Chunks of samples, the deadline checked between them (the curve depends on the keys only,
-  // so chunking changes nothing in the values).
   constexpr int64_t kChunk = 4096;
   for (int64_t c0 = 0; c0 < count; c0 += kChunk) {
     if (c0 > 0) {
@@ -152,12 +162,42 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
     }
     violations += traj->limit_violations;
   }
+  resp->set_limit_violations(violations);
+  resp->set_first_violation(first_violation);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
+                                         v1::InterpolateResponse* resp, const CallContext& cc) {
+  EntryPtr entry;
+  if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
+  const Model& model = entry->model();
+  absl::StatusOr<std::vector<Keyframe>> keys = KeyframesFromProto(req, model, options_.max_batch);
+  if (!keys.ok()) return keys.status();
+  absl::StatusOr<InterpolationOptions> options = InterpolationOptionsFromProto(req);
+  if (!options.ok()) return options.status();
+  absl::StatusOr<std::vector<double>> times =
+      SampleTimesFromProto(req, keys->front().time, keys->back().time, options_.max_batch);
+  if (!times.ok()) return times.status();
+  const int nq = model.nq;
+  const int nv = model.nv;
+  const int64_t count = static_cast<int64_t>(times->size());
+  if (count * (1 + nq + 2 * nv) * static_cast<int64_t>(sizeof(double)) >
+      static_cast<int64_t>(options_.max_message_bytes)) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "sample_times: the answer (", count, " samples x (1 + ", nq, " + 2 x ", nv,
+        ") values) would exceed the server's message limit --max_message_mb = ",
+        options_.max_message_bytes >> 20));
+  }
+  if (absl::Status s = WriteTrajectory(model, *keys, *times, *options, cc, resp); !s.ok()) {
+    return s;
+  }
   resp->set_count(static_cast<int32_t>(count));
   resp->set_nq(nq);
   resp->set_nv(nv);
-  resp->mutable_times()->Assign(times.begin(), times.end());
-  resp->set_limit_violations(violations);
-  resp->set_first_violation(first_violation);
+  resp->mutable_times()->Assign(times->begin(), times->end());
   if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
   return absl::OkStatus();
 }
