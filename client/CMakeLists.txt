@@ -3,9 +3,13 @@
 add_library(kin_client kinematics_client.cc)
 target_include_directories(kin_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kin_client
-  PUBLIC kin_proto gRPC::grpc++ protobuf::libprotobuf absl::status absl::statusor absl::strings
+  PUBLIC kin_proto kin_base gRPC::grpc++ protobuf::libprotobuf absl::status absl::statusor absl::strings
          absl::time absl::span absl::flat_hash_map)
 
-add_executable(kinematics-cli cli_main.cc)
-target_link_libraries(kinematics-cli PRIVATE kin_client absl::flags absl::flags_parse
-                      absl::flags_usage absl::strings)
+# cli_main.cc: main() and the help; cli_commands.cc: the command table and the handlers;
+# cli_flags.cc: the flags and their strict enum readers; cli_input.cc: flags and files ->
+# requests; cli_output.cc / cli_table.cc: JSON, tables and errors with a hint.
+add_executable(kinematics-cli cli_main.cc cli_commands.cc cli_flags.cc cli_input.cc cli_output.cc
+                              cli_table.cc)
+target_link_libraries(kinematics-cli PRIVATE kin_client kin_base absl::flags absl::flags_parse
+                      absl::flags_usage absl::flags_reflection absl::strings absl::str_format)

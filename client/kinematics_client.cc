@@ -3,25 +3,16 @@
 #include "client/kinematics_client.h"
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 #include <type_traits>
 
 #include <grpcpp/support/validate_service_config.h>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "kinematics/file.h"
 
 namespace kin::client {
 namespace {
-
-absl::StatusOr<std::string> ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read file '", path, "'"));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // True when a NOT_FOUND is about the skeleton id (the server's message starts "skeleton_id '").
 bool IsUnknownSkeleton(const grpc::Status& s) {
@@ -40,14 +31,14 @@ absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> MakeTlsCredentials(
     const TlsOptions& tls) {
   grpc::SslCredentialsOptions ssl;
   if (!tls.ca_file.empty()) {
-    absl::StatusOr<std::string> ca = ReadFile(tls.ca_file);
+    absl::StatusOr<std::string> ca = kin::ReadFile(tls.ca_file);
     if (!ca.ok()) return ca.status();
     ssl.pem_root_certs = *ca;
   }
   if (!tls.cert_file.empty() || !tls.key_file.empty()) {
-    absl::StatusOr<std::string> cert = ReadFile(tls.cert_file);
+    absl::StatusOr<std::string> cert = kin::ReadFile(tls.cert_file);
     if (!cert.ok()) return cert.status();
-    absl::StatusOr<std::string> key = ReadFile(tls.key_file);
+    absl::StatusOr<std::string> key = kin::ReadFile(tls.key_file);
     if (!key.ok()) return key.status();
     ssl.pem_cert_chain = *cert;
     ssl.pem_private_key = *key;

@@ -1,3 +1,14 @@
+# kin_base: what every program of the project shares and that needs neither Eigen nor protobuf:
+# reading a file (kinematics/file.h) and text hygiene (kinematics/text.h). The client library and
+# the CLI link only this part of lib/.
+add_library(kin_base
+  kinematics/file.cc
+  kinematics/text.cc
+)
+target_include_directories(kin_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kin_base PUBLIC absl::status absl::statusor absl::strings absl::str_format)
+set_target_properties(kin_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # kin_lib: the kinematics library. Eigen + Abseil (+ urdfdom for the importer); no protobuf, no gRPC.
 add_library(kin_lib
   kinematics/bvh.cc
@@ -9,7 +20,6 @@ add_library(kin_lib
   kinematics/model.cc
   kinematics/samples.cc
   kinematics/skeleton.cc
-  kinematics/text.cc
   kinematics/urdf.cc
   kinematics/urdf_scan.cc
   kinematics/workspace.cc
@@ -18,8 +28,8 @@ add_library(kin_lib
 add_subdirectory(kinematics/ik)
 target_include_directories(kin_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kin_lib
-  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
-         absl::flat_hash_map absl::time
+  PUBLIC kin_base Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format
+         absl::span absl::flat_hash_map absl::time
   PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge ${KIN_TINYXML_LIBRARY})
 if(KIN_NO_MALLOC_CHECK)
   target_compile_definitions(kin_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)

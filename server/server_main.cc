@@ -17,7 +17,6 @@
 #include <fstream>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -38,6 +37,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/time/clock.h"
+#include "kinematics/file.h"
 #include "kinematics/samples.h"
 #include "server/log.h"
 #include "server/service.h"
@@ -125,16 +125,8 @@ bool IsLoopbackAddress(absl::string_view listen) {
   return inet_pton(AF_INET, h.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
 }
 
-absl::StatusOr<std::string> ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read file '", path, "'"));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path) {
-  absl::StatusOr<std::string> text = ReadFile(path);
+  absl::StatusOr<std::string> text = kin::ReadFile(path);
   if (!text.ok()) return text.status();
   v1::SkeletonSource source;
   if (absl::EndsWithIgnoreCase(path, ".urdf") || absl::EndsWithIgnoreCase(path, ".xml")) {
@@ -282,8 +274,8 @@ absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
   }
   if (!tls) return Credentials{grpc::InsecureServerCredentials(), "plaintext"};
 
-  absl::StatusOr<std::string> cert = ReadFile(tls_cert);
-  absl::StatusOr<std::string> key = ReadFile(tls_key);
+  absl::StatusOr<std::string> cert = kin::ReadFile(tls_cert);
+  absl::StatusOr<std::string> key = kin::ReadFile(tls_key);
   if (!cert.ok() || !key.ok()) {
     const absl::Status& failed = !cert.ok() ? cert.status() : key.status();
     return absl::Status(failed.code(),
@@ -297,7 +289,7 @@ absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
   grpc::SslServerCredentialsOptions ssl(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
   ssl.pem_key_cert_pairs.push_back({*key, *cert});
   if (!tls_client_ca.empty()) {
-    absl::StatusOr<std::string> ca = ReadFile(tls_client_ca);
+    absl::StatusOr<std::string> ca = kin::ReadFile(tls_client_ca);
     if (!ca.ok()) {
       return absl::Status(ca.status().code(),
                           absl::StrCat("--tls_client_ca: ", ca.status().message()));
@@ -414,18 +406,28 @@ void WritePortFile(int port) {
   std::rename(tmp.c_str(), port_file.c_str());
 }
 
-// LogReady: the "serving ..." line, with a command to try.
+// LogReady: the "serving ..." line, with a command to try (FK of the first preloaded skeleton,
+// or registering one when none is) and where the CLI lists its commands.
 void LogReady(const Options& options, const std::string& listen, int port,
               const Credentials& credentials, const Preloaded& preloaded) {
   const std::string host = listen.substr(0, listen.rfind(':'));
-  LogLine(absl::StrCat(
-      "serving kinematics.v1.Kinematics on ", host, ":", port, " (", credentials.kind, ", ",
-      options.pool.threads, " CPU threads, offload=", options.offload, ", ",
-      options.cache.max_entries, " skeletons / ", options.cache.max_bytes >> 20,
-      " MiB cache); try: kinematics-cli --server=", host, ":", port, " fk --skeleton_id=",
-      preloaded.demo_id.empty() ? "<id>" : preloaded.demo_id, " --q='[",
-      absl::StrJoin(std::vector<std::string>(std::max(preloaded.demo_nq, 1), "0.5"), ","),
-      "]'"));
+  std::string cli = absl::StrCat("kinematics-cli --server=", host, ":", port);
+  if (std::string(credentials.kind) != "plaintext") absl::StrAppend(&cli, " --tls_ca=CA.pem");
+  if (std::string(credentials.kind) == "mutual TLS") {
+    absl::StrAppend(&cli, " --tls_cert=CLIENT.pem --tls_key=CLIENT.key");
+  }
+  const std::string example =
+      preloaded.demo_id.empty()
+          ? absl::StrCat(cli, " register samples/planar_2link.urdf")
+          : absl::StrCat(cli, " fk --skeleton_id=", preloaded.demo_id, " --q='[",
+                         absl::StrJoin(std::vector<std::string>(preloaded.demo_nq, "0.5"), ","),
+                         "]' --output=table");
+  LogLine(absl::StrCat("serving kinematics.v1.Kinematics on ", host, ":", port, " (",
+                       credentials.kind, ", ", options.pool.threads,
+                       " CPU threads, offload=", options.offload, ", ",
+                       options.cache.max_entries, " skeletons / ",
+                       options.cache.max_bytes >> 20, " MiB cache); try: ", example,
+                       " (kinematics-cli --help lists the commands)"));
 }
 
 // StartHardStop

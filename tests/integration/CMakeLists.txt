@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 
 add_executable(kin-test-integration
   animation_test.cc
+  cli_test.cc
   server_process.cc
   service_test.cc
 )

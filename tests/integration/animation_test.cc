@@ -610,7 +610,7 @@ TEST_F(AnimationCliTest, Interpolate) {
   auto [bad_rc, bad_out] = RunCommand(Cli() + "interpolate --skeleton_id=" + id +
                                       " --keys='[{\"time\":0,\"configuration\":[0,0]}]'"
                                       " --scalar=quintic 2>&1");
-  EXPECT_EQ(bad_rc, 3) << bad_out;  // INVALID_ARGUMENT
+  EXPECT_EQ(bad_rc, 2) << bad_out;  // a value outside the flag's set: a usage error
   EXPECT_TRUE(absl::StrContains(bad_out, "--scalar")) << bad_out;
 }
 

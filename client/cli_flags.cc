@@ -1,0 +1,183 @@
+// File: client/cli_flags.cc
+
+#include "client/cli_flags.h"
+
+#include <google/protobuf/descriptor.h>
+
+#include <cstdlib>
+#include <utility>
+
+#include "absl/flags/flag.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+// Connection and output (every command).
+ABSL_FLAG(std::string, server, "127.0.0.1:50051", "Server address host:port.");
+ABSL_FLAG(int, deadline_ms, 10000, "Deadline of each call, ms.");
+ABSL_FLAG(std::string, tls_ca, "", "PEM CA bundle: use TLS and trust this CA.");
+ABSL_FLAG(std::string, tls_cert, "", "PEM client certificate (mutual TLS).");
+ABSL_FLAG(std::string, tls_key, "", "PEM client key (mutual TLS).");
+ABSL_FLAG(bool, tls, false, "Use TLS with the system roots (implied by --tls_ca).");
+ABSL_FLAG(std::string, service_config, "",
+          "gRPC service config of the channel: JSON text, or @FILE to read it from a file.");
+ABSL_FLAG(std::string, output, "json",
+          "How answers are printed: json (protobuf's JSON mapping, for scripts) or table (for "
+          "people; fk, motion, jacobian, ik, register and get).");
+ABSL_FLAG(bool, compact, false, "Print JSON on one line (session always does).");
+ABSL_FLAG(std::string, request, "",
+          "The whole request message as JSON (fields given by flags win).");
+// Per command (the command table in cli_commands.cc says which command reads which).
+ABSL_FLAG(std::string, service, "", "The service asked about (\"\": the whole server).");
+ABSL_FLAG(std::string, skeleton_id, "", "Registered skeleton id (from `register`).");
+ABSL_FLAG(std::string, skeleton, "", "Skeleton file sent inline (.urdf, .bvh, .json).");
+ABSL_FLAG(std::string, q, "", "Configuration(s) as JSON: [..] or [[..], ..].");
+ABSL_FLAG(std::string, seed, "", "IK seed configuration as JSON [..].");
+ABSL_FLAG(std::vector<std::string>, frames, {}, "Frames wanted, comma-separated (default all).");
+ABSL_FLAG(std::string, reference, "", "Reference frame of the poses (default world).");
+ABSL_FLAG(std::string, layout, "",
+          "Pose layout of the JSON answer: quaternion (x y z qw qx qy qz; the default) or "
+          "matrix (4x4 row-major).");
+ABSL_FLAG(std::string, frame, "", "Frame carrying the point.");
+ABSL_FLAG(std::string, point, "", "Point in --frame as JSON [x,y,z] (m; default its origin).");
+ABSL_FLAG(std::string, expressed_in, "", "Frame whose axes express the result (default world).");
+ABSL_FLAG(std::string, target, "", "IK target(s) as IkTarget JSON; several separated by ';'.");
+ABSL_FLAG(std::string, method, "", "IK method (default: the server's choice).");
+ABSL_FLAG(std::string, options, "", "IkOptions as JSON.");
+ABSL_FLAG(std::string, keys, "",
+          "Keyframes as a JSON array of {\"time\": s, \"configuration\": [..]}.");
+ABSL_FLAG(std::string, times, "", "Sample times as JSON [..] (s).");
+ABSL_FLAG(double, rate, 0.0, "Samples per second (instead of --times).");
+ABSL_FLAG(std::string, scalar, "", "Interpolation of scalar joints (default linear).");
+ABSL_FLAG(std::string, rotation, "", "Interpolation of ball / free rotations (default slerp).");
+ABSL_FLAG(bool, clamp, false, "Clamp samples into the joint limits.");
+ABSL_FLAG(std::string, bvh, "", "BVH clip file (HIERARCHY + MOTION).");
+ABSL_FLAG(double, scale, 0.0, "BVH scale (e.g. 0.01 for cm -> m); 0 means 1.");
+ABSL_FLAG(std::string, motion, "", "Motion frames as JSON [[..], ..] (with --skeleton_id).");
+ABSL_FLAG(double, frame_time, 0.0, "Seconds between --motion frames.");
+ABSL_FLAG(int, every, 1, "Play every N-th clip frame.");
+ABSL_FLAG(int, first, 0, "First clip frame played.");
+ABSL_FLAG(int, count, 0, "Clip frames from --first (0: to the end).");
+ABSL_FLAG(std::string, start, "", "Start configuration as JSON [..].");
+ABSL_FLAG(std::string, waypoints, "",
+          "World poses as a JSON array of {\"position\":{..}, \"orientation\":{..}}.");
+ABSL_FLAG(double, max_step_m, 0.0, "Longest step, m (0: 0.01).");
+ABSL_FLAG(double, max_step_rad, 0.0, "Largest step rotation, rad (0: 0.05).");
+ABSL_FLAG(double, jump_threshold, 0.0, "Largest joint step (0: 0.5).");
+ABSL_FLAG(bool, free_orientation, false, "Only the position follows the path.");
+
+namespace kin::cli {
+namespace {
+
+// One accepted value of an enum flag.
+struct Choice {
+  std::string name;  // lower case
+  int value;
+};
+
+// EnumSpec: an enum flag and its values.
+struct EnumSpec {
+  const char* name;  // without "--"
+  const absl::Flag<std::string>* flag;
+  std::string proto_prefix;  // e.g. "IK_METHOD_"; empty when not a proto enum
+  std::vector<Choice> choices;
+};
+
+// The values of a proto enum but UNSPECIFIED, lower case, without `prefix`.
+std::vector<Choice> FromProto(const google::protobuf::EnumDescriptor* e,
+                              const std::string& prefix) {
+  std::vector<Choice> out;
+  for (int i = 0; i < e->value_count(); ++i) {
+    if (e->value(i)->number() == 0) continue;
+    std::string name = e->value(i)->name().substr(prefix.size());
+    out.push_back({absl::AsciiStrToLower(name), e->value(i)->number()});
+  }
+  return out;
+}
+
+const std::vector<EnumSpec>& Specs() {
+  static const std::vector<EnumSpec>* specs = new std::vector<EnumSpec>{
+      {"output", &FLAGS_output, "", {{"json", 0}, {"table", 1}}},
+      {"layout",
+       &FLAGS_layout,
+       "",
+       {{"quaternion", v1::POSE_LAYOUT_POSITION_QUATERNION},
+        {"matrix", v1::POSE_LAYOUT_MATRIX_4X4}}},
+      {"method", &FLAGS_method, "IK_METHOD_", FromProto(v1::IkMethod_descriptor(), "IK_METHOD_")},
+      {"scalar", &FLAGS_scalar, "SCALAR_INTERPOLATION_",
+       FromProto(v1::ScalarInterpolation_descriptor(), "SCALAR_INTERPOLATION_")},
+      {"rotation", &FLAGS_rotation, "ROTATION_INTERPOLATION_",
+       FromProto(v1::RotationInterpolation_descriptor(), "ROTATION_INTERPOLATION_")},
+  };
+  return *specs;
+}
+
+const EnumSpec& Spec(absl::string_view name) {
+  for (const EnumSpec& s : Specs()) {
+    if (s.name == name) return s;
+  }
+  std::abort();  // a reader below names a flag missing from Specs()
+}
+
+// The value of `spec`'s flag: nullopt when not given, kInvalidArgument when not accepted.
+absl::StatusOr<std::optional<int>> Parse(const EnumSpec& spec) {
+  const std::string given = absl::GetFlag(*spec.flag);
+  if (given.empty()) return std::optional<int>();
+  const std::string lower = absl::AsciiStrToLower(given);
+  const std::string prefix = absl::AsciiStrToLower(spec.proto_prefix);
+  for (const Choice& c : spec.choices) {
+    if (lower == c.name || (!prefix.empty() && lower == prefix + c.name)) {
+      return std::optional<int>(c.value);
+    }
+  }
+  std::vector<std::string> names;
+  for (const Choice& c : spec.choices) names.push_back(c.name);
+  return absl::InvalidArgumentError(absl::StrCat("--", spec.name, "=", given, ": unknown value '",
+                                                 given,
+                                                 "'; accepted: ", absl::StrJoin(names, ", ")));
+}
+
+std::optional<int> Read(absl::string_view name) {
+  absl::StatusOr<std::optional<int>> v = Parse(Spec(name));
+  return v.ok() ? *v : std::nullopt;
+}
+
+template <typename Enum>
+std::optional<Enum> ReadAs(absl::string_view name) {
+  std::optional<int> v = Read(name);
+  if (!v.has_value()) return std::nullopt;
+  return static_cast<Enum>(*v);
+}
+
+}  // namespace
+
+std::vector<std::string> AcceptedValues(absl::string_view flag) {
+  std::vector<std::string> out;
+  for (const EnumSpec& s : Specs()) {
+    if (s.name != flag) continue;
+    for (const Choice& c : s.choices) out.push_back(c.name);
+  }
+  return out;
+}
+
+absl::Status ValidateEnumFlags() {
+  for (const EnumSpec& s : Specs()) {
+    if (absl::StatusOr<std::optional<int>> v = Parse(s); !v.ok()) return v.status();
+  }
+  return absl::OkStatus();
+}
+
+OutputFormat Output() {
+  return Read("output").value_or(0) == 1 ? OutputFormat::kTable : OutputFormat::kJson;
+}
+std::optional<v1::PoseLayout> Layout() { return ReadAs<v1::PoseLayout>("layout"); }
+std::optional<v1::IkMethod> Method() { return ReadAs<v1::IkMethod>("method"); }
+std::optional<v1::ScalarInterpolation> Scalar() {
+  return ReadAs<v1::ScalarInterpolation>("scalar");
+}
+std::optional<v1::RotationInterpolation> Rotation() {
+  return ReadAs<v1::RotationInterpolation>("rotation");
+}
+
+}  // namespace kin::cli
