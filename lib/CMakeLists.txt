@@ -1,3 +1,14 @@
+# kin_base: what every program of the project shares and that needs neither Eigen nor protobuf:
+# reading a file (kinematics/file.h) and text hygiene (kinematics/text.h). The client library and
+# the CLI link only this part of lib/.
+add_library(kin_base
+  kinematics/file.cc
+  kinematics/text.cc
+)
+target_include_directories(kin_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kin_base PUBLIC absl::status absl::statusor absl::strings absl::str_format)
+set_target_properties(kin_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # kin_lib: the kinematics library. Eigen + Abseil (+ urdfdom for the importer); no protobuf, no gRPC.
 #
 # The core (skeletons, models, FK, the Jacobian, configuration utilities) is listed once, here:
@@ -10,7 +21,6 @@ set(KIN_LIB_CORE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/model.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/samples.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/skeleton.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/text.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/kinematics/workspace.cc
 )
 set(KIN_LIB_CORE_SOURCES ${KIN_LIB_CORE_SOURCES} PARENT_SCOPE)
@@ -26,8 +36,8 @@ add_library(kin_lib
 add_subdirectory(kinematics/ik)
 target_include_directories(kin_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kin_lib
-  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
-         absl::flat_hash_map absl::time
+  PUBLIC kin_base Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format
+         absl::span absl::flat_hash_map absl::time
   PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge ${KIN_TINYXML_LIBRARY})
 if(KIN_NO_MALLOC_CHECK)
   target_compile_definitions(kin_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)

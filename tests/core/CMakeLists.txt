@@ -44,7 +44,7 @@ target_compile_definitions(kin_core_nomalloc_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(kin_core_nomalloc_lib PUBLIC
                        -include ${CMAKE_CURRENT_SOURCE_DIR}/eigen_malloc_hook.h)
 target_link_libraries(kin_core_nomalloc_lib
-  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
+  PUBLIC kin_base Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format absl::span
          absl::flat_hash_map absl::time)
 add_executable(kin-test-core-eigen-nomalloc eigen_no_malloc_test.cc)
 target_include_directories(kin-test-core-eigen-nomalloc PRIVATE ${PROJECT_SOURCE_DIR})

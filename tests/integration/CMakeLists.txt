@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 
 add_executable(kin-test-integration
   animation_test.cc
+  cli_test.cc
   service_test.cc
   skeleton_proto.cc
 )
