@@ -11,5 +11,5 @@ target_link_libraries(kin_client
 # requests; cli_output.cc / cli_table.cc: JSON, tables and errors with a hint.
 add_executable(kinematics-cli cli_main.cc cli_commands.cc cli_flags.cc cli_input.cc cli_output.cc
                               cli_table.cc)
-target_link_libraries(kinematics-cli PRIVATE kin_client kin_base absl::flags absl::flags_parse
+target_link_libraries(kinematics-cli PRIVATE kin_client kin_skeleton_file kin_base absl::flags absl::flags_parse
                       absl::flags_usage absl::flags_reflection absl::strings absl::str_format)

@@ -57,7 +57,7 @@ int RunRegister(CommandContext& c) {
   if (c.args.empty()) {
     return Fail(absl::InvalidArgumentError("register: give a FILE (.urdf, .bvh or .json)"));
   }
-  absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(c.args[0]);
+  absl::StatusOr<v1::SkeletonSource> source = SkeletonSourceFromFile(c.args[0]);
   if (!source.ok()) return Fail(source.status());
   absl::StatusOr<v1::RegisterSkeletonResponse> r = c.client.Register(*source);
   if (!r.ok()) return Fail(r.status());

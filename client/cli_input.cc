@@ -80,46 +80,6 @@ absl::Status ParseRepeated(const std::string& json, const std::string& field,
   return absl::OkStatus();
 }
 
-namespace {
-
-// Offset of the first byte that is not part of valid UTF-8, or npos. Protobuf string fields must
-// hold UTF-8: a binary or corrupted file would otherwise fail in serialization (and reach the
-// server as an undecodable message) instead of giving a clear error here.
-size_t FirstInvalidUtf8(absl::string_view text) {
-  char32_t code_point;
-  for (size_t i = 0; i < text.size();) {
-    const size_t n = DecodeUtf8(text, i, &code_point);
-    if (n == 0) return i;
-    i += n;
-  }
-  return absl::string_view::npos;
-}
-
-}  // namespace
-
-absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path) {
-  absl::StatusOr<std::string> text = ReadFile(path);
-  if (!text.ok()) return text.status();
-  if (const size_t bad = FirstInvalidUtf8(*text); bad != absl::string_view::npos) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(path, ": byte ", bad, " is not UTF-8 text (a binary or corrupted file?)"));
-  }
-  v1::SkeletonSource source;
-  if (absl::EndsWithIgnoreCase(path, ".urdf") || absl::EndsWithIgnoreCase(path, ".xml")) {
-    source.set_urdf(*std::move(text));
-  } else if (absl::EndsWithIgnoreCase(path, ".bvh")) {
-    source.set_bvh(*std::move(text));
-  } else if (absl::EndsWithIgnoreCase(path, ".json")) {
-    if (absl::Status s = ParseJson(*text, source.mutable_skeleton(), path); !s.ok()) return s;
-  } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat(path,
-                     ": unknown skeleton file type (expected .urdf, .bvh or .json): rename it, or "
-                     "give a kinematics.v1.Skeleton in JSON as a .json file"));
-  }
-  return source;
-}
-
 absl::Status ParseRequest(google::protobuf::Message* request) {
   const std::string json = absl::GetFlag(FLAGS_request);
   if (json.empty()) return absl::OkStatus();

@@ -19,6 +19,7 @@
 #include "absl/strings/string_view.h"
 #include "client/cli_flags.h"
 #include "kinematics/v1/kinematics.pb.h"
+#include "proto/skeleton_file.h"
 
 namespace kin::cli {
 
@@ -42,9 +43,6 @@ namespace kin::cli {
                                          absl::string_view flag,
                                          google::protobuf::Message* request);
 
-// SourceFromFile: a skeleton file as a SkeletonSource, by its extension (.urdf / .xml, .bvh,
-// .json); kInvalidArgument for another extension or text that is not UTF-8.
-[[nodiscard]] absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path);
 
 // ParseRequest: --request into `request` when it is given.
 [[nodiscard]] absl::Status ParseRequest(google::protobuf::Message* request);
@@ -63,7 +61,7 @@ template <typename Request>
   if (!id.empty()) {
     request->set_skeleton_id(id);
   } else if (!file.empty()) {
-    absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(file);
+    absl::StatusOr<v1::SkeletonSource> source = SkeletonSourceFromFile(file);
     if (!source.ok()) return source.status();
     *request->mutable_inline_skeleton() = *std::move(source);
   } else if (request->skeleton_id().empty() && !request->has_inline_skeleton()) {

@@ -38,3 +38,10 @@ target_link_libraries(kin_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to warn about.
 target_compile_options(kin_proto PRIVATE -Wno-unused-parameter)
 set_target_properties(kin_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# kin_skeleton_file: a skeleton file (.urdf, .bvh, .json) as a SkeletonSource; for the server's
+# preloading and the CLI (hand-written, beside the generated code it needs).
+add_library(kin_skeleton_file skeleton_file.cc)
+target_include_directories(kin_skeleton_file PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(kin_skeleton_file PUBLIC kin_proto kin_base absl::statusor absl::strings)
+set_target_properties(kin_skeleton_file PROPERTIES POSITION_INDEPENDENT_CODE ON)

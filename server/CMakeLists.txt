@@ -27,5 +27,5 @@ target_link_libraries(kin_server
   PRIVATE OpenSSL::Crypto)
 
 add_executable(kinematics-server server_main.cc)
-target_link_libraries(kinematics-server PRIVATE kin_server gRPC::grpc++_reflection
+target_link_libraries(kinematics-server PRIVATE kin_server kin_skeleton_file gRPC::grpc++_reflection
                       absl::flags absl::flags_parse absl::flags_usage)

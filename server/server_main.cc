@@ -21,7 +21,6 @@
 #include <thread>
 #include <vector>
 
-#include <google/protobuf/util/json_util.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -39,6 +38,7 @@
 #include "absl/time/clock.h"
 #include "kinematics/file.h"
 #include "kinematics/samples.h"
+#include "proto/skeleton_file.h"
 #include "server/log.h"
 #include "server/service.h"
 #include "server/tls.h"
@@ -123,28 +123,6 @@ bool IsLoopbackAddress(absl::string_view listen) {
   in_addr v4{};
   const std::string h(host);
   return inet_pton(AF_INET, h.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
-}
-
-absl::StatusOr<v1::SkeletonSource> SourceFromFile(const std::string& path) {
-  absl::StatusOr<std::string> text = kin::ReadFile(path);
-  if (!text.ok()) return text.status();
-  v1::SkeletonSource source;
-  if (absl::EndsWithIgnoreCase(path, ".urdf") || absl::EndsWithIgnoreCase(path, ".xml")) {
-    source.set_urdf(*std::move(text));
-  } else if (absl::EndsWithIgnoreCase(path, ".bvh")) {
-    source.set_bvh(*std::move(text));
-  } else if (absl::EndsWithIgnoreCase(path, ".json")) {
-    google::protobuf::util::Status s =
-        google::protobuf::util::JsonStringToMessage(*text, source.mutable_skeleton());
-    if (!s.ok()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(path, ": not a kinematics.v1.Skeleton in JSON: ", s.message().as_string()));
-    }
-  } else {
-    return absl::InvalidArgumentError(
-        absl::StrCat(path, ": unknown skeleton file type (expected .urdf, .bvh or .json)"));
-  }
-  return source;
 }
 
 // ExitCode: 2 for a usage error (a flag or a file that is wrong), 1 for a failure to start.
@@ -376,7 +354,7 @@ absl::StatusOr<Preloaded> Preload(kin::server::KinematicsCore& core) {
     absl::StatusOr<kin::server::EntryPtr> entry;
     if (item.sample.has_value()) {
       entry = core.RegisterSkeleton(*item.sample, item.name, &already);
-    } else if (absl::StatusOr<v1::SkeletonSource> source = SourceFromFile(item.name);
+    } else if (absl::StatusOr<v1::SkeletonSource> source = kin::SkeletonSourceFromFile(item.name);
                source.ok()) {
       entry = core.Register(*source, absl::StrCat("--skeleton=", item.name), &already);
     } else {
