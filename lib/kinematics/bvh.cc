@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <fstream>
-#include <sstream>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "kinematics/file.h"
 #include "kinematics/text.h"
 
 namespace kin {
@@ -331,11 +330,9 @@ absl::StatusOr<BvhClip> ParseBvh(absl::string_view text, const BvhOptions& optio
 }
 
 absl::StatusOr<BvhClip> LoadBvhFile(const std::string& path, const BvhOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read BVH file ", Echo(path, 200)));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return ParseBvh(buffer.str(), options);
+  absl::StatusOr<std::string> text = ReadFile(path);
+  if (!text.ok()) return text.status();
+  return ParseBvh(*text, options);
 }
 
 }  // namespace kin

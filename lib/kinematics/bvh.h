@@ -65,7 +65,7 @@ struct BvhClip {
 
 // LoadBvhFile
 //
-// Reads and parses `path`. kNotFound when the file cannot be read.
+// Reads `path` (ReadFile, file.h: its errors name the path and the reason) and parses it.
 [[nodiscard]] absl::StatusOr<BvhClip> LoadBvhFile(const std::string& path,
                                                   const BvhOptions& options = {});
 

@@ -1,9 +1,7 @@
 #include "kinematics/urdf.h"
 
 #include <algorithm>
-#include <fstream>
 #include <mutex>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -17,6 +15,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "kinematics/file.h"
 #include "kinematics/text.h"
 #include "kinematics/urdf_scan.h"
 
@@ -268,11 +267,9 @@ absl::StatusOr<Skeleton> SkeletonFromUrdf(absl::string_view urdf_xml, const Urdf
 }
 
 absl::StatusOr<Skeleton> LoadUrdfFile(const std::string& path, const UrdfOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat("cannot read URDF file ", Echo(path, 200)));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return SkeletonFromUrdf(buffer.str(), options);
+  absl::StatusOr<std::string> text = ReadFile(path);
+  if (!text.ok()) return text.status();
+  return SkeletonFromUrdf(*text, options);
 }
 
 }  // namespace kin

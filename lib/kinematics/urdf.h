@@ -61,7 +61,7 @@ struct UrdfOptions {
 
 // LoadUrdfFile
 //
-// Reads `path` and imports it (SkeletonFromUrdf). kNotFound when the file cannot be read.
+// Reads `path` (ReadFile, file.h: its errors name the path and the reason) and imports it.
 [[nodiscard]] absl::StatusOr<Skeleton> LoadUrdfFile(const std::string& path,
                                                     const UrdfOptions& options = {});
 
