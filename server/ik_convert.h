@@ -24,7 +24,8 @@ namespace v1 = ::kinematics::v1;
 // IkScratch
 //
 // Solver memory for one IK request on one Model: the library's IkWorkspace and a request
-// object whose vectors and strings are reused from call to call.
+// object whose vectors and strings are reused from call to call (held in Scratch, see
+// skeleton_cache.h; FK and Jacobian requests use Scratch's Workspace instead).
 struct IkScratch {
   explicit IkScratch(const Model& model) : ws(model) {}
   IkWorkspace ws;

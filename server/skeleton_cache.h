@@ -55,7 +55,10 @@ std::string Sha256Hex(absl::string_view bytes);
 
 // Scratch
 //
-// Everything one request on one Model writes. Sized from the Model at construction.
+// Everything one request on one Model writes, leased from the entry's pool: the core library's
+// Workspace (FK, Jacobian) with the 6 x nv Jacobian matrix it fills, and IkScratch (IK and
+// Cartesian paths; it holds no Workspace of its own). Handlers use `ws` / `jacobian` for FK and
+// Jacobian requests, `ik` for IK ones. Sized from the Model at construction.
 struct Scratch {
   explicit Scratch(const Model& model);
   Workspace ws;

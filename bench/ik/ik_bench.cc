@@ -48,6 +48,7 @@
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/ik/ik.h"
 #include "kinematics/model.h"
+#include "kinematics/rotation.h"
 #include "kinematics/samples.h"
 #include "kinematics/urdf.h"
 #include "kinematics/workspace.h"
@@ -67,7 +68,7 @@ double ThreadCpuUs() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
 }
-constexpr double kPi = 3.14159265358979323846;
+using ::kin::kPi;
 
 struct ChainSpec {
   std::string name;

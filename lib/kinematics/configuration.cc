@@ -9,21 +9,6 @@
 namespace kin {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-// Quaternions are stored (w, x, y, z) in q.
-inline Eigen::Quaterniond LoadQuat(const double* p) {
-  return Eigen::Quaterniond(p[0], p[1], p[2], p[3]);
-}
-inline void StoreQuat(const Eigen::Quaterniond& quat, double* p) {
-  p[0] = quat.w(); p[1] = quat.x(); p[2] = quat.y(); p[3] = quat.z();
-}
-
-double WrapAngle(double a) {
-  a = std::remainder(a, 2.0 * kPi);
-  return a;
-}
-
 // Clamps a rotation vector into its per-component limits, 1e-12 rad inside them, so that the
 // quaternion stored afterwards (exp, then log again when checked) stays within the limits
 // despite rounding.
@@ -47,30 +32,23 @@ bool HasLimits3(const Model& m, int v) {
   return false;
 }
 
-Eigen::Quaterniond RandomQuat(Rng& rng) {
-  // Shoemake's uniform sampling of SO(3).
-  const double u1 = rng.Uniform01(), u2 = rng.Uniform01(), u3 = rng.Uniform01();
-  const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
-  Eigen::Quaterniond quat(a * std::sin(2 * kPi * u2), a * std::cos(2 * kPi * u2),
-                          b * std::sin(2 * kPi * u3), b * std::cos(2 * kPi * u3));
-  if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
-  return quat;
-}
-
 double BoundedOr(Rng& rng, double lo, double hi, double dlo, double dhi) {
   const double l = std::isfinite(lo) ? lo : (std::isfinite(hi) ? std::min(hi, dlo) : dlo);
   const double h = std::isfinite(hi) ? hi : (std::isfinite(lo) ? std::max(lo, dhi) : dhi);
   return rng.Uniform(l, h);
 }
 
-// Rotation part of a ball/free joint: clamp its rotation vector per component, into the box
-// and within kMaxLimitedRotation of zero. A box corner can lie farther than pi from zero, and
-// such a vector names a rotation whose own (shorter) rotation vector is outside the box. Then
-// the clamped vector is pulled back along the segment to the box's point nearest zero (which
-// validation keeps within kMaxLimitedRotation), staying in the box.
-bool ClampRotation(const Model& m, int v, double* quat_storage) {
+}  // namespace
+
+namespace internal {
+
+// A box corner can lie farther than pi from zero, and such a vector names a rotation whose own
+// (shorter) rotation vector is outside the box. Then the clamped vector is pulled back along the
+// segment to the box's point nearest zero (which validation keeps within kMaxLimitedRotation),
+// staying in the box.
+bool ClampBallRotation(const Model& m, int v, double* quat_storage) {
   if (!HasLimits3(m, v)) return false;
-  Eigen::Vector3d w = QuatLog(LoadQuat(quat_storage).normalized());
+  Eigen::Vector3d w = QuatLog(LoadQuaternion(quat_storage).normalized());
   if (!Clamp3(m, v, w)) return false;
   const double r = kMaxLimitedRotation - 1e-9;
   if (w.squaredNorm() > r * r) {
@@ -82,11 +60,21 @@ bool ClampRotation(const Model& m, int v, double* quat_storage) {
     const double t = a > 0 ? (-b + std::sqrt(std::max(0.0, b * b - a * cc))) / a : 0.0;
     w = c + std::clamp(t, 0.0, 1.0) * d;
   }
-  StoreQuat(QuatExp(w), quat_storage);
+  StoreQuaternion(QuatExp(w), quat_storage);
   return true;
 }
 
-}  // namespace
+}  // namespace internal
+
+Eigen::Quaterniond RandomQuaternion(Rng& rng) {
+  // Shoemake's uniform sampling of SO(3).
+  const double u1 = rng.Uniform01(), u2 = rng.Uniform01(), u3 = rng.Uniform01();
+  const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
+  return CanonicalQuaternion(Eigen::Quaterniond(a * std::sin(2 * kPi * u2),
+                                                a * std::cos(2 * kPi * u2),
+                                                b * std::sin(2 * kPi * u3),
+                                                b * std::cos(2 * kPi * u3)));
+}
 
 double Rng::Normal() {
   double u1 = Uniform01();
@@ -135,15 +123,15 @@ void RandomConfiguration(const Model& model, Rng& rng, Eigen::Ref<Eigen::VectorX
         q[iq] = BoundedOr(rng, model.lower[v], model.upper[v], -1.0, 1.0);
         break;
       case JointType::kBall:
-        StoreQuat(RandomQuat(rng), q.data() + iq);
-        ClampRotation(model, v, q.data() + iq);
+        StoreQuaternion(RandomQuaternion(rng), q.data() + iq);
+        internal::ClampBallRotation(model, v, q.data() + iq);
         break;
       case JointType::kFree:
         for (int k = 0; k < 3; ++k) {
           q[iq + k] = BoundedOr(rng, model.lower[v + k], model.upper[v + k], -1.0, 1.0);
         }
-        StoreQuat(RandomQuat(rng), q.data() + iq + 3);
-        ClampRotation(model, v + 3, q.data() + iq + 3);
+        StoreQuaternion(RandomQuaternion(rng), q.data() + iq + 3);
+        internal::ClampBallRotation(model, v + 3, q.data() + iq + 3);
         break;
     }
   }
@@ -167,14 +155,14 @@ void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
         q_out[iq] = q[iq] + dq[v];
         break;
       case JointType::kBall: {
-        const Eigen::Quaterniond r = LoadQuat(q.data() + iq) * QuatExp(dq.segment<3>(v));
-        StoreQuat(r.normalized(), q_out.data() + iq);
+        const Eigen::Quaterniond r = LoadQuaternion(q.data() + iq) * QuatExp(dq.segment<3>(v));
+        StoreQuaternion(r.normalized(), q_out.data() + iq);
         break;
       }
       case JointType::kFree: {
         for (int k = 0; k < 3; ++k) q_out[iq + k] = q[iq + k] + dq[v + k];
-        const Eigen::Quaterniond r = LoadQuat(q.data() + iq + 3) * QuatExp(dq.segment<3>(v + 3));
-        StoreQuat(r.normalized(), q_out.data() + iq + 3);
+        const Eigen::Quaterniond r = LoadQuaternion(q.data() + iq + 3) * QuatExp(dq.segment<3>(v + 3));
+        StoreQuaternion(r.normalized(), q_out.data() + iq + 3);
         break;
       }
     }
@@ -199,12 +187,12 @@ void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
         break;
       case JointType::kBall:
         dq.segment<3>(v) =
-            QuatLog(LoadQuat(q0.data() + iq).normalized().conjugate() * LoadQuat(q1.data() + iq).normalized());
+            QuatLog(LoadQuaternion(q0.data() + iq).normalized().conjugate() * LoadQuaternion(q1.data() + iq).normalized());
         break;
       case JointType::kFree:
         for (int k = 0; k < 3; ++k) dq[v + k] = q1[iq + k] - q0[iq + k];
-        dq.segment<3>(v + 3) = QuatLog(LoadQuat(q0.data() + iq + 3).normalized().conjugate() *
-                                       LoadQuat(q1.data() + iq + 3).normalized());
+        dq.segment<3>(v + 3) = QuatLog(LoadQuaternion(q0.data() + iq + 3).normalized().conjugate() *
+                                       LoadQuaternion(q1.data() + iq + 3).normalized());
         break;
     }
   }
@@ -224,14 +212,14 @@ bool ClampToLimits(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {
         break;
       }
       case JointType::kBall:
-        changed |= ClampRotation(model, v, q.data() + iq);
+        changed |= internal::ClampBallRotation(model, v, q.data() + iq);
         break;
       case JointType::kFree: {
         for (int k = 0; k < 3; ++k) {
           const double c = std::clamp(q[iq + k], model.lower[v + k], model.upper[v + k]);
           if (c != q[iq + k]) { q[iq + k] = c; changed = true; }
         }
-        changed |= ClampRotation(model, v + 3, q.data() + iq + 3);
+        changed |= internal::ClampBallRotation(model, v + 3, q.data() + iq + 3);
         break;
       }
     }
@@ -268,7 +256,7 @@ int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::Vecto
         }
         const int vr = free ? v + 3 : v;
         if (!HasLimits3(model, vr)) break;
-        const Eigen::Vector3d w = QuatLog(LoadQuat(q.data() + iq + (free ? 3 : 0)).normalized());
+        const Eigen::Vector3d w = QuatLog(LoadQuaternion(q.data() + iq + (free ? 3 : 0)).normalized());
         for (int k = 0; k < 3; ++k) {
           if (!check(f, vr + k, (free ? 3 : 0) + k, w[k])) return count;
         }
@@ -307,9 +295,9 @@ void NormalizeQuaternions(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {
     const JointType t = model.joint_type[f];
     if (t != JointType::kBall && t != JointType::kFree) continue;
     double* p = q.data() + model.idx_q[f] + (t == JointType::kFree ? 3 : 0);
-    Eigen::Quaterniond quat = LoadQuat(p).normalized();
+    Eigen::Quaterniond quat = LoadQuaternion(p).normalized();
     if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
-    StoreQuat(quat, p);
+    StoreQuaternion(quat, p);
   }
 }
 

@@ -15,6 +15,7 @@
 #include <string>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "absl/functional/function_ref.h"
 
@@ -58,6 +59,11 @@ Eigen::VectorXd MidRangeConfiguration(const Model& model);
 Eigen::VectorXd RandomConfiguration(const Model& model, Rng& rng);
 void RandomConfiguration(const Model& model, Rng& rng, Eigen::Ref<Eigen::VectorXd> q);
 
+// RandomQuaternion
+//
+// A unit quaternion uniform on SO(3) (Shoemake's method, three Uniform01 draws), w >= 0.
+Eigen::Quaterniond RandomQuaternion(Rng& rng);
+
 // Integrate
 //
 // q_out = q (+) dq: scalars add, quaternions are multiplied on the right by exp(dq) (the
@@ -74,8 +80,8 @@ void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
 
 // ClampToLimits
 //
-// Brings every bounded value of q into its limits (ball / free rotation vectors clamped per
-// component). Returns true when something changed.
+// Brings every bounded value of q into its limits (ball / free rotation vectors as
+// internal::ClampBallRotation). Returns true when something changed.
 bool ClampToLimits(const Model& model, Eigen::Ref<Eigen::VectorXd> q);
 
 // WithinLimits
@@ -110,6 +116,19 @@ int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::Vecto
 // Rescales every ball / free quaternion of q to unit norm (and w >= 0).
 void NormalizeQuaternions(const Model& model, Eigen::Ref<Eigen::VectorXd> q);
 
+namespace internal {
+
+// ClampBallRotation
+//
+// The one clamp of a ball joint's (or a free joint's) rotation, used by ClampToLimits,
+// RandomConfiguration and IK: the unit quaternion (w, x, y, z) at `quat_storage` is brought into
+// the box [model.lower, model.upper][v .. v + 2] on its rotation vector, each clamped component
+// 1e-12 rad inside the box, and the result pulled back within kMaxLimitedRotation of zero (a box
+// corner can lie beyond pi). Stored with w >= 0. No-op (false) when the three components are
+// unbounded or already inside; true when q changed.
+bool ClampBallRotation(const Model& model, int v, double* quat_storage);
+
+}  // namespace internal
 }  // namespace kin
 
 #endif  // KINEMATICS_CONFIGURATION_H_

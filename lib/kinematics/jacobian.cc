@@ -4,6 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "kinematics/forward_kinematics.h"
+#include "kinematics/jacobian_kernel.h"
 
 namespace kin {
 namespace internal {
@@ -27,47 +28,20 @@ void JacobianFromPoses(const Model& m, const Workspace& ws, int frame,
     const FkStep& st = steps[i];
     if (st.type == JointType::kFixed) continue;
     const Pose& pose = ws.world_T_frame[i];
+    const Pose& parent = ws.world_T_frame[st.parent];
     double* col = base + m.idx_v[i] * stride;
-    // Mimic joints add to their leader's column, hence "+=" for scalar joints.
-    const double gain = st.mimic ? st.mimic_multiplier : 1.0;
-    const Eigen::Vector3d r = point_world - pose.translation;
-    switch (st.type) {
-      case JointType::kFixed:
-        break;
-      case JointType::kRevolute:
-      case JointType::kPrismatic: {
-        // World axis: the axis is invariant under the joint's own motion.
-        Eigen::Vector3d w = Eigen::Vector3d::Zero();
-        switch (st.axis_kind) {
-          case AxisKind::kX: w = pose.rotation.col(0); break;
-          case AxisKind::kY: w = pose.rotation.col(1); break;
-          case AxisKind::kZ: w = pose.rotation.col(2); break;
-          case AxisKind::kGeneral: w.noalias() = pose.rotation * st.axis; break;
-        }
-        if (st.type == JointType::kRevolute) {
-          add(col, w.cross(r), w, gain);
-        } else {
-          add(col, w, Eigen::Vector3d::Zero(), gain);
-        }
-        break;
-      }
-      case JointType::kFree: {
-        // Translations along the parent-side joint frame's axes (before the joint's rotation).
-        const Eigen::Matrix3d world_R_joint =
-            ws.world_T_frame[st.parent].rotation * st.parent_T_joint.rotation;
-        for (int k = 0; k < 3; ++k) set(col + k * stride, world_R_joint.col(k), Eigen::Vector3d::Zero());
-        for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector3d e = pose.rotation.col(k);
-          set(col + (3 + k) * stride, e.cross(r), e);
-        }
-        break;
-      }
-      case JointType::kBall:
-        for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector3d e = pose.rotation.col(k);
-          set(col + k * stride, e.cross(r), e);
-        }
-        break;
+    if (st.type == JointType::kRevolute || st.type == JointType::kPrismatic) {
+      // Mimic joints add to their leader's column, hence "+=" for scalar joints.
+      const double gain = st.mimic ? st.mimic_multiplier : 1.0;
+      JointJacobianColumns(st, pose, parent, point_world,
+                           [&](int, const Eigen::Vector3d& lin, const Eigen::Vector3d& ang) {
+                             add(col, lin, ang, gain);
+                           });
+    } else {
+      JointJacobianColumns(st, pose, parent, point_world,
+                           [&](int k, const Eigen::Vector3d& lin, const Eigen::Vector3d& ang) {
+                             set(col + k * stride, lin, ang);
+                           });
     }
   }
 }

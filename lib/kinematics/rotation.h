@@ -1,7 +1,9 @@
 // File: kinematics/rotation.h
 //
-// Exponential and logarithm maps between rotation vectors (axis * angle, radians) and unit
-// quaternions, shared by configuration utilities, IK and interpolation.
+// The one home of the library's rotation math: pi, angle wrapping, quaternion storage in
+// configuration vectors, and the exponential and logarithm maps between rotation vectors
+// (axis * angle, radians) and unit quaternions. Used by the configuration utilities, FK, IK and
+// interpolation; tests/math/rotation_test.cc pins the maps near 0 and near pi.
 
 #ifndef KINEMATICS_ROTATION_H_
 #define KINEMATICS_ROTATION_H_
@@ -14,9 +16,46 @@
 
 namespace kin {
 
+// kPi
+//
+// pi as the nearest double. Defined here once (a C++17 inline variable) rather than taken from
+// M_PI (POSIX, not ISO C++) or EIGEN_PI (an Eigen-internal long double macro); std::numbers::pi
+// would do once the project moves to C++20.
+inline constexpr double kPi = 3.14159265358979323846;
+
+// WrapAngle
+//
+// `angle` (radians) minus the nearest multiple of 2 pi, in [-pi, pi] (std::remainder, exact).
+inline double WrapAngle(double angle) { return std::remainder(angle, 2.0 * kPi); }
+
+// LoadQuaternion / StoreQuaternion
+//
+// A quaternion as stored in a configuration vector, (w, x, y, z) at p[0..3]; no normalization.
+inline Eigen::Quaterniond LoadQuaternion(const double* p) {
+  return Eigen::Quaterniond(p[0], p[1], p[2], p[3]);
+}
+inline void StoreQuaternion(const Eigen::Quaterniond& quat, double* p) {
+  p[0] = quat.w();
+  p[1] = quat.x();
+  p[2] = quat.y();
+  p[3] = quat.z();
+}
+
+// CanonicalQuaternion
+//
+// `quat` or -quat (the same rotation), whichever has w >= 0.
+inline Eigen::Quaterniond CanonicalQuaternion(const Eigen::Quaterniond& quat) {
+  Eigen::Quaterniond out = quat;
+  if (out.w() < 0.0) out.coeffs() = -out.coeffs();
+  return out;
+}
+
 // QuatExp
 //
 // The unit quaternion of the rotation vector w (rotation of |w| radians about w / |w|).
+// Below |w| = 1e-8 the closed form (cos |w|/2, sin(|w|/2) w / |w|) is replaced by the
+// normalized first-order (1, w / 2), whose relative error (|w|^2 / 12 < 1e-17) is below
+// rounding; it also covers w = 0 and |w|^2 underflowing.
 inline Eigen::Quaterniond QuatExp(const Eigen::Vector3d& w) {
   const double angle = w.norm();
   if (angle < 1e-8) {
@@ -29,9 +68,11 @@ inline Eigen::Quaterniond QuatExp(const Eigen::Vector3d& w) {
 // QuatLog
 //
 // The rotation vector of the unit quaternion `quat`, of angle in [0, pi] (the shortest arc:
-// quat and -quat give the same result).
-inline Eigen::Vector3d QuatLog(Eigen::Quaterniond quat) {
-  if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+// quat and -quat give the same result). The angle is 2 atan2(|v|, w), accurate over the whole
+// range (also near pi, where w -> 0); below |v| = 1e-12 the factor angle / |v| is replaced by
+// 2 / w (relative error |v|^2 / 3 < 1e-24), which also covers v = 0.
+inline Eigen::Vector3d QuatLog(const Eigen::Quaterniond& quat_in) {
+  const Eigen::Quaterniond quat = CanonicalQuaternion(quat_in);
   const Eigen::Vector3d v = quat.vec();
   const double vn = v.norm();
   if (vn < 1e-12) return 2.0 * v / std::max(quat.w(), 1e-300);

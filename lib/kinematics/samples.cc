@@ -4,11 +4,10 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "kinematics/rotation.h"
 
 namespace kin::samples {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 FrameSpec Revolute(std::string name, std::string parent, std::string joint,
                    const Eigen::Vector3d& position) {

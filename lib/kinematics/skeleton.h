@@ -23,6 +23,7 @@
 #include <Eigen/Geometry>
 
 #include "absl/status/status.h"
+#include "kinematics/rotation.h"
 
 namespace kin {
 
@@ -75,7 +76,7 @@ inline constexpr double kMaxCoordinate = 1e9;
 // Ball-joint limits are a box on the rotation vector (log map, norm = angle <= pi). A limited
 // rotation is kept at most this angle (pi - 1e-6 rad): at pi itself the rotation vector's
 // sign is ambiguous. Validation refuses boxes that hold no rotation vector this short.
-inline constexpr double kMaxLimitedRotation = 3.14159265358979323846 - 1e-6;
+inline constexpr double kMaxLimitedRotation = kPi - 1e-6;
 
 // FrameSpec
 //

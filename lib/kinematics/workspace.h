@@ -1,8 +1,14 @@
 // File: kinematics/workspace.h
 //
-// All scratch memory a computation writes (Pinocchio's Data). Sized once from a Model; the hot
-// paths (FK, Jacobian, one IK iteration) never allocate. One Workspace per thread / request; a
-// Workspace may be reused for any number of calls on the Model it was built for.
+// All scratch memory FK and the Jacobian write (Pinocchio's Data). Sized once from a Model; the
+// hot paths never allocate. One Workspace per thread / request; a Workspace may be reused for
+// any number of calls on the Model it was built for.
+//
+// Which scratch type where: `Workspace` for ForwardKinematics, ComputeFramePose,
+// ForwardKinematicsBatch and ComputeJacobian (the caller owns the 6 x nv Jacobian matrix);
+// `IkWorkspace` (ik/ik_workspace.h) for SolveIk and ComputeCartesianPath, independent of this
+// one. The server's `Scratch` / `IkScratch` (server/skeleton_cache.h, server/ik_convert.h) only
+// bundle the two for a leased request.
 
 #ifndef KINEMATICS_WORKSPACE_H_
 #define KINEMATICS_WORKSPACE_H_
@@ -23,13 +29,8 @@ struct Workspace {
   int nv = 0;
   // world_T_frame[i]: pose of frame i in the root (world) frame after the last FK.
   std::vector<Pose> world_T_frame;
-  // Jacobian scratch, 6 x nv.
-  Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;
   // Frame-index scratch (one per frame): a root-to-frame path.
   std::vector<int> path;
-  // Configuration-sized and tangent-sized scratch vectors.
-  Eigen::VectorXd q_scratch;
-  Eigen::VectorXd v_scratch;
 };
 
 }  // namespace kin

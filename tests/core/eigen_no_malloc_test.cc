@@ -52,6 +52,7 @@ void Check(const Model& model, uint64_t seed) {
   const Eigen::VectorXd dq = Eigen::VectorXd::Constant(model.nv, 0.01);
   Eigen::VectorXd q_out(model.nq), dq_out(model.nv);
   Eigen::MatrixXd jac(6, model.nv);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> jac6(6, model.nv);  // fixed-row storage
   const FrameIndex tip(model.num_frames() - 1), mid(model.num_frames() / 2);
   kin_test::g_eigen_failures.store(0);
   bool ok = true;
@@ -61,7 +62,7 @@ void Check(const Model& model, uint64_t seed) {
     ok &= ComputeFramePose(model, ws, q2, tip, mid).ok();
     ok &= ComputeJacobian(model, ws, q, tip, Eigen::Vector3d(0.1, 0, 0), kRootFrame, jac).ok();
     ok &= ComputeJacobian(model, ws, q2, tip, Eigen::Vector3d::Zero(), mid, jac).ok();
-    ok &= ComputeJacobian(model, ws, q2, mid, Eigen::Vector3d::Zero(), tip, ws.jacobian).ok();
+    ok &= ComputeJacobian(model, ws, q2, mid, Eigen::Vector3d::Zero(), tip, jac6).ok();
     internal::ForwardKinematicsUnchecked(model, ws, q2.data());
     internal::JacobianFromPoses(model, ws, tip.value, Eigen::Vector3d(1, 2, 3), jac);
     Integrate(model, q, dq, q_out);

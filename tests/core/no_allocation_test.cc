@@ -145,6 +145,7 @@ void ExpectNoAllocations(const Model& model, uint64_t seed) {
   Eigen::VectorXd dq = Eigen::VectorXd::Constant(model.nv, 0.01);
   Eigen::VectorXd q_out(model.nq), dq_out(model.nv);
   Eigen::MatrixXd jac(6, model.nv);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> jac6(6, model.nv);  // fixed-row storage
   const FrameIndex tip(model.num_frames() - 1), mid(model.num_frames() / 2);
   const Eigen::Vector3d point(0.1, 0.2, -0.3);
   bool ok = true;
@@ -155,7 +156,7 @@ void ExpectNoAllocations(const Model& model, uint64_t seed) {
     ok &= pose.ok();
     ok &= ComputeJacobian(model, ws, q, tip, point, kRootFrame, jac).ok();
     ok &= ComputeJacobian(model, ws, q2, tip, point, mid, jac).ok();
-    ok &= ComputeJacobian(model, ws, q2, mid, Eigen::Vector3d::Zero(), tip, ws.jacobian).ok();
+    ok &= ComputeJacobian(model, ws, q2, mid, Eigen::Vector3d::Zero(), tip, jac6).ok();
     internal::ForwardKinematicsUnchecked(model, ws, q.data());
     internal::JacobianFromPoses(model, ws, tip.value, point, jac);
     Integrate(model, q, dq, q_out);

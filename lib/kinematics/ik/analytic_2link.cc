@@ -18,12 +18,11 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "kinematics/ik/common.h"
+#include "kinematics/rotation.h"
 
 namespace kin {
 namespace ik_internal {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Value equal to `value` modulo 2 pi that is within [lower, upper] and nearest to `seed`
 // (nearest to seed when unbounded). False when no such value exists.

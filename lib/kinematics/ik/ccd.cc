@@ -22,14 +22,6 @@ namespace kin {
 namespace ik_internal {
 namespace {
 
-// True when task `task` is moved by column c through the joint of its own frame.
-bool TaskUses(const IkWorkspace& ws, const Task& task, int c, int frame) {
-  for (int32_t k = task.path_begin; k < task.path_end; ++k) {
-    if (ws.path[k].column == c && ws.path[k].frame == frame) return true;
-  }
-  return false;
-}
-
 void UpdatePoints(IkWorkspace& ws) {
   for (Task& task : ws.tasks) {
     const Pose& pose = ws.world_T_frame[task.frame];
@@ -42,14 +34,9 @@ void UpdatePoints(IkWorkspace& ws) {
 
 AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings,
                    Budget& budget) {
-  Evaluation ev = Evaluate(model, ws, settings, ws.q, ws.error);
-  RecordBest(ws, ws.q, ev.cost);
-  if (ev.converged) return AttemptStop::kConverged;
-  if (ws.cols == 0) return AttemptStop::kStalled;
-  constexpr int kWindow = 32;
-  double window_cost = ev.cost;
-  for (int it = 0; it < settings.attempt_iterations; ++it) {
-    if (!budget.Tick()) return budget.stop();
+  AttemptLoop loop(settings, budget, /*window=*/32, /*decrease=*/0.95);
+  if (!loop.Start(model, ws)) return loop.stop();
+  while (loop.Next()) {
     for (int c = ws.cols - 1; c >= 0; --c) {
       const Column& col = ws.columns[c];
       if (col.sub != 0 || col.type == JointType::kFree) continue;
@@ -62,7 +49,7 @@ AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings
         double sa = 0.0;
         double sb = 0.0;
         for (const Task& task : ws.tasks) {
-          if (!TaskUses(ws, task, c, col.frame)) continue;
+          if (!TaskMovedBy(ws, task, col.frame)) continue;
           if (task.has_position) {
             AccumulateAlignment(a, task.position - o, task.point_world - o,
                                 task.sqrt_wp * task.sqrt_wp, &sa, &sb);
@@ -71,14 +58,13 @@ AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings
             AccumulateOrientation(a, task, ws.world_T_frame[task.frame].rotation, &sa, &sb);
           }
         }
-        if (sa == 0.0 && sb == 0.0) continue;
-        AddToScalar(ws, c, std::atan2(sb, sa), settings.respect_limits, ws.q);
+        TurnToOptimum(ws, c, sa, sb, settings.respect_limits, ws.q);
       } else if (col.type == JointType::kPrismatic) {
         const Eigen::Vector3d a = pose.rotation * model.axis[col.frame];
         double num = 0.0;
         double den = 0.0;
         for (const Task& task : ws.tasks) {
-          if (!task.has_position || !TaskUses(ws, task, c, col.frame)) continue;
+          if (!task.has_position || !TaskMovedBy(ws, task, col.frame)) continue;
           const double w = task.sqrt_wp * task.sqrt_wp;
           num += w * a.dot(task.position - task.point_world);
           den += w;
@@ -86,7 +72,7 @@ AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings
         if (den > 0.0) AddToScalar(ws, c, num / den, settings.respect_limits, ws.q);
       } else if (col.type == JointType::kBall) {
         for (const Task& task : ws.tasks) {
-          if (!TaskUses(ws, task, c, col.frame)) continue;
+          if (!TaskMovedBy(ws, task, col.frame)) continue;
           Eigen::Matrix3d rotation;
           if (task.has_position) {
             const Eigen::Vector3d v = task.point_world - o;
@@ -101,15 +87,9 @@ AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings
         }
       }
     }
-    ev = Evaluate(model, ws, settings, ws.q, ws.error);
-    RecordBest(ws, ws.q, ev.cost);
-    if (ev.converged) return AttemptStop::kConverged;
-    if ((it + 1) % kWindow == 0) {
-      if (!(ev.cost < 0.95 * window_cost)) return AttemptStop::kStalled;
-      window_cost = ev.cost;
-    }
+    if (!loop.EvaluateAndEnd(model, ws)) return loop.stop();
   }
-  return AttemptStop::kStalled;
+  return loop.stop();
 }
 
 }  // namespace ik_internal

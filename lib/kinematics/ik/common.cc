@@ -1,7 +1,9 @@
 // File: kinematics/ik/common.cc
 //
 // Shared IK parts: restricted FK, task error and Jacobian, integration, limits, the lecture's
-// column removal, Cholesky.
+// column removal, Cholesky. The per-joint math comes from the core library: FK from
+// fk_kernel.h, Jacobian columns from jacobian_kernel.h, rotations from rotation.h, the ball clamp
+// and SO(3) sampling from configuration.h.
 
 #include "kinematics/ik/common.h"
 
@@ -9,133 +11,22 @@
 #include <cmath>
 #include <limits>
 
+#include "kinematics/fk_kernel.h"
+#include "kinematics/jacobian_kernel.h"
+#include "kinematics/rotation.h"
+
 namespace kin {
 namespace ik_internal {
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-// Rotation of joint frame `r` by `angle` about its axis (r * R_axis(angle)).
-inline void RotateAbout(const Eigen::Matrix3d& r, AxisKind kind, const Eigen::Vector3d& axis,
-                        double angle, Eigen::Matrix3d& out) {
-  const double c = std::cos(angle);
-  const double s = std::sin(angle);
-  switch (kind) {
-    case AxisKind::kZ:
-      out.col(0) = c * r.col(0) + s * r.col(1);
-      out.col(1) = c * r.col(1) - s * r.col(0);
-      out.col(2) = r.col(2);
-      return;
-    case AxisKind::kX:
-      out.col(0) = r.col(0);
-      out.col(1) = c * r.col(1) + s * r.col(2);
-      out.col(2) = c * r.col(2) - s * r.col(1);
-      return;
-    case AxisKind::kY:
-      out.col(0) = c * r.col(0) - s * r.col(2);
-      out.col(1) = r.col(1);
-      out.col(2) = s * r.col(0) + c * r.col(2);
-      return;
-    case AxisKind::kGeneral:
-    default: {
-      const Eigen::Matrix3d m = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
-      out.noalias() = r * m;
-      return;
-    }
-  }
-}
-
-inline Eigen::Quaterniond QuaternionAt(const double* p) {
-  Eigen::Quaterniond quat(p[0], p[1], p[2], p[3]);
-  quat.normalize();
-  return quat;
-}
-
-inline void StoreQuaternion(const Eigen::Quaterniond& quat, double* p) {
-  double sign = quat.w() < 0.0 ? -1.0 : 1.0;
-  p[0] = sign * quat.w();
-  p[1] = sign * quat.x();
-  p[2] = sign * quat.y();
-  p[3] = sign * quat.z();
-}
-
-inline Eigen::Quaterniond ExpQuaternion(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  if (angle < 1e-12) {
-    Eigen::Quaterniond quat(1.0, 0.5 * w.x(), 0.5 * w.y(), 0.5 * w.z());
-    quat.normalize();
-    return quat;
-  }
-  const double s = std::sin(0.5 * angle) / angle;
-  return Eigen::Quaterniond(std::cos(0.5 * angle), s * w.x(), s * w.y(), s * w.z());
-}
-
-inline Eigen::Vector3d LogQuaternion(const Eigen::Quaterniond& quat_in) {
-  Eigen::Quaterniond quat = quat_in;
-  if (quat.w() < 0.0) quat.coeffs() = -quat.coeffs();
-  const Eigen::Vector3d v = quat.vec();
-  const double n = v.norm();
-  if (n < 1e-12) return 2.0 * v;
-  const double angle = 2.0 * std::atan2(n, quat.w());
-  return v * (angle / n);
-}
-
-inline double WrapPi(double a) {
-  a = std::fmod(a + kPi, 2.0 * kPi);
-  if (a < 0.0) a += 2.0 * kPi;
-  return a - kPi;
-}
-
-}  // namespace
-
-Eigen::Vector3d RotationLog(const Eigen::Matrix3d& rotation) {
-  return LogQuaternion(Eigen::Quaterniond(rotation));
-}
 
 void ChainFk(const Model& model, IkWorkspace& ws, const Eigen::VectorXd& q) {
-  std::vector<Pose>& poses = ws.world_T_frame;
-  const double* qd = q.data();
+  Pose* poses = ws.world_T_frame.data();
+  const FkStep* steps = model.fk_steps.data();
   for (int32_t f : ws.frames) {
     if (f == 0) {
       poses[0] = Pose();
       continue;
     }
-    const Pose& parent = poses[model.parent[f]];
-    const Pose& rest = model.parent_T_joint[f];
-    Pose& out = poses[f];
-    const JointType type = model.joint_type[f];
-    if (type == JointType::kRevolute) {
-      Eigen::Matrix3d joint_rotation;
-      joint_rotation.noalias() = parent.rotation * rest.rotation;
-      out.translation.noalias() = parent.rotation * rest.translation;
-      out.translation += parent.translation;
-      double value = qd[model.idx_q[f]];
-      if (model.mimic_leader[f] >= 0) {
-        value = model.mimic_multiplier[f] * value + model.mimic_offset[f];
-      }
-      RotateAbout(joint_rotation, model.axis_kind[f], model.axis[f], value, out.rotation);
-    } else if (type == JointType::kFixed) {
-      out = parent * rest;
-    } else if (type == JointType::kPrismatic) {
-      out = parent * rest;
-      double value = qd[model.idx_q[f]];
-      if (model.mimic_leader[f] >= 0) {
-        value = model.mimic_multiplier[f] * value + model.mimic_offset[f];
-      }
-      out.translation.noalias() += out.rotation * (model.axis[f] * value);
-    } else if (type == JointType::kBall) {
-      const Pose joint = parent * rest;
-      const Eigen::Matrix3d m = QuaternionAt(qd + model.idx_q[f]).toRotationMatrix();
-      out.translation = joint.translation;
-      out.rotation.noalias() = joint.rotation * m;
-    } else {  // kFree
-      const Pose joint = parent * rest;
-      const double* p = qd + model.idx_q[f];
-      const Eigen::Matrix3d m = QuaternionAt(p + 3).toRotationMatrix();
-      out.translation.noalias() = joint.rotation * Eigen::Vector3d(p[0], p[1], p[2]);
-      out.translation += joint.translation;
-      out.rotation.noalias() = joint.rotation * m;
-    }
+    internal::UpdateFrame(steps[f], poses[steps[f].parent], q.data(), poses[f]);
   }
 }
 
@@ -173,71 +64,24 @@ Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& setting
 void TaskJacobian(const Model& model, IkWorkspace& ws) {
   Eigen::MatrixXd& jac = ws.jacobian;
   jac.setZero();
+  const FkStep* steps = model.fk_steps.data();
   for (const Task& task : ws.tasks) {
-    const Eigen::Vector3d& p = task.point_world;
     const int pos_row = task.row;
     const int rot_row = task.row + (task.has_position ? 3 : 0);
     for (int32_t k = task.path_begin; k < task.path_end; ++k) {
       const PathEntry& entry = ws.path[k];
-      const Pose& pose = ws.world_T_frame[entry.frame];
-      const JointType type = model.joint_type[entry.frame];
-      const double m = entry.multiplier;
-      if (type == JointType::kRevolute) {
-        const Eigen::Vector3d a = pose.rotation * model.axis[entry.frame];
-        if (task.has_position) {
-          jac.block<3, 1>(pos_row, entry.column) +=
-              (m * task.sqrt_wp) * a.cross(p - pose.translation);
-        }
-        if (task.has_orientation) jac.block<3, 1>(rot_row, entry.column) += (m * task.sqrt_wo) * a;
-      } else if (type == JointType::kPrismatic) {
-        if (task.has_position) {
-          jac.block<3, 1>(pos_row, entry.column) +=
-              (m * task.sqrt_wp) * (pose.rotation * model.axis[entry.frame]);
-        }
-      } else if (type == JointType::kBall || type == JointType::kFree) {
-        int c = entry.column;
-        if (type == JointType::kFree) {
-          // Translations along the parent-side joint frame axes.
-          Eigen::Matrix3d joint_rotation;
-          joint_rotation.noalias() = ws.world_T_frame[model.parent[entry.frame]].rotation *
-                                     model.parent_T_joint[entry.frame].rotation;
-          if (task.has_position) {
-            for (int i = 0; i < 3; ++i) {
-              jac.block<3, 1>(pos_row, c + i) += task.sqrt_wp * joint_rotation.col(i);
-            }
-          }
-          c += 3;
-        }
-        for (int i = 0; i < 3; ++i) {
-          const Eigen::Vector3d e = pose.rotation.col(i);
-          if (task.has_position) {
-            jac.block<3, 1>(pos_row, c + i) += task.sqrt_wp * e.cross(p - pose.translation);
-          }
-          if (task.has_orientation) jac.block<3, 1>(rot_row, c + i) += task.sqrt_wo * e;
-        }
-      }
+      const FkStep& st = steps[entry.frame];
+      // Mimic joints add multiplier * their column to their leader's (entry.column).
+      const double gp = entry.multiplier * task.sqrt_wp;
+      const double go = entry.multiplier * task.sqrt_wo;
+      internal::JointJacobianColumns(
+          st, ws.world_T_frame[entry.frame], ws.world_T_frame[st.parent], task.point_world,
+          [&](int i, const Eigen::Vector3d& lin, const Eigen::Vector3d& ang) {
+            if (task.has_position) jac.block<3, 1>(pos_row, entry.column + i) += gp * lin;
+            if (task.has_orientation) jac.block<3, 1>(rot_row, entry.column + i) += go * ang;
+          });
     }
   }
-}
-
-void ClampBall(const double* lower, const double* upper, double* quaternion) {
-  bool bounded = false;
-  for (int i = 0; i < 3; ++i) {
-    if (std::isfinite(lower[i]) || std::isfinite(upper[i])) bounded = true;
-  }
-  if (!bounded) return;
-  Eigen::Vector3d w = LogQuaternion(QuaternionAt(quaternion));
-  bool changed = false;
-  for (int i = 0; i < 3; ++i) {
-    if (w[i] < lower[i]) {
-      w[i] = lower[i];
-      changed = true;
-    } else if (w[i] > upper[i]) {
-      w[i] = upper[i];
-      changed = true;
-    }
-  }
-  if (changed) StoreQuaternion(ExpQuaternion(w), quaternion);
 }
 
 void ClampColumns(const IkWorkspace& ws, Eigen::VectorXd& q) {
@@ -251,17 +95,26 @@ void ClampColumns(const IkWorkspace& ws, Eigen::VectorXd& q) {
         value = std::min(std::max(value, col.lower), col.upper);
       }
     } else if (col.type == JointType::kBall && col.sub == 0) {
-      ClampBall(model.lower.data() + col.v, model.upper.data() + col.v, q.data() + col.q);
+      internal::ClampBallRotation(model, col.v, q.data() + col.q);
     } else if (col.type == JointType::kFree && col.sub == 3) {
-      ClampBall(model.lower.data() + col.v, model.upper.data() + col.v, q.data() + col.q + 3);
+      internal::ClampBallRotation(model, col.v, q.data() + col.q + 3);
     }
   }
 }
 
-void IntegrateColumns(const Model& model, const IkWorkspace& ws, const Eigen::VectorXd& q,
+namespace {
+
+// p <- p * exp(w), renormalized, w >= 0 (p: a quaternion (w, x, y, z) in a configuration).
+void RotateStored(const Eigen::Vector3d& w, double* p) {
+  const Eigen::Quaterniond quat = LoadQuaternion(p).normalized() * QuatExp(w);
+  StoreQuaternion(CanonicalQuaternion(quat.normalized()), p);
+}
+
+}  // namespace
+
+void IntegrateColumns(const IkWorkspace& ws, const Eigen::VectorXd& q,
                       const Eigen::VectorXd& step, bool respect_limits, Eigen::VectorXd& out) {
   if (&out != &q) out = q;
-  (void)model;
   for (int c = 0; c < ws.cols; ++c) {
     const Column& col = ws.columns[c];
     switch (col.type) {
@@ -270,19 +123,13 @@ void IntegrateColumns(const Model& model, const IkWorkspace& ws, const Eigen::Ve
         out[col.q] += step[c];
         break;
       case JointType::kBall:
-        if (col.sub == 0) {
-          const Eigen::Quaterniond quat =
-              QuaternionAt(out.data() + col.q) * ExpQuaternion(step.segment<3>(c));
-          StoreQuaternion(quat.normalized(), out.data() + col.q);
-        }
+        if (col.sub == 0) RotateStored(step.segment<3>(c), out.data() + col.q);
         break;
       case JointType::kFree:
         if (col.sub < 3) {
           out[col.q + col.sub] += step[c];
         } else if (col.sub == 3) {
-          const Eigen::Quaterniond quat =
-              QuaternionAt(out.data() + col.q + 3) * ExpQuaternion(step.segment<3>(c));
-          StoreQuaternion(quat.normalized(), out.data() + col.q + 3);
+          RotateStored(step.segment<3>(c), out.data() + col.q + 3);
         }
         break;
       default:
@@ -306,18 +153,9 @@ void RandomColumns(const IkWorkspace& ws, Rng& rng, Eigen::VectorXd& q) {
       q[col.q + col.sub] = rng.Uniform(lo, hi);
     } else if ((col.type == JointType::kBall && col.sub == 0) ||
                (col.type == JointType::kFree && col.sub == 3)) {
-      // Uniform on SO(3) (Shoemake).
-      const double u1 = rng.Uniform01();
-      const double u2 = rng.Uniform01();
-      const double u3 = rng.Uniform01();
-      const double a = std::sqrt(1.0 - u1);
-      const double b = std::sqrt(u1);
-      Eigen::Quaterniond quat(a * std::sin(2 * kPi * u2), a * std::cos(2 * kPi * u2),
-                              b * std::sin(2 * kPi * u3), b * std::cos(2 * kPi * u3));
       double* p = q.data() + col.q + (col.type == JointType::kFree ? 3 : 0);
-      StoreQuaternion(quat, p);
-      const Model& model = *ws.model;
-      ClampBall(model.lower.data() + col.v, model.upper.data() + col.v, p);
+      StoreQuaternion(RandomQuaternion(rng), p);
+      internal::ClampBallRotation(*ws.model, col.v, p);
     }
   }
 }
@@ -331,14 +169,14 @@ double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q,
                         (col.type == JointType::kFree && col.sub < 3);
     if (scalar) {
       double d = q[col.q + col.sub] - seed[col.q + col.sub];
-      if (col.type == JointType::kRevolute && !col.bounded) d = WrapPi(d);
+      if (col.type == JointType::kRevolute && !col.bounded) d = WrapAngle(d);
       sum += d * d;
     } else if ((col.type == JointType::kBall && col.sub == 0) ||
                (col.type == JointType::kFree && col.sub == 3)) {
       const int off = col.type == JointType::kFree ? 3 : 0;
-      const Eigen::Quaterniond a = QuaternionAt(q.data() + col.q + off);
-      const Eigen::Quaterniond b = QuaternionAt(seed.data() + col.q + off);
-      sum += LogQuaternion(b.conjugate() * a).squaredNorm();
+      const Eigen::Quaterniond a = LoadQuaternion(q.data() + col.q + off).normalized();
+      const Eigen::Quaterniond b = LoadQuaternion(seed.data() + col.q + off).normalized();
+      sum += QuatLog(b.conjugate() * a).squaredNorm();
     }
   }
   return sum;
@@ -378,84 +216,105 @@ bool CholeskySolveInPlace(double* a, int n, int lda, double* b) {
 
 namespace {
 
-// Step over the free (not held) columns for residual ws.residual. Chooses the smaller normal
-// system given the number of free columns.
-void SolveFree(IkWorkspace& ws, double lambda, int free_count) {
+// Largest squared norm of a free (not held) column of ws.jacobian.
+double MaxFreeColumnNorm(const IkWorkspace& ws) {
   const int m = ws.rows;
-  const int n = ws.cols;
   const double* jac = ws.jacobian.data();  // m x n, column-major
-  const char* held = ws.held.data();
-  double* step = ws.step.data();
-  const double* r = ws.residual.data();
-  ws.step.setZero();
-  if (free_count == 0) return;
-  // Relative regularization so that lambda = 0 stays factorizable.
   double max_diag = 0.0;
-  for (int c = 0; c < n; ++c) {
-    if (held[c]) continue;
+  for (int c = 0; c < ws.cols; ++c) {
+    if (ws.held[c]) continue;
     const double* col = jac + c * m;
     double d = 0.0;
     for (int i = 0; i < m; ++i) d += col[i] * col[i];
     max_diag = std::max(max_diag, d);
   }
-  const double reg = lambda + 1e-12 * (1.0 + max_diag);
+  return max_diag;
+}
+
+// dq = J^T (J J^T + reg I)^-1 r over the free columns (the m x m system; lower triangle only).
+void SolveRowSystem(IkWorkspace& ws, double reg) {
+  const int m = ws.rows;
+  const int n = ws.cols;
+  const double* jac = ws.jacobian.data();
+  const char* held = ws.held.data();
   double* a = ws.normal.data();
   const int lda = static_cast<int>(ws.normal.rows());
   double* y = ws.rhs.data();
-  if (free_count >= m) {
-    // dq = J^T (J J^T + reg I)^-1 r over the free columns (lower triangle only).
+  for (int j = 0; j < m; ++j) {
+    for (int i = j; i < m; ++i) a[i + j * lda] = 0.0;
+  }
+  for (int c = 0; c < n; ++c) {
+    if (held[c]) continue;
+    const double* col = jac + c * m;
     for (int j = 0; j < m; ++j) {
-      for (int i = j; i < m; ++i) a[i + j * lda] = 0.0;
+      const double cj = col[j];
+      if (cj == 0.0) continue;
+      double* aj = a + j * lda;
+      for (int i = j; i < m; ++i) aj[i] += col[i] * cj;
     }
-    for (int c = 0; c < n; ++c) {
-      if (held[c]) continue;
-      const double* col = jac + c * m;
-      for (int j = 0; j < m; ++j) {
-        const double cj = col[j];
-        if (cj == 0.0) continue;
-        double* aj = a + j * lda;
-        for (int i = j; i < m; ++i) aj[i] += col[i] * cj;
-      }
+  }
+  for (int j = 0; j < m; ++j) a[j + j * lda] += reg;
+  for (int i = 0; i < m; ++i) y[i] = ws.residual[i];
+  if (!CholeskySolveInPlace(a, m, lda, y)) return;
+  for (int c = 0; c < n; ++c) {
+    if (held[c]) continue;
+    const double* col = jac + c * m;
+    double s = 0.0;
+    for (int i = 0; i < m; ++i) s += col[i] * y[i];
+    ws.step[c] = s;
+  }
+}
+
+// dq = (J^T J + reg I)^-1 J^T r (the n x n system), held rows / columns replaced by identity.
+void SolveColumnSystem(IkWorkspace& ws, double reg) {
+  const int m = ws.rows;
+  const int n = ws.cols;
+  const double* jac = ws.jacobian.data();
+  const char* held = ws.held.data();
+  const double* r = ws.residual.data();
+  double* a = ws.normal.data();
+  const int lda = static_cast<int>(ws.normal.rows());
+  double* y = ws.rhs.data();
+  for (int j = 0; j < n; ++j) {
+    const double* cj = jac + j * m;
+    if (held[j]) {
+      for (int i = j; i < n; ++i) a[i + j * lda] = 0.0;
+      a[j + j * lda] = 1.0;
+      y[j] = 0.0;
+      continue;
     }
-    for (int j = 0; j < m; ++j) a[j + j * lda] += reg;
-    for (int i = 0; i < m; ++i) y[i] = r[i];
-    if (!CholeskySolveInPlace(a, m, lda, y)) return;
-    for (int c = 0; c < n; ++c) {
-      if (held[c]) continue;
-      const double* col = jac + c * m;
-      double s = 0.0;
-      for (int i = 0; i < m; ++i) s += col[i] * y[i];
-      step[c] = s;
-    }
-  } else {
-    // dq = (J^T J + reg I)^-1 J^T r, held rows / columns replaced by identity.
-    for (int j = 0; j < n; ++j) {
-      const double* cj = jac + j * m;
-      if (held[j]) {
-        for (int i = j; i < n; ++i) a[i + j * lda] = 0.0;
-        a[j + j * lda] = 1.0;
-        y[j] = 0.0;
+    double s = 0.0;
+    for (int k = 0; k < m; ++k) s += cj[k] * r[k];
+    y[j] = s;
+    for (int i = j; i < n; ++i) {
+      if (held[i]) {
+        a[i + j * lda] = 0.0;
         continue;
       }
-      double s = 0.0;
-      for (int k = 0; k < m; ++k) s += cj[k] * r[k];
-      y[j] = s;
-      for (int i = j; i < n; ++i) {
-        if (held[i]) {
-          a[i + j * lda] = 0.0;
-          continue;
-        }
-        const double* ci = jac + i * m;
-        double v = 0.0;
-        for (int k = 0; k < m; ++k) v += ci[k] * cj[k];
-        a[i + j * lda] = v;
-      }
-      a[j + j * lda] += reg;
+      const double* ci = jac + i * m;
+      double v = 0.0;
+      for (int k = 0; k < m; ++k) v += ci[k] * cj[k];
+      a[i + j * lda] = v;
     }
-    if (!CholeskySolveInPlace(a, n, lda, y)) return;
-    for (int c = 0; c < n; ++c) {
-      if (!held[c]) step[c] = y[c];
-    }
+    a[j + j * lda] += reg;
+  }
+  if (!CholeskySolveInPlace(a, n, lda, y)) return;
+  for (int c = 0; c < n; ++c) {
+    if (!held[c]) ws.step[c] = y[c];
+  }
+}
+
+// Step over the free (not held) columns for residual ws.residual, through the smaller normal
+// system given the number of free columns. A relative regularization keeps lambda = 0
+// factorizable.
+void SolveFree(IkWorkspace& ws, double lambda, int free_count) {
+  ws.step.setZero();
+  if (free_count == 0) return;
+  const double reg = lambda + 1e-12 * (1.0 + MaxFreeColumnNorm(ws));
+  if (free_count >= ws.rows) {
+    SolveRowSystem(ws, reg);
+  } else {
+    SolveColumnSystem(ws, reg);
   }
 }
 
@@ -508,6 +367,73 @@ void RecordBest(IkWorkspace& ws, const Eigen::VectorXd& q, double cost) {
   }
 }
 
+bool AttemptLoop::Start(const Model& model, IkWorkspace& ws, Evaluation* ev) {
+  const Evaluation start = Evaluate(model, ws, settings_, ws.q, ws.error);
+  if (ev != nullptr) *ev = start;
+  RecordBest(ws, ws.q, start.cost);
+  window_cost_ = start.cost;
+  if (start.converged) {
+    stop_ = AttemptStop::kConverged;
+    return false;
+  }
+  if (ws.cols == 0) {
+    stop_ = AttemptStop::kStalled;
+    return false;
+  }
+  return true;
+}
+
+bool AttemptLoop::Next() {
+  if (iteration_ >= settings_.attempt_iterations) {
+    stop_ = AttemptStop::kStalled;
+    return false;
+  }
+  if (!budget_.Tick()) {
+    stop_ = budget_.stop();
+    return false;
+  }
+  ++iteration_;
+  return true;
+}
+
+bool AttemptLoop::EvaluateAndEnd(const Model& model, IkWorkspace& ws) {
+  return End(ws, Evaluate(model, ws, settings_, ws.q, ws.error));
+}
+
+bool AttemptLoop::StepAndEnd(const Model& model, IkWorkspace& ws) {
+  IntegrateColumns(ws, ws.q, ws.step, settings_.respect_limits, ws.q);
+  return EvaluateAndEnd(model, ws);
+}
+
+bool AttemptLoop::End(IkWorkspace& ws, const Evaluation& ev) {
+  RecordBest(ws, ws.q, ev.cost);
+  if (ev.converged) {
+    stop_ = AttemptStop::kConverged;
+    return false;
+  }
+  if (iteration_ % window_ == 0) {
+    if (!(ev.cost < decrease_ * window_cost_)) {
+      stop_ = AttemptStop::kStalled;
+      return false;
+    }
+    window_cost_ = ev.cost;
+  }
+  return true;
+}
+
+bool TaskMovedBy(const IkWorkspace& ws, const Task& task, int frame) {
+  for (int32_t k = task.path_begin; k < task.path_end; ++k) {
+    if (ws.path[k].frame == frame) return true;
+  }
+  return false;
+}
+
+void TurnToOptimum(const IkWorkspace& ws, int c, double a, double b, bool respect_limits,
+                   Eigen::VectorXd& q) {
+  if (a == 0.0 && b == 0.0) return;
+  AddToScalar(ws, c, std::atan2(b, a), respect_limits, q);
+}
+
 void AddToScalar(const IkWorkspace& ws, int c, double delta, bool respect_limits,
                  Eigen::VectorXd& q) {
   const Column& col = ws.columns[c];
@@ -523,9 +449,9 @@ void RotateBall(const Model& model, const IkWorkspace& ws, int c,
   // frame' = world_rotation * frame = joint * M * (frame^T world_rotation frame).
   const Eigen::Matrix3d local = frame_rotation.transpose() * world_rotation * frame_rotation;
   double* p = q.data() + col.q;
-  const Eigen::Quaterniond quat = QuaternionAt(p) * Eigen::Quaterniond(local);
-  StoreQuaternion(quat.normalized(), p);
-  if (respect_limits) ClampBall(model.lower.data() + col.v, model.upper.data() + col.v, p);
+  const Eigen::Quaterniond quat = LoadQuaternion(p).normalized() * Eigen::Quaterniond(local);
+  StoreQuaternion(CanonicalQuaternion(quat.normalized()), p);
+  if (respect_limits) internal::ClampBallRotation(model, col.v, p);
 }
 
 }  // namespace ik_internal

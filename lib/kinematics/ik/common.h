@@ -103,7 +103,8 @@ struct Evaluation {
 
 // ChainFk
 //
-// world_T_frame for every frame in ws.frames, from q (size nq, unit quaternions).
+// world_T_frame for every frame in ws.frames (into ws.world_T_frame), from q (size nq, unit
+// quaternions): the core library's per-joint kernel (internal::UpdateFrame) over those frames.
 void ChainFk(const Model& model, IkWorkspace& ws, const Eigen::VectorXd& q);
 
 // Evaluate
@@ -117,38 +118,29 @@ Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& setting
 //
 // Weighted task Jacobian (ws.rows x ws.cols) into ws.jacobian from the poses of the last
 // ChainFk / Evaluate: rows of a task follow its error (position then orientation, world axes),
-// columns the moving degrees of freedom.
+// columns the moving degrees of freedom. The columns are the core library's
+// (internal::JointJacobianColumns), scaled by the square roots of the task's weights.
 void TaskJacobian(const Model& model, IkWorkspace& ws);
-
-// RotationLog
-//
-// Rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix.
-Eigen::Vector3d RotationLog(const Eigen::Matrix3d& rotation);
 
 // IntegrateColumns
 //
 // out = q (+) step over the moving degrees of freedom (scalars add, ball / free rotations are
 // multiplied on the right by exp(step), free translations add), then, when limits are
 // respected, clamped into them. `out` may alias `q`.
-void IntegrateColumns(const Model& model, const IkWorkspace& ws, const Eigen::VectorXd& q,
+void IntegrateColumns(const IkWorkspace& ws, const Eigen::VectorXd& q,
                       const Eigen::VectorXd& step, bool respect_limits, Eigen::VectorXd& out);
 
 // ClampColumns
 //
-// Brings the moving degrees of freedom of q within their limits.
+// Brings the moving degrees of freedom of q within their limits: scalars clamped, ball / free
+// rotations by internal::ClampBallRotation (the clamp of ClampToLimits).
 void ClampColumns(const IkWorkspace& ws, Eigen::VectorXd& q);
-
-// ClampBall
-//
-// Clamps the rotation vector of the unit quaternion (w, x, y, z) at `quaternion` to
-// [lower, upper] per component (ball limits as in FrameSpec). No-op when unbounded.
-void ClampBall(const double* lower, const double* upper, double* quaternion);
 
 // RandomColumns
 //
 // Draws the moving degrees of freedom of q uniformly within their limits (unbounded revolute in
-// [-pi, pi], unbounded translations in [-1, 1] m, ball rotations uniform then clamped); the
-// other entries of q are left alone.
+// [-pi, pi], unbounded translations in [-1, 1] m, ball rotations RandomQuaternion then
+// clamped); the other entries of q are left alone.
 void RandomColumns(const IkWorkspace& ws, Rng& rng, Eigen::VectorXd& q);
 
 // SeedDistance
@@ -199,6 +191,12 @@ inline void AccumulateOrientation(const Eigen::Vector3d& axis, const Task& task,
     AccumulateAlignment(axis, task.rotation.col(k), frame_rotation.col(k), w, a, b);
   }
 }
+// True when `frame`'s joint is on the path of `task` (it moves the task's frame).
+bool TaskMovedBy(const IkWorkspace& ws, const Task& task, int frame);
+// Turns the scalar joint of column c by atan2(b, a), the optimum of the alignment terms
+// accumulated in (a, b); nothing when both are zero.
+void TurnToOptimum(const IkWorkspace& ws, int c, double a, double b, bool respect_limits,
+                   Eigen::VectorXd& q);
 // Adds `delta` to scalar joint of column c (clamped when limits are respected).
 void AddToScalar(const IkWorkspace& ws, int c, double delta, bool respect_limits,
                  Eigen::VectorXd& q);
@@ -207,6 +205,50 @@ void AddToScalar(const IkWorkspace& ws, int c, double delta, bool respect_limits
 void RotateBall(const Model& model, const IkWorkspace& ws, int c,
                 const Eigen::Matrix3d& world_rotation, const Eigen::Matrix3d& frame_rotation,
                 bool respect_limits, Eigen::VectorXd& q);
+
+// AttemptLoop
+//
+// The frame of an attempt shared by the iterative methods: the evaluation of the start, the
+// iteration cap and the budget before each iteration, and at the end of each iteration the
+// best-so-far record, the convergence test and the stall window (the attempt has stalled when
+// the cost did not fall below `decrease` times its value at the window's start over `window`
+// iterations). Use:
+//   AttemptLoop loop(settings, budget, kWindow, kDecrease);
+//   if (!loop.Start(model, ws)) return loop.stop();
+//   while (loop.Next()) {
+//     ...one iteration: a new ws.q (or ws.step, then StepAndEnd)...
+//     if (!loop.EvaluateAndEnd(model, ws)) return loop.stop();
+//   }
+//   return loop.stop();
+class AttemptLoop {
+ public:
+  AttemptLoop(const Settings& settings, Budget& budget, int window, double decrease)
+      : settings_(settings), budget_(budget), window_(window), decrease_(decrease) {}
+  // Evaluates ws.q into ws.error (also into `ev` when given) and records it. False when the
+  // attempt ends here: converged, or nothing can move (stalled).
+  bool Start(const Model& model, IkWorkspace& ws, Evaluation* ev = nullptr);
+  // True when one more iteration may run (the attempt's cap, then the budget's Tick).
+  bool Next();
+  // After an iteration whose configuration ws.q has evaluation `ev`. False when the attempt
+  // ends: converged, or stalled by the window rule.
+  bool End(IkWorkspace& ws, const Evaluation& ev);
+  // End after evaluating ws.q (into ws.error).
+  bool EvaluateAndEnd(const Model& model, IkWorkspace& ws);
+  // ws.q (+)= ws.step (IntegrateColumns, clamped when limits are respected), then
+  // EvaluateAndEnd.
+  bool StepAndEnd(const Model& model, IkWorkspace& ws);
+  // Why the attempt ended (valid once Start, Next or End returned false).
+  AttemptStop stop() const { return stop_; }
+
+ private:
+  const Settings& settings_;
+  Budget& budget_;
+  int window_;
+  double decrease_;
+  int iteration_ = 0;         // iterations started
+  double window_cost_ = 0.0;  // cost at the start of the current window
+  AttemptStop stop_ = AttemptStop::kStalled;
+};
 
 // Attempt functions: run one method from ws.q until convergence, a stall, the attempt's
 // iteration cap or the budget's end; ws.q holds the attempt's last configuration and

@@ -19,10 +19,10 @@ namespace ik_internal {
 
 AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Settings& settings,
                                   Budget& budget) {
-  Evaluation ev = Evaluate(model, ws, settings, ws.q, ws.error);
-  RecordBest(ws, ws.q, ev.cost);
-  if (ev.converged) return AttemptStop::kConverged;
-  if (ws.cols == 0) return AttemptStop::kStalled;
+  // The cost must fall below 70 % every 8 iterations.
+  AttemptLoop loop(settings, budget, /*window=*/8, /*decrease=*/0.7);
+  Evaluation ev;
+  if (!loop.Start(model, ws, &ev)) return loop.stop();
   // Initial damping relative to the largest diagonal entry of J^T W J (tuned on kin-ikbench:
   // 1e-2 needs about half the iterations of the textbook 1e-3 on these arms).
   constexpr double kInitialDamping = 1e-2;
@@ -31,45 +31,38 @@ AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Set
   for (int c = 0; c < ws.cols; ++c) {
     max_diag = std::max(max_diag, ws.jacobian.col(c).squaredNorm());
   }
-  double lambda = settings.initial_damping > 0.0 ? settings.initial_damping : kInitialDamping * max_diag;
+  double lambda =
+      settings.initial_damping > 0.0 ? settings.initial_damping : kInitialDamping * max_diag;
   lambda = std::max(lambda, 1e-12);
   double nu = 2.0;
-  double cost = ev.cost;
-  double window_cost = cost;
-  constexpr int kWindow = 8;
-  constexpr double kWindowDecrease = 0.7;  // the cost must fall below 70 % every 8 iterations
-  constexpr double kMaxNu = 1e5;           // ~16 rejections in a row: stalled
-  for (int it = 0; it < settings.attempt_iterations; ++it) {
-    if (!budget.Tick()) return budget.stop();
+  constexpr double kMaxNu = 1e5;  // ~16 rejections in a row: stalled
+  while (loop.Next()) {
     ws.limit_holds += SolveStep(ws, ws.q, lambda, settings.respect_limits);
     ws.jdq.noalias() = ws.jacobian * ws.step;
     const double predicted = ws.error.dot(ws.jdq) - 0.5 * ws.jdq.squaredNorm();
-    IntegrateColumns(model, ws, ws.q, ws.step, settings.respect_limits, ws.q_trial);
+    IntegrateColumns(ws, ws.q, ws.step, settings.respect_limits, ws.q_trial);
     const Evaluation trial = Evaluate(model, ws, settings, ws.q_trial, ws.error_trial);
-    const double actual = cost - trial.cost;
-    if (actual > 0.0) {
+    const double actual = ev.cost - trial.cost;
+    if (actual > 0.0) {  // accepted: the gain ratio sets the next damping
       ws.q.swap(ws.q_trial);
       ws.error.swap(ws.error_trial);
-      cost = trial.cost;
-      RecordBest(ws, ws.q, cost);
-      if (trial.converged) return AttemptStop::kConverged;
-      TaskJacobian(model, ws);
-      const double rho = predicted > 0.0 ? actual / predicted : 1.0;
-      const double t = 2.0 * rho - 1.0;
-      lambda *= std::max(1.0 / 3.0, 1.0 - t * t * t);
-      lambda = std::max(lambda, 1e-12);
-      nu = 2.0;
-    } else {
+      ev = trial;
+      if (!ev.converged) {
+        TaskJacobian(model, ws);
+        const double rho = predicted > 0.0 ? actual / predicted : 1.0;
+        const double t = 2.0 * rho - 1.0;
+        lambda *= std::max(1.0 / 3.0, 1.0 - t * t * t);
+        lambda = std::max(lambda, 1e-12);
+        nu = 2.0;
+      }
+    } else {  // rejected: ws.q (and ev) stay, the damping grows
       lambda *= nu;
       nu *= 2.0;
       if (nu > kMaxNu || !std::isfinite(lambda)) return AttemptStop::kStalled;
     }
-    if ((it + 1) % kWindow == 0) {
-      if (cost > kWindowDecrease * window_cost) return AttemptStop::kStalled;
-      window_cost = cost;
-    }
+    if (!loop.End(ws, ev)) return loop.stop();
   }
-  return AttemptStop::kStalled;
+  return loop.stop();
 }
 
 }  // namespace ik_internal

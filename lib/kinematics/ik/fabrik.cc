@@ -25,13 +25,6 @@ namespace kin {
 namespace ik_internal {
 namespace {
 
-bool TaskUsesFrame(const IkWorkspace& ws, const Task& task, int frame) {
-  for (int32_t k = task.path_begin; k < task.path_end; ++k) {
-    if (ws.path[k].frame == frame) return true;
-  }
-  return false;
-}
-
 // Current positions of every node from ws.world_T_frame.
 void CurrentNodes(IkWorkspace& ws) {
   const int count = static_cast<int>(ws.node_parent.size());
@@ -99,118 +92,130 @@ void PrepareFabrik(const Model& model, IkWorkspace& ws) {
   ws.node_sum.assign(count, Eigen::Vector3d::Zero());
 }
 
-AttemptStop RunFabrik(const Model& model, IkWorkspace& ws, const Settings& settings,
-                      Budget& budget) {
-  Evaluation ev = Evaluate(model, ws, settings, ws.q, ws.error);
-  RecordBest(ws, ws.q, ev.cost);
-  if (ev.converged) return AttemptStop::kConverged;
-  if (ws.cols == 0) return AttemptStop::kStalled;
+namespace {
+
+// Node positions and segment lengths at the current configuration (poses are current).
+void MeasureNodes(IkWorkspace& ws) {
   const int count = static_cast<int>(ws.node_parent.size());
-  constexpr int kWindow = 32;
-  double window_cost = ev.cost;
-  for (int it = 0; it < settings.attempt_iterations; ++it) {
-    if (!budget.Tick()) return budget.stop();
-    // Node positions and segment lengths at the current configuration (poses are current).
+  CurrentNodes(ws);
+  for (int k = 0; k < count; ++k) {
+    const int p = ws.node_parent[k];
+    ws.node_length[k] = p >= 0 ? (ws.node_now[k] - ws.node_now[p]).norm() : 0.0;
+    ws.node_sum[k].setZero();
+    ws.node_weight[k] = 0.0;
+  }
+}
+
+// Backward reaching: end points on their targets, toward the base.
+void ReachBackward(IkWorkspace& ws) {
+  const int count = static_cast<int>(ws.node_parent.size());
+  for (int k = count - 1; k >= 0; --k) {
+    if (ws.node_task[k] >= 0) {
+      ws.node_backward[k] = ws.tasks[ws.node_task[k]].position;
+    } else if (ws.node_weight[k] > 0.0) {
+      ws.node_backward[k] = ws.node_sum[k] / ws.node_weight[k];
+    } else {
+      ws.node_backward[k] = ws.node_now[k];
+    }
+    const int p = ws.node_parent[k];
+    if (p < 0) continue;
+    const Eigen::Vector3d dir = ws.node_now[p] - ws.node_backward[k];
+    const double norm = dir.norm();
+    const Eigen::Vector3d proposal =
+        norm > 1e-12 ? Eigen::Vector3d(ws.node_backward[k] + (ws.node_length[k] / norm) * dir)
+                     : Eigen::Vector3d(ws.node_backward[k] + (ws.node_now[p] - ws.node_now[k]));
+    ws.node_sum[p] += proposal;
+    ws.node_weight[p] += 1.0;
+  }
+}
+
+// Forward reaching: from the anchored nodes outward.
+void ReachForward(IkWorkspace& ws) {
+  const int count = static_cast<int>(ws.node_parent.size());
+  for (int k = 0; k < count; ++k) {
+    const int p = ws.node_parent[k];
+    if (p < 0) {
+      ws.node_forward[k] = ws.node_now[k];
+      continue;
+    }
+    const Eigen::Vector3d dir = ws.node_backward[k] - ws.node_forward[p];
+    const double norm = dir.norm();
+    ws.node_forward[k] =
+        norm > 1e-12 ? Eigen::Vector3d(ws.node_forward[p] + (ws.node_length[k] / norm) * dir)
+                     : Eigen::Vector3d(ws.node_forward[p] + (ws.node_now[k] - ws.node_now[p]));
+  }
+}
+
+// Recovery of the joint values, base to tip: each joint turns (or slides) about its own axis so
+// that the nodes below it best match their FABRIK positions.
+void RecoverJoints(const Model& model, IkWorkspace& ws, const Settings& settings) {
+  const int count = static_cast<int>(ws.node_parent.size());
+  for (int j = 0; j < count; ++j) {
+    const int c = ws.node_column[j];
+    if (c < 0) continue;
+    const Column& col = ws.columns[c];
+    ChainFk(model, ws, ws.q);
     CurrentNodes(ws);
-    for (int k = 0; k < count; ++k) {
-      const int p = ws.node_parent[k];
-      ws.node_length[k] = p >= 0 ? (ws.node_now[k] - ws.node_now[p]).norm() : 0.0;
-      ws.node_sum[k].setZero();
-      ws.node_weight[k] = 0.0;
-    }
-    // Backward reaching: end points on their targets, toward the base.
-    for (int k = count - 1; k >= 0; --k) {
-      if (ws.node_task[k] >= 0) {
-        ws.node_backward[k] = ws.tasks[ws.node_task[k]].position;
-      } else if (ws.node_weight[k] > 0.0) {
-        ws.node_backward[k] = ws.node_sum[k] / ws.node_weight[k];
-      } else {
-        ws.node_backward[k] = ws.node_now[k];
+    const Pose& pose = ws.world_T_frame[col.frame];
+    const Eigen::Vector3d& o = pose.translation;
+    if (col.type == JointType::kRevolute) {
+      const Eigen::Vector3d a = pose.rotation * model.axis[col.frame];
+      double sa = 0.0;
+      double sb = 0.0;
+      for (int32_t d = ws.desc_begin[j]; d < ws.desc_end[j]; ++d) {
+        const int k = ws.desc[d];
+        AccumulateAlignment(a, ws.node_forward[k] - o, ws.node_now[k] - o, 1.0, &sa, &sb);
       }
-      const int p = ws.node_parent[k];
-      if (p < 0) continue;
-      const Eigen::Vector3d dir = ws.node_now[p] - ws.node_backward[k];
-      const double norm = dir.norm();
-      const Eigen::Vector3d proposal =
-          norm > 1e-12 ? Eigen::Vector3d(ws.node_backward[k] + (ws.node_length[k] / norm) * dir)
-                       : Eigen::Vector3d(ws.node_backward[k] + (ws.node_now[p] - ws.node_now[k]));
-      ws.node_sum[p] += proposal;
-      ws.node_weight[p] += 1.0;
-    }
-    // Forward reaching: from the anchored nodes outward.
-    for (int k = 0; k < count; ++k) {
-      const int p = ws.node_parent[k];
-      if (p < 0) {
-        ws.node_forward[k] = ws.node_now[k];
-        continue;
+      for (const Task& task : ws.tasks) {
+        if (!task.has_orientation || !TaskMovedBy(ws, task, col.frame)) continue;
+        AccumulateOrientation(a, task, ws.world_T_frame[task.frame].rotation, &sa, &sb);
       }
-      const Eigen::Vector3d dir = ws.node_backward[k] - ws.node_forward[p];
-      const double norm = dir.norm();
-      ws.node_forward[k] =
-          norm > 1e-12 ? Eigen::Vector3d(ws.node_forward[p] + (ws.node_length[k] / norm) * dir)
-                       : Eigen::Vector3d(ws.node_forward[p] + (ws.node_now[k] - ws.node_now[p]));
-    }
-    // Recovery of the joint values, base to tip.
-    for (int j = 0; j < count; ++j) {
-      const int c = ws.node_column[j];
-      if (c < 0) continue;
-      const Column& col = ws.columns[c];
-      ChainFk(model, ws, ws.q);
-      CurrentNodes(ws);
-      const Pose& pose = ws.world_T_frame[col.frame];
-      const Eigen::Vector3d& o = pose.translation;
-      if (col.type == JointType::kRevolute) {
-        const Eigen::Vector3d a = pose.rotation * model.axis[col.frame];
-        double sa = 0.0;
-        double sb = 0.0;
-        for (int32_t d = ws.desc_begin[j]; d < ws.desc_end[j]; ++d) {
-          const int k = ws.desc[d];
-          AccumulateAlignment(a, ws.node_forward[k] - o, ws.node_now[k] - o, 1.0, &sa, &sb);
-        }
-        for (const Task& task : ws.tasks) {
-          if (!task.has_orientation || !TaskUsesFrame(ws, task, col.frame)) continue;
-          AccumulateOrientation(a, task, ws.world_T_frame[task.frame].rotation, &sa, &sb);
-        }
-        if (sa == 0.0 && sb == 0.0) continue;
-        AddToScalar(ws, c, std::atan2(sb, sa), settings.respect_limits, ws.q);
-      } else if (col.type == JointType::kPrismatic) {
-        const Eigen::Vector3d a = pose.rotation * model.axis[col.frame];
-        double num = 0.0;
-        int n = 0;
-        for (int32_t d = ws.desc_begin[j]; d < ws.desc_end[j]; ++d) {
-          const int k = ws.desc[d];
-          num += a.dot(ws.node_forward[k] - ws.node_now[k]);
-          ++n;
-        }
-        if (n > 0) AddToScalar(ws, c, num / n, settings.respect_limits, ws.q);
-      } else if (col.type == JointType::kBall) {
-        // Shortest arc for the farthest descendant.
-        double best = 0.0;
-        int pick = -1;
-        for (int32_t d = ws.desc_begin[j]; d < ws.desc_end[j]; ++d) {
-          const double len = (ws.node_now[ws.desc[d]] - o).norm();
-          if (len > best) {
-            best = len;
-            pick = ws.desc[d];
-          }
-        }
-        if (pick < 0 || best < 1e-12) continue;
-        const Eigen::Vector3d u = ws.node_forward[pick] - o;
-        if (u.norm() < 1e-12) continue;
-        const Eigen::Matrix3d rotation =
-            Eigen::Quaterniond::FromTwoVectors(ws.node_now[pick] - o, u).toRotationMatrix();
-        RotateBall(model, ws, c, rotation, pose.rotation, settings.respect_limits, ws.q);
+      TurnToOptimum(ws, c, sa, sb, settings.respect_limits, ws.q);
+    } else if (col.type == JointType::kPrismatic) {
+      const Eigen::Vector3d a = pose.rotation * model.axis[col.frame];
+      double num = 0.0;
+      int n = 0;
+      for (int32_t d = ws.desc_begin[j]; d < ws.desc_end[j]; ++d) {
+        const int k = ws.desc[d];
+        num += a.dot(ws.node_forward[k] - ws.node_now[k]);
+        ++n;
       }
-    }
-    ev = Evaluate(model, ws, settings, ws.q, ws.error);
-    RecordBest(ws, ws.q, ev.cost);
-    if (ev.converged) return AttemptStop::kConverged;
-    if ((it + 1) % kWindow == 0) {
-      if (!(ev.cost < 0.95 * window_cost)) return AttemptStop::kStalled;
-      window_cost = ev.cost;
+      if (n > 0) AddToScalar(ws, c, num / n, settings.respect_limits, ws.q);
+    } else if (col.type == JointType::kBall) {
+      // Shortest arc for the farthest descendant.
+      double best = 0.0;
+      int pick = -1;
+      for (int32_t d = ws.desc_begin[j]; d < ws.desc_end[j]; ++d) {
+        const double len = (ws.node_now[ws.desc[d]] - o).norm();
+        if (len > best) {
+          best = len;
+          pick = ws.desc[d];
+        }
+      }
+      if (pick < 0 || best < 1e-12) continue;
+      const Eigen::Vector3d u = ws.node_forward[pick] - o;
+      if (u.norm() < 1e-12) continue;
+      const Eigen::Matrix3d rotation =
+          Eigen::Quaterniond::FromTwoVectors(ws.node_now[pick] - o, u).toRotationMatrix();
+      RotateBall(model, ws, c, rotation, pose.rotation, settings.respect_limits, ws.q);
     }
   }
-  return AttemptStop::kStalled;
+}
+
+}  // namespace
+
+AttemptStop RunFabrik(const Model& model, IkWorkspace& ws, const Settings& settings,
+                      Budget& budget) {
+  AttemptLoop loop(settings, budget, /*window=*/32, /*decrease=*/0.95);
+  if (!loop.Start(model, ws)) return loop.stop();
+  while (loop.Next()) {
+    MeasureNodes(ws);
+    ReachBackward(ws);
+    ReachForward(ws);
+    RecoverJoints(model, ws, settings);
+    if (!loop.EvaluateAndEnd(model, ws)) return loop.stop();
+  }
+  return loop.stop();
 }
 
 }  // namespace ik_internal

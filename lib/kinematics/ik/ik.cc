@@ -139,11 +139,9 @@ absl::Status ValidateSeed(const Model& model, const Eigen::VectorXd& seed) {
   return absl::OkStatus();
 }
 
-// Resolves targets, locked joints, moving columns, paths and the frames to compute.
-absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request) {
-  const int nv = model.nv;
-  const int nf = model.num_frames();
-  ws.locked_v.assign(nv, 0);
+// Marks the tangent entries of the request's locked joints in ws.locked_v.
+absl::Status ResolveLockedJoints(const Model& model, IkWorkspace& ws, const IkRequest& request) {
+  ws.locked_v.assign(model.nv, 0);
   for (size_t i = 0; i < request.locked_joints.size(); ++i) {
     const std::string& name = request.locked_joints[i];
     absl::StatusOr<FrameIndex> f = model.FindJoint(name);
@@ -163,7 +161,55 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
     }
     for (int k = 0; k < JointNv(model.joint_type[fi]); ++k) ws.locked_v[model.idx_v[fi] + k] = 1;
   }
+  return absl::OkStatus();
+}
 
+// The position part of target `field` into `task` (rows 3 more when set).
+absl::Status ResolvePosition(const IkTarget& target, const std::string& field, Task& task,
+                             int& rows) {
+  if (!target.position.has_value()) return absl::OkStatus();
+  if (!Finite3(*target.position)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.position = (%g, %g, %g) is not finite", field, target.position->x(),
+        target.position->y(), target.position->z()));
+  }
+  if (!(target.position_weight > 0.0) || !std::isfinite(target.position_weight)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.position_weight must be finite and > 0 when a position is set, got %g", field,
+        target.position_weight));
+  }
+  task.has_position = true;
+  task.position = *target.position;
+  task.sqrt_wp = std::sqrt(target.position_weight);
+  rows += 3;
+  return absl::OkStatus();
+}
+
+// The orientation part of target `field` into `task` (rows 3 more when set).
+absl::Status ResolveOrientation(const IkTarget& target, const std::string& field, Task& task,
+                                int& rows) {
+  if (!target.orientation.has_value()) return absl::OkStatus();
+  const Eigen::Quaterniond& quat = *target.orientation;
+  const double norm = quat.coeffs().norm();
+  if (!quat.coeffs().allFinite() || std::abs(norm - 1.0) > 1e-6) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.orientation = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g)",
+        field, quat.w(), quat.x(), quat.y(), quat.z(), norm));
+  }
+  if (!(target.orientation_weight > 0.0) || !std::isfinite(target.orientation_weight)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.orientation_weight must be finite and > 0 when an orientation is set, got %g",
+        field, target.orientation_weight));
+  }
+  task.has_orientation = true;
+  task.rotation = quat.normalized().toRotationMatrix();
+  task.sqrt_wo = std::sqrt(target.orientation_weight);
+  rows += 3;
+  return absl::OkStatus();
+}
+
+// One Task per target into ws.tasks, their rows in the stacked error, ws.rows.
+absl::Status ResolveTargets(const Model& model, IkWorkspace& ws, const IkRequest& request) {
   ws.tasks.clear();
   int rows = 0;
   for (size_t i = 0; i < request.targets.size(); ++i) {
@@ -185,46 +231,17 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
     task.frame = f->value;
     task.point = target.point_in_frame;
     task.row = rows;
-    if (target.position.has_value()) {
-      if (!Finite3(*target.position)) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "%s.position = (%g, %g, %g) is not finite", field, target.position->x(),
-            target.position->y(), target.position->z()));
-      }
-      if (!(target.position_weight > 0.0) || !std::isfinite(target.position_weight)) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "%s.position_weight must be finite and > 0 when a position is set, got %g", field,
-            target.position_weight));
-      }
-      task.has_position = true;
-      task.position = *target.position;
-      task.sqrt_wp = std::sqrt(target.position_weight);
-      rows += 3;
-    }
-    if (target.orientation.has_value()) {
-      const Eigen::Quaterniond& quat = *target.orientation;
-      const double norm = quat.coeffs().norm();
-      if (!quat.coeffs().allFinite() || std::abs(norm - 1.0) > 1e-6) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "%s.orientation = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g)",
-            field, quat.w(), quat.x(), quat.y(), quat.z(), norm));
-      }
-      if (!(target.orientation_weight > 0.0) || !std::isfinite(target.orientation_weight)) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "%s.orientation_weight must be finite and > 0 when an orientation is set, got %g",
-            field, target.orientation_weight));
-      }
-      task.has_orientation = true;
-      task.rotation = quat.normalized().toRotationMatrix();
-      task.sqrt_wo = std::sqrt(target.orientation_weight);
-      rows += 3;
-    }
+    if (absl::Status s = ResolvePosition(target, field, task, rows); !s.ok()) return s;
+    if (absl::Status s = ResolveOrientation(target, field, task, rows); !s.ok()) return s;
     ws.tasks.push_back(task);
   }
   ws.rows = rows;
+  return absl::OkStatus();
+}
 
-  // Frames the targets depend on: ancestors of target frames (and leaders of mimics among
-  // them, whose columns move them).
+// Frames the targets depend on (ancestors of target frames) into ws.frames, model order.
+void SelectFrames(const Model& model, IkWorkspace& ws) {
+  const int nf = model.num_frames();
   ws.needed_frame.assign(nf, 0);
   std::vector<char>& needed = ws.needed_frame;
   needed[0] = 1;
@@ -235,9 +252,13 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
   for (int g = 0; g < nf; ++g) {
     if (needed[g]) ws.frames.push_back(g);
   }
+}
 
-  // Columns: moving degrees of freedom of joints that move some target, in model order.
-  ws.column_of_v.assign(nv, -1);
+// Columns: moving degrees of freedom of joints that move some target (and leaders of mimics
+// among them, whose columns move them), in model order.
+void BuildColumns(const Model& model, IkWorkspace& ws) {
+  const int nf = model.num_frames();
+  ws.column_of_v.assign(model.nv, -1);
   ws.columns.clear();
   std::vector<char>& owner = ws.held;  // reused as scratch: frame owns columns
   owner.assign(nf, 0);
@@ -269,8 +290,10 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
     }
   }
   ws.cols = static_cast<int>(ws.columns.size());
+}
 
-  // Paths (tip to root) of each task over moving joints.
+// Paths (tip to root) of each task over moving joints.
+void BuildPaths(const Model& model, IkWorkspace& ws) {
   ws.path.clear();
   for (Task& task : ws.tasks) {
     task.path_begin = static_cast<int32_t>(ws.path.size());
@@ -286,8 +309,10 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
     }
     task.path_end = static_cast<int32_t>(ws.path.size());
   }
+}
 
-  // Buffers (no reallocation when the shape repeats).
+// Buffers sized for ws.rows x ws.cols (no reallocation when the shape repeats).
+void SizeBuffers(IkWorkspace& ws) {
   const int m = std::max(ws.rows, 1);
   const int n = std::max(ws.cols, 1);
   if (ws.error.size() != m) {
@@ -308,6 +333,16 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
   }
   ws.step.setZero();
   ws.held.assign(n, 0);
+}
+
+// Resolves targets, locked joints, moving columns, paths and the frames to compute.
+absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request) {
+  if (absl::Status s = ResolveLockedJoints(model, ws, request); !s.ok()) return s;
+  if (absl::Status s = ResolveTargets(model, ws, request); !s.ok()) return s;
+  SelectFrames(model, ws);
+  BuildColumns(model, ws);
+  BuildPaths(model, ws);
+  SizeBuffers(ws);
   return absl::OkStatus();
 }
 
@@ -374,6 +409,134 @@ int DefaultAttemptIterations(IkMethod method) {
   }
 }
 
+Settings MakeSettings(const IkRequest& request) {
+  Settings settings;
+  settings.position_tolerance = request.position_tolerance;
+  settings.orientation_tolerance = request.orientation_tolerance;
+  settings.respect_limits = request.respect_joint_limits;
+  settings.step_length = request.step_length;
+  settings.initial_damping = request.initial_damping;
+  settings.attempt_iterations = request.max_attempt_iterations > 0
+                                    ? request.max_attempt_iterations
+                                    : DefaultAttemptIterations(request.method);
+  return settings;
+}
+
+// The seed (the request's, or mid-range), clamped when limits are respected, as the start of
+// every configuration of the solve.
+void StartFromSeed(const Model& model, IkWorkspace& ws, const IkRequest& request,
+                   const Settings& settings) {
+  if (request.seed.size() == 0) {
+    ws.q_seed = MidRangeConfiguration(model);
+  } else {
+    ws.q_seed = request.seed;
+  }
+  if (settings.respect_limits) ik_internal::ClampColumns(ws, ws.q_seed);
+  ws.q = ws.q_seed;
+  ws.q_trial = ws.q_seed;
+  ws.q_best = ws.q_seed;
+  ws.q_found = ws.q_seed;
+}
+
+// How the restart loop ended.
+struct Restarts {
+  bool found = false;  // ws.q_found holds a converged configuration
+  AttemptStop stop = AttemptStop::kStalled;
+  int restarts = 0;
+};
+
+// Runs the method from ws.q, then from random configurations, until a solution is found
+// (first-solution continuity), the restarts are used up or the budget ends. With
+// nearest-to-seed continuity the converged configuration nearest to the seed is kept.
+Restarts RestartLoop(const Model& model, IkWorkspace& ws, const IkRequest& request,
+                     const Settings& settings, ik_internal::Budget& budget, int max_restarts) {
+  Restarts out;
+  Rng rng(request.random_seed);
+  double found_distance = std::numeric_limits<double>::infinity();
+  while (true) {
+    out.stop = RunMethod(request.method, model, ws, settings, budget);
+    if (out.stop == AttemptStop::kConverged) {
+      if (request.continuity == Continuity::kFirstSolution) {
+        out.found = true;
+        ws.q_found = ws.q;
+        break;
+      }
+      const double d = ik_internal::SeedDistance(ws, ws.q, ws.q_seed);
+      if (!out.found || d < found_distance) {
+        out.found = true;
+        found_distance = d;
+        ws.q_found = ws.q;
+      }
+    } else if (out.stop == AttemptStop::kDeadline || out.stop == AttemptStop::kIterationLimit) {
+      break;
+    }
+    if (out.restarts >= max_restarts || ws.cols == 0) break;
+    if (budget.Expired()) {
+      out.stop = budget.stop();
+      break;
+    }
+    ++out.restarts;
+    ik_internal::RandomColumns(ws, rng, ws.q);
+  }
+  return out;
+}
+
+StopReason ReasonOf(const Restarts& run, bool unreachable) {
+  if (run.found) return StopReason::kConverged;
+  if (run.stop == AttemptStop::kDeadline) return StopReason::kDeadline;
+  if (run.stop == AttemptStop::kIterationLimit) return StopReason::kIterationLimit;
+  if (unreachable) return StopReason::kUnreachable;
+  return StopReason::kStalled;
+}
+
+// An iterative method (all but the analytic one): result q, iterations, restarts, stop reason.
+void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& request,
+                    const Settings& settings, absl::Time start, IkResult* result) {
+  if (request.method == IkMethod::kFabrik) ik_internal::PrepareFabrik(model, ws);
+  const bool costly_iterations =
+      request.method == IkMethod::kCcd || request.method == IkMethod::kFabrik;
+  ik_internal::Budget budget(request.max_iterations, request.deadline,
+                             costly_iterations ? 1 : 8, &request.cancelled);
+  const ik_internal::Evaluation first = ik_internal::Evaluate(model, ws, settings, ws.q, ws.error);
+  ws.best_cost = std::numeric_limits<double>::infinity();
+  ik_internal::RecordBest(ws, ws.q, first.cost);
+  const bool unreachable = ProvablyUnreachable(model, ws, request.position_tolerance);
+  int max_restarts = request.restarts ? request.max_restarts : 0;
+  if (unreachable) max_restarts = std::min(max_restarts, 2);
+  Restarts run;
+  if (request.deadline <= start) {
+    run.stop = AttemptStop::kDeadline;
+    if (first.converged) {
+      run.found = true;
+      ws.q_found = ws.q;
+    }
+  } else {
+    run = RestartLoop(model, ws, request, settings, budget, max_restarts);
+  }
+  result->iterations = budget.used();
+  result->restarts = run.restarts;
+  result->q = run.found ? ws.q_found : ws.q_best;
+  result->stop_reason = ReasonOf(run, unreachable);
+}
+
+// Errors at result->q (per target and the largest), convergence.
+void ReportErrors(const Model& model, IkWorkspace& ws, const Settings& settings,
+                  IkResult* result) {
+  const ik_internal::Evaluation final_eval =
+      ik_internal::Evaluate(model, ws, settings, result->q, ws.error);
+  result->converged = final_eval.converged;
+  if (result->converged) result->stop_reason = StopReason::kConverged;
+  result->target_errors.resize(ws.tasks.size());
+  for (size_t i = 0; i < ws.tasks.size(); ++i) {
+    const Task& task = ws.tasks[i];
+    IkTargetError& e = result->target_errors[i];
+    e.position_error = task.has_position ? task.position_error : 0.0;
+    e.orientation_error = task.has_orientation ? task.orientation_error : 0.0;
+    result->position_error = std::max(result->position_error, e.position_error);
+    result->orientation_error = std::max(result->orientation_error, e.orientation_error);
+  }
+}
+
 }  // namespace
 
 absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRequest& request) {
@@ -387,117 +550,20 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
     if (absl::Status s = ValidateSeed(model, request.seed); !s.ok()) return s;
   }
   if (absl::Status s = SetUp(model, ws, request); !s.ok()) return s;
-
-  Settings settings;
-  settings.position_tolerance = request.position_tolerance;
-  settings.orientation_tolerance = request.orientation_tolerance;
-  settings.respect_limits = request.respect_joint_limits;
-  settings.step_length = request.step_length;
-  settings.initial_damping = request.initial_damping;
-  settings.attempt_iterations = request.max_attempt_iterations > 0
-                                    ? request.max_attempt_iterations
-                                    : DefaultAttemptIterations(request.method);
-
-  if (request.seed.size() == 0) {
-    ws.q_seed = MidRangeConfiguration(model);
-  } else {
-    ws.q_seed = request.seed;
-  }
-  if (settings.respect_limits) ik_internal::ClampColumns(ws, ws.q_seed);
-  ws.q = ws.q_seed;
-  ws.q_trial = ws.q_seed;
-  ws.q_best = ws.q_seed;
-  ws.q_found = ws.q_seed;
+  const Settings settings = MakeSettings(request);
+  StartFromSeed(model, ws, request, settings);
 
   IkResult result;
   result.method = request.method;
   ws.limit_holds = 0;
-
   if (request.method == IkMethod::kAnalytic2Link) {
     if (absl::Status s = ik_internal::Analytic2Link(model, ws, settings, &result); !s.ok()) {
       return s;
     }
   } else {
-    if (request.method == IkMethod::kFabrik) ik_internal::PrepareFabrik(model, ws);
-    const bool costly_iterations =
-        request.method == IkMethod::kCcd || request.method == IkMethod::kFabrik;
-    ik_internal::Budget budget(request.max_iterations, request.deadline,
-                               costly_iterations ? 1 : 8, &request.cancelled);
-    const ik_internal::Evaluation first =
-        ik_internal::Evaluate(model, ws, settings, ws.q, ws.error);
-    ws.best_cost = std::numeric_limits<double>::infinity();
-    ik_internal::RecordBest(ws, ws.q, first.cost);
-    const bool unreachable = ProvablyUnreachable(model, ws, request.position_tolerance);
-    int max_restarts = request.restarts ? request.max_restarts : 0;
-    if (unreachable) max_restarts = std::min(max_restarts, 2);
-    Rng rng(request.random_seed);
-    bool found = false;
-    double found_distance = std::numeric_limits<double>::infinity();
-    AttemptStop stop = AttemptStop::kStalled;
-    int restarts = 0;
-    if (request.deadline <= start) {
-      stop = AttemptStop::kDeadline;
-      if (first.converged) {
-        found = true;
-        ws.q_found = ws.q;
-      }
-    } else {
-      while (true) {
-        stop = RunMethod(request.method, model, ws, settings, budget);
-        if (stop == AttemptStop::kConverged) {
-          if (request.continuity == Continuity::kFirstSolution) {
-            found = true;
-            ws.q_found = ws.q;
-            break;
-          }
-          const double d = ik_internal::SeedDistance(ws, ws.q, ws.q_seed);
-          if (!found || d < found_distance) {
-            found = true;
-            found_distance = d;
-            ws.q_found = ws.q;
-          }
-        } else if (stop == AttemptStop::kDeadline || stop == AttemptStop::kIterationLimit) {
-          break;
-        }
-        if (restarts >= max_restarts || ws.cols == 0) break;
-        if (budget.Expired()) {
-          stop = budget.stop();
-          break;
-        }
-        ++restarts;
-        ik_internal::RandomColumns(ws, rng, ws.q);
-      }
-    }
-    result.iterations = budget.used();
-    result.restarts = restarts;
-    result.q = found ? ws.q_found : ws.q_best;
-    if (found) {
-      result.stop_reason = StopReason::kConverged;
-    } else if (stop == AttemptStop::kDeadline) {
-      result.stop_reason = StopReason::kDeadline;
-    } else if (stop == AttemptStop::kIterationLimit) {
-      result.stop_reason = StopReason::kIterationLimit;
-    } else if (unreachable) {
-      result.stop_reason = StopReason::kUnreachable;
-    } else {
-      result.stop_reason = StopReason::kStalled;
-    }
+    SolveIterative(model, ws, request, settings, start, &result);
   }
-
-  // Errors at the returned configuration.
-  const ik_internal::Evaluation final_eval =
-      ik_internal::Evaluate(model, ws, settings, result.q, ws.error);
-  result.converged = final_eval.converged;
-  if (result.converged) result.stop_reason = StopReason::kConverged;
-  result.target_errors.resize(ws.tasks.size());
-  for (size_t i = 0; i < ws.tasks.size(); ++i) {
-    const Task& task = ws.tasks[i];
-    IkTargetError& e = result.target_errors[i];
-    e.position_error = task.has_position ? task.position_error : 0.0;
-    e.orientation_error = task.has_orientation ? task.orientation_error : 0.0;
-    result.position_error = std::max(result.position_error, e.position_error);
-    result.orientation_error = std::max(result.orientation_error, e.orientation_error);
-  }
+  ReportErrors(model, ws, settings, &result);
   result.limit_holds = ws.limit_holds;
   result.elapsed = absl::Now() - start;
   return result;

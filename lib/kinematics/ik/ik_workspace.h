@@ -7,6 +7,12 @@
 //
 // The members are the solvers' internal state, public only so that the method files can share
 // them; callers only construct an IkWorkspace and pass it to SolveIk.
+//
+// Which scratch type where: `Workspace` (workspace.h) is the core library's, for
+// ForwardKinematics, ComputeFramePose and ComputeJacobian; `IkWorkspace` is for SolveIk and
+// ComputeCartesianPath only (it keeps its own poses of the frames the targets depend on and holds
+// no Workspace); the server's `IkScratch` (an IkWorkspace and a reusable IkRequest) and `Scratch`
+// (a Workspace, a 6 x nv Jacobian and an IkScratch, leased per request) only bundle these two.
 
 #ifndef KINEMATICS_IK_IK_WORKSPACE_H_
 #define KINEMATICS_IK_IK_WORKSPACE_H_
@@ -71,7 +77,6 @@ struct IkWorkspace {
   explicit IkWorkspace(const Model& model);
 
   const Model* model = nullptr;  // the model it was built for (checked by SolveIk)
-  Workspace ws;                  // FK / Jacobian scratch of the core library
 
   // Problem description, rebuilt at the start of each solve.
   std::vector<ik_internal::Task> tasks;

@@ -16,15 +16,10 @@ namespace ik_internal {
 
 AttemptStop RunJacobianTranspose(const Model& model, IkWorkspace& ws, const Settings& settings,
                                  Budget& budget) {
-  Evaluation ev = Evaluate(model, ws, settings, ws.q, ws.error);
-  RecordBest(ws, ws.q, ev.cost);
-  if (ev.converged) return AttemptStop::kConverged;
-  if (ws.cols == 0) return AttemptStop::kStalled;
-  constexpr int kWindow = 64;
-  double window_cost = ev.cost;
+  AttemptLoop loop(settings, budget, /*window=*/64, /*decrease=*/0.98);
+  if (!loop.Start(model, ws)) return loop.stop();
   const int n = ws.cols;
-  for (int it = 0; it < settings.attempt_iterations; ++it) {
-    if (!budget.Tick()) return budget.stop();
+  while (loop.Next()) {
     TaskJacobian(model, ws);
     ws.step.head(n).noalias() = ws.jacobian.transpose() * ws.error;
     if (settings.respect_limits) {
@@ -43,16 +38,9 @@ AttemptStop RunJacobianTranspose(const Model& model, IkWorkspace& ws, const Sett
     if (!(denom > 0.0)) return AttemptStop::kStalled;
     const double alpha = ws.error.dot(ws.jdq) / denom;
     ws.step *= settings.step_length * alpha;
-    IntegrateColumns(model, ws, ws.q, ws.step, settings.respect_limits, ws.q);
-    ev = Evaluate(model, ws, settings, ws.q, ws.error);
-    RecordBest(ws, ws.q, ev.cost);
-    if (ev.converged) return AttemptStop::kConverged;
-    if ((it + 1) % kWindow == 0) {
-      if (!(ev.cost < 0.98 * window_cost)) return AttemptStop::kStalled;
-      window_cost = ev.cost;
-    }
+    if (!loop.StepAndEnd(model, ws)) return loop.stop();
   }
-  return AttemptStop::kStalled;
+  return loop.stop();
 }
 
 }  // namespace ik_internal

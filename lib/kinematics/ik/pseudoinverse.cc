@@ -17,31 +17,19 @@ namespace ik_internal {
 
 AttemptStop RunPseudoinverse(const Model& model, IkWorkspace& ws, const Settings& settings,
                              Budget& budget) {
-  Evaluation ev = Evaluate(model, ws, settings, ws.q, ws.error);
-  RecordBest(ws, ws.q, ev.cost);
-  if (ev.converged) return AttemptStop::kConverged;
-  if (ws.cols == 0) return AttemptStop::kStalled;
   constexpr double kMaxStep = 0.5;
-  constexpr int kWindow = 16;
-  double window_cost = ev.cost;
-  for (int it = 0; it < settings.attempt_iterations; ++it) {
-    if (!budget.Tick()) return budget.stop();
+  AttemptLoop loop(settings, budget, /*window=*/16, /*decrease=*/0.9);
+  if (!loop.Start(model, ws)) return loop.stop();
+  while (loop.Next()) {
     TaskJacobian(model, ws);
     ws.limit_holds += SolveStep(ws, ws.q, 0.0, settings.respect_limits);
     double scale = settings.step_length;
     const double largest = ws.step.head(ws.cols).cwiseAbs().maxCoeff() * scale;
     if (largest > kMaxStep) scale *= kMaxStep / largest;
     ws.step *= scale;
-    IntegrateColumns(model, ws, ws.q, ws.step, settings.respect_limits, ws.q);
-    ev = Evaluate(model, ws, settings, ws.q, ws.error);
-    RecordBest(ws, ws.q, ev.cost);
-    if (ev.converged) return AttemptStop::kConverged;
-    if ((it + 1) % kWindow == 0) {
-      if (!(ev.cost < 0.9 * window_cost)) return AttemptStop::kStalled;
-      window_cost = ev.cost;
-    }
+    if (!loop.StepAndEnd(model, ws)) return loop.stop();
   }
-  return AttemptStop::kStalled;
+  return loop.stop();
 }
 
 }  // namespace ik_internal
