@@ -104,7 +104,9 @@ TEST(CliUsageTest, UnknownOrMissingCommandExitsTwoListingTheCommands) {
     auto [rc, out] = RunCli(kNowhere + args);
     EXPECT_EQ(rc, 2) << args << "\n" << out;
     EXPECT_TRUE(absl::StrContains(out, "fk, jacobian, ik")) << out;
-    if (!args.empty()) EXPECT_TRUE(absl::StrContains(out, "'frobnicate'")) << out;
+    if (!args.empty()) {
+      EXPECT_TRUE(absl::StrContains(out, "'frobnicate'")) << out;
+    }
   }
 }
 
