@@ -3,6 +3,7 @@
 #   serve: what building and running the server needs
 #   test:  serve + the test oracles (Orocos KDL), GoogleTest, Google Benchmark, Python gRPC
 #   fuzz:  test + clang-14 with libFuzzer
+#   lint:  test + clang-format-14 and clang-tidy-14
 # Must run as root (or with sudo available) on Debian 12.
 set -euo pipefail
 profile=${1:-test}
@@ -13,13 +14,15 @@ serve_pkgs=(g++ cmake ninja-build pkg-config libeigen3-dev libabsl-dev liburdfdo
 test_pkgs=(libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev libkdl-parser-dev
            python3-grpcio python3-grpc-tools python3-protobuf openssl procps)
 fuzz_pkgs=(clang-14 libclang-rt-14-dev libfuzzer-14-dev)
+lint_pkgs=(clang-format-14 clang-tidy-14)
 
 pkgs=("${serve_pkgs[@]}")
 case "$profile" in
   serve) ;;
   test) pkgs+=("${test_pkgs[@]}") ;;
   fuzz) pkgs+=("${test_pkgs[@]}" "${fuzz_pkgs[@]}") ;;
-  *) echo "deps.sh: unknown profile '$profile' (serve, test, fuzz)" >&2; exit 2 ;;
+  lint) pkgs+=("${test_pkgs[@]}" "${lint_pkgs[@]}") ;;
+  *) echo "deps.sh: unknown profile '$profile' (serve, test, fuzz, lint)" >&2; exit 2 ;;
 esac
 
 missing=()

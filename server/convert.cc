@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "kinematics/rotation.h"
 #include "kinematics/text.h"
 #include "kinematics/bvh.h"
 #include "kinematics/urdf.h"
@@ -212,7 +213,7 @@ absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose,
     q = Eigen::Quaterniond(pose.orientation().w(), pose.orientation().x(), pose.orientation().y(),
                            pose.orientation().z());
     const double norm = q.norm();
-    if (!q.coeffs().allFinite() || std::abs(norm - 1.0) > 1e-6) {
+    if (!IsUnitQuaternion(q)) {
       return absl::InvalidArgumentError(absl::StrCat(
           field, ".orientation: (", q.w(), ", ", q.x(), ", ", q.y(), ", ", q.z(),
           ") is not a unit quaternion (norm ", norm, ")"));

@@ -16,6 +16,7 @@
 #include "absl/types/span.h"
 #include "kinematics/model.h"
 #include "kinematics/pose.h"
+#include "kinematics/rotation.h"
 #include "kinematics/workspace.h"
 
 namespace kin {
@@ -34,7 +35,7 @@ inline constexpr double kMaxConfigurationValue = 1e9;
 // the index, the joint and the value.
 [[nodiscard]] absl::Status CheckConfiguration(const Model& model,
                                               const Eigen::Ref<const Eigen::VectorXd>& q,
-                                              double tolerance = 1e-6);
+                                              double tolerance = kUnitQuaternionTolerance);
 
 // ForwardKinematics
 //

@@ -23,6 +23,18 @@ namespace kin {
 // would do once the project moves to C++20.
 inline constexpr double kPi = 3.14159265358979323846;
 
+// kUnitQuaternionTolerance
+//
+// How far from 1 the norm of a quaternion given as a rotation (an IK target, a Cartesian
+// waypoint, a ball or free joint's coordinates) may be; it is normalized afterwards.
+inline constexpr double kUnitQuaternionTolerance = 1e-6;
+
+// IsUnitQuaternion: finite coefficients and |norm - 1| <= `tolerance`.
+inline bool IsUnitQuaternion(const Eigen::Quaterniond& quat,
+                             double tolerance = kUnitQuaternionTolerance) {
+  return quat.coeffs().allFinite() && std::abs(quat.norm() - 1.0) <= tolerance;
+}
+
 // WrapAngle
 //
 // `angle` (radians) minus the nearest multiple of 2 pi, in [-pi, pi] (std::remainder, exact).

@@ -124,7 +124,7 @@ struct Skeleton {
 struct ValidationOptions {
   int max_joints = 4096;  // maximum number of non-root frames
   // Allowed deviation of a quaternion's norm from 1.
-  double unit_quaternion_tolerance = 1e-6;
+  double unit_quaternion_tolerance = kUnitQuaternionTolerance;
 };
 
 // ValidateSkeleton
