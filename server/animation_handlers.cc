@@ -204,6 +204,8 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
 
 namespace {
 
+// ComputeCartesianPath's phases.
+
 // A step size / threshold: 0 means `fallback`; otherwise finite and > 0.
 absl::StatusOr<double> PositiveOr(double value, double fallback, absl::string_view field) {
   if (value == 0.0) return fallback;
@@ -214,15 +216,10 @@ absl::StatusOr<double> PositiveOr(double value, double fallback, absl::string_vi
   return value;
 }
 
-}  // namespace
-
-absl::Status KinematicsCore::ComputeCartesianPath(const v1::ComputeCartesianPathRequest& req,
-                                                  v1::ComputeCartesianPathResponse* resp,
-                                                  const CallContext& cc) {
-  EntryPtr entry;
-  if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
-  const Model& model = entry->model();
-  const int nq = model.nq;
+// The request's start (a configuration of `model`), frame (one of `model`'s) and waypoints (at
+// least one, at most `max_batch`), checked in that order before any is converted.
+absl::Status CheckPathShape(const v1::ComputeCartesianPathRequest& req, const Model& model,
+                            int max_batch) {
   if (absl::Status s = CheckConfigurationSize(model, req.start_size(), "start"); !s.ok()) {
     return s;
   }
@@ -235,13 +232,36 @@ absl::Status KinematicsCore::ComputeCartesianPath(const v1::ComputeCartesianPath
   if (req.waypoints().empty()) {
     return absl::InvalidArgumentError("waypoints: empty, give at least one pose");
   }
-  if (req.waypoints_size() > options_.max_batch) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "waypoints: ", req.waypoints_size(),
-        " poses, more than the server's limit --max_batch = ", options_.max_batch));
+  if (req.waypoints_size() > max_batch) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("waypoints: ", req.waypoints_size(),
+                     " poses, more than the server's limit --max_batch = ", max_batch));
   }
+  return absl::OkStatus();
+}
+
+// max_step_m, max_step_rad and jump_threshold into `path` (0: 0.01 m, 0.05 rad, 0.5).
+absl::Status StepSizesFromProto(const v1::ComputeCartesianPathRequest& req,
+                                CartesianPathRequest* path) {
+  absl::StatusOr<double> v = PositiveOr(req.max_step_m(), 0.01, "max_step_m");
+  if (!v.ok()) return v.status();
+  path->max_step_m = *v;
+  v = PositiveOr(req.max_step_rad(), 0.05, "max_step_rad");
+  if (!v.ok()) return v.status();
+  path->max_step_rad = *v;
+  v = PositiveOr(req.jump_threshold(), 0.5, "jump_threshold");
+  if (!v.ok()) return v.status();
+  path->jump_threshold = *v;
+  return absl::OkStatus();
+}
+
+// The library's path request (everything but `ik`) from the request, at most `max_batch`
+// waypoints.
+absl::StatusOr<CartesianPathRequest> CartesianPathFromProto(
+    const v1::ComputeCartesianPathRequest& req, const Model& model, int max_batch) {
+  if (absl::Status s = CheckPathShape(req, model, max_batch); !s.ok()) return s;
   CartesianPathRequest path;
-  path.start = Eigen::Map<const Eigen::VectorXd>(req.start().data(), nq);
+  path.start = Eigen::Map<const Eigen::VectorXd>(req.start().data(), model.nq);
   if (absl::Status s = CheckConfiguration(model, path.start); !s.ok()) return Prefixed(s, "start");
   path.frame = req.frame();
   if (req.has_point()) {
@@ -258,129 +278,198 @@ absl::Status KinematicsCore::ComputeCartesianPath(const v1::ComputeCartesianPath
   }
   path.constrain_orientation =
       req.has_constrain_orientation() ? req.constrain_orientation().value() : true;
-  {
-    absl::StatusOr<double> v = PositiveOr(req.max_step_m(), 0.01, "max_step_m");
-    if (!v.ok()) return v.status();
-    path.max_step_m = *v;
-    v = PositiveOr(req.max_step_rad(), 0.05, "max_step_rad");
-    if (!v.ok()) return v.status();
-    path.max_step_rad = *v;
-    v = PositiveOr(req.jump_threshold(), 0.5, "jump_threshold");
-    if (!v.ok()) return v.status();
-    path.jump_threshold = *v;
-  }
-  SkeletonEntry::Lease lease = entry->Acquire();
-  absl::Duration budget;
-  if (absl::Status s = IkOptionsFromProto(req.ik_options(), /*session=*/false, options_.ik,
-                                          "ik_options", &lease->ik.request, &budget);
+  if (absl::Status s = StepSizesFromProto(req, &path); !s.ok()) return s;
+  return path;
+}
+
+// The IK options of every step into `*ik` and the budget of the whole path into `*budget`:
+// timeout_ms bounds the whole path here; 0 means the server's largest IK budget.
+absl::Status PathIkOptionsFromProto(const v1::IkOptions& o, const IkLimits& limits,
+                                    IkRequest* ik, absl::Duration* budget) {
+  if (absl::Status s = IkOptionsFromProto(o, /*session=*/false, limits, "ik_options", ik, budget);
       !s.ok())
     return s;
-  // timeout_ms bounds the whole path here; 0 means the server's largest IK budget.
-  if (req.ik_options().timeout_ms() == 0.0) {
-    budget = absl::Milliseconds(options_.ik.max_timeout_ms);
+  if (o.timeout_ms() == 0.0) {
+    *budget = absl::Milliseconds(limits.max_timeout_ms);
   }
-  path.ik = lease->ik.request;
-  absl::StatusOr<absl::Time> deadline = IkDeadline(budget, cc);
-  if (!deadline.ok()) return deadline.status();
-  path.ik.deadline = *deadline;
-  // Every step's solve polls the call's cancellation (the request must not keep it after).
-  path.ik.cancelled = [&cc] { return cc.Cancelled(); };
-  absl::StatusOr<CartesianPathResult> result = kin::ComputeCartesianPath(model, lease->ik.ws, path);
-  path.ik.cancelled = nullptr;
+  return absl::OkStatus();
+}
+
+// Runs the path; every step's solve polls the call's cancellation (the request does not keep
+// it after). kCancelled when the call was cancelled, whatever the path's outcome.
+absl::StatusOr<CartesianPathResult> RunCartesianPath(const Model& model, IkWorkspace& ws,
+                                                     CartesianPathRequest* path,
+                                                     const CallContext& cc) {
+  path->ik.cancelled = [&cc] { return cc.Cancelled(); };
+  absl::StatusOr<CartesianPathResult> result = kin::ComputeCartesianPath(model, ws, *path);
+  path->ik.cancelled = nullptr;
   if (cc.Cancelled()) return absl::CancelledError("ComputeCartesianPath: call cancelled");
-  if (!result.ok()) return result.status();
-  const int count = static_cast<int>(result->configurations.size());
+  return result;
+}
+
+// The path's configurations (nq values each) and outcome into `resp`; kResourceExhausted when
+// they would not fit in `max_message_bytes`.
+absl::Status WriteCartesianPath(const CartesianPathResult& result, int nq,
+                                size_t max_message_bytes,
+                                v1::ComputeCartesianPathResponse* resp) {
+  const int count = static_cast<int>(result.configurations.size());
   if (static_cast<int64_t>(count) * nq * static_cast<int64_t>(sizeof(double)) >
-      static_cast<int64_t>(options_.max_message_bytes)) {
+      static_cast<int64_t>(max_message_bytes)) {
     return absl::ResourceExhaustedError(absl::StrCat(
         "max_step_m: the path's ", count, " configurations would exceed the server's message "
-        "limit --max_message_mb = ", options_.max_message_bytes >> 20, "; use larger steps"));
+        "limit --max_message_mb = ", max_message_bytes >> 20, "; use larger steps"));
   }
   resp->set_count(count);
   resp->set_nq(nq);
   resp->mutable_configurations()->Reserve(count * nq);
-  for (const Eigen::VectorXd& q : result->configurations) {
+  for (const Eigen::VectorXd& q : result.configurations) {
     for (int i = 0; i < nq; ++i) resp->add_configurations(q[i]);
   }
-  resp->mutable_path_parameter()->Assign(result->path_parameter.begin(),
-                                         result->path_parameter.end());
-  resp->set_fraction(result->fraction);
-  resp->set_total_steps(result->total_steps);
-  resp->set_stop(CartesianStopToProto(result->stop));
-  resp->set_detail(result->detail);
+  resp->mutable_path_parameter()->Assign(result.path_parameter.begin(),
+                                         result.path_parameter.end());
+  resp->set_fraction(result.fraction);
+  resp->set_total_steps(result.total_steps);
+  resp->set_stop(CartesianStopToProto(result.stop));
+  resp->set_detail(result.detail);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status KinematicsCore::ComputeCartesianPath(const v1::ComputeCartesianPathRequest& req,
+                                                  v1::ComputeCartesianPathResponse* resp,
+                                                  const CallContext& cc) {
+  EntryPtr entry;
+  if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
+  const Model& model = entry->model();
+  absl::StatusOr<CartesianPathRequest> path =
+      CartesianPathFromProto(req, model, options_.max_batch);
+  if (!path.ok()) return path.status();
+  SkeletonEntry::Lease lease = entry->Acquire();
+  absl::Duration budget;
+  if (absl::Status s =
+          PathIkOptionsFromProto(req.ik_options(), options_.ik, &lease->ik.request, &budget);
+      !s.ok())
+    return s;
+  path->ik = lease->ik.request;
+  absl::StatusOr<absl::Time> deadline = IkDeadline(budget, cc);
+  if (!deadline.ok()) return deadline.status();
+  path->ik.deadline = *deadline;
+  absl::StatusOr<CartesianPathResult> result = RunCartesianPath(model, lease->ik.ws, &*path, cc);
+  if (!result.ok()) return result.status();
+  if (absl::Status s = WriteCartesianPath(*result, model.nq, options_.max_message_bytes, resp);
+      !s.ok())
+    return s;
   if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
   return absl::OkStatus();
 }
 
-absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
-                                        v1::PlayMotionResponse* resp, const CallContext& cc) {
-  EntryPtr entry;
-  std::optional<BvhClip> clip;
-  const double* motion = nullptr;  // clip_frames columns of nq values, contiguous
-  int64_t clip_frames = 0;
-  double frame_time = 0.0;
-  if (!req.bvh().empty()) {
-    if (req.skeleton_ref_case() != v1::PlayMotionRequest::SKELETON_REF_NOT_SET) {
-      return absl::InvalidArgumentError(
-          "bvh: given together with skeleton_id / inline_skeleton; give one of them");
-    }
-    if (!req.motion().empty()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "motion: ", req.motion_size(), " values given with bvh (the clip's MOTION is played)"));
-    }
-    if (!std::isfinite(req.bvh_scale()) || req.bvh_scale() < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "bvh_scale: ", req.bvh_scale(), " must be finite and >= 0 (0: 1)"));
-    }
-    BvhOptions bvh_options;
-    bvh_options.scale = req.bvh_scale() == 0 ? 1.0 : req.bvh_scale();
-    bvh_options.max_joints = options_.max_frames;
-    absl::StatusOr<BvhClip> parsed = ParseBvh(req.bvh(), bvh_options);
-    if (!parsed.ok()) return Prefixed(parsed.status(), "bvh");
-    clip.emplace(*std::move(parsed));
-    // Registered (or found in the cache) exactly as RegisterSkeleton would with this source.
-    v1::SkeletonSource source;
-    source.set_bvh(req.bvh());
-    source.set_bvh_scale(req.bvh_scale());
-    bool already = false;
-    absl::StatusOr<EntryPtr> registered = Register(source, "bvh", &already, &cc);
-    if (!registered.ok()) return registered.status();
-    entry = *std::move(registered);
-    if (clip->frames.rows() != entry->model().nq) {
-      return absl::InternalError(absl::StrCat("bvh: the clip has ", clip->frames.rows(),
-                                              " channels but its skeleton nq = ",
-                                              entry->model().nq));
-    }
-    clip_frames = clip->frame_count;
-    motion = clip->frames.data();
-    frame_time = clip->frame_time;
-  } else {
-    if (req.skeleton_ref_case() == v1::PlayMotionRequest::SKELETON_REF_NOT_SET ||
-        (req.has_skeleton_id() && req.skeleton_id().empty())) {
-      return absl::InvalidArgumentError(
-          "skeleton_id: empty; give bvh, a registered skeleton_id or an inline_skeleton");
-    }
-    if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
-    const int nq = entry->model().nq;
-    if (nq == 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "skeleton_id: skeleton '", entry->model().skeleton.name, "' has nq = 0, no motion"));
-    }
-    if (req.motion().empty() || req.motion_size() % nq != 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "motion: ", req.motion_size(), " values is not a positive multiple of nq = ", nq,
-          " (skeleton '", entry->model().skeleton.name, "')"));
-    }
-    if (!std::isfinite(req.frame_time()) || req.frame_time() < 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("frame_time: ", req.frame_time(), " s must be finite and >= 0"));
-    }
-    clip_frames = req.motion_size() / nq;
-    motion = req.motion().data();
-    frame_time = req.frame_time();
+namespace {
+
+// PlayMotion's phases.
+
+// The motion PlayMotion plays: `frames` columns of nq values at `values`, contiguous.
+struct Motion {
+  std::optional<BvhClip> clip;     // owns `values` when they come from the request's bvh
+  const double* values = nullptr;  // the clip's frames or the request's motion
+  int64_t frames = 0;
+  double frame_time = 0.0;  // s
+};
+
+// The request's bvh clip (the skeleton comes with it: no skeleton_id / inline_skeleton, no
+// motion), parsed at `bvh_scale` with at most `max_joints` joints.
+absl::StatusOr<BvhClip> BvhClipFromProto(const v1::PlayMotionRequest& req, int max_joints) {
+  if (req.skeleton_ref_case() != v1::PlayMotionRequest::SKELETON_REF_NOT_SET) {
+    return absl::InvalidArgumentError(
+        "bvh: given together with skeleton_id / inline_skeleton; give one of them");
   }
-  const Model& model = entry->model();
+  if (!req.motion().empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "motion: ", req.motion_size(), " values given with bvh (the clip's MOTION is played)"));
+  }
+  if (!std::isfinite(req.bvh_scale()) || req.bvh_scale() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "bvh_scale: ", req.bvh_scale(), " must be finite and >= 0 (0: 1)"));
+  }
+  BvhOptions bvh_options;
+  bvh_options.scale = req.bvh_scale() == 0 ? 1.0 : req.bvh_scale();
+  bvh_options.max_joints = max_joints;
+  absl::StatusOr<BvhClip> parsed = ParseBvh(req.bvh(), bvh_options);
+  if (!parsed.ok()) return Prefixed(parsed.status(), "bvh");
+  return parsed;
+}
+
+// The request's bvh clip into `*motion` and its skeleton, registered (or found in the cache)
+// exactly as RegisterSkeleton would with this source, into `*entry`.
+absl::Status BvhMotionFromProto(const v1::PlayMotionRequest& req, KinematicsCore& core,
+                                const CallContext& cc, EntryPtr* entry, Motion* motion) {
+  absl::StatusOr<BvhClip> parsed = BvhClipFromProto(req, core.options().max_frames);
+  if (!parsed.ok()) return parsed.status();
+  motion->clip.emplace(*std::move(parsed));
+  v1::SkeletonSource source;
+  source.set_bvh(req.bvh());
+  source.set_bvh_scale(req.bvh_scale());
+  bool already = false;
+  absl::StatusOr<EntryPtr> registered = core.Register(source, "bvh", &already, &cc);
+  if (!registered.ok()) return registered.status();
+  *entry = *std::move(registered);
+  const BvhClip& clip = *motion->clip;
+  if (clip.frames.rows() != (*entry)->model().nq) {
+    return absl::InternalError(absl::StrCat("bvh: the clip has ", clip.frames.rows(),
+                                            " channels but its skeleton nq = ",
+                                            (*entry)->model().nq));
+  }
+  motion->frames = clip.frame_count;
+  motion->values = clip.frames.data();
+  motion->frame_time = clip.frame_time;
+  return absl::OkStatus();
+}
+
+// Without bvh, the request names its skeleton (skeleton_id or inline_skeleton).
+absl::Status CheckSkeletonRef(const v1::PlayMotionRequest& req) {
+  if (req.skeleton_ref_case() == v1::PlayMotionRequest::SKELETON_REF_NOT_SET ||
+      (req.has_skeleton_id() && req.skeleton_id().empty())) {
+    return absl::InvalidArgumentError(
+        "skeleton_id: empty; give bvh, a registered skeleton_id or an inline_skeleton");
+  }
+  return absl::OkStatus();
+}
+
+// The request's own motion (a positive multiple of nq values) and frame_time into `*motion`.
+absl::Status RequestMotionFromProto(const v1::PlayMotionRequest& req, const Model& model,
+                                    Motion* motion) {
   const int nq = model.nq;
+  if (nq == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "skeleton_id: skeleton '", model.skeleton.name, "' has nq = 0, no motion"));
+  }
+  if (req.motion().empty() || req.motion_size() % nq != 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "motion: ", req.motion_size(), " values is not a positive multiple of nq = ", nq,
+        " (skeleton '", model.skeleton.name, "')"));
+  }
+  if (!std::isfinite(req.frame_time()) || req.frame_time() < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("frame_time: ", req.frame_time(), " s must be finite and >= 0"));
+  }
+  motion->frames = req.motion_size() / nq;
+  motion->values = req.motion().data();
+  motion->frame_time = req.frame_time();
+  return absl::OkStatus();
+}
+
+// The motion frames to play: first, first + stride, ... before end; `played` of them.
+struct FrameRange {
+  int64_t first = 0;
+  int64_t end = 0;
+  int64_t stride = 1;
+  int64_t played = 0;
+};
+
+// first_frame / frame_count / stride inside a clip of `clip_frames` frames, at most
+// `max_batch` frames played.
+absl::StatusOr<FrameRange> FrameRangeFromProto(const v1::PlayMotionRequest& req,
+                                               int64_t clip_frames, int max_batch) {
   if (clip_frames == 0) {
     return absl::InvalidArgumentError("bvh: the clip has no MOTION frames to play");
   }
@@ -397,50 +486,81 @@ absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
     return absl::InvalidArgumentError(
         absl::StrCat("stride: ", req.stride(), " must be >= 0 (0: 1)"));
   }
-  const int64_t first = req.first_frame();
-  if (req.frame_count() > 0 && first + req.frame_count() > clip_frames) {
+  FrameRange range;
+  range.first = req.first_frame();
+  if (req.frame_count() > 0 && range.first + req.frame_count() > clip_frames) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "frame_count: first_frame + frame_count = ", first + req.frame_count(),
+        "frame_count: first_frame + frame_count = ", range.first + req.frame_count(),
         " exceeds the clip's ", clip_frames, " frames"));
   }
-  const int64_t end = req.frame_count() == 0 ? clip_frames : first + req.frame_count();
-  const int64_t stride = req.stride() == 0 ? 1 : req.stride();
-  const int64_t played = (end - first + stride - 1) / stride;
-  if (played > options_.max_batch) {
+  range.end = req.frame_count() == 0 ? clip_frames : range.first + req.frame_count();
+  range.stride = req.stride() == 0 ? 1 : req.stride();
+  range.played = (range.end - range.first + range.stride - 1) / range.stride;
+  if (range.played > max_batch) {
     return absl::ResourceExhaustedError(absl::StrCat(
-        "frame_count: ", played, " motion frames to play, more than the server's limit "
-        "--max_batch = ", options_.max_batch, "; use first_frame / frame_count / stride"));
+        "frame_count: ", range.played, " motion frames to play, more than the server's limit "
+        "--max_batch = ", max_batch, "; use first_frame / frame_count / stride"));
   }
+  return range;
+}
+
+// FK of each frame of `range`, the selected poses (`out_values` values in all) and the frame
+// numbers into `resp`; the deadline and cancellation checked every 256 frames.
+absl::Status PlayFrames(const Model& model, SkeletonEntry& entry, const Motion& motion,
+                        const FrameRange& range, const PoseSelection& selection,
+                        int64_t out_values, const CallContext& cc, v1::PlayMotionResponse* resp) {
+  const int nq = model.nq;
+  resp->mutable_poses()->Resize(static_cast<int>(out_values), 0.0);
+  double* out = resp->mutable_poses()->mutable_data();
+  resp->mutable_motion_frames()->Reserve(static_cast<int>(range.played));
+  SkeletonEntry::Lease lease = entry.Acquire();
+  Workspace& ws = lease->ws;
+  int64_t done = 0;
+  for (int64_t k = range.first; k < range.end; k += range.stride, ++done) {
+    if (done > 0 && done % 256 == 0) {
+      if (absl::Status s = cc.Check("PlayMotion"); !s.ok()) return s;
+    }
+    absl::Status s = kin::ForwardKinematics(
+        model, ws, Eigen::Map<const Eigen::VectorXd>(motion.values + k * nq, nq));
+    if (!s.ok()) return Prefixed(s, absl::StrCat("motion frame ", k));
+    out = WritePoses(selection, ws, out);
+    resp->add_motion_frames(static_cast<int32_t>(k));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
+                                        v1::PlayMotionResponse* resp, const CallContext& cc) {
+  EntryPtr entry;
+  Motion motion;
+  if (!req.bvh().empty()) {
+    if (absl::Status s = BvhMotionFromProto(req, *this, cc, &entry, &motion); !s.ok()) return s;
+  } else {
+    if (absl::Status s = CheckSkeletonRef(req); !s.ok()) return s;
+    if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
+    if (absl::Status s = RequestMotionFromProto(req, entry->model(), &motion); !s.ok()) return s;
+  }
+  const Model& model = entry->model();
+  absl::StatusOr<FrameRange> range = FrameRangeFromProto(req, motion.frames, options_.max_batch);
+  if (!range.ok()) return range.status();
   absl::StatusOr<PoseSelection> selection = SelectPoses(model, req);
   if (!selection.ok()) return selection.status();
   absl::StatusOr<int64_t> out_values =
-      PoseAnswerValues(*selection, played, options_.max_message_bytes, "frames", "motion frames",
-                       "ask for fewer frames or use a stride");
+      PoseAnswerValues(*selection, range->played, options_.max_message_bytes, "frames",
+                       "motion frames", "ask for fewer frames or use a stride");
   if (!out_values.ok()) return out_values.status();
-  resp->mutable_poses()->Resize(static_cast<int>(*out_values), 0.0);
-  double* out = resp->mutable_poses()->mutable_data();
-  resp->mutable_motion_frames()->Reserve(static_cast<int>(played));
-  {
-    SkeletonEntry::Lease lease = entry->Acquire();
-    Workspace& ws = lease->ws;
-    int64_t done = 0;
-    for (int64_t k = first; k < end; k += stride, ++done) {
-      if (done > 0 && done % 256 == 0) {
-        if (absl::Status s = cc.Check("PlayMotion"); !s.ok()) return s;
-      }
-      absl::Status s =
-          kin::ForwardKinematics(model, ws, Eigen::Map<const Eigen::VectorXd>(motion + k * nq, nq));
-      if (!s.ok()) return Prefixed(s, absl::StrCat("motion frame ", k));
-      out = WritePoses(*selection, ws, out);
-      resp->add_motion_frames(static_cast<int32_t>(k));
-    }
-  }
+  if (absl::Status s =
+          PlayFrames(model, *entry, motion, *range, *selection, *out_values, cc, resp);
+      !s.ok())
+    return s;
   for (const FrameIndex f : selection->frames) resp->add_frames(model.frame_names[f.value]);
   resp->set_skeleton_id(entry->id());
-  resp->set_frame_time(frame_time);
-  resp->set_clip_frames(static_cast<int32_t>(clip_frames));
+  resp->set_frame_time(motion.frame_time);
+  resp->set_clip_frames(static_cast<int32_t>(motion.frames));
   resp->set_pose_size(selection->pose_size);
-  resp->set_nq(nq);
+  resp->set_nq(model.nq);
   return absl::OkStatus();
 }
 

@@ -36,9 +36,11 @@ v1::IkMethod IkMethodToProto(IkMethod method) {
   return v1::IK_METHOD_UNSPECIFIED;
 }
 
-absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLimits& limits,
-                                absl::string_view field, IkRequest* r, absl::Duration* budget) {
-  const IkRequest defaults;
+namespace {
+
+// IkOptionsFromProto's phases, in the order their fields are checked and written.
+
+absl::Status MethodFromProto(const v1::IkOptions& o, absl::string_view field, IkRequest* r) {
   switch (o.method()) {
     case v1::IK_METHOD_UNSPECIFIED:
     case v1::IK_METHOD_DAMPED_LEAST_SQUARES: r->method = IkMethod::kDampedLeastSquares; break;
@@ -51,20 +53,30 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
       return absl::InvalidArgumentError(
           absl::StrCat(field, ".method: unknown IkMethod value ", static_cast<int>(o.method())));
   }
-  auto tolerance = [&](double v, double def, const char* name, double* out) -> absl::Status {
-    if (!std::isfinite(v) || v < 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(field, ".", name, ": ", FormatDouble(v), " must be finite and >= 0 (0: default)"));
-    }
-    *out = v == 0 ? def : v;
-    return absl::OkStatus();
-  };
-  if (absl::Status s = tolerance(o.position_tolerance(), defaults.position_tolerance,
-                                 "position_tolerance", &r->position_tolerance);
+  return absl::OkStatus();
+}
+
+// A tolerance: finite and >= 0; 0 means `def`.
+absl::Status ToleranceFromProto(double v, double def, absl::string_view field, const char* name,
+                                double* out) {
+  if (!std::isfinite(v) || v < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".", name, ": ", FormatDouble(v), " must be finite and >= 0 (0: default)"));
+  }
+  *out = v == 0 ? def : v;
+  return absl::OkStatus();
+}
+
+// position_tolerance, orientation_tolerance, max_iterations, max_attempt_iterations.
+absl::Status StopCriteriaFromProto(const v1::IkOptions& o, const IkRequest& defaults,
+                                   absl::string_view field, IkRequest* r) {
+  if (absl::Status s = ToleranceFromProto(o.position_tolerance(), defaults.position_tolerance,
+                                          field, "position_tolerance", &r->position_tolerance);
       !s.ok())
     return s;
-  if (absl::Status s = tolerance(o.orientation_tolerance(), defaults.orientation_tolerance,
-                                 "orientation_tolerance", &r->orientation_tolerance);
+  if (absl::Status s =
+          ToleranceFromProto(o.orientation_tolerance(), defaults.orientation_tolerance, field,
+                             "orientation_tolerance", &r->orientation_tolerance);
       !s.ok())
     return s;
   if (o.max_iterations() < 0) {
@@ -77,6 +89,12 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
         field, ".max_attempt_iterations: ", o.max_attempt_iterations(), " is negative"));
   }
   r->max_attempt_iterations = o.max_attempt_iterations();
+  return absl::OkStatus();
+}
+
+// timeout_ms: finite, >= 0 and within --max_ik_timeout_ms; 0 means the server's default.
+absl::Status BudgetFromProto(const v1::IkOptions& o, const IkLimits& limits,
+                             absl::string_view field, absl::Duration* budget) {
   if (!std::isfinite(o.timeout_ms()) || o.timeout_ms() < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
         field, ".timeout_ms: ", FormatDouble(o.timeout_ms()), " must be finite and >= 0 (0: server default)"));
@@ -89,6 +107,13 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   }
   const double timeout_ms = o.timeout_ms() == 0 ? limits.default_timeout_ms : o.timeout_ms();
   *budget = absl::Microseconds(static_cast<int64_t>(timeout_ms * 1000.0));
+  return absl::OkStatus();
+}
+
+// restarts, max_restarts, random_seed, respect_joint_limits, locked_joints.
+absl::Status RestartsAndJointsFromProto(const v1::IkOptions& o, bool session,
+                                        const IkLimits& limits, const IkRequest& defaults,
+                                        absl::string_view field, IkRequest* r) {
   r->restarts = o.has_restarts() ? o.restarts().value() : true;
   if (o.max_restarts() < 0) {
     return absl::InvalidArgumentError(
@@ -101,6 +126,11 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   r->respect_joint_limits =
       o.has_respect_joint_limits() ? o.respect_joint_limits().value() : true;
   r->locked_joints.assign(o.locked_joints().begin(), o.locked_joints().end());
+  return absl::OkStatus();
+}
+
+absl::Status ContinuityFromProto(const v1::IkOptions& o, bool session, absl::string_view field,
+                                 IkRequest* r) {
   switch (o.continuity()) {
     case v1::CONTINUITY_UNSPECIFIED:
       r->continuity = session ? Continuity::kNearestToSeed : Continuity::kFirstSolution;
@@ -111,6 +141,12 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
       return absl::InvalidArgumentError(absl::StrCat(
           field, ".continuity: unknown Continuity value ", static_cast<int>(o.continuity())));
   }
+  return absl::OkStatus();
+}
+
+// step_length in (0, 2] (0: the default) and initial_damping >= 0.
+absl::Status StepFromProto(const v1::IkOptions& o, const IkRequest& defaults,
+                           absl::string_view field, IkRequest* r) {
   if (!std::isfinite(o.step_length()) || o.step_length() < 0 || o.step_length() > 2) {
     return absl::InvalidArgumentError(absl::StrCat(
         field, ".step_length: ", FormatDouble(o.step_length()), " must be in (0, 2] (0: default 1)"));
@@ -122,6 +158,21 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   }
   r->initial_damping = o.initial_damping();
   return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLimits& limits,
+                                absl::string_view field, IkRequest* r, absl::Duration* budget) {
+  const IkRequest defaults;
+  if (absl::Status s = MethodFromProto(o, field, r); !s.ok()) return s;
+  if (absl::Status s = StopCriteriaFromProto(o, defaults, field, r); !s.ok()) return s;
+  if (absl::Status s = BudgetFromProto(o, limits, field, budget); !s.ok()) return s;
+  if (absl::Status s = RestartsAndJointsFromProto(o, session, limits, defaults, field, r);
+      !s.ok())
+    return s;
+  if (absl::Status s = ContinuityFromProto(o, session, field, r); !s.ok()) return s;
+  return StepFromProto(o, defaults, field, r);
 }
 
 absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkTarget>& targets,

@@ -35,7 +35,7 @@ void PutDoubles(std::string* out, const std::vector<double>& v) {
 
 size_t ScratchBytes(const Model& model) {
   return sizeof(Scratch) + model.num_frames() * sizeof(Pose) +
-         2 * 6 * static_cast<size_t>(model.nv) * sizeof(double) +
+         size_t{2} * 6 * static_cast<size_t>(model.nv) * sizeof(double) +
          static_cast<size_t>(model.nq + model.nv) * sizeof(double) * 8;
 }
 
@@ -77,7 +77,7 @@ std::string Sha256Hex(absl::string_view bytes) {
   EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(), nullptr);
   static constexpr char kHex[] = "0123456789abcdef";
   std::string hex;
-  hex.reserve(2 * length);
+  hex.reserve(2 * static_cast<size_t>(length));  // length <= EVP_MAX_MD_SIZE
   for (unsigned int i = 0; i < length; ++i) {
     hex.push_back(kHex[digest[i] >> 4]);
     hex.push_back(kHex[digest[i] & 0xf]);

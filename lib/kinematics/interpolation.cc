@@ -75,6 +75,181 @@ Eigen::Quaterniond EvalRotation(const RotationTrack& track, size_t seg, double u
                2 * u * (1 - u));
 }
 
+// InterpolateKeyframes' phases.
+
+// Finite key times at least kMinKeySpacing apart, each key a valid configuration of `model`.
+absl::Status CheckKeys(const Model& model, absl::Span<const Keyframe> keys) {
+  for (size_t k = 0; k < keys.size(); ++k) {
+    if (!std::isfinite(keys[k].time)) {
+      return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].time = ", keys[k].time, " is not finite"));
+    }
+    if (k > 0 && !(keys[k].time - keys[k - 1].time >= kMinKeySpacing)) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "keyframes[%d].time = %s is not at least %s s after keyframes[%d].time = %s: key "
+          "times must increase",
+          k, FormatDouble(keys[k].time), FormatDouble(kMinKeySpacing), k - 1,
+          FormatDouble(keys[k - 1].time)));
+    }
+    if (absl::Status s = CheckConfiguration(model, keys[k].q); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].", s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Every sample time inside [t_first, t_last].
+absl::Status CheckTimes(absl::Span<const double> times, double t_first, double t_last) {
+  for (size_t i = 0; i < times.size(); ++i) {
+    if (!std::isfinite(times[i]) || times[i] < t_first || times[i] > t_last) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "times[%d] = %g is outside the keyframes' span [%g, %g]", i, times[i], t_first, t_last));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// What every track reads: the keys and their times, the sample times and each sample's
+// segment (keys seg[i] and seg[i] + 1; 0 with a single key).
+struct Samples {
+  absl::Span<const Keyframe> keys;
+  std::vector<double> kt;
+  absl::Span<const double> times;
+  std::vector<size_t> seg;
+};
+
+Samples MakeSamples(absl::Span<const Keyframe> keys, absl::Span<const double> times) {
+  Samples in{keys, std::vector<double>(keys.size()), times, std::vector<size_t>(times.size(), 0)};
+  for (size_t k = 0; k < keys.size(); ++k) in.kt[k] = keys[k].time;
+  if (keys.size() == 1) return in;
+  for (size_t i = 0; i < times.size(); ++i) {
+    const auto it = std::upper_bound(in.kt.begin(), in.kt.end(), times[i]);
+    size_t s = static_cast<size_t>(it - in.kt.begin());
+    in.seg[i] = std::min(s == 0 ? 0 : s - 1, keys.size() - 2);
+  }
+  return in;
+}
+
+// A scalar track: q index `iq`, v index `v`.
+void InterpolateScalar(const Samples& in, bool cubic, int iq, int v, Trajectory* out) {
+  const size_t n_keys = in.keys.size();
+  std::vector<double> y(n_keys);
+  for (size_t k = 0; k < n_keys; ++k) y[k] = in.keys[k].q[iq];
+  const std::vector<double> m =
+      cubic ? SplineSecondDerivatives(in.kt, y) : std::vector<double>(n_keys, 0.0);
+  for (size_t i = 0; i < in.times.size(); ++i) {
+    if (n_keys == 1) { out->positions(iq, i) = y[0]; continue; }
+    const ScalarSample s = EvalScalar(in.kt, y, m, in.seg[i], in.times[i], cubic);
+    out->positions(iq, i) = s.value;
+    out->velocities(v, i) = s.velocity;
+    out->accelerations(v, i) = s.acceleration;
+  }
+}
+
+// The keys' quaternions at q index `iq`, normalized and sign-continuous, with squad's control
+// points when `squad`.
+RotationTrack MakeRotationTrack(absl::Span<const Keyframe> keys, int iq, bool squad) {
+  const size_t n_keys = keys.size();
+  RotationTrack track;
+  for (size_t k = 0; k < n_keys; ++k) {
+    const double* p = keys[k].q.data() + iq;
+    Eigen::Quaterniond quat(p[0], p[1], p[2], p[3]);
+    quat.normalize();
+    if (k > 0 && track.keys.back().dot(quat) < 0) quat.coeffs() = -quat.coeffs();
+    track.keys.push_back(quat);
+  }
+  if (squad) {
+    for (size_t k = 0; k < n_keys; ++k) {
+      if (k == 0 || k + 1 == n_keys) { track.controls.push_back(track.keys[k]); continue; }
+      const Eigen::Quaterniond inv = track.keys[k].conjugate();
+      const Eigen::Vector3d w = QuatLog(inv * track.keys[k + 1]) + QuatLog(inv * track.keys[k - 1]);
+      track.controls.push_back(track.keys[k] * QuatExp(-0.25 * w));
+    }
+  }
+  return track;
+}
+
+// Squad has no simple closed-form derivative: central differences in segment `s`'s parameter
+// `u` (one-sided at its ends; `h` the segment's duration), local angular velocity and
+// acceleration into sample `i` at v index `v`.
+void SquadDerivatives(const RotationTrack& track, size_t s, double u, double h, int v, size_t i,
+                      Trajectory* out) {
+  const double du = 1e-4;
+  const double ua = std::max(0.0, u - du), ub = std::min(1.0, u + du);
+  const Eigen::Quaterniond qa = EvalRotation(track, s, ua, true);
+  const Eigen::Quaterniond qb = EvalRotation(track, s, ub, true);
+  out->velocities.col(i).segment<3>(v) = QuatLog(qa.conjugate() * qb) / ((ub - ua) * h);
+  const double uc = std::clamp(u, du, 1.0 - du);
+  const Eigen::Quaterniond q_m = EvalRotation(track, s, uc - du, true);
+  const Eigen::Quaterniond q_0 = EvalRotation(track, s, uc, true);
+  const Eigen::Quaterniond q_p = EvalRotation(track, s, uc + du, true);
+  const Eigen::Vector3d w1 = QuatLog(q_m.conjugate() * q_0) / (du * h);
+  const Eigen::Vector3d w2 = QuatLog(q_0.conjugate() * q_p) / (du * h);
+  out->accelerations.col(i).segment<3>(v) = (w2 - w1) / (du * h);
+}
+
+// A rotational track (w, x, y, z at q index `iq`, 3 tangent values at v index `v`).
+void InterpolateRotation(const Samples& in, bool squad, int iq, int v, Trajectory* out) {
+  const RotationTrack track = MakeRotationTrack(in.keys, iq, squad);
+  for (size_t i = 0; i < in.times.size(); ++i) {
+    Eigen::Quaterniond quat = track.keys[0];
+    if (in.keys.size() > 1) {
+      const size_t s = in.seg[i];
+      const double h = in.kt[s + 1] - in.kt[s];
+      const double u = (in.times[i] - in.kt[s]) / h;
+      quat = EvalRotation(track, s, u, squad);
+      if (!squad) {
+        out->velocities.col(i).segment<3>(v) =
+            QuatLog(track.keys[s].conjugate() * track.keys[s + 1]) / h;
+      } else {
+        SquadDerivatives(track, s, u, h, v, i, out);
+      }
+    }
+    if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+    out->positions(iq, i) = quat.w();
+    out->positions(iq + 1, i) = quat.x();
+    out->positions(iq + 2, i) = quat.y();
+    out->positions(iq + 3, i) = quat.z();
+  }
+}
+
+// Every actuated joint's tracks.
+void InterpolateJoints(const Model& model, const Samples& in,
+                       const InterpolationOptions& options, Trajectory* out) {
+  const bool cubic = options.scalar == ScalarInterpolation::kCubic;
+  const bool squad = options.rotation == RotationInterpolation::kSquad;
+  for (int f : model.actuated_frames) {
+    const int iq = model.idx_q[f], v = model.idx_v[f];
+    switch (model.joint_type[f]) {
+      case JointType::kFixed: break;
+      case JointType::kRevolute:
+      case JointType::kPrismatic: InterpolateScalar(in, cubic, iq, v, out); break;
+      case JointType::kBall: InterpolateRotation(in, squad, iq, v, out); break;
+      case JointType::kFree:
+        for (int k = 0; k < 3; ++k) InterpolateScalar(in, cubic, iq + k, v + k, out);
+        InterpolateRotation(in, squad, iq + 3, v + 3, out);
+        break;
+    }
+  }
+}
+
+// Limits: count every (sample, bounded value) outside — scalars, free-joint positions, ball /
+// free rotation vectors — and clamp when asked.
+void CheckLimits(const Model& model, absl::Span<const double> times,
+                 const InterpolationOptions& options, Trajectory* out) {
+  for (size_t i = 0; i < times.size(); ++i) {
+    out->limit_violations += VisitLimitViolations(
+        model, out->positions.col(i), 0.0, [&](const LimitViolation& violation) {
+          if (out->first_violation.empty()) {
+            out->first_violation = absl::StrFormat(
+                "%s at t = %g s is outside [%g, %g]", Describe(model, violation), times[i],
+                model.lower[violation.tangent_index], model.upper[violation.tangent_index]);
+          }
+          return true;
+        });
+    if (options.clamp_to_limits) ClampToLimits(model, out->positions.col(i));
+  }
+}
+
 }  // namespace
 
 absl::StatusOr<std::vector<double>> SampleTimes(double start, double end, double rate_hz,
@@ -106,141 +281,16 @@ absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<c
                                                 absl::Span<const double> times,
                                                 const InterpolationOptions& options) {
   if (keys.empty()) return absl::InvalidArgumentError("keyframes is empty: at least one key is needed");
-  for (size_t k = 0; k < keys.size(); ++k) {
-    if (!std::isfinite(keys[k].time)) {
-      return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].time = ", keys[k].time, " is not finite"));
-    }
-    if (k > 0 && !(keys[k].time - keys[k - 1].time >= kMinKeySpacing)) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "keyframes[%d].time = %s is not at least %s s after keyframes[%d].time = %s: key "
-          "times must increase",
-          k, FormatDouble(keys[k].time), FormatDouble(kMinKeySpacing), k - 1,
-          FormatDouble(keys[k - 1].time)));
-    }
-    if (absl::Status s = CheckConfiguration(model, keys[k].q); !s.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].", s.message()));
-    }
-  }
-  const double t_first = keys.front().time, t_last = keys.back().time;
-  for (size_t i = 0; i < times.size(); ++i) {
-    if (!std::isfinite(times[i]) || times[i] < t_first || times[i] > t_last) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "times[%d] = %g is outside the keyframes' span [%g, %g]", i, times[i], t_first, t_last));
-    }
-  }
-  const size_t n_keys = keys.size(), n = times.size();
-  std::vector<double> kt(n_keys);
-  for (size_t k = 0; k < n_keys; ++k) kt[k] = keys[k].time;
-  const bool cubic = options.scalar == ScalarInterpolation::kCubic;
-  const bool squad = options.rotation == RotationInterpolation::kSquad;
-
+  if (absl::Status s = CheckKeys(model, keys); !s.ok()) return s;
+  if (absl::Status s = CheckTimes(times, keys.front().time, keys.back().time); !s.ok()) return s;
+  const size_t n = times.size();
   Trajectory out;
   out.times.assign(times.begin(), times.end());
   out.positions.resize(model.nq, n);
   out.velocities.setZero(model.nv, n);
   out.accelerations.setZero(model.nv, n);
-  // Segment of each sample.
-  std::vector<size_t> seg(n, 0);
-  for (size_t i = 0; i < n; ++i) {
-    if (n_keys == 1) break;
-    const auto it = std::upper_bound(kt.begin(), kt.end(), times[i]);
-    size_t s = static_cast<size_t>(it - kt.begin());
-    seg[i] = std::min(s == 0 ? 0 : s - 1, n_keys - 2);
-  }
-
-  // Scalar tracks: (q index, v index).
-  auto scalar_track = [&](int iq, int v) {
-    std::vector<double> y(n_keys);
-    for (size_t k = 0; k < n_keys; ++k) y[k] = keys[k].q[iq];
-    const std::vector<double> m = cubic ? SplineSecondDerivatives(kt, y) : std::vector<double>(n_keys, 0.0);
-    for (size_t i = 0; i < n; ++i) {
-      if (n_keys == 1) { out.positions(iq, i) = y[0]; continue; }
-      const ScalarSample s = EvalScalar(kt, y, m, seg[i], times[i], cubic);
-      out.positions(iq, i) = s.value;
-      out.velocities(v, i) = s.velocity;
-      out.accelerations(v, i) = s.acceleration;
-    }
-  };
-  auto rotation_track = [&](int iq, int v) {
-    RotationTrack track;
-    for (size_t k = 0; k < n_keys; ++k) {
-      const double* p = keys[k].q.data() + iq;
-      Eigen::Quaterniond quat(p[0], p[1], p[2], p[3]);
-      quat.normalize();
-      if (k > 0 && track.keys.back().dot(quat) < 0) quat.coeffs() = -quat.coeffs();
-      track.keys.push_back(quat);
-    }
-    if (squad) {
-      for (size_t k = 0; k < n_keys; ++k) {
-        if (k == 0 || k + 1 == n_keys) { track.controls.push_back(track.keys[k]); continue; }
-        const Eigen::Quaterniond inv = track.keys[k].conjugate();
-        const Eigen::Vector3d w = QuatLog(inv * track.keys[k + 1]) + QuatLog(inv * track.keys[k - 1]);
-        track.controls.push_back(track.keys[k] * QuatExp(-0.25 * w));
-      }
-    }
-    for (size_t i = 0; i < n; ++i) {
-      Eigen::Quaterniond quat = track.keys[0];
-      if (n_keys > 1) {
-        const size_t s = seg[i];
-        const double h = kt[s + 1] - kt[s];
-        const double u = (times[i] - kt[s]) / h;
-        quat = EvalRotation(track, s, u, squad);
-        if (!squad) {
-          out.velocities.col(i).segment<3>(v) =
-              QuatLog(track.keys[s].conjugate() * track.keys[s + 1]) / h;
-        } else {
-          // Squad has no simple closed-form derivative: central differences in the segment's
-          // parameter (one-sided at its ends), local angular velocity and acceleration.
-          const double du = 1e-4;
-          const double ua = std::max(0.0, u - du), ub = std::min(1.0, u + du);
-          const Eigen::Quaterniond qa = EvalRotation(track, s, ua, true);
-          const Eigen::Quaterniond qb = EvalRotation(track, s, ub, true);
-          out.velocities.col(i).segment<3>(v) = QuatLog(qa.conjugate() * qb) / ((ub - ua) * h);
-          const double uc = std::clamp(u, du, 1.0 - du);
-          const Eigen::Quaterniond q_m = EvalRotation(track, s, uc - du, true);
-          const Eigen::Quaterniond q_0 = EvalRotation(track, s, uc, true);
-          const Eigen::Quaterniond q_p = EvalRotation(track, s, uc + du, true);
-          const Eigen::Vector3d w1 = QuatLog(q_m.conjugate() * q_0) / (du * h);
-          const Eigen::Vector3d w2 = QuatLog(q_0.conjugate() * q_p) / (du * h);
-          out.accelerations.col(i).segment<3>(v) = (w2 - w1) / (du * h);
-        }
-      }
-      if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
-      out.positions(iq, i) = quat.w();
-      out.positions(iq + 1, i) = quat.x();
-      out.positions(iq + 2, i) = quat.y();
-      out.positions(iq + 3, i) = quat.z();
-    }
-  };
-
-  for (int f : model.actuated_frames) {
-    const int iq = model.idx_q[f], v = model.idx_v[f];
-    switch (model.joint_type[f]) {
-      case JointType::kFixed: break;
-      case JointType::kRevolute:
-      case JointType::kPrismatic: scalar_track(iq, v); break;
-      case JointType::kBall: rotation_track(iq, v); break;
-      case JointType::kFree:
-        for (int k = 0; k < 3; ++k) scalar_track(iq + k, v + k);
-        rotation_track(iq + 3, v + 3);
-        break;
-    }
-  }
-
-  // Limits: count every (sample, bounded value) outside — scalars, free-joint positions, ball /
-  // free rotation vectors — and clamp when asked.
-  for (size_t i = 0; i < n; ++i) {
-    out.limit_violations += VisitLimitViolations(
-        model, out.positions.col(i), 0.0, [&](const LimitViolation& violation) {
-          if (out.first_violation.empty()) {
-            out.first_violation = absl::StrFormat(
-                "%s at t = %g s is outside [%g, %g]", Describe(model, violation), times[i],
-                model.lower[violation.tangent_index], model.upper[violation.tangent_index]);
-          }
-          return true;
-        });
-    if (options.clamp_to_limits) ClampToLimits(model, out.positions.col(i));
-  }
+  InterpolateJoints(model, MakeSamples(keys, times), options, &out);
+  CheckLimits(model, times, options, &out);
   if (!out.positions.allFinite() || !out.velocities.allFinite() ||
       !out.accelerations.allFinite()) {
     return absl::InvalidArgumentError(

@@ -16,7 +16,7 @@ namespace kin {
 int JointNq(JointType type) {
   switch (type) {
     case JointType::kFixed: return 0;
-    case JointType::kRevolute: return 1;
+    case JointType::kRevolute:
     case JointType::kPrismatic: return 1;
     case JointType::kBall: return 4;
     case JointType::kFree: return 7;
@@ -27,7 +27,7 @@ int JointNq(JointType type) {
 int JointNv(JointType type) {
   switch (type) {
     case JointType::kFixed: return 0;
-    case JointType::kRevolute: return 1;
+    case JointType::kRevolute:
     case JointType::kPrismatic: return 1;
     case JointType::kBall: return 3;
     case JointType::kFree: return 6;

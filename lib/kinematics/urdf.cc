@@ -154,7 +154,7 @@ absl::StatusOr<urdf::ModelInterfaceSharedPtr> ParseWithUrdfdom(const std::string
 // The joint type a URDF joint becomes; planar and unknown joints have none.
 absl::StatusOr<JointType> ConvertJointType(const urdf::Joint& joint) {
   switch (joint.type) {
-    case urdf::Joint::REVOLUTE: return JointType::kRevolute;
+    case urdf::Joint::REVOLUTE:
     case urdf::Joint::CONTINUOUS: return JointType::kRevolute;
     case urdf::Joint::PRISMATIC: return JointType::kPrismatic;
     case urdf::Joint::FIXED: return JointType::kFixed;

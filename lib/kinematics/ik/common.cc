@@ -8,6 +8,7 @@
 #include "kinematics/ik/common.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 #include <limits>
 
@@ -185,7 +186,7 @@ double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q,
 bool CholeskySolveInPlace(double* a, int n, int lda, double* b) {
   // Lower triangle, column-major: a[i + j * lda] = A(i, j) for i >= j.
   for (int j = 0; j < n; ++j) {
-    double* col_j = a + j * lda;
+    double* col_j = a + static_cast<std::ptrdiff_t>(j) * lda;
     double d = col_j[j];
     for (int k = 0; k < j; ++k) {
       const double l = a[j + k * lda];
@@ -223,7 +224,7 @@ double MaxFreeColumnNorm(const IkWorkspace& ws) {
   double max_diag = 0.0;
   for (int c = 0; c < ws.cols; ++c) {
     if (ws.held[c]) continue;
-    const double* col = jac + c * m;
+    const double* col = jac + static_cast<std::ptrdiff_t>(c) * m;
     double d = 0.0;
     for (int i = 0; i < m; ++i) d += col[i] * col[i];
     max_diag = std::max(max_diag, d);
@@ -245,11 +246,11 @@ void SolveRowSystem(IkWorkspace& ws, double reg) {
   }
   for (int c = 0; c < n; ++c) {
     if (held[c]) continue;
-    const double* col = jac + c * m;
+    const double* col = jac + static_cast<std::ptrdiff_t>(c) * m;
     for (int j = 0; j < m; ++j) {
       const double cj = col[j];
       if (cj == 0.0) continue;
-      double* aj = a + j * lda;
+      double* aj = a + static_cast<std::ptrdiff_t>(j) * lda;
       for (int i = j; i < m; ++i) aj[i] += col[i] * cj;
     }
   }
@@ -258,7 +259,7 @@ void SolveRowSystem(IkWorkspace& ws, double reg) {
   if (!CholeskySolveInPlace(a, m, lda, y)) return;
   for (int c = 0; c < n; ++c) {
     if (held[c]) continue;
-    const double* col = jac + c * m;
+    const double* col = jac + static_cast<std::ptrdiff_t>(c) * m;
     double s = 0.0;
     for (int i = 0; i < m; ++i) s += col[i] * y[i];
     ws.step[c] = s;
@@ -276,7 +277,7 @@ void SolveColumnSystem(IkWorkspace& ws, double reg) {
   const int lda = static_cast<int>(ws.normal.rows());
   double* y = ws.rhs.data();
   for (int j = 0; j < n; ++j) {
-    const double* cj = jac + j * m;
+    const double* cj = jac + static_cast<std::ptrdiff_t>(j) * m;
     if (held[j]) {
       for (int i = j; i < n; ++i) a[i + j * lda] = 0.0;
       a[j + j * lda] = 1.0;
@@ -291,7 +292,7 @@ void SolveColumnSystem(IkWorkspace& ws, double reg) {
         a[i + j * lda] = 0.0;
         continue;
       }
-      const double* ci = jac + i * m;
+      const double* ci = jac + static_cast<std::ptrdiff_t>(i) * m;
       double v = 0.0;
       for (int k = 0; k < m; ++k) v += ci[k] * cj[k];
       a[i + j * lda] = v;
