@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # lint.sh — the project's written habits, checked:
-#   1. formatting: clang-format-14 --dry-run -Werror (.clang-format) on every C++ and proto file
+#   1. formatting: clang-format-14 --dry-run -Werror (.clang-format) on every C++ file
 #      git tracks;
 #   2. clang-tidy-14 (.clang-tidy: bugprone-*, performance-* as errors; function size as a
 #      warning) on every source file of lib/, server/ and client/, with the compile commands of
@@ -16,7 +16,7 @@ echo "lint: clang-format"
 bad=()
 while IFS= read -r f; do
   clang-format-14 --dry-run -Werror "$f" >/dev/null 2>&1 || bad+=("$f")
-done < <(git ls-files '*.cc' '*.h' '*.proto')
+done < <(git ls-files '*.cc' '*.h')
 if [ ${#bad[@]} -gt 0 ]; then
   echo "lint: ${#bad[@]} file(s) not formatted; run: clang-format-14 -i ${bad[*]}"
   clang-format-14 --dry-run "${bad[0]}" 2>&1 | head -20

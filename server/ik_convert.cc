@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "kinematics/forward_kinematics.h"
+#include "kinematics/rotation.h"
 #include "kinematics/text.h"
 
 namespace kin::server {
@@ -216,7 +217,7 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
     if (t.has_orientation()) {
       const v1::Quaternion& q = t.orientation();
       const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
-      if (!quat.coeffs().allFinite() || std::abs(quat.norm() - 1.0) > 1e-6) {
+      if (!IsUnitQuaternion(quat)) {
         return absl::InvalidArgumentError(absl::StrCat(
             where, ".orientation: (", FormatDouble(q.w()), ", ", FormatDouble(q.x()), ", ",
             FormatDouble(q.y()), ", ", FormatDouble(q.z()), ") is not a unit quaternion (norm ",

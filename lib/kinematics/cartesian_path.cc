@@ -50,7 +50,7 @@ absl::Status CheckRequest(const Model& model, const CartesianPathRequest& reques
     if (!w.position.allFinite()) {
       return absl::InvalidArgumentError(absl::StrCat("waypoints[", i, "].position is not finite"));
     }
-    if (!w.orientation.coeffs().allFinite() || std::abs(w.orientation.norm() - 1.0) > 1e-6) {
+    if (!IsUnitQuaternion(w.orientation)) {
       return absl::InvalidArgumentError(absl::StrFormat(
           "waypoints[%d].orientation has norm %g: must be a unit quaternion", i, w.orientation.norm()));
     }
