@@ -304,110 +304,119 @@ int RunCartesianPath(CommandContext& c) {
 
 // health, and the skeleton commands (skeleton_handlers.cc).
 void AddServerAndSkeletonCommands(std::vector<Command>* commands) {
-  commands->insert(commands->end(), {
-    {"health",
-     "grpc.health.v1 status of the server, or of one service (exit 0 only when SERVING)",
-     "health [--service=NAME]",
-     {"service"},
-     "kinematics-cli health --service=kinematics.v1.Kinematics",
-     false,
-     RunHealth},
-    {"register",
-     "register a skeleton file; prints its id (a content hash) and its frames",
-     "register FILE   (.urdf, .bvh or .json holding a kinematics.v1.Skeleton)",
-     {},
-     "kinematics-cli register samples/planar_2link.urdf --output=table",
-     true,
-     RunRegister},
-    {"get",
-     "the normalized skeleton of a registered id (frames, joints, limits)",
-     "get --skeleton_id=ID",
-     {"skeleton_id"},
-     "kinematics-cli get --skeleton_id=ID --output=table",
-     true,
-     RunGet},
-  });
+  commands->insert(
+      commands->end(),
+      {
+          {"health",
+           "grpc.health.v1 status of the server, or of one service (exit 0 only when SERVING)",
+           "health [--service=NAME]",
+           {"service"},
+           "kinematics-cli health --service=kinematics.v1.Kinematics",
+           false,
+           RunHealth},
+          {"register",
+           "register a skeleton file; prints its id (a content hash) and its frames",
+           "register FILE   (.urdf, .bvh or .json holding a kinematics.v1.Skeleton)",
+           {},
+           "kinematics-cli register samples/planar_2link.urdf --output=table",
+           true,
+           RunRegister},
+          {"get",
+           "the normalized skeleton of a registered id (frames, joints, limits)",
+           "get --skeleton_id=ID",
+           {"skeleton_id"},
+           "kinematics-cli get --skeleton_id=ID --output=table",
+           true,
+           RunGet},
+      });
 }
 
 // FK and Jacobian (fk_handlers.cc), IK (ik_handlers.cc).
 void AddKinematicsCommands(std::vector<Command>* commands) {
-  commands->insert(commands->end(), {
-    {"fk",
-     "forward kinematics: the pose of each frame for one or many configurations",
-     "fk (--skeleton_id=ID | --skeleton=FILE) --q='[..]' | --q='[[..],[..]]' [--frames=a,b] "
-     "[--reference=FRAME] [--layout=matrix]",
-     {"skeleton_id", "skeleton", "q", "frames", "reference", "layout", "request"},
-     "kinematics-cli fk --skeleton=samples/planar_2link.urdf --q='[0.5,0.3]' --output=table",
-     true,
-     RunFk},
-    {"jacobian",
-     "the geometric Jacobian (6 x nv) of a point of a frame",
-     "jacobian (--skeleton_id=ID | --skeleton=FILE) --q='[..]' --frame=F [--point='[x,y,z]'] "
-     "[--expressed_in=F]",
-     {"skeleton_id", "skeleton", "q", "frame", "point", "expressed_in", "request"},
-     "kinematics-cli jacobian --skeleton=samples/planar_2link.urdf --q='[0.5,0.3]' --frame=tip "
-     "--output=table",
-     true,
-     RunJacobian},
-    {"ik",
-     "inverse kinematics: a configuration that puts frames at targets",
-     "ik (--skeleton_id=ID | --skeleton=FILE) --target='{IkTarget JSON}'[;'{..}'] "
-     "[--seed='[..]'] [--method=M] [--options='{IkOptions JSON}']",
-     {"skeleton_id", "skeleton", "target", "seed", "method", "options", "request"},
-     "kinematics-cli ik --skeleton=samples/planar_2link.urdf --seed='[0.3,0.3]' "
-     "--target='{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' --output=table",
-     true,
-     RunIk},
-    {"session",
-     "an IK session: one JSON target per stdin line, one JSON answer per stdout line",
-     "session (--skeleton_id=ID | --skeleton=FILE) [--seed='[..]'] [--method=M] "
-     "[--options='{..}']   then stdin lines: an IkSessionTargets or an IkTarget",
-     {"skeleton_id", "skeleton", "seed", "method", "options"},
-     "echo '{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' | kinematics-cli session "
-     "--skeleton=samples/planar_2link.urdf --seed='[0.3,0.8]'",
-     false,
-     RunSession},
-  });
+  commands->insert(
+      commands->end(),
+      {
+          {"fk",
+           "forward kinematics: the pose of each frame for one or many configurations",
+           "fk (--skeleton_id=ID | --skeleton=FILE) --q='[..]' | --q='[[..],[..]]' [--frames=a,b] "
+           "[--reference=FRAME] [--layout=matrix]",
+           {"skeleton_id", "skeleton", "q", "frames", "reference", "layout", "request"},
+           "kinematics-cli fk --skeleton=samples/planar_2link.urdf --q='[0.5,0.3]' --output=table",
+           true,
+           RunFk},
+          {"jacobian",
+           "the geometric Jacobian (6 x nv) of a point of a frame",
+           "jacobian (--skeleton_id=ID | --skeleton=FILE) --q='[..]' --frame=F [--point='[x,y,z]'] "
+           "[--expressed_in=F]",
+           {"skeleton_id", "skeleton", "q", "frame", "point", "expressed_in", "request"},
+           "kinematics-cli jacobian --skeleton=samples/planar_2link.urdf --q='[0.5,0.3]' "
+           "--frame=tip "
+           "--output=table",
+           true,
+           RunJacobian},
+          {"ik",
+           "inverse kinematics: a configuration that puts frames at targets",
+           "ik (--skeleton_id=ID | --skeleton=FILE) --target='{IkTarget JSON}'[;'{..}'] "
+           "[--seed='[..]'] [--method=M] [--options='{IkOptions JSON}']",
+           {"skeleton_id", "skeleton", "target", "seed", "method", "options", "request"},
+           "kinematics-cli ik --skeleton=samples/planar_2link.urdf --seed='[0.3,0.3]' "
+           "--target='{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' --output=table",
+           true,
+           RunIk},
+          {"session",
+           "an IK session: one JSON target per stdin line, one JSON answer per stdout line",
+           "session (--skeleton_id=ID | --skeleton=FILE) [--seed='[..]'] [--method=M] "
+           "[--options='{..}']   then stdin lines: an IkSessionTargets or an IkTarget",
+           {"skeleton_id", "skeleton", "seed", "method", "options"},
+           "echo '{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' | kinematics-cli session "
+           "--skeleton=samples/planar_2link.urdf --seed='[0.3,0.8]'",
+           false,
+           RunSession},
+      });
 }
 
 // Animation (animation_handlers.cc).
 void AddAnimationCommands(std::vector<Command>* commands) {
-  commands->insert(commands->end(), {
-    {"interpolate",
-     "sample a trajectory through keyframes (positions, velocities, limits)",
-     "interpolate (--skeleton_id=ID | --skeleton=FILE) --keys='[{\"time\":0,"
-     "\"configuration\":[..]}, ..]' (--times='[..]' | --rate=HZ) [--scalar=S] "
-     "[--rotation=R] [--clamp]",
-     {"skeleton_id", "skeleton", "keys", "times", "rate", "scalar", "rotation", "clamp",
-      "request"},
-     "kinematics-cli interpolate --skeleton=samples/planar_2link.urdf --rate=4 --scalar=cubic "
-     "--keys='[{\"time\":0,\"configuration\":[0,0]},{\"time\":1,\"configuration\":[1,-1]}]'",
-     false,
-     RunInterpolate},
-    {"motion",
-     "FK of the frames of a motion clip (a BVH file, or frames of a skeleton)",
-     "motion --bvh=FILE [--scale=0.01] [--frames=a,b] [--every=N] [--first=K] [--count=N] "
-     "[--reference=FRAME] [--layout=matrix]   (or (--skeleton_id=ID | --skeleton=FILE) "
-     "--motion='[[..],..]' [--frame_time=S])",
-     {"bvh", "scale", "skeleton_id", "skeleton", "motion", "frame_time", "frames", "every",
-      "first", "count", "reference", "layout", "request"},
-     "kinematics-cli motion --bvh=clip.bvh --scale=0.01 --frames=Hips --every=10 --output=table",
-     true,
-     RunMotion},
-    {"cartesian-path",
-     "joint path that moves a frame along straight lines between poses",
-     "cartesian-path (--skeleton_id=ID | --skeleton=FILE) --start='[..]' --frame=F "
-     "--waypoints='[{\"position\":{..},\"orientation\":{..}}, ..]' [--point='[x,y,z]'] "
-     "[--max_step_m=M] [--max_step_rad=R] [--jump_threshold=J] [--free_orientation] "
-     "[--method=M] [--options='{..}']",
-     {"skeleton_id", "skeleton", "start", "frame", "point", "waypoints", "max_step_m",
-      "max_step_rad", "jump_threshold", "free_orientation", "method", "options", "request"},
-     "kinematics-cli cartesian-path --skeleton_id=ID --frame=tool0 --start='[0,-1.2,1.4,-1.5,"
-     "-1.57,0]' --waypoints='[{\"position\":{\"x\":0.4,\"y\":0.1,\"z\":0.3}}]' "
-     "--free_orientation",
-     false,
-     RunCartesianPath},
-  });
+  commands->insert(
+      commands->end(),
+      {
+          {"interpolate",
+           "sample a trajectory through keyframes (positions, velocities, limits)",
+           "interpolate (--skeleton_id=ID | --skeleton=FILE) --keys='[{\"time\":0,"
+           "\"configuration\":[..]}, ..]' (--times='[..]' | --rate=HZ) [--scalar=S] "
+           "[--rotation=R] [--clamp]",
+           {"skeleton_id", "skeleton", "keys", "times", "rate", "scalar", "rotation", "clamp",
+            "request"},
+           "kinematics-cli interpolate --skeleton=samples/planar_2link.urdf --rate=4 "
+           "--scalar=cubic "
+           "--keys='[{\"time\":0,\"configuration\":[0,0]},{\"time\":1,\"configuration\":[1,-1]}]'",
+           false,
+           RunInterpolate},
+          {"motion",
+           "FK of the frames of a motion clip (a BVH file, or frames of a skeleton)",
+           "motion --bvh=FILE [--scale=0.01] [--frames=a,b] [--every=N] [--first=K] [--count=N] "
+           "[--reference=FRAME] [--layout=matrix]   (or (--skeleton_id=ID | --skeleton=FILE) "
+           "--motion='[[..],..]' [--frame_time=S])",
+           {"bvh", "scale", "skeleton_id", "skeleton", "motion", "frame_time", "frames", "every",
+            "first", "count", "reference", "layout", "request"},
+           "kinematics-cli motion --bvh=clip.bvh --scale=0.01 --frames=Hips --every=10 "
+           "--output=table",
+           true,
+           RunMotion},
+          {"cartesian-path",
+           "joint path that moves a frame along straight lines between poses",
+           "cartesian-path (--skeleton_id=ID | --skeleton=FILE) --start='[..]' --frame=F "
+           "--waypoints='[{\"position\":{..},\"orientation\":{..}}, ..]' [--point='[x,y,z]'] "
+           "[--max_step_m=M] [--max_step_rad=R] [--jump_threshold=J] [--free_orientation] "
+           "[--method=M] [--options='{..}']",
+           {"skeleton_id", "skeleton", "start", "frame", "point", "waypoints", "max_step_m",
+            "max_step_rad", "jump_threshold", "free_orientation", "method", "options", "request"},
+           "kinematics-cli cartesian-path --skeleton_id=ID --frame=tool0 --start='[0,-1.2,1.4,-1.5,"
+           "-1.57,0]' --waypoints='[{\"position\":{\"x\":0.4,\"y\":0.1,\"z\":0.3}}]' "
+           "--free_orientation",
+           false,
+           RunCartesianPath},
+      });
 }
 
 }  // namespace

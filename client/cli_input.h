@@ -43,7 +43,6 @@ namespace kin::cli {
                                          absl::string_view flag,
                                          google::protobuf::Message* request);
 
-
 // ParseRequest: --request into `request` when it is given.
 [[nodiscard]] absl::Status ParseRequest(google::protobuf::Message* request);
 

@@ -57,8 +57,10 @@ std::string Hint(const absl::Status& status) {
       if (absl::StrContains(m, "cannot read")) return "check the path";
       if (Mentions(m, {"frame", "joint"})) {
         const std::string id = absl::GetFlag(FLAGS_skeleton_id);
-        return absl::StrCat("list the skeleton's frames and joints with `kinematics-cli get "
-                            "--skeleton_id=", id.empty() ? "ID" : id, " --output=table`");
+        return absl::StrCat(
+            "list the skeleton's frames and joints with `kinematics-cli get "
+            "--skeleton_id=",
+            id.empty() ? "ID" : id, " --output=table`");
       }
       return "";
     case absl::StatusCode::kPermissionDenied:
@@ -70,8 +72,7 @@ std::string Hint(const absl::Status& status) {
              "configurations, frames or targets per call) or raise that limit";
     case absl::StatusCode::kUnauthenticated:
       return "the server wants a client certificate: give --tls_cert and --tls_key";
-    default:
-      return "";
+    default: return "";
   }
 }
 
@@ -122,8 +123,7 @@ std::vector<std::string> Suffixes(v1::JointType type, bool config) {
     case v1::JOINT_TYPE_FREE:
       if (config) return {".x", ".y", ".z", ".qw", ".qx", ".qy", ".qz"};
       return {".x", ".y", ".z", ".rx", ".ry", ".rz"};
-    default:
-      return {""};
+    default: return {""};
   }
 }
 

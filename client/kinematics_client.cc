@@ -119,8 +119,8 @@ absl::Status KinematicsClient::Reregister(const std::string& skeleton_id) {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = sources_.find(skeleton_id);
     if (it == sources_.end()) {
-      return absl::NotFoundError(absl::StrCat("skeleton_id '", skeleton_id,
-                                              "' was not registered by this client"));
+      return absl::NotFoundError(
+          absl::StrCat("skeleton_id '", skeleton_id, "' was not registered by this client"));
     }
     source = it->second;
   }
@@ -152,8 +152,7 @@ bool KinematicsClient::InlineSource(const std::string& skeleton_id, bool after_m
 }
 
 template <typename Request, typename Response, typename Method>
-absl::StatusOr<Response> KinematicsClient::CallWithSkeleton(const Request& request,
-                                                            Method method,
+absl::StatusOr<Response> KinematicsClient::CallWithSkeleton(const Request& request, Method method,
                                                             const CallOptions& call) {
   // GetSkeletonRequest cannot carry its skeleton: re-register, then retry.
   constexpr bool kCanInline = !std::is_same_v<Request, v1::GetSkeletonRequest>;
@@ -176,9 +175,9 @@ absl::StatusOr<Response> KinematicsClient::CallWithSkeleton(const Request& reque
     if (s.ok()) {
       if constexpr (kCanInline) {
         if (to_send != &request && response.skeleton_id() != request.skeleton_id()) {
-          return absl::InternalError(absl::StrCat(
-              "skeleton_id '", request.skeleton_id(), "' sent inline was cached as '",
-              response.skeleton_id(), "' (server version mismatch?)"));
+          return absl::InternalError(
+              absl::StrCat("skeleton_id '", request.skeleton_id(), "' sent inline was cached as '",
+                           response.skeleton_id(), "' (server version mismatch?)"));
         }
       }
       if (attempt > 0 && kCanInline) ++reregistrations_;
@@ -320,8 +319,7 @@ absl::StatusOr<std::unique_ptr<IkSessionClient>> KinematicsClient::OpenIkSession
       *session->request_.mutable_open()->mutable_inline_skeleton() = std::move(source);
       ++reregistrations_;
     }
-    if (session->stream_->Write(session->request_) &&
-        session->stream_->Read(&session->response_)) {
+    if (session->stream_->Write(session->request_) && session->stream_->Read(&session->response_)) {
       session->info_ = session->response_.opened();
       return session;
     }

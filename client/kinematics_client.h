@@ -104,8 +104,8 @@ class KinematicsClient {
       const v1::Skeleton& skeleton, const CallOptions& call = {});
 
   // GetSkeleton (re-registers remembered ids transparently).
-  [[nodiscard]] absl::StatusOr<v1::GetSkeletonResponse> GetSkeleton(
-      const std::string& skeleton_id, const CallOptions& call = {});
+  [[nodiscard]] absl::StatusOr<v1::GetSkeletonResponse> GetSkeleton(const std::string& skeleton_id,
+                                                                    const CallOptions& call = {});
 
   // ForwardKinematics: the full request, or the common case (id, configurations row-major
   // [N][nq], frames: empty for all).

@@ -42,7 +42,8 @@ std::string Decode(const uint8_t* data, size_t size) {
     case 4: {
       const int depth = in.ConsumeIntegralInRange<int>(0, 2000);  // past the 256 limit
       std::string s = "HIERARCHY\nROOT r\n{\n OFFSET 0 0 0\n" + channels;
-      for (int i = 0; i < depth; ++i) s += "JOINT j" + std::to_string(i) + "\n{\n OFFSET 0 1 0\n" + channels;
+      for (int i = 0; i < depth; ++i)
+        s += "JOINT j" + std::to_string(i) + "\n{\n OFFSET 0 1 0\n" + channels;
       for (int i = 0; i < depth; ++i) s += "}\n";
       s += "}\nMOTION\nFrames: 1\nFrame Time: 0.1\n";
       for (int i = 0; i < 3 * (depth + 1); ++i) s += "1 ";
@@ -63,22 +64,24 @@ std::string Decode(const uint8_t* data, size_t size) {
       }
       if (name.empty()) name = "x";
       return "HIERARCHY\nROOT " + name + "\n{\n OFFSET 0 0 0\n" + channels + " JOINT " + name +
-             "2\n {\n OFFSET 0 1 0\n CHANNELS 0\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3\n";
+             "2\n {\n OFFSET 0 1 0\n CHANNELS 0\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 "
+             "3\n";
     }
     case 7: {
       auto num = [&] { return std::to_string(DecodedDouble(in)); };
       const int joints = in.ConsumeIntegralInRange<int>(1, 30);
-      std::string s = "HIERARCHY\nROOT r\n{\n OFFSET " + num() + " " + num() + " " + num() + "\n" + channels;
+      std::string s =
+          "HIERARCHY\nROOT r\n{\n OFFSET " + num() + " " + num() + " " + num() + "\n" + channels;
       for (int i = 1; i < joints; ++i) {
-        s += "JOINT j" + std::to_string(i) + "\n{\n OFFSET " + num() + " " + num() + " " + num() + "\n" + channels;
+        s += "JOINT j" + std::to_string(i) + "\n{\n OFFSET " + num() + " " + num() + " " + num() +
+             "\n" + channels;
       }
       for (int i = 1; i < joints; ++i) s += "}\n";
       s += "}\nMOTION\nFrames: 2\nFrame Time: 0.1\n";
       for (int i = 0; i < 2 * 3 * joints; ++i) s += num() + " ";
       return s;
     }
-    default:
-      return std::string(reinterpret_cast<const char*>(data), size);
+    default: return std::string(reinterpret_cast<const char*>(data), size);
   }
 }
 

@@ -31,8 +31,8 @@ double AnyDouble(FuzzedDataProvider& in) {
     case 2: return -INFINITY;
     case 3: return 0.0;
     case 4: {  // overflow-prone magnitudes
-      static const double big[] = {1e300, -1e300, 1e9, 1.0000001e9, 5e8, 1e150, 1e-300, 4.9e-324,
-                                   1.7976931348623157e308};
+      static const double big[] = {1e300, -1e300, 1e9,      1.0000001e9,           5e8,
+                                   1e150, 1e-300, 4.9e-324, 1.7976931348623157e308};
       return big[in.ConsumeIntegralInRange<int>(0, 8)];
     }
     default: return in.ConsumeFloatingPointInRange<double>(-10.0, 10.0);
@@ -55,13 +55,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     kin::FrameSpec f;
     f.name = in.ConsumeBool() ? std::to_string(i) : in.ConsumeRandomLengthString(4);
     if (i > 0 || in.ConsumeBool()) {
-      f.parent = in.ConsumeBool() ? std::to_string(in.ConsumeIntegralInRange<int>(0, n)) : in.ConsumeRandomLengthString(3);
+      f.parent = in.ConsumeBool() ? std::to_string(in.ConsumeIntegralInRange<int>(0, n))
+                                  : in.ConsumeRandomLengthString(3);
     }
     f.type = static_cast<kin::JointType>(in.ConsumeIntegralInRange<int>(0, 4));
     for (int k = 0; k < 3; ++k) f.position[k] = in.ConsumeBool() ? AnyDouble(in) : 0.1 * k;
     if (in.ConsumeBool()) {
-      f.orientation = Eigen::Quaterniond(AnyDouble(in), AnyDouble(in), AnyDouble(in), AnyDouble(in));
-      if (in.ConsumeBool() && f.orientation.coeffs().allFinite() && f.orientation.norm() > 0) f.orientation.normalize();
+      f.orientation =
+          Eigen::Quaterniond(AnyDouble(in), AnyDouble(in), AnyDouble(in), AnyDouble(in));
+      if (in.ConsumeBool() && f.orientation.coeffs().allFinite() && f.orientation.norm() > 0)
+        f.orientation.normalize();
     }
     if (in.ConsumeBool()) f.axis = Eigen::Vector3d(AnyDouble(in), AnyDouble(in), AnyDouble(in));
     if (in.ConsumeBool()) {
@@ -73,7 +76,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
     }
     if (in.ConsumeIntegralInRange<int>(0, 5) == 0) {
-      f.mimic = kin::Mimic{std::to_string(in.ConsumeIntegralInRange<int>(0, n)), AnyDouble(in), AnyDouble(in)};
+      f.mimic = kin::Mimic{std::to_string(in.ConsumeIntegralInRange<int>(0, n)), AnyDouble(in),
+                           AnyDouble(in)};
     }
     s.frames.push_back(std::move(f));
   }
@@ -128,7 +132,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (int corner = 0; corner < 2; ++corner) {
     Eigen::VectorXd qc = kin::NeutralConfiguration(m);
     for (int f : m.actuated_frames) {
-      if (m.joint_type[f] != kin::JointType::kRevolute && m.joint_type[f] != kin::JointType::kPrismatic) continue;
+      if (m.joint_type[f] != kin::JointType::kRevolute &&
+          m.joint_type[f] != kin::JointType::kPrismatic)
+        continue;
       const double b = corner ? m.upper[m.idx_v[f]] : m.lower[m.idx_v[f]];
       if (std::isfinite(b)) qc[m.idx_q[f]] = b;
     }
@@ -136,8 +142,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (const kin::Pose& p : ws.world_T_frame) {
       if (!p.rotation.allFinite() || !p.translation.allFinite()) __builtin_trap();
     }
-    if (!kin::ComputeJacobian(m, ws, qc, kin::FrameIndex(m.num_frames() - 1), Eigen::Vector3d::Zero(),
-                              kin::kRootFrame, corner_jacobian).ok() ||
+    if (!kin::ComputeJacobian(m, ws, qc, kin::FrameIndex(m.num_frames() - 1),
+                              Eigen::Vector3d::Zero(), kin::kRootFrame, corner_jacobian)
+             .ok() ||
         !corner_jacobian.allFinite()) {
       __builtin_trap();
     }
@@ -155,7 +162,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   Eigen::MatrixXd jacobian(6, m.nv);
   const kin::FrameIndex frame(in.ConsumeIntegralInRange<int>(-1, m.num_frames()));
   const kin::FrameIndex ref(in.ConsumeIntegralInRange<int>(-1, m.num_frames()));
-  (void)kin::ComputeJacobian(m, ws, raw, frame, Eigen::Vector3d(AnyDouble(in), 0, 0), ref, jacobian);
+  (void)kin::ComputeJacobian(m, ws, raw, frame, Eigen::Vector3d(AnyDouble(in), 0, 0), ref,
+                             jacobian);
   (void)kin::ComputeJacobian(m, ws, q, frame, Eigen::Vector3d::Zero(), ref, jacobian);
   (void)kin::ComputeFramePose(m, ws, q, frame, ref);
   return 0;

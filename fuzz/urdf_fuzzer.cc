@@ -4,14 +4,16 @@
 // The first byte chooses how the rest is decoded (so libFuzzer reaches each hostile class of
 // issue 11 by itself, not only malformed values):
 //   0..3  the rest is the document, as is
-//   4     deep nesting: depth from 3 bytes (up to ~16M... capped at 5000: past the depth limit of 64, cheap enough for thousands of runs a second), element text from
+//   4     deep nesting: depth from 3 bytes (up to ~16M... capped at 5000: past the depth limit of
+//   64, cheap enough for thousands of runs a second), element text from
 //         the rest, inside a valid robot
 //   5     a name: the rest, as raw bytes or as character references (per byte choice), becomes
 //         a link and joint name
 //   6     many small elements / attributes: counts from 2 bytes each
 //   7     numbers: a chain of links whose origins, limits and mimic multiplier are decoded
 //         doubles (1e300 and friends included)
-//   8     declared size: N links (from 2 bytes, up to 400: past the fuzzer's max_frames of 256) of a chain
+//   8     declared size: N links (from 2 bytes, up to 400: past the fuzzer's max_frames of 256) of
+//   a chain
 // Oracles (abort on violation): an OK import has only valid-UTF-8 names without controls; a
 // compiled model gives finite FK and Jacobians for in-limit configurations; any status is
 // otherwise fine; crashes, leaks, UB and blow-ups (-rss_limit_mb / -malloc_limit_mb) are not.
@@ -52,11 +54,14 @@ void CheckFiniteFk(const kin::Skeleton& skeleton, uint64_t seed) {
   const kin::Model& m = **model;
   kin::Workspace ws(m);
   kin::Rng rng(seed);
-  std::vector<Eigen::VectorXd> qs = {kin::NeutralConfiguration(m), kin::RandomConfiguration(m, rng)};
+  std::vector<Eigen::VectorXd> qs = {kin::NeutralConfiguration(m),
+                                     kin::RandomConfiguration(m, rng)};
   for (int corner = 0; corner < 2; ++corner) {
     Eigen::VectorXd q = kin::NeutralConfiguration(m);
     for (int f : m.actuated_frames) {
-      if (m.joint_type[f] != kin::JointType::kRevolute && m.joint_type[f] != kin::JointType::kPrismatic) continue;
+      if (m.joint_type[f] != kin::JointType::kRevolute &&
+          m.joint_type[f] != kin::JointType::kPrismatic)
+        continue;
       const double b = corner ? m.upper[m.idx_v[f]] : m.lower[m.idx_v[f]];
       if (std::isfinite(b)) q[m.idx_q[f]] = b;
     }
@@ -69,7 +74,8 @@ void CheckFiniteFk(const kin::Skeleton& skeleton, uint64_t seed) {
       if (!p.translation.allFinite() || !p.rotation.allFinite()) __builtin_trap();
     }
     const kin::FrameIndex last(m.num_frames() - 1);
-    if (!kin::ComputeJacobian(m, ws, q, last, Eigen::Vector3d(0.1, 0, 0), kin::kRootFrame, jacobian).ok() ||
+    if (!kin::ComputeJacobian(m, ws, q, last, Eigen::Vector3d(0.1, 0, 0), kin::kRootFrame, jacobian)
+             .ok() ||
         !jacobian.allFinite()) {
       __builtin_trap();
     }
@@ -87,8 +93,20 @@ std::string Hex(uint32_t v) {
 }
 
 double DecodedDouble(FuzzedDataProvider& in) {
-  static const double special[] = {0, 1, -1, 1e8, 1e9, 1.0000001e9, 1e10, 1e150, 1e300, -1e300,
-                                   1e-300, 4.9e-324, 1.7976931348623157e308, 3.14159};
+  static const double special[] = {0,
+                                   1,
+                                   -1,
+                                   1e8,
+                                   1e9,
+                                   1.0000001e9,
+                                   1e10,
+                                   1e150,
+                                   1e300,
+                                   -1e300,
+                                   1e-300,
+                                   4.9e-324,
+                                   1.7976931348623157e308,
+                                   3.14159};
   if (in.ConsumeBool()) return special[in.ConsumeIntegralInRange<size_t>(0, 13)];
   return in.ConsumeFloatingPoint<double>();
 }
@@ -126,13 +144,15 @@ std::string Decode(const uint8_t* data, size_t size) {
         const uint8_t b = in.ConsumeIntegral<uint8_t>();
         if (in.ConsumeBool()) {
           name += static_cast<char>(b);  // raw byte (the scan must refuse what is not UTF-8)
-        } else {  // a character reference to a chosen code point
-          const uint32_t cp = (static_cast<uint32_t>(b) << 16 | in.ConsumeIntegral<uint16_t>()) % 0x120000;
+        } else {                         // a character reference to a chosen code point
+          const uint32_t cp =
+              (static_cast<uint32_t>(b) << 16 | in.ConsumeIntegral<uint16_t>()) % 0x120000;
           name += "&#x" + Hex(cp) + ";";
         }
       }
-      return "<robot name=\"r\"><link name=\"a\"/><link name=\"" + name + "\"/><joint name=\"" + name +
-             "\" type=\"continuous\"><parent link=\"a\"/><child link=\"" + name + "\"/></joint></robot>";
+      return "<robot name=\"r\"><link name=\"a\"/><link name=\"" + name + "\"/><joint name=\"" +
+             name + "\" type=\"continuous\"><parent link=\"a\"/><child link=\"" + name +
+             "\"/></joint></robot>";
     }
     case 6: {
       const int elements = in.ConsumeIntegralInRange<int>(0, 12000);  // past 9 216 nodes
@@ -152,11 +172,13 @@ std::string Decode(const uint8_t* data, size_t size) {
         if (i == 0) continue;
         auto num = [&] { return std::to_string(DecodedDouble(in)); };
         const bool prismatic = in.ConsumeBool();
-        s += "<joint name=\"j" + std::to_string(i) + "\" type=\"" + (prismatic ? "prismatic" : "revolute") +
-             "\"><parent link=\"l" + std::to_string(i - 1) + "\"/><child link=\"l" + std::to_string(i) +
-             "\"/><origin xyz=\"" + num() + " " + num() + " " + num() + "\" rpy=\"" + num() + " 0 0\"/>" +
-             "<axis xyz=\"" + num() + " " + num() + " " + num() + "\"/><limit lower=\"-" + num() +
-             "\" upper=\"" + num() + "\" effort=\"1\" velocity=\"1\"/>";
+        s += "<joint name=\"j" + std::to_string(i) + "\" type=\"" +
+             (prismatic ? "prismatic" : "revolute") + "\"><parent link=\"l" +
+             std::to_string(i - 1) + "\"/><child link=\"l" + std::to_string(i) +
+             "\"/><origin xyz=\"" + num() + " " + num() + " " + num() + "\" rpy=\"" + num() +
+             " 0 0\"/>" + "<axis xyz=\"" + num() + " " + num() + " " + num() +
+             "\"/><limit lower=\"-" + num() + "\" upper=\"" + num() +
+             "\" effort=\"1\" velocity=\"1\"/>";
         if (i > 1 && in.ConsumeBool()) {
           s += "<mimic joint=\"j1\" multiplier=\"" + num() + "\" offset=\"" + num() + "\"/>";
         }
@@ -164,10 +186,8 @@ std::string Decode(const uint8_t* data, size_t size) {
       }
       return s + "</robot>";
     }
-    case 8:
-      return Chain(in.ConsumeIntegralInRange<int>(1, 400), "");  // past max_frames 256
-    default:
-      return std::string(reinterpret_cast<const char*>(data), size);
+    case 8: return Chain(in.ConsumeIntegralInRange<int>(1, 400), "");  // past max_frames 256
+    default: return std::string(reinterpret_cast<const char*>(data), size);
   }
 }
 

@@ -37,9 +37,9 @@ absl::StatusOr<std::vector<Keyframe>> KeyframesFromProto(const v1::InterpolateRe
     return absl::InvalidArgumentError("keyframes: empty, give at least one keyframe");
   }
   if (req.keyframes_size() > max_batch) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "keyframes: ", req.keyframes_size(),
-        " keyframes, more than the server's limit --max_batch = ", max_batch));
+    return absl::ResourceExhaustedError(
+        absl::StrCat("keyframes: ", req.keyframes_size(),
+                     " keyframes, more than the server's limit --max_batch = ", max_batch));
   }
   std::vector<Keyframe> keys(req.keyframes_size());
   for (int i = 0; i < req.keyframes_size(); ++i) {
@@ -49,10 +49,10 @@ absl::StatusOr<std::vector<Keyframe>> KeyframesFromProto(const v1::InterpolateRe
           absl::StrCat("keyframes[", i, "].time: ", k.time(), " is not finite"));
     }
     if (i > 0 && !(k.time() - keys[i - 1].time >= kMinKeySpacing)) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "keyframes[", i, "].time: ", FormatDouble(k.time()), " s is not at least ",
-          FormatDouble(kMinKeySpacing), " s after keyframes[", i - 1,
-          "].time = ", FormatDouble(keys[i - 1].time), " s (times must increase)"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("keyframes[", i, "].time: ", FormatDouble(k.time()), " s is not at least ",
+                       FormatDouble(kMinKeySpacing), " s after keyframes[", i - 1,
+                       "].time = ", FormatDouble(keys[i - 1].time), " s (times must increase)"));
     }
     if (absl::Status s = CheckConfigurationSize(model, k.configuration_size(),
                                                 absl::StrCat("keyframes[", i, "].configuration"));
@@ -87,21 +87,21 @@ absl::StatusOr<std::vector<double>> SampleTimesFromProto(const v1::InterpolateRe
                                                          double t0, double t1, int max_batch) {
   if (!req.sample_times().empty()) {
     if (req.rate_hz() != 0.0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "rate_hz: ", req.rate_hz(), " given together with ", req.sample_times_size(),
-          " sample_times; give one of them"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("rate_hz: ", req.rate_hz(), " given together with ", req.sample_times_size(),
+                       " sample_times; give one of them"));
     }
     if (req.sample_times_size() > max_batch) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          "sample_times: ", req.sample_times_size(),
-          " samples, more than the server's limit --max_batch = ", max_batch));
+      return absl::ResourceExhaustedError(
+          absl::StrCat("sample_times: ", req.sample_times_size(),
+                       " samples, more than the server's limit --max_batch = ", max_batch));
     }
     std::vector<double> times(req.sample_times().begin(), req.sample_times().end());
     for (size_t i = 0; i < times.size(); ++i) {
       if (!(times[i] >= t0 && times[i] <= t1)) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "sample_times[", i, "]: ", times[i], " s is outside the keys' time range [", t0,
-            ", ", t1, "] s"));
+        return absl::InvalidArgumentError(absl::StrCat("sample_times[", i, "]: ", times[i],
+                                                       " s is outside the keys' time range [", t0,
+                                                       ", ", t1, "] s"));
       }
     }
     return times;
@@ -113,9 +113,9 @@ absl::StatusOr<std::vector<double>> SampleTimesFromProto(const v1::InterpolateRe
   }
   const double estimate = (t1 - t0) * rate + 1.0;
   if (!(estimate <= static_cast<double>(max_batch) + 1.0)) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "rate_hz: ", rate, " Hz over [", t0, ", ", t1, "] s gives about ", estimate,
-        " samples, more than the server's limit --max_batch = ", max_batch));
+    return absl::ResourceExhaustedError(
+        absl::StrCat("rate_hz: ", rate, " Hz over [", t0, ", ", t1, "] s gives about ", estimate,
+                     " samples, more than the server's limit --max_batch = ", max_batch));
   }
   absl::StatusOr<std::vector<double>> sampled = SampleTimes(t0, t1, rate, max_batch);
   if (!sampled.ok()) return Prefixed(sampled.status(), "rate_hz");
@@ -156,9 +156,9 @@ absl::Status WriteTrajectory(const Model& model, const std::vector<Keyframe>& ke
       }
     }
     if (traj->limit_violations > 0 && first_violation.empty()) {
-      first_violation = c0 == 0 ? traj->first_violation
-                                : absl::StrCat("(in the samples from ", c0, ") ",
-                                               traj->first_violation);
+      first_violation =
+          c0 == 0 ? traj->first_violation
+                  : absl::StrCat("(in the samples from ", c0, ") ", traj->first_violation);
     }
     violations += traj->limit_violations;
   }
@@ -186,10 +186,10 @@ absl::Status KinematicsCore::Interpolate(const v1::InterpolateRequest& req,
   const int64_t count = static_cast<int64_t>(times->size());
   if (count * (1 + nq + 2 * nv) * static_cast<int64_t>(sizeof(double)) >
       static_cast<int64_t>(options_.max_message_bytes)) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "sample_times: the answer (", count, " samples x (1 + ", nq, " + 2 x ", nv,
-        ") values) would exceed the server's message limit --max_message_mb = ",
-        options_.max_message_bytes >> 20));
+    return absl::ResourceExhaustedError(
+        absl::StrCat("sample_times: the answer (", count, " samples x (1 + ", nq, " + 2 x ", nv,
+                     ") values) would exceed the server's message limit --max_message_mb = ",
+                     options_.max_message_bytes >> 20));
   }
   if (absl::Status s = WriteTrajectory(model, *keys, *times, *options, cc, resp); !s.ok()) {
     return s;
@@ -284,8 +284,8 @@ absl::StatusOr<CartesianPathRequest> CartesianPathFromProto(
 
 // The IK options of every step into `*ik` and the budget of the whole path into `*budget`:
 // timeout_ms bounds the whole path here; 0 means the server's largest IK budget.
-absl::Status PathIkOptionsFromProto(const v1::IkOptions& o, const IkLimits& limits,
-                                    IkRequest* ik, absl::Duration* budget) {
+absl::Status PathIkOptionsFromProto(const v1::IkOptions& o, const IkLimits& limits, IkRequest* ik,
+                                    absl::Duration* budget) {
   if (absl::Status s = IkOptionsFromProto(o, /*session=*/false, limits, "ik_options", ik, budget);
       !s.ok())
     return s;
@@ -309,15 +309,16 @@ absl::StatusOr<CartesianPathResult> RunCartesianPath(const Model& model, IkWorks
 
 // The path's configurations (nq values each) and outcome into `resp`; kResourceExhausted when
 // they would not fit in `max_message_bytes`.
-absl::Status WriteCartesianPath(const CartesianPathResult& result, int nq,
-                                size_t max_message_bytes,
+absl::Status WriteCartesianPath(const CartesianPathResult& result, int nq, size_t max_message_bytes,
                                 v1::ComputeCartesianPathResponse* resp) {
   const int count = static_cast<int>(result.configurations.size());
   if (static_cast<int64_t>(count) * nq * static_cast<int64_t>(sizeof(double)) >
       static_cast<int64_t>(max_message_bytes)) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "max_step_m: the path's ", count, " configurations would exceed the server's message "
-        "limit --max_message_mb = ", max_message_bytes >> 20, "; use larger steps"));
+    return absl::ResourceExhaustedError(
+        absl::StrCat("max_step_m: the path's ", count,
+                     " configurations would exceed the server's message "
+                     "limit --max_message_mb = ",
+                     max_message_bytes >> 20, "; use larger steps"));
   }
   resp->set_count(count);
   resp->set_nq(nq);
@@ -388,8 +389,8 @@ absl::StatusOr<BvhClip> BvhClipFromProto(const v1::PlayMotionRequest& req, int m
         "motion: ", req.motion_size(), " values given with bvh (the clip's MOTION is played)"));
   }
   if (!std::isfinite(req.bvh_scale()) || req.bvh_scale() < 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "bvh_scale: ", req.bvh_scale(), " must be finite and >= 0 (0: 1)"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("bvh_scale: ", req.bvh_scale(), " must be finite and >= 0 (0: 1)"));
   }
   BvhOptions bvh_options;
   bvh_options.scale = req.bvh_scale() == 0 ? 1.0 : req.bvh_scale();
@@ -415,9 +416,9 @@ absl::Status BvhMotionFromProto(const v1::PlayMotionRequest& req, KinematicsCore
   *entry = *std::move(registered);
   const BvhClip& clip = *motion->clip;
   if (clip.frames.rows() != (*entry)->model().nq) {
-    return absl::InternalError(absl::StrCat("bvh: the clip has ", clip.frames.rows(),
-                                            " channels but its skeleton nq = ",
-                                            (*entry)->model().nq));
+    return absl::InternalError(
+        absl::StrCat("bvh: the clip has ", clip.frames.rows(),
+                     " channels but its skeleton nq = ", (*entry)->model().nq));
   }
   motion->frames = clip.frame_count;
   motion->values = clip.frames.data();
@@ -440,8 +441,8 @@ absl::Status RequestMotionFromProto(const v1::PlayMotionRequest& req, const Mode
                                     Motion* motion) {
   const int nq = model.nq;
   if (nq == 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "skeleton_id: skeleton '", model.skeleton.name, "' has nq = 0, no motion"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("skeleton_id: skeleton '", model.skeleton.name, "' has nq = 0, no motion"));
   }
   if (req.motion().empty() || req.motion_size() % nq != 0) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -489,17 +490,19 @@ absl::StatusOr<FrameRange> FrameRangeFromProto(const v1::PlayMotionRequest& req,
   FrameRange range;
   range.first = req.first_frame();
   if (req.frame_count() > 0 && range.first + req.frame_count() > clip_frames) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "frame_count: first_frame + frame_count = ", range.first + req.frame_count(),
-        " exceeds the clip's ", clip_frames, " frames"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("frame_count: first_frame + frame_count = ", range.first + req.frame_count(),
+                     " exceeds the clip's ", clip_frames, " frames"));
   }
   range.end = req.frame_count() == 0 ? clip_frames : range.first + req.frame_count();
   range.stride = req.stride() == 0 ? 1 : req.stride();
   range.played = (range.end - range.first + range.stride - 1) / range.stride;
   if (range.played > max_batch) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "frame_count: ", range.played, " motion frames to play, more than the server's limit "
-        "--max_batch = ", max_batch, "; use first_frame / frame_count / stride"));
+    return absl::ResourceExhaustedError(
+        absl::StrCat("frame_count: ", range.played,
+                     " motion frames to play, more than the server's limit "
+                     "--max_batch = ",
+                     max_batch, "; use first_frame / frame_count / stride"));
   }
   return range;
 }
@@ -507,8 +510,8 @@ absl::StatusOr<FrameRange> FrameRangeFromProto(const v1::PlayMotionRequest& req,
 // FK of each frame of `range`, the selected poses (`out_values` values in all) and the frame
 // numbers into `resp`; the deadline and cancellation checked every 256 frames.
 absl::Status PlayFrames(const Model& model, SkeletonEntry& entry, const Motion& motion,
-                        const FrameRange& range, const PoseSelection& selection,
-                        int64_t out_values, const CallContext& cc, v1::PlayMotionResponse* resp) {
+                        const FrameRange& range, const PoseSelection& selection, int64_t out_values,
+                        const CallContext& cc, v1::PlayMotionResponse* resp) {
   const int nq = model.nq;
   resp->mutable_poses()->Resize(static_cast<int>(out_values), 0.0);
   double* out = resp->mutable_poses()->mutable_data();
@@ -551,8 +554,7 @@ absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
       PoseAnswerValues(*selection, range->played, options_.max_message_bytes, "frames",
                        "motion frames", "ask for fewer frames or use a stride");
   if (!out_values.ok()) return out_values.status();
-  if (absl::Status s =
-          PlayFrames(model, *entry, motion, *range, *selection, *out_values, cc, resp);
+  if (absl::Status s = PlayFrames(model, *entry, motion, *range, *selection, *out_values, cc, resp);
       !s.ok())
     return s;
   for (const FrameIndex f : selection->frames) resp->add_frames(model.frame_names[f.value]);

@@ -5,9 +5,9 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "kinematics/bvh.h"
 #include "kinematics/rotation.h"
 #include "kinematics/text.h"
-#include "kinematics/bvh.h"
 #include "kinematics/urdf.h"
 
 namespace kin::server {
@@ -51,8 +51,9 @@ absl::StatusOr<Skeleton> SkeletonFromProto(const v1::Skeleton& proto, absl::stri
   Skeleton skeleton;
   skeleton.name = proto.name();
   if (proto.frames_size() == 0) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ".frames: empty, a skeleton needs at "
-                                                          "least a root frame"));
+    return absl::InvalidArgumentError(absl::StrCat(field,
+                                                   ".frames: empty, a skeleton needs at "
+                                                   "least a root frame"));
   }
   skeleton.frames.reserve(proto.frames_size());
   for (int i = 0; i < proto.frames_size(); ++i) {
@@ -105,9 +106,9 @@ absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
     case v1::SkeletonSource::kSkeleton:
       // Refused before anything is converted (a limit checked late costs what it guards).
       if (source.skeleton().frames_size() > max_frames) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            field, ".skeleton.frames: ", source.skeleton().frames_size(),
-            " frames, more than the server's limit --max_frames = ", max_frames));
+        return absl::InvalidArgumentError(
+            absl::StrCat(field, ".skeleton.frames: ", source.skeleton().frames_size(),
+                         " frames, more than the server's limit --max_frames = ", max_frames));
       }
       return SkeletonFromProto(source.skeleton(), absl::StrCat(field, ".skeleton"));
     case v1::SkeletonSource::kUrdf: {
@@ -125,8 +126,8 @@ absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
     }
     case v1::SkeletonSource::kBvh: {
       if (!std::isfinite(source.bvh_scale()) || source.bvh_scale() < 0) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            field, ".bvh_scale: ", source.bvh_scale(), " must be finite and >= 0 (0: 1)"));
+        return absl::InvalidArgumentError(absl::StrCat(field, ".bvh_scale: ", source.bvh_scale(),
+                                                       " must be finite and >= 0 (0: 1)"));
       }
       BvhOptions options;
       options.scale = source.bvh_scale() == 0 ? 1.0 : source.bvh_scale();
@@ -138,8 +139,7 @@ absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
       }
       return std::move(clip->skeleton);
     }
-    case v1::SkeletonSource::KIND_NOT_SET:
-      break;
+    case v1::SkeletonSource::KIND_NOT_SET: break;
   }
   return absl::InvalidArgumentError(
       absl::StrCat(field, ": no skeleton given (set 'skeleton', 'urdf' or 'bvh')"));
@@ -194,14 +194,13 @@ absl::StatusOr<Eigen::Vector3d> FiniteVectorFromProto(const v1::Vector3& v,
                                                       absl::string_view field) {
   const Eigen::Vector3d p = FromProto(v);
   if (!p.allFinite()) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ": non-finite value (", p.x(), ", ",
-                                                   p.y(), ", ", p.z(), ")"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": non-finite value (", p.x(), ", ", p.y(), ", ", p.z(), ")"));
   }
   return p;
 }
 
-absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose,
-                                                    absl::string_view field) {
+absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose, absl::string_view field) {
   if (!pose.has_position()) {
     return absl::InvalidArgumentError(absl::StrCat(field, ".position: not set"));
   }
@@ -214,9 +213,9 @@ absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose,
                            pose.orientation().z());
     const double norm = q.norm();
     if (!IsUnitQuaternion(q)) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          field, ".orientation: (", q.w(), ", ", q.x(), ", ", q.y(), ", ", q.z(),
-          ") is not a unit quaternion (norm ", norm, ")"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ".orientation: (", q.w(), ", ", q.x(), ", ", q.y(), ", ", q.z(),
+                       ") is not a unit quaternion (norm ", norm, ")"));
     }
     q.normalize();
   }
@@ -229,10 +228,8 @@ absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose,
 absl::StatusOr<ScalarInterpolation> ScalarInterpolationFromProto(v1::ScalarInterpolation scalar) {
   switch (scalar) {
     case v1::SCALAR_INTERPOLATION_UNSPECIFIED:
-    case v1::SCALAR_INTERPOLATION_LINEAR:
-      return ScalarInterpolation::kLinear;
-    case v1::SCALAR_INTERPOLATION_CUBIC:
-      return ScalarInterpolation::kCubic;
+    case v1::SCALAR_INTERPOLATION_LINEAR: return ScalarInterpolation::kLinear;
+    case v1::SCALAR_INTERPOLATION_CUBIC: return ScalarInterpolation::kCubic;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("scalar: unknown ScalarInterpolation value ", static_cast<int>(scalar)));
@@ -243,10 +240,8 @@ absl::StatusOr<RotationInterpolation> RotationInterpolationFromProto(
     v1::RotationInterpolation rotation) {
   switch (rotation) {
     case v1::ROTATION_INTERPOLATION_UNSPECIFIED:
-    case v1::ROTATION_INTERPOLATION_SLERP:
-      return RotationInterpolation::kSlerp;
-    case v1::ROTATION_INTERPOLATION_SQUAD:
-      return RotationInterpolation::kSquad;
+    case v1::ROTATION_INTERPOLATION_SLERP: return RotationInterpolation::kSlerp;
+    case v1::ROTATION_INTERPOLATION_SQUAD: return RotationInterpolation::kSquad;
     default:
       return absl::InvalidArgumentError(absl::StrCat(
           "rotation: unknown RotationInterpolation value ", static_cast<int>(rotation)));
@@ -255,14 +250,10 @@ absl::StatusOr<RotationInterpolation> RotationInterpolationFromProto(
 
 v1::CartesianPathStop CartesianStopToProto(CartesianPathStop stop) {
   switch (stop) {
-    case CartesianPathStop::kCompleted:
-      return v1::CARTESIAN_PATH_STOP_COMPLETED;
-    case CartesianPathStop::kIkFailed:
-      return v1::CARTESIAN_PATH_STOP_IK_FAILED;
-    case CartesianPathStop::kJump:
-      return v1::CARTESIAN_PATH_STOP_JUMP;
-    case CartesianPathStop::kDeadline:
-      return v1::CARTESIAN_PATH_STOP_DEADLINE;
+    case CartesianPathStop::kCompleted: return v1::CARTESIAN_PATH_STOP_COMPLETED;
+    case CartesianPathStop::kIkFailed: return v1::CARTESIAN_PATH_STOP_IK_FAILED;
+    case CartesianPathStop::kJump: return v1::CARTESIAN_PATH_STOP_JUMP;
+    case CartesianPathStop::kDeadline: return v1::CARTESIAN_PATH_STOP_DEADLINE;
   }
   return v1::CARTESIAN_PATH_STOP_UNSPECIFIED;
 }

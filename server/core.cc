@@ -40,17 +40,16 @@ absl::Status Prefixed(const absl::Status& s, absl::string_view field) {
 
 absl::Status CheckConfigurationSize(const Model& model, int size, absl::string_view field) {
   if (size == model.nq) return absl::OkStatus();
-  return absl::InvalidArgumentError(absl::StrCat(field, ": ", size, " values, expected nq = ",
-                                                 model.nq, " (skeleton '", model.skeleton.name,
-                                                 "')"));
+  return absl::InvalidArgumentError(absl::StrCat(field, ": ", size,
+                                                 " values, expected nq = ", model.nq,
+                                                 " (skeleton '", model.skeleton.name, "')"));
 }
 
 absl::StatusOr<FrameIndex> LookupFrame(const Model& model, const std::string& name,
                                        absl::string_view field) {
   auto it = model.frame_by_name.find(name);
   if (it == model.frame_by_name.end()) {
-    return absl::NotFoundError(absl::StrCat(field, ": ", Echo(name),
-                                            " is not a frame of skeleton ",
+    return absl::NotFoundError(absl::StrCat(field, ": ", Echo(name), " is not a frame of skeleton ",
                                             Echo(model.skeleton.name)));
   }
   return FrameIndex(it->second);

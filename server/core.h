@@ -41,11 +41,11 @@ enum class Offload {
 
 // ServiceOptions: the server's limits (each a flag of kinematics-server).
 struct ServiceOptions {
-  int max_dof = 512;                       // DOF (nv) of a skeleton; RESOURCE_EXHAUSTED beyond
-  int max_frames = 4096;                   // frames of a skeleton; INVALID_ARGUMENT beyond
-  int max_batch = 1 << 20;                 // configurations per FK call, problems per SolveIk
+  int max_dof = 512;                            // DOF (nv) of a skeleton; RESOURCE_EXHAUSTED beyond
+  int max_frames = 4096;                        // frames of a skeleton; INVALID_ARGUMENT beyond
+  int max_batch = 1 << 20;                      // configurations per FK call, problems per SolveIk
   size_t max_message_bytes = size_t{64} << 20;  // request and response size
-  int max_sessions = 1024;                 // concurrent IkSession streams
+  int max_sessions = 1024;                      // concurrent IkSession streams
   IkLimits ik;
   // IK under a call deadline stops early enough for its answer to arrive in time: this long
   // before the deadline at least, more under load (twice the recent peak of the CPU pool's
@@ -131,8 +131,7 @@ class KinematicsCore {
   absl::Status Interpolate(const v1::InterpolateRequest& req, v1::InterpolateResponse* resp,
                            const CallContext& cc);
   absl::Status ComputeCartesianPath(const v1::ComputeCartesianPathRequest& req,
-                                    v1::ComputeCartesianPathResponse* resp,
-                                    const CallContext& cc);
+                                    v1::ComputeCartesianPathResponse* resp, const CallContext& cc);
   absl::Status PlayMotion(const v1::PlayMotionRequest& req, v1::PlayMotionResponse* resp,
                           const CallContext& cc);
 
@@ -189,7 +188,7 @@ class KinematicsCore {
     absl::Duration Get() const;
 
    private:
-    mutable std::mutex mu_;  // guards both fields
+    mutable std::mutex mu_;                     // guards both fields
     absl::Duration peak_ ABSL_GUARDED_BY(mu_);  // as of `at_`
     absl::Time at_ ABSL_GUARDED_BY(mu_) = absl::InfinitePast();
   };

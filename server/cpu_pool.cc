@@ -17,12 +17,13 @@ namespace kin::server {
 CpuPool::CpuPool(int num_threads, size_t max_queue)
     : CpuPool(CpuPoolOptions{std::max(1, num_threads), max_queue}) {}
 
-CpuPool::CpuPool(const CpuPoolOptions& options) : options_([&] {
-    CpuPoolOptions o = options;
-    o.threads = std::max(1, o.threads);
-    if (o.max_long <= 0) o.max_long = 8 * o.threads;
-    return o;
-  }()) {
+CpuPool::CpuPool(const CpuPoolOptions& options)
+    : options_([&] {
+        CpuPoolOptions o = options;
+        o.threads = std::max(1, o.threads);
+        if (o.max_long <= 0) o.max_long = 8 * o.threads;
+        return o;
+      }()) {
   std::lock_guard<std::mutex> lock(mu_);
   for (int i = 0; i < options_.threads; ++i) StartWorkerLocked();
   if (options_.long_after.count() > 0) monitor_ = std::thread([this] { Monitor(); });
@@ -63,8 +64,7 @@ bool CpuPool::TrySubmit(std::function<void()> task) {
 }
 
 absl::Status CpuPool::ParallelFor(
-    int64_t n, int64_t chunk,
-    const std::function<absl::Status(int64_t begin, int64_t end)>& body) {
+    int64_t n, int64_t chunk, const std::function<absl::Status(int64_t begin, int64_t end)>& body) {
   // A helper that starts after the work is done returns at once; this thread waits only for
   // helpers busy with a claimed chunk, so a full queue cannot deadlock it.
   struct Job {
@@ -162,8 +162,8 @@ void CpuPool::JoinFinishedLocked(std::unique_lock<std::mutex>& /*lock*/) {
 }
 
 void CpuPool::Monitor() {
-  const auto period = std::max<std::chrono::microseconds>(std::chrono::microseconds(500),
-                                                          options_.long_after / 2);
+  const auto period =
+      std::max<std::chrono::microseconds>(std::chrono::microseconds(500), options_.long_after / 2);
   std::unique_lock<std::mutex> lock(mu_);
   while (!stopping_) {
     JoinFinishedLocked(lock);

@@ -38,12 +38,12 @@
 namespace kin::server {
 
 struct CpuPoolOptions {
-  int threads = 1;        // tasks running at normal priority at once
-  size_t max_queue = 0;   // tasks waiting at most (TrySubmit refuses beyond); 0: unbounded
+  int threads = 1;       // tasks running at normal priority at once
+  size_t max_queue = 0;  // tasks waiting at most (TrySubmit refuses beyond); 0: unbounded
   // A task running longer than this is demoted (see above); zero or negative: never.
   std::chrono::microseconds long_after{2000};
-  int long_nice = 0;      // nice value of a demoted worker (see --long_task_nice)
-  int max_long = 0;       // demoted tasks at once; 0: 8 x threads
+  int long_nice = 0;  // nice value of a demoted worker (see --long_task_nice)
+  int max_long = 0;   // demoted tasks at once; 0: 8 x threads
 };
 
 // CpuPoolStats: counters for tests, logs and metrics.

@@ -27,9 +27,9 @@ absl::Status KinematicsCore::ForwardKinematics(const v1::ForwardKinematicsReques
   int64_t n = 0;
   if (nq == 0) {
     if (values != 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "configurations: ", values, " values given but skeleton '", model.skeleton.name,
-          "' has nq = 0 (give none)"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("configurations: ", values, " values given but skeleton '",
+                       model.skeleton.name, "' has nq = 0 (give none)"));
     }
     n = 1;
   } else {
@@ -125,9 +125,8 @@ absl::Status KinematicsCore::ComputeJacobian(const v1::ComputeJacobianRequest& r
   }
   SkeletonEntry::Lease lease = entry->Acquire();
   absl::Status s = kin::ComputeJacobian(
-      model, lease->ws,
-      Eigen::Map<const Eigen::VectorXd>(req.configuration().data(), model.nq), *frame, point,
-      expressed_in, lease->jacobian);
+      model, lease->ws, Eigen::Map<const Eigen::VectorXd>(req.configuration().data(), model.nq),
+      *frame, point, expressed_in, lease->jacobian);
   if (!s.ok()) return Prefixed(s, "configuration");
   const int nv = model.nv;
   resp->set_rows(6);

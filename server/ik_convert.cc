@@ -20,7 +20,8 @@ bool Finite3(const v1::Vector3& v) {
 }
 
 std::string Show(const v1::Vector3& v) {
-  return absl::StrCat("(", FormatDouble(v.x()), ", ", FormatDouble(v.y()), ", ", FormatDouble(v.z()), ")");
+  return absl::StrCat("(", FormatDouble(v.x()), ", ", FormatDouble(v.y()), ", ",
+                      FormatDouble(v.z()), ")");
 }
 
 }  // namespace
@@ -61,8 +62,8 @@ absl::Status MethodFromProto(const v1::IkOptions& o, absl::string_view field, Ik
 absl::Status ToleranceFromProto(double v, double def, absl::string_view field, const char* name,
                                 double* out) {
   if (!std::isfinite(v) || v < 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(field, ".", name, ": ", FormatDouble(v), " must be finite and >= 0 (0: default)"));
+    return absl::InvalidArgumentError(absl::StrCat(field, ".", name, ": ", FormatDouble(v),
+                                                   " must be finite and >= 0 (0: default)"));
   }
   *out = v == 0 ? def : v;
   return absl::OkStatus();
@@ -97,11 +98,13 @@ absl::Status StopCriteriaFromProto(const v1::IkOptions& o, const IkRequest& defa
 absl::Status BudgetFromProto(const v1::IkOptions& o, const IkLimits& limits,
                              absl::string_view field, absl::Duration* budget) {
   if (!std::isfinite(o.timeout_ms()) || o.timeout_ms() < 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        field, ".timeout_ms: ", FormatDouble(o.timeout_ms()), " must be finite and >= 0 (0: server default)"));
+    return absl::InvalidArgumentError(absl::StrCat(field,
+                                                   ".timeout_ms: ", FormatDouble(o.timeout_ms()),
+                                                   " must be finite and >= 0 (0: server default)"));
   }
   if (o.timeout_ms() > limits.max_timeout_ms) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ".timeout_ms: ", FormatDouble(o.timeout_ms()),
+    return absl::InvalidArgumentError(absl::StrCat(field,
+                                                   ".timeout_ms: ", FormatDouble(o.timeout_ms()),
                                                    " is above the server's limit "
                                                    "--max_ik_timeout_ms = ",
                                                    FormatDouble(limits.max_timeout_ms)));
@@ -124,8 +127,7 @@ absl::Status RestartsAndJointsFromProto(const v1::IkOptions& o, bool session,
                     : session             ? limits.session_default_max_restarts
                                           : defaults.max_restarts;
   r->random_seed = o.random_seed();
-  r->respect_joint_limits =
-      o.has_respect_joint_limits() ? o.respect_joint_limits().value() : true;
+  r->respect_joint_limits = o.has_respect_joint_limits() ? o.respect_joint_limits().value() : true;
   r->locked_joints.assign(o.locked_joints().begin(), o.locked_joints().end());
   return absl::OkStatus();
 }
@@ -149,13 +151,15 @@ absl::Status ContinuityFromProto(const v1::IkOptions& o, bool session, absl::str
 absl::Status StepFromProto(const v1::IkOptions& o, const IkRequest& defaults,
                            absl::string_view field, IkRequest* r) {
   if (!std::isfinite(o.step_length()) || o.step_length() < 0 || o.step_length() > 2) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        field, ".step_length: ", FormatDouble(o.step_length()), " must be in (0, 2] (0: default 1)"));
+    return absl::InvalidArgumentError(absl::StrCat(field,
+                                                   ".step_length: ", FormatDouble(o.step_length()),
+                                                   " must be in (0, 2] (0: default 1)"));
   }
   r->step_length = o.step_length() == 0 ? defaults.step_length : o.step_length();
   if (!std::isfinite(o.initial_damping()) || o.initial_damping() < 0) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ".initial_damping: ",
-                                                   FormatDouble(o.initial_damping()), " must be finite and >= 0"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".initial_damping: ", FormatDouble(o.initial_damping()),
+                     " must be finite and >= 0"));
   }
   r->initial_damping = o.initial_damping();
   return absl::OkStatus();
@@ -169,8 +173,7 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   if (absl::Status s = MethodFromProto(o, field, r); !s.ok()) return s;
   if (absl::Status s = StopCriteriaFromProto(o, defaults, field, r); !s.ok()) return s;
   if (absl::Status s = BudgetFromProto(o, limits, field, budget); !s.ok()) return s;
-  if (absl::Status s = RestartsAndJointsFromProto(o, session, limits, defaults, field, r);
-      !s.ok())
+  if (absl::Status s = RestartsAndJointsFromProto(o, session, limits, defaults, field, r); !s.ok())
     return s;
   if (absl::Status s = ContinuityFromProto(o, session, field, r); !s.ok()) return s;
   return StepFromProto(o, defaults, field, r);
@@ -187,7 +190,8 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
     IkTarget& out = r->targets[i];
     const std::string where = absl::StrCat(field, "[", i, "]");
     if (t.frame().empty()) {
-      return absl::InvalidArgumentError(absl::StrCat(where, ".frame: empty, name the frame to move"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ".frame: empty, name the frame to move"));
     }
     if (!t.has_position() && !t.has_orientation()) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -218,10 +222,10 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
       const v1::Quaternion& q = t.orientation();
       const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
       if (!IsUnitQuaternion(quat)) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ".orientation: (", FormatDouble(q.w()), ", ", FormatDouble(q.x()), ", ",
-            FormatDouble(q.y()), ", ", FormatDouble(q.z()), ") is not a unit quaternion (norm ",
-            FormatDouble(quat.norm()), ")"));
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ".orientation: (", FormatDouble(q.w()), ", ", FormatDouble(q.x()),
+                         ", ", FormatDouble(q.y()), ", ", FormatDouble(q.z()),
+                         ") is not a unit quaternion (norm ", FormatDouble(quat.norm()), ")"));
       }
       out.orientation = quat;
     } else {
@@ -229,8 +233,8 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
     }
     auto weight = [&](double w, const char* name, double* dst) -> absl::Status {
       if (!std::isfinite(w) || w < 0) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(where, ".", name, ": ", FormatDouble(w), " must be finite and >= 0 (0: 1)"));
+        return absl::InvalidArgumentError(absl::StrCat(where, ".", name, ": ", FormatDouble(w),
+                                                       " must be finite and >= 0 (0: 1)"));
       }
       *dst = w == 0 ? 1.0 : w;
       return absl::OkStatus();
@@ -246,16 +250,15 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
   return absl::OkStatus();
 }
 
-absl::Status SeedFromProto(const Model& model,
-                           const google::protobuf::RepeatedField<double>& seed,
+absl::Status SeedFromProto(const Model& model, const google::protobuf::RepeatedField<double>& seed,
                            absl::string_view field, IkRequest* r) {
   if (seed.empty()) {
     r->seed.resize(0);
     return absl::OkStatus();
   }
   if (seed.size() != model.nq) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ": ", seed.size(),
-                                                   " values, expected nq = ", model.nq));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": ", seed.size(), " values, expected nq = ", model.nq));
   }
   r->seed = Eigen::Map<const Eigen::VectorXd>(seed.data(), seed.size());
   return absl::OkStatus();

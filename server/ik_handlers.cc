@@ -23,9 +23,9 @@ namespace kin::server {
 void KinematicsCore::DecayingPeak::Observe(absl::Duration sample) {
   const absl::Time now = absl::Now();
   std::lock_guard<std::mutex> lock(mu_);
-  const absl::Duration decayed =
-      at_ == absl::InfinitePast() ? absl::ZeroDuration()
-                                  : peak_ * std::exp2(-absl::ToDoubleSeconds(now - at_));
+  const absl::Duration decayed = at_ == absl::InfinitePast()
+                                     ? absl::ZeroDuration()
+                                     : peak_ * std::exp2(-absl::ToDoubleSeconds(now - at_));
   peak_ = std::max(sample, decayed);
   at_ = now;
 }
@@ -81,8 +81,8 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
   SkeletonEntry::Lease lease = entry->Acquire();
   IkRequest& ik = lease->ik.request;
   absl::Duration budget;
-  if (absl::Status s = IkOptionsFromProto(req.options(), /*session=*/false, options_.ik,
-                                          "options", &ik, &budget);
+  if (absl::Status s = IkOptionsFromProto(req.options(), /*session=*/false, options_.ik, "options",
+                                          &ik, &budget);
       !s.ok())
     return s;
   for (int i = 0; i < req.problems_size(); ++i) {
@@ -116,8 +116,7 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
 }
 
 absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
-                                             v1::IkSessionResponse* resp,
-                                             const CallContext& cc) {
+                                             v1::IkSessionResponse* resp, const CallContext& cc) {
   const ServiceOptions& options = core_->options_;
   if (req.kind_case() == v1::IkSessionRequest::kOpen) {
     if (is_open()) {
@@ -128,9 +127,8 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
     if (absl::Status s = core_->Resolve(open, cc, &entry); !s.ok()) return Prefixed(s, "open");
     SkeletonEntry::Lease lease = entry->Acquire();
     IkRequest& ik = lease->ik.request;
-    if (absl::Status s =
-            IkOptionsFromProto(open.options(), /*session=*/true, options.ik, "open.options", &ik,
-                               &budget_);
+    if (absl::Status s = IkOptionsFromProto(open.options(), /*session=*/true, options.ik,
+                                            "open.options", &ik, &budget_);
         !s.ok())
       return s;
     const Model& model = entry->model();

@@ -45,8 +45,7 @@ absl::StatusOr<PoseSelection> SelectPoses(
   switch (layout) {
     case v1::POSE_LAYOUT_UNSPECIFIED:
     case v1::POSE_LAYOUT_POSITION_QUATERNION:
-    case v1::POSE_LAYOUT_MATRIX_4X4:
-      break;
+    case v1::POSE_LAYOUT_MATRIX_4X4: break;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("layout: unknown PoseLayout value ", static_cast<int>(layout)));

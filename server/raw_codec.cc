@@ -69,7 +69,7 @@ absl::Status SerializeRaw(const google::protobuf::Message& message, grpc::ByteBu
   raw->Clear();  // gRPC's writer wants an empty buffer (a session reuses its buffer)
   const grpc::Status status =
       grpc::GenericSerialize<grpc::ProtoBufferWriter, google::protobuf::Message>(message, raw,
-                                                                                &own_buffer);
+                                                                                 &own_buffer);
   if (status.ok()) return absl::OkStatus();
   return absl::InternalError(absl::StrCat("could not serialize the ", message.GetTypeName(),
                                           " response (", message.ByteSizeLong(),

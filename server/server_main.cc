@@ -32,9 +32,9 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/match.h"
-#include "absl/strings/strip.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/strip.h"
 #include "absl/time/clock.h"
 #include "kinematics/file.h"
 #include "kinematics/samples.h"
@@ -194,9 +194,8 @@ absl::StatusOr<Options> ParseOptions() {
   o.max_connection_age_grace_ms = absl::GetFlag(FLAGS_max_connection_age_grace_ms);
   if (o.max_connection_age_ms < 0 || o.max_connection_age_grace_ms < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "--max_connection_age_ms=", o.max_connection_age_ms,
-        " and --max_connection_age_grace_ms=", o.max_connection_age_grace_ms,
-        " must both be >= 0"));
+        "--max_connection_age_ms=", o.max_connection_age_ms, " and --max_connection_age_grace_ms=",
+        o.max_connection_age_grace_ms, " must both be >= 0"));
   }
   int threads = absl::GetFlag(FLAGS_threads);
   if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
@@ -210,9 +209,10 @@ absl::StatusOr<Options> ParseOptions() {
   const double long_task_ms = absl::GetFlag(FLAGS_long_task_ms);
   const int long_task_nice = absl::GetFlag(FLAGS_long_task_nice);
   if (!(long_task_ms >= 0 && long_task_ms <= 3.6e6) || long_task_nice < 0 || long_task_nice > 19) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--long_task_ms=", long_task_ms, " must be in [0, 3600000] and "
-                     "--long_task_nice=", long_task_nice, " in [0, 19]"));
+    return absl::InvalidArgumentError(absl::StrCat("--long_task_ms=", long_task_ms,
+                                                   " must be in [0, 3600000] and "
+                                                   "--long_task_nice=",
+                                                   long_task_nice, " in [0, 19]"));
   }
   o.pool.long_after = std::chrono::microseconds(static_cast<int64_t>(long_task_ms * 1000));
   o.pool.long_nice = long_task_nice;
@@ -247,7 +247,8 @@ absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
   }
   if (!tls && !absl::GetFlag(FLAGS_plaintext) && !IsLoopbackAddress(listen)) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "--listen=", listen, " is reachable from other machines and no --tls_cert / --tls_key "
+        "--listen=", listen,
+        " is reachable from other machines and no --tls_cert / --tls_key "
         "is given: pass --plaintext to serve it without TLS on purpose, or give a certificate"));
   }
   if (!tls) return Credentials{grpc::InsecureServerCredentials(), "plaintext"};
@@ -256,8 +257,7 @@ absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
   absl::StatusOr<std::string> key = kin::ReadFile(tls_key);
   if (!cert.ok() || !key.ok()) {
     const absl::Status& failed = !cert.ok() ? cert.status() : key.status();
-    return absl::Status(failed.code(),
-                        absl::StrCat("--tls_cert / --tls_key: ", failed.message()));
+    return absl::Status(failed.code(), absl::StrCat("--tls_cert / --tls_key: ", failed.message()));
   }
   // gRPC reports a bad pair only as a failure to listen; say what is wrong instead.
   if (absl::Status pair = kin::server::CheckTlsKeyPair(*cert, *key, tls_cert, tls_key);
@@ -287,9 +287,10 @@ absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
 //
 // The started server with `service`, the health service and reflection, listening on `listen`;
 // `*port` receives the port bound. kUnavailable when it cannot listen.
-absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(
-    const Options& options, const std::string& listen, const Credentials& credentials,
-    grpc::Service* service, int* port) {
+absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(const Options& options,
+                                                          const std::string& listen,
+                                                          const Credentials& credentials,
+                                                          grpc::Service* service, int* port) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -400,12 +401,11 @@ void LogReady(const Options& options, const std::string& listen, int port,
           : absl::StrCat(cli, " fk --skeleton_id=", preloaded.demo_id, " --q='[",
                          absl::StrJoin(std::vector<std::string>(preloaded.demo_nq, "0.5"), ","),
                          "]' --output=table");
-  LogLine(absl::StrCat("serving kinematics.v1.Kinematics on ", host, ":", port, " (",
-                       credentials.kind, ", ", options.pool.threads,
-                       " CPU threads, offload=", options.offload, ", ",
-                       options.cache.max_entries, " skeletons / ",
-                       options.cache.max_bytes >> 20, " MiB cache); try: ", example,
-                       " (kinematics-cli --help lists the commands)"));
+  LogLine(
+      absl::StrCat("serving kinematics.v1.Kinematics on ", host, ":", port, " (", credentials.kind,
+                   ", ", options.pool.threads, " CPU threads, offload=", options.offload, ", ",
+                   options.cache.max_entries, " skeletons / ", options.cache.max_bytes >> 20,
+                   " MiB cache); try: ", example, " (kinematics-cli --help lists the commands)"));
 }
 
 // StartHardStop
@@ -454,8 +454,8 @@ void Stop(int signal_number, const sigset_t& stop_signals, grpc::Server& server,
   pool.Shutdown();
   server.Wait();
   const kin::server::CacheStats stats = cache.stats();
-  LogLine(absl::StrCat("stopped after ", absl::FormatDuration(absl::Now() - start), "; cache: ",
-                       stats.entries, " skeletons, ", stats.compiles, " compiled, ",
+  LogLine(absl::StrCat("stopped after ", absl::FormatDuration(absl::Now() - start),
+                       "; cache: ", stats.entries, " skeletons, ", stats.compiles, " compiled, ",
                        stats.evictions, " evicted, ", stats.hits, " hits, ", stats.misses,
                        " misses"));
 }

@@ -80,19 +80,22 @@ class KinematicsService::UnaryCall final : public grpc::ServerUnaryReactor {
 namespace {
 struct AlwaysHeavy {
   template <typename Req>
-  bool operator()(const Req&) const { return true; }
+  bool operator()(const Req&) const {
+    return true;
+  }
 };
 struct NeverHeavy {
   template <typename Req>
-  bool operator()(const Req&) const { return false; }
+  bool operator()(const Req&) const {
+    return false;
+  }
 };
 }  // namespace
 
 template <typename Req, typename Resp, typename Heavy>
 grpc::ServerUnaryReactor* KinematicsService::Dispatch(
     grpc::CallbackServerContext* ctx, const char* method, const Raw* raw, Raw* raw_response,
-    absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&),
-    Heavy heavy) {
+    absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&), Heavy heavy) {
   auto* call = new UnaryCall<Req, Resp>(raw_response);
   if (draining_.load()) {
     call->Complete(ShuttingDown());
@@ -173,8 +176,8 @@ grpc::ServerUnaryReactor* KinematicsService::Interpolate(grpc::CallbackServerCon
   return Dispatch(ctx, "Interpolate", req, resp, &KinematicsCore::Interpolate, AlwaysHeavy());
 }
 
-grpc::ServerUnaryReactor* KinematicsService::ComputeCartesianPath(
-    grpc::CallbackServerContext* ctx, const Raw* req, Raw* resp) {
+grpc::ServerUnaryReactor* KinematicsService::ComputeCartesianPath(grpc::CallbackServerContext* ctx,
+                                                                  const Raw* req, Raw* resp) {
   return Dispatch(ctx, "ComputeCartesianPath", req, resp, &KinematicsCore::ComputeCartesianPath,
                   AlwaysHeavy());
 }

@@ -50,9 +50,10 @@ using RawKinematicsService = ::kinematics::v1::Kinematics::WithRawCallbackMethod
                 ::kinematics::v1::Kinematics::WithRawCallbackMethod_SolveIk<
                     ::kinematics::v1::Kinematics::WithRawCallbackMethod_IkSession<
                         ::kinematics::v1::Kinematics::WithRawCallbackMethod_Interpolate<
-                            ::kinematics::v1::Kinematics::WithRawCallbackMethod_ComputeCartesianPath<
-                                ::kinematics::v1::Kinematics::WithRawCallbackMethod_PlayMotion<
-                                    ::kinematics::v1::Kinematics::Service>>>>>>>>>;
+                            ::kinematics::v1::Kinematics::
+                                WithRawCallbackMethod_ComputeCartesianPath<
+                                    ::kinematics::v1::Kinematics::WithRawCallbackMethod_PlayMotion<
+                                        ::kinematics::v1::Kinematics::Service>>>>>>>>>;
 
 // KinematicsService
 //
@@ -94,8 +95,8 @@ class KinematicsService final : public RawKinematicsService {
   grpc::ServerBidiReactor<Raw, Raw>* IkSession(grpc::CallbackServerContext* ctx) override;
   grpc::ServerUnaryReactor* Interpolate(grpc::CallbackServerContext* ctx, const Raw* req,
                                         Raw* resp) override;
-  grpc::ServerUnaryReactor* ComputeCartesianPath(grpc::CallbackServerContext* ctx,
-                                                 const Raw* req, Raw* resp) override;
+  grpc::ServerUnaryReactor* ComputeCartesianPath(grpc::CallbackServerContext* ctx, const Raw* req,
+                                                 Raw* resp) override;
   grpc::ServerUnaryReactor* PlayMotion(grpc::CallbackServerContext* ctx, const Raw* req,
                                        Raw* resp) override;
 
@@ -108,8 +109,7 @@ class KinematicsService final : public RawKinematicsService {
   template <typename Req, typename Resp, typename Heavy>
   grpc::ServerUnaryReactor* Dispatch(
       grpc::CallbackServerContext* ctx, const char* method, const Raw* raw, Raw* raw_response,
-      absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&),
-      Heavy heavy);
+      absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&), Heavy heavy);
   // Whether a call runs on the pool: `heavy` per the offload policy.
   bool Pooled(bool heavy) const;
   // Runs `fn` on the pool when `pooled`, else inline. False when the pool's queue is full

@@ -51,8 +51,7 @@ class KinematicsService::SessionReactor final : public grpc::ServerBidiReactor<R
     }
     ++messages_;
     const absl::Status parsed = ParseRaw(
-        raw_request_, absl::StrCat("IkSession: message ", messages_, " of the stream"),
-        &request_);
+        raw_request_, absl::StrCat("IkSession: message ", messages_, " of the stream"), &request_);
     if (!parsed.ok()) {
       service_->LogFailure("IkSession", parsed);
       Finish(ToGrpcStatus(parsed));
@@ -120,6 +119,5 @@ grpc::ServerBidiReactor<KinematicsService::Raw, KinematicsService::Raw>*
 KinematicsService::IkSession(grpc::CallbackServerContext* ctx) {
   return new SessionReactor(this, ctx);
 }
-
 
 }  // namespace kin::server

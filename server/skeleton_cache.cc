@@ -138,8 +138,8 @@ absl::StatusOr<EntryPtr> SkeletonCache::Find(absl::string_view skeleton_id) {
 
 absl::StatusOr<EntryPtr> SkeletonCache::FindOrBuildBySource(
     const std::string& source_key,
-    absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build,
-    bool* already_cached, absl::Time wait_deadline) {
+    absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build, bool* already_cached,
+    absl::Time wait_deadline) {
   for (;;) {
     std::shared_ptr<Build> pending;
     bool builder = false;
@@ -213,10 +213,10 @@ absl::StatusOr<EntryPtr> SkeletonCache::Insert(std::shared_ptr<const Model> mode
   std::string id = Sha256Hex(CanonicalSkeletonBytes(model->skeleton));
   auto entry = std::make_shared<SkeletonEntry>(id, std::move(model), options_.max_idle_scratch);
   if (entry->bytes() > options_.max_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "skeleton '", entry->model().skeleton.name, "' needs about ", entry->bytes(),
-        " bytes of cache, more than the server's whole cache (--max_cache_mb = ",
-        options_.max_bytes >> 20, ")"));
+    return absl::ResourceExhaustedError(
+        absl::StrCat("skeleton '", entry->model().skeleton.name, "' needs about ", entry->bytes(),
+                     " bytes of cache, more than the server's whole cache (--max_cache_mb = ",
+                     options_.max_bytes >> 20, ")"));
   }
   std::lock_guard<std::mutex> lock(mu_);
   auto it = by_id_.find(id);

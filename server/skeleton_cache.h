@@ -9,8 +9,9 @@
 //                 skeleton serialized field by field in a fixed order (no protobuf, no map
 //                 iteration), so every replica and every restart computes the same id;
 //   source key  = SHA-256 of the deterministic serialization of the SkeletonSource as sent
-//                 (URDF or BVH text with bvh_scale, or a skeleton message), an alias that lets a repeated registration or an inline
-//                 skeleton find its entry without parsing or compiling anything.
+//                 (URDF or BVH text with bvh_scale, or a skeleton message), an alias that lets a
+//                 repeated registration or an inline skeleton find its entry without parsing or
+//                 compiling anything.
 //
 // Bounded by entry count and by approximate memory (Model::MemoryBytes plus the scratch pool);
 // least recently used entries are evicted first. Thread-safe: one mutex around the index; the
@@ -25,10 +26,10 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 #include "absl/base/thread_annotations.h"
 #include "absl/functional/function_ref.h"
 #include "absl/strings/string_view.h"
-#include <vector>
 
 #include <Eigen/Core>
 
@@ -134,9 +135,9 @@ struct CacheOptions {
 struct CacheStats {
   size_t entries = 0;
   size_t bytes = 0;
-  uint64_t hits = 0;       // lookups by id or by source that found an entry
-  uint64_t misses = 0;     // lookups that found nothing
-  uint64_t compiles = 0;   // entries inserted (each is one compilation)
+  uint64_t hits = 0;      // lookups by id or by source that found an entry
+  uint64_t misses = 0;    // lookups that found nothing
+  uint64_t compiles = 0;  // entries inserted (each is one compilation)
   uint64_t evictions = 0;
   uint64_t builds = 0;         // models built by FindOrBuildBySource (one per distinct source)
   uint64_t shared_builds = 0;  // FindOrBuildBySource calls that waited for another's build
@@ -164,8 +165,8 @@ class SkeletonCache {
   // deadline or cancellation, the waiter tries again (and may build itself).
   [[nodiscard]] absl::StatusOr<EntryPtr> FindOrBuildBySource(
       const std::string& source_key,
-      absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build,
-      bool* already_cached, absl::Time wait_deadline = absl::InfiniteFuture());
+      absl::FunctionRef<absl::StatusOr<std::shared_ptr<const Model>>()> build, bool* already_cached,
+      absl::Time wait_deadline = absl::InfiniteFuture());
 
   // Insert
   //

@@ -70,9 +70,9 @@ absl::StatusOr<std::shared_ptr<const Model>> KinematicsCore::CompileChecked(
     const Skeleton& skeleton, absl::string_view field) const {
   // --max_frames counts frames (links, bones, BVH channels and end sites), not joints.
   if (skeleton.frames.size() > static_cast<size_t>(options_.max_frames)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        field, ": skeleton ", Echo(skeleton.name), " has ", skeleton.frames.size(),
-        " frames, more than the server's limit --max_frames = ", options_.max_frames));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": skeleton ", Echo(skeleton.name), " has ", skeleton.frames.size(),
+                     " frames, more than the server's limit --max_frames = ", options_.max_frames));
   }
   ValidationOptions validation;
   validation.max_joints = options_.max_frames;

@@ -23,9 +23,7 @@ grpc::Status ToGrpcStatus(const absl::Status& status) {
     case absl::StatusCode::kAlreadyExists: code = grpc::StatusCode::ALREADY_EXISTS; break;
     case absl::StatusCode::kPermissionDenied: code = grpc::StatusCode::PERMISSION_DENIED; break;
     case absl::StatusCode::kResourceExhausted: code = grpc::StatusCode::RESOURCE_EXHAUSTED; break;
-    case absl::StatusCode::kFailedPrecondition:
-      code = grpc::StatusCode::FAILED_PRECONDITION;
-      break;
+    case absl::StatusCode::kFailedPrecondition: code = grpc::StatusCode::FAILED_PRECONDITION; break;
     case absl::StatusCode::kAborted: code = grpc::StatusCode::ABORTED; break;
     case absl::StatusCode::kOutOfRange: code = grpc::StatusCode::OUT_OF_RANGE; break;
     case absl::StatusCode::kUnimplemented: code = grpc::StatusCode::UNIMPLEMENTED; break;
@@ -48,8 +46,8 @@ std::string BoundedMessage(absl::string_view message, size_t max) {
     if (n == 0 || IsControl(c)) {
       const size_t bad = n == 0 ? 1 : n;
       for (size_t k = 0; k < bad; ++k) {
-        absl::StrAppend(&out, "\\x", absl::Hex(static_cast<unsigned char>(message[pos + k]),
-                                                absl::kZeroPad2));
+        absl::StrAppend(&out, "\\x",
+                        absl::Hex(static_cast<unsigned char>(message[pos + k]), absl::kZeroPad2));
       }
       pos += bad;
     } else {

@@ -48,17 +48,17 @@ absl::Status CheckTlsKeyPair(const std::string& cert_pem, const std::string& key
   std::unique_ptr<X509, X509Free> cert(
       PEM_read_bio_X509(cert_bio.get(), nullptr, nullptr, nullptr));
   if (cert == nullptr) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--tls_cert=", cert_path, ": no PEM certificate in the file (",
-                     OpenSslReason("no start line"), ")"));
+    return absl::InvalidArgumentError(absl::StrCat("--tls_cert=", cert_path,
+                                                   ": no PEM certificate in the file (",
+                                                   OpenSslReason("no start line"), ")"));
   }
   Bio key_bio = MemoryBio(key_pem);
   std::unique_ptr<EVP_PKEY, KeyFree> key(
       PEM_read_bio_PrivateKey(key_bio.get(), nullptr, nullptr, nullptr));
   if (key == nullptr) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--tls_key=", key_path, ": no unencrypted PEM private key in the file (",
-                     OpenSslReason("no start line"), ")"));
+    return absl::InvalidArgumentError(absl::StrCat("--tls_key=", key_path,
+                                                   ": no unencrypted PEM private key in the file (",
+                                                   OpenSslReason("no start line"), ")"));
   }
   if (X509_check_private_key(cert.get(), key.get()) != 1) {
     ERR_clear_error();
@@ -88,8 +88,8 @@ absl::Status CheckPemCertificates(const std::string& pem, absl::string_view flag
         absl::StrCat(flag, "=", path, ": no PEM certificate in the file"));
   }
   if (!clean_end && e != 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        flag, "=", path, ": certificate ", count + 1, " of the bundle does not parse"));
+    return absl::InvalidArgumentError(absl::StrCat(flag, "=", path, ": certificate ", count + 1,
+                                                   " of the bundle does not parse"));
   }
   return absl::OkStatus();
 }

@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <benchmark/benchmark.h>
+#include <Eigen/Core>
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
@@ -278,9 +278,7 @@ BENCHMARK_DEFINE_F(ChainBench, KdlFkAll)(benchmark::State& state) {
   }
 }
 
-BENCHMARK_DEFINE_F(ChainBench, OursJacobian)(benchmark::State& state) {
-  RunOursJacobian(state);
-}
+BENCHMARK_DEFINE_F(ChainBench, OursJacobian)(benchmark::State& state) { RunOursJacobian(state); }
 
 BENCHMARK_DEFINE_F(ChainBench, KdlJacobian)(benchmark::State& state) {
   if (!Ready(state)) return;
@@ -424,7 +422,10 @@ BENCHMARK_DEFINE_F(TreeBench, OursFk)(benchmark::State& state) {
   state.SetComplexityN(state.range(0));
 }
 BENCHMARK_REGISTER_F(TreeBench, OursFk)
-    ->Args({10, 0})->Args({100, 0})->Args({1000, 0})->Complexity(benchmark::oN);
+    ->Args({10, 0})
+    ->Args({100, 0})
+    ->Args({1000, 0})
+    ->Complexity(benchmark::oN);
 BENCHMARK_DEFINE_F(TreeBench, OursFkRevoluteOnly)(benchmark::State& state) {
   if (!ok_) {
     state.SkipWithError("random tree did not compile");
@@ -441,7 +442,10 @@ BENCHMARK_DEFINE_F(TreeBench, OursFkRevoluteOnly)(benchmark::State& state) {
   state.SetComplexityN(state.range(0));
 }
 BENCHMARK_REGISTER_F(TreeBench, OursFkRevoluteOnly)
-    ->Args({10, 1})->Args({100, 1})->Args({1000, 1})->Complexity(benchmark::oN);
+    ->Args({10, 1})
+    ->Args({100, 1})
+    ->Args({1000, 1})
+    ->Complexity(benchmark::oN);
 
 }  // namespace
 }  // namespace kin

@@ -136,9 +136,8 @@ void Print(const Stats& s, bool json) {
         median, mean_all, cpu_all, max_cpu, n ? s.iterations / n : 0.0, n ? s.restarts / n : 0.0);
   } else {
     std::printf("%-16s %-24s %-8s %3d %6d %9.3f%% %10.1f %10.1f %10.1f %10.1f %9.1f %8.2f\n",
-                s.chain.c_str(), s.method.c_str(), s.mode.c_str(), s.dof, n, rate, mean_ok,
-                median, mean_all, cpu_all, n ? s.iterations / n : 0.0,
-                n ? s.restarts / n : 0.0);
+                s.chain.c_str(), s.method.c_str(), s.mode.c_str(), s.dof, n, rate, mean_ok, median,
+                mean_all, cpu_all, n ? s.iterations / n : 0.0, n ? s.restarts / n : 0.0);
   }
   std::fflush(stdout);
 }
@@ -166,9 +165,9 @@ struct Problem {
   std::shared_ptr<const kin::Model> model;
   int base = 0;
   int tip = 0;
-  std::vector<int> chain_frames;        // joint frames on the chain, base to tip
-  std::vector<std::string> locked;      // every other joint
-  Eigen::VectorXd mid;                  // seed
+  std::vector<int> chain_frames;         // joint frames on the chain, base to tip
+  std::vector<std::string> locked;       // every other joint
+  Eigen::VectorXd mid;                   // seed
   std::vector<Eigen::VectorXd> samples;  // sampled configurations
   std::vector<kin::Pose> base_T_tip;     // target of each sample (chain base frame)
   std::vector<kin::Pose> world_T_tip;    // the same in the world frame
@@ -324,7 +323,9 @@ void RunOurs(const Problem& p, kin::IkMethod method, bool position_only, int sam
                    std::string(r.status().message()).c_str());
     }
     if (!ok && std::getenv("KIN_IKBENCH_VERBOSE") != nullptr && r.ok()) {
-      std::fprintf(stderr, "fail %s %s #%d: converged %d stop %s pos %.3g rot %.3g it %d rs %d elapsed %.0f us wall %.0f us\n",
+      std::fprintf(stderr,
+                   "fail %s %s #%d: converged %d stop %s pos %.3g rot %.3g it %d rs %d elapsed "
+                   "%.0f us wall %.0f us\n",
                    p.spec.name.c_str(), stats.method.c_str(), i, r->converged,
                    kin::StopReasonName(r->stop_reason), r->position_error, r->orientation_error,
                    r->iterations, r->restarts, absl::ToDoubleMicroseconds(r->elapsed), us);
@@ -462,9 +463,9 @@ int main(int argc, char** argv) {
       {"planar2", "", "base", "tip"},
   };
   if (!opt.json) {
-    std::printf("%-16s %-24s %-8s %3s %6s %10s %10s %10s %10s %10s %9s %8s\n", "chain",
-                "method", "mode", "dof", "n", "success", "mean_us", "median_us", "mean_all",
-                "cpu_all", "iters", "restarts");
+    std::printf("%-16s %-24s %-8s %3s %6s %10s %10s %10s %10s %10s %9s %8s\n", "chain", "method",
+                "mode", "dof", "n", "success", "mean_us", "median_us", "mean_all", "cpu_all",
+                "iters", "restarts");
   }
   for (const ChainSpec& spec : chains) {
     if (!opt.chain.empty() && opt.chain != spec.name) continue;
@@ -490,8 +491,8 @@ int main(int argc, char** argv) {
     if (Wants(opt, "pseudoinverse")) {
       RunOurs(p, kin::IkMethod::kPseudoinverse, false, opt.samples, opt);
     }
-    for (kin::IkMethod m : {kin::IkMethod::kJacobianTranspose, kin::IkMethod::kCcd,
-                            kin::IkMethod::kFabrik}) {
+    for (kin::IkMethod m :
+         {kin::IkMethod::kJacobianTranspose, kin::IkMethod::kCcd, kin::IkMethod::kFabrik}) {
       if (!Wants(opt, kin::IkMethodName(m))) continue;
       RunOurs(p, m, false, opt.slow_samples, opt);
       RunOurs(p, m, true, opt.slow_samples, opt);

@@ -66,7 +66,8 @@
 ABSL_FLAG(std::string, server, "", "Server address; empty: start kinematics-server here.");
 ABSL_FLAG(std::string, server_binary, "", "Server binary (default: next to this one).");
 ABSL_FLAG(std::string, server_flags, "", "Extra flags for the spawned server, space-separated.");
-ABSL_FLAG(std::string, models_dir, "", "Shared models dir (default $KIN_MODELS_DIR or ../shared/models).");
+ABSL_FLAG(std::string, models_dir, "",
+          "Shared models dir (default $KIN_MODELS_DIR or ../shared/models).");
 ABSL_FLAG(double, duration_s, 2.0, "Measured seconds per scenario and concurrency.");
 ABSL_FLAG(double, warmup_s, 0.3, "Warm-up seconds before each measurement.");
 ABSL_FLAG(std::vector<std::string>, streams, std::vector<std::string>({"1", "16"}),
@@ -78,7 +79,8 @@ ABSL_FLAG(int, batch, 4096, "Configurations per batch_fk call.");
 ABSL_FLAG(bool, paired, true,
           "Also measure fk and jacobian interleaved call by call with Health/Check on the same "
           "streams (the ratio then holds under background load).");
-ABSL_FLAG(double, long_ik_ms, 200, "Budget of the background calls of the *_under_long_ik scenarios.");
+ABSL_FLAG(double, long_ik_ms, 200,
+          "Budget of the background calls of the *_under_long_ik scenarios.");
 ABSL_FLAG(double, deadline_ms, 100, "Call deadline of the ik_deadline scenario.");
 ABSL_FLAG(bool, json, false, "Also print one JSON object per line per measurement.");
 
@@ -154,16 +156,15 @@ class UnaryLoop {
     Recorder* recorder = is_baseline ? baseline_recorder_ : recorder_;
     Issue* issue = is_baseline ? baseline_ : issue_;
     t0_ = Clock::now();
-    (*issue)(stream_, is_baseline ? 0 : iteration_++, ctx_.get(),
-             [this, recorder](grpc::Status s) {
-               const int phase = phase_->value.load();
-               recorder->Record(t0_, s, phase);
-               if (phase == 2) {
-                 phase_->Finished();
-                 return;
-               }
-               Kick();
-             });
+    (*issue)(stream_, is_baseline ? 0 : iteration_++, ctx_.get(), [this, recorder](grpc::Status s) {
+      const int phase = phase_->value.load();
+      recorder->Record(t0_, s, phase);
+      if (phase == 2) {
+        phase_->Finished();
+        return;
+      }
+      Kick();
+    });
   }
 
  private:
@@ -190,7 +191,8 @@ Stats Summarize(const std::string& scenario, int streams, std::vector<Recorder>&
   for (Recorder& r : recorders) {
     all.insert(all.end(), r.latencies_us.begin(), r.latencies_us.end());
     stats.errors += r.errors;
-    if (r.errors > 0) std::fprintf(stderr, "%s: error: %s\n", scenario.c_str(), r.first_error.c_str());
+    if (r.errors > 0)
+      std::fprintf(stderr, "%s: error: %s\n", scenario.c_str(), r.first_error.c_str());
   }
   stats.calls = static_cast<int64_t>(all.size());
   if (!all.empty()) {
@@ -244,8 +246,7 @@ std::pair<Stats, Stats> MeasureInterleaved(const std::string& scenario, int stre
   std::vector<std::unique_ptr<UnaryLoop>> loops;
   std::vector<Recorder> baseline(streams);
   Stats main = Measure(scenario, streams, [&](int s, Phase* phase, Recorder* recorder) {
-    loops.push_back(
-        std::make_unique<UnaryLoop>(s, &issue, phase, recorder, &check, &baseline[s]));
+    loops.push_back(std::make_unique<UnaryLoop>(s, &issue, phase, recorder, &check, &baseline[s]));
     loops.back()->Kick();
   });
   Stats paired = Summarize("check(paired)", streams, baseline, main.seconds);
@@ -265,8 +266,7 @@ void AddConflictingTargets(const v1::IkTarget& reachable, v1::IkProblem* problem
 
 // One stream of `foreground` calls while `streams` other streams run `background` calls;
 // returns the foreground's stats (streams 1..N use buffers 1..N, the foreground buffer 0).
-Stats MeasureUnder(const std::string& scenario, int streams, Issue* foreground,
-                   Issue* background) {
+Stats MeasureUnder(const std::string& scenario, int streams, Issue* foreground, Issue* background) {
   std::vector<std::unique_ptr<UnaryLoop>> loops;
   std::vector<Recorder> background_recorders(streams + 1);
   Phase phase;
@@ -393,8 +393,8 @@ bool Spawn(SpawnedServer* server) {
   ::unlink(port_file.c_str());
   std::vector<std::string> args = {binary, "--listen=127.0.0.1:0", "--port_file=" + port_file,
                                    "--log_errors=false"};
-  for (absl::string_view f : absl::StrSplit(absl::GetFlag(FLAGS_server_flags), ' ',
-                                            absl::SkipWhitespace())) {
+  for (absl::string_view f :
+       absl::StrSplit(absl::GetFlag(FLAGS_server_flags), ' ', absl::SkipWhitespace())) {
     args.emplace_back(f);
   }
   server->pid = fork();
@@ -601,13 +601,15 @@ int main(int argc, char** argv) {
           stats = paired;
         }
       } else if (scenario == "ik") {
-        stats = MeasureUnary(scenario, streams, [&](int s, uint64_t it, grpc::ClientContext* ctx,
-                                                    std::function<void(grpc::Status)> done) {
-          v1::IkProblem* p = buffers[s].ik.mutable_problems(0);
-          p->clear_targets();
-          *p->add_targets() = ik_targets[(it * 7 + s) % kInputs];
-          stub(s)->async()->SolveIk(ctx, &buffers[s].ik, &buffers[s].ik_resp, std::move(done));
-        });
+        stats = MeasureUnary(scenario, streams,
+                             [&](int s, uint64_t it, grpc::ClientContext* ctx,
+                                 std::function<void(grpc::Status)> done) {
+                               v1::IkProblem* p = buffers[s].ik.mutable_problems(0);
+                               p->clear_targets();
+                               *p->add_targets() = ik_targets[(it * 7 + s) % kInputs];
+                               stub(s)->async()->SolveIk(ctx, &buffers[s].ik, &buffers[s].ik_resp,
+                                                         std::move(done));
+                             });
       } else if (scenario == "check_under_ik") {
         // One stream of Health/Check while `streams` other streams run SolveIk: shows whether
         // IK work delays the transport (it should not with IK on the CPU pool).
@@ -654,14 +656,14 @@ int main(int argc, char** argv) {
           stub(s)->async()->SolveIk(ctx, &buffers[s].ik, &buffers[s].ik_resp, std::move(done));
         };
         Issue* foreground = absl::StartsWith(scenario, "check") ? &check
-                            : absl::StartsWith(scenario, "fk") ? &fk
-                                                               : &small_ik;
+                            : absl::StartsWith(scenario, "fk")  ? &fk
+                                                                : &small_ik;
         stats = MeasureUnder(scenario, streams, foreground, &background);
       } else if (scenario == "ik_deadline") {
         // Lateness under load: every answer should be OK (best so far, stop reason DEADLINE)
         // before the call deadline; DEADLINE_EXCEEDED counts as an error.
-        const auto deadline =
-            std::chrono::microseconds(static_cast<int64_t>(absl::GetFlag(FLAGS_deadline_ms) * 1000));
+        const auto deadline = std::chrono::microseconds(
+            static_cast<int64_t>(absl::GetFlag(FLAGS_deadline_ms) * 1000));
         std::vector<v1::SolveIkRequest> reqs(streams);
         for (v1::SolveIkRequest& r : reqs) {
           r.set_skeleton_id(id);
@@ -690,11 +692,12 @@ int main(int argc, char** argv) {
             for (int j = 0; j < m.nq; ++j) c->Add(q[j]);
           }
         }
-        stats = MeasureUnary(scenario, streams, [&](int s, uint64_t, grpc::ClientContext* ctx,
-                                                    std::function<void(grpc::Status)> done) {
-          stub(s)->async()->ForwardKinematics(ctx, &buffers[s].fk, &buffers[s].fk_resp,
-                                              std::move(done));
-        });
+        stats = MeasureUnary(
+            scenario, streams,
+            [&](int s, uint64_t, grpc::ClientContext* ctx, std::function<void(grpc::Status)> done) {
+              stub(s)->async()->ForwardKinematics(ctx, &buffers[s].fk, &buffers[s].fk_resp,
+                                                  std::move(done));
+            });
       } else if (scenario == "session") {
         v1::IkSessionOpen open;
         open.set_skeleton_id(id);
@@ -708,7 +711,8 @@ int main(int argc, char** argv) {
         return 2;
       }
       results.push_back(stats);
-      std::fprintf(stderr, "%-9s streams=%-3d calls=%-8lld p50=%.1fus p99=%.1fus qps=%.0f errors=%lld\n",
+      std::fprintf(stderr,
+                   "%-9s streams=%-3d calls=%-8lld p50=%.1fus p99=%.1fus qps=%.0f errors=%lld\n",
                    scenario.c_str(), streams, static_cast<long long>(stats.calls), stats.p50_us,
                    stats.p99_us, stats.qps(), static_cast<long long>(stats.errors));
     }
@@ -721,9 +725,11 @@ int main(int argc, char** argv) {
     }
     return nullptr;
   };
-  std::printf("\nRobot: %s, tip %s, nq %d; batch_fk %d configurations per call.\n",
-              robot.c_str(), tip.c_str(), m.nq, batch);
-  std::printf("| scenario | streams | p50 (us) | p99 (us) | QPS | p50 / Check p50 | configs/s | errors |\n");
+  std::printf("\nRobot: %s, tip %s, nq %d; batch_fk %d configurations per call.\n", robot.c_str(),
+              tip.c_str(), m.nq, batch);
+  std::printf(
+      "| scenario | streams | p50 (us) | p99 (us) | QPS | p50 / Check p50 | configs/s | errors "
+      "|\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (size_t i = 0; i < results.size(); ++i) {
     const Stats& s = results[i];
@@ -733,9 +739,9 @@ int main(int argc, char** argv) {
                                   ? absl::StrFormat("%.2f", s.p50_us / b->p50_us)
                                   : std::string("-");
     const std::string configs_per_s =
-        s.scenario == "batch_fk" ? absl::StrFormat("%.0f", s.qps() * batch)
+        s.scenario == "batch_fk"             ? absl::StrFormat("%.0f", s.qps() * batch)
         : absl::StartsWith(s.scenario, "fk") ? absl::StrFormat("%.0f", s.qps())
-                                 : std::string("-");
+                                             : std::string("-");
     std::printf("| %s | %d | %.1f | %.1f | %.0f | %s | %s | %lld |\n", s.scenario.c_str(),
                 s.streams, s.p50_us, s.p99_us, s.qps(), ratio.c_str(), configs_per_s.c_str(),
                 static_cast<long long>(s.errors));
@@ -747,8 +753,9 @@ int main(int argc, char** argv) {
           "\"p99_us\":%.2f,\"qps\":%.1f%s}\n",
           s.scenario.c_str(), s.streams, static_cast<long long>(s.calls),
           static_cast<long long>(s.errors), s.p50_us, s.p99_us, s.qps(),
-          s.scenario == "batch_fk" ? absl::StrFormat(",\"configs_per_s\":%.0f", s.qps() * batch).c_str()
-                                   : "");
+          s.scenario == "batch_fk"
+              ? absl::StrFormat(",\"configs_per_s\":%.0f", s.qps() * batch).c_str()
+              : "");
     }
   }
   return 0;

@@ -62,8 +62,8 @@ Fixture& Get() {
     absl::StatusOr<std::shared_ptr<const Model>> model = CompileSkeleton(f->clip.skeleton);
     if (!model.ok()) return f;
     f->model = *model;
-    f->server = std::make_unique<testing::ServerProcess>(
-        std::vector<std::string>{"--log_errors=false"});
+    f->server =
+        std::make_unique<testing::ServerProcess>(std::vector<std::string>{"--log_errors=false"});
     if (!f->server->ok()) return f;
     client::ClientOptions co;
     co.default_deadline = absl::Seconds(60);
@@ -175,10 +175,34 @@ void BM_ServicePlayMotionBvh(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * f.clip.frame_count);
 }
 
-BENCHMARK(BM_LibraryFkFrameByFrame)->Name("library/fk_frame_by_frame")->ArgName("all")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_LibraryParseAndFk)->Name("library/parse_and_fk")->ArgName("all")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_ServicePlayMotionById)->Name("service/play_motion_by_id")->ArgName("all")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_ServicePlayMotionBvh)->Name("service/play_motion_bvh")->ArgName("all")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LibraryFkFrameByFrame)
+    ->Name("library/fk_frame_by_frame")
+    ->ArgName("all")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_LibraryParseAndFk)
+    ->Name("library/parse_and_fk")
+    ->ArgName("all")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ServicePlayMotionById)
+    ->Name("service/play_motion_by_id")
+    ->ArgName("all")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ServicePlayMotionBvh)
+    ->Name("service/play_motion_bvh")
+    ->ArgName("all")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -21,8 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!status.ok()) return 0;
   Check(resp.pose_size() == 7 || resp.pose_size() == 16);
   Check(resp.num_configurations() >= 1 && resp.num_configurations() <= 8);
-  Check(resp.poses_size() ==
-        resp.num_configurations() * resp.frames_size() * resp.pose_size());
+  Check(resp.poses_size() == resp.num_configurations() * resp.frames_size() * resp.pose_size());
   Check(req.frames().empty() || req.frames_size() == resp.frames_size());
   Check(req.has_inline_skeleton() == !resp.skeleton_id().empty());
   return 0;

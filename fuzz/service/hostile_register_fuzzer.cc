@@ -55,8 +55,7 @@ void Exercise(FuzzServer& s, const v1::SkeletonInfo& info, FuzzedDataProvider& i
   }
 }
 
-void RegisterAndExercise(FuzzServer& s, const v1::SkeletonSource& source,
-                         FuzzedDataProvider& in) {
+void RegisterAndExercise(FuzzServer& s, const v1::SkeletonSource& source, FuzzedDataProvider& in) {
   v1::RegisterSkeletonRequest req;
   *req.mutable_source() = source;
   v1::RegisterSkeletonResponse resp;
@@ -85,7 +84,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     case 1: {  // nested BVH joints
       const int depth = in.ConsumeIntegralInRange<int>(0, 5000);
       std::string b = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\n";
-      for (int i = 0; i < depth; ++i) absl::StrAppend(&b, "JOINT j", i, "\n{\nOFFSET 0 1 0\nCHANNELS 0\n");
+      for (int i = 0; i < depth; ++i)
+        absl::StrAppend(&b, "JOINT j", i, "\n{\nOFFSET 0 1 0\nCHANNELS 0\n");
       for (int i = 0; i < depth; ++i) b += "}\n";
       source.set_bvh(b + "}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0\n");
       break;
@@ -94,8 +94,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const int joints = in.ConsumeIntegralInRange<int>(1, 64);
       const uint64_t frames = in.ConsumeIntegral<uint64_t>() >> in.ConsumeIntegralInRange(0, 63);
       const int values = in.ConsumeIntegralInRange<int>(0, 20000);
-      std::string b = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n";
-      for (int i = 1; i < joints; ++i) absl::StrAppend(&b, "JOINT j", i, "\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n}\n");
+      std::string b =
+          "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n";
+      for (int i = 1; i < joints; ++i)
+        absl::StrAppend(&b, "JOINT j", i,
+                        "\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n}\n");
       absl::StrAppend(&b, "}\nMOTION\nFrames: ", frames, "\nFrame Time: 0.01\n");
       for (int i = 0; i < values; ++i) b += "1 ";
       source.set_bvh(b);
@@ -107,7 +110,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       for (int i = 0; i < count; ++i) {
         const uint32_t c = in.ConsumeIntegral<uint32_t>() >> in.ConsumeIntegralInRange(0, 31);
         if (c == '<' || c == '&' || c == '"') continue;
-        name += in.ConsumeBool() ? absl::StrCat("&#x", absl::Hex(c), ";") : absl::StrCat("&#", c, ";");
+        name +=
+            in.ConsumeBool() ? absl::StrCat("&#x", absl::Hex(c), ";") : absl::StrCat("&#", c, ";");
       }
       source.set_urdf(UrdfLink(name));
       break;

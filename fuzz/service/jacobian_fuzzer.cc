@@ -19,7 +19,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!req.has_inline_skeleton() && !req.skeleton_id().empty() && size % 2 == 0) {
     for (size_t i = 0; i < s.ids.size(); ++i) {
       if (s.ids[i] == req.skeleton_id()) {
-        while (req.configuration_size() < s.nq[i]) req.add_configuration(0.25 * req.configuration_size());
+        while (req.configuration_size() < s.nq[i])
+          req.add_configuration(0.25 * req.configuration_size());
         while (req.configuration_size() > s.nq[i]) req.mutable_configuration()->RemoveLast();
       }
     }

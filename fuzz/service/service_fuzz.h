@@ -14,8 +14,9 @@
 // The fuzzers check the handlers never crash (ASan / UBSan) and, on OK answers, the shape of
 // the response (sizes agree with the request), trapping otherwise. Every fuzzer also checks,
 // through CheckOutcome, what issue 11 promises for every input: an OK answer holds only finite
-// numbers (but the documented infinite limits of unbounded joints) and valid UTF-8 strings without control characters; an error has a documented code
-// and a bounded message (user text is echoed as a short prefix).
+// numbers (but the documented infinite limits of unbounded joints) and valid UTF-8 strings without
+// control characters; an error has a documented code and a bounded message (user text is echoed as
+// a short prefix).
 
 #ifndef KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
 #define KINEMATICS_FUZZ_SERVICE_SERVICE_FUZZ_H_
@@ -134,8 +135,7 @@ inline bool AnswerIsClean(const google::protobuf::Message& m) {
           if (!AnswerIsClean(sub)) return false;
           break;
         }
-        default:
-          break;
+        default: break;
       }
     }
   }
@@ -156,10 +156,8 @@ inline void CheckOutcome(const absl::Status& status, const google::protobuf::Mes
     case absl::StatusCode::kResourceExhausted:
     case absl::StatusCode::kFailedPrecondition:
     case absl::StatusCode::kDeadlineExceeded:
-    case absl::StatusCode::kCancelled:
-      break;
-    default:
-      __builtin_trap();  // kInternal, kUnknown, ...: not a documented answer to any input
+    case absl::StatusCode::kCancelled: break;
+    default: __builtin_trap();  // kInternal, kUnknown, ...: not a documented answer to any input
   }
   Check(!status.message().empty() && status.message().size() <= 16384);
 }

@@ -133,9 +133,9 @@ class Parser {
                          (channel[0] == 'X' || channel[0] == 'Y' || channel[0] == 'Z') &&
                          (channel.substr(1) == "position" || channel.substr(1) == "rotation");
       if (!known) {
-        return Error(ch.line, absl::StrCat("joint ", Echo(joint), ": unknown channel ",
-                                           Echo(channel),
-                                           " (expected [XYZ]position or [XYZ]rotation)"));
+        return Error(ch.line,
+                     absl::StrCat("joint ", Echo(joint), ": unknown channel ", Echo(channel),
+                                  " (expected [XYZ]position or [XYZ]rotation)"));
       }
       FrameSpec f;
       f.parent = last;
@@ -232,8 +232,7 @@ class Parser {
         clip_.skeleton.frames.push_back(std::move(f));
       } else {
         return Error(t.line, absl::StrCat("in joint ", Echo(open.back().joint),
-                                          ": expected JOINT, End Site or '}', got ",
-                                          Echo(t.text)));
+                                          ": expected JOINT, End Site or '}', got ", Echo(t.text)));
       }
     }
     return absl::OkStatus();
@@ -246,18 +245,18 @@ class Parser {
       for (int c = 0; c < nq; ++c) {
         Token v;
         if (!tok_.Next(&v)) {
-          return Error(v.line, absl::StrCat("file ends in frame ", k, " of ", n, ": expected ",
-                                            nq, " values per frame"));
+          return Error(v.line, absl::StrCat("file ends in frame ", k, " of ", n, ": expected ", nq,
+                                            " values per frame"));
         }
         double value;
         if (!absl::SimpleAtod(v.text, &value) || !std::isfinite(value)) {
-          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
-                                            ": ", Echo(v.text), " is not a finite number"));
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]), ": ",
+                                            Echo(v.text), " is not a finite number"));
         }
         const double scaled = value * scales_[c];
         if (!(std::abs(scaled) <= kMaxCoordinate)) {  // FK stays finite (skeleton.h)
-          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]),
-                                            ": ", Echo(v.text), " (", FormatDouble(scaled),
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]), ": ",
+                                            Echo(v.text), " (", FormatDouble(scaled),
                                             " after scaling) is beyond the bound of ",
                                             FormatDouble(kMaxCoordinate), " (kMaxCoordinate)"));
         }
@@ -305,9 +304,8 @@ class Parser {
     if (absl::Status s = ReadFrameValues(n, nq); !s.ok()) return s;
     Token extra;
     if (tok_.Next(&extra)) {
-      return Error(extra.line, absl::StrCat("unexpected ", Echo(extra.text),
-                                            " after the last of ", n,
-                                            " frames (frame count and data disagree)"));
+      return Error(extra.line, absl::StrCat("unexpected ", Echo(extra.text), " after the last of ",
+                                            n, " frames (frame count and data disagree)"));
     }
     return absl::OkStatus();
   }

@@ -29,7 +29,7 @@
 namespace kin {
 
 struct BvhOptions {
-  double scale = 1.0;   // multiplies every OFFSET and position channel (e.g. 0.01 for cm -> m)
+  double scale = 1.0;  // multiplies every OFFSET and position channel (e.g. 0.01 for cm -> m)
   int max_frames = 1000000;
   int max_joints = 4096;
 };

@@ -37,13 +37,16 @@ absl::Status CheckRequest(const Model& model, const CartesianPathRequest& reques
     return absl::InvalidArgumentError("waypoints is empty: a Cartesian path needs at least one");
   }
   if (!(request.max_step_m > 0) || !std::isfinite(request.max_step_m)) {
-    return absl::InvalidArgumentError(absl::StrCat("max_step_m = ", request.max_step_m, " must be > 0"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_step_m = ", request.max_step_m, " must be > 0"));
   }
   if (!(request.max_step_rad > 0) || !std::isfinite(request.max_step_rad)) {
-    return absl::InvalidArgumentError(absl::StrCat("max_step_rad = ", request.max_step_rad, " must be > 0"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_step_rad = ", request.max_step_rad, " must be > 0"));
   }
   if (!(request.jump_threshold > 0) || std::isnan(request.jump_threshold)) {
-    return absl::InvalidArgumentError(absl::StrCat("jump_threshold = ", request.jump_threshold, " must be > 0"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("jump_threshold = ", request.jump_threshold, " must be > 0"));
   }
   for (size_t i = 0; i < request.waypoints.size(); ++i) {
     const CartesianWaypoint& w = request.waypoints[i];
@@ -51,8 +54,9 @@ absl::Status CheckRequest(const Model& model, const CartesianPathRequest& reques
       return absl::InvalidArgumentError(absl::StrCat("waypoints[", i, "].position is not finite"));
     }
     if (!IsUnitQuaternion(w.orientation)) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "waypoints[%d].orientation has norm %g: must be a unit quaternion", i, w.orientation.norm()));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("waypoints[%d].orientation has norm %g: must be a unit quaternion", i,
+                          w.orientation.norm()));
     }
   }
   if (!request.point_in_frame.allFinite()) {
@@ -81,7 +85,8 @@ absl::StatusOr<PathPlan> PlanPath(const Model& model, const CartesianPathRequest
   const Pose& start_pose = fk.world_T_frame[frame.value];
   PathPlan plan;
   std::vector<CartesianWaypoint>& poses = plan.poses;
-  poses.push_back({start_pose.Act(request.point_in_frame), Eigen::Quaterniond(start_pose.rotation)});
+  poses.push_back(
+      {start_pose.Act(request.point_in_frame), Eigen::Quaterniond(start_pose.rotation)});
   poses.insert(poses.end(), request.waypoints.begin(), request.waypoints.end());
   plan.steps.resize(poses.size() - 1);
   for (size_t s = 0; s + 1 < poses.size(); ++s) {
@@ -89,10 +94,11 @@ absl::StatusOr<PathPlan> PlanPath(const Model& model, const CartesianPathRequest
     const double a = request.constrain_orientation
                          ? poses[s].orientation.angularDistance(poses[s + 1].orientation)
                          : 0.0;
-    const double n = std::max({1.0, std::ceil(d / request.max_step_m), std::ceil(a / request.max_step_rad)});
+    const double n =
+        std::max({1.0, std::ceil(d / request.max_step_m), std::ceil(a / request.max_step_rad)});
     if (n + plan.total > kMaxSteps) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "the path needs more than ", kMaxSteps, " steps: raise max_step_m / max_step_rad"));
+      return absl::InvalidArgumentError(absl::StrCat("the path needs more than ", kMaxSteps,
+                                                     " steps: raise max_step_m / max_step_rad"));
     }
     plan.steps[s] = static_cast<int>(n);
     plan.total += plan.steps[s];
@@ -137,12 +143,13 @@ absl::StatusOr<bool> SolveStep(const Model& model, IkWorkspace& ws,
   absl::StatusOr<IkResult> r = SolveIk(model, ws, ik);
   if (!r.ok()) return r.status();
   if (!r->converged) {
-    StopAt(CartesianPathStop::kIkFailed,
-           absl::StrFormat(
-               "IK did not converge at step %d of %d (segment %d, position error %.3g m, "
-               "orientation error %.3g rad, %s)", walk->done + 1, total, s, r->position_error,
-               r->orientation_error, StopReasonName(r->stop_reason)),
-           *walk, total, result);
+    StopAt(
+        CartesianPathStop::kIkFailed,
+        absl::StrFormat("IK did not converge at step %d of %d (segment %d, position error %.3g m, "
+                        "orientation error %.3g rad, %s)",
+                        walk->done + 1, total, s, r->position_error, r->orientation_error,
+                        StopReasonName(r->stop_reason)),
+        *walk, total, result);
     return false;
   }
   Difference(model, walk->q, r->q, walk->dq);
@@ -165,8 +172,7 @@ absl::StatusOr<bool> SolveStep(const Model& model, IkWorkspace& ws,
 // stops in it.
 absl::StatusOr<bool> WalkSegment(const Model& model, IkWorkspace& ws,
                                  const CartesianPathRequest& request, const PathPlan& plan,
-                                 size_t s, IkRequest& ik, Walk* walk,
-                                 CartesianPathResult* result) {
+                                 size_t s, IkRequest& ik, Walk* walk, CartesianPathResult* result) {
   const CartesianWaypoint& a = plan.poses[s];
   const CartesianWaypoint& b = plan.poses[s + 1];
   Eigen::Quaterniond qb = b.orientation;

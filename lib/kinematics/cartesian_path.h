@@ -23,8 +23,8 @@ namespace kin {
 
 // CartesianWaypoint: a world pose of the moving point / frame.
 struct CartesianWaypoint {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();                 // metres, world
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    // world, unit
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();               // metres, world
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // world, unit
 };
 
 struct CartesianPathRequest {

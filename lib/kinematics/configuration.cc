@@ -18,9 +18,12 @@ bool Clamp3(const Model& m, int v, Eigen::Vector3d& x) {
   for (int k = 0; k < 3; ++k) {
     const double lo = m.lower[v + k], hi = m.upper[v + k];
     if (x[k] >= lo && x[k] <= hi) continue;
-    const double c = hi - lo > 2 * kMargin ? std::clamp(x[k], lo + kMargin, hi - kMargin)
-                                           : 0.5 * (lo + hi);
-    if (c != x[k]) { x[k] = c; changed = true; }
+    const double c =
+        hi - lo > 2 * kMargin ? std::clamp(x[k], lo + kMargin, hi - kMargin) : 0.5 * (lo + hi);
+    if (c != x[k]) {
+      x[k] = c;
+      changed = true;
+    }
   }
   return changed;
 }
@@ -70,10 +73,9 @@ Eigen::Quaterniond RandomQuaternion(Rng& rng) {
   // Shoemake's uniform sampling of SO(3).
   const double u1 = rng.Uniform01(), u2 = rng.Uniform01(), u3 = rng.Uniform01();
   const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
-  return CanonicalQuaternion(Eigen::Quaterniond(a * std::sin(2 * kPi * u2),
-                                                a * std::cos(2 * kPi * u2),
-                                                b * std::sin(2 * kPi * u3),
-                                                b * std::cos(2 * kPi * u3)));
+  return CanonicalQuaternion(
+      Eigen::Quaterniond(a * std::sin(2 * kPi * u2), a * std::cos(2 * kPi * u2),
+                         b * std::sin(2 * kPi * u3), b * std::cos(2 * kPi * u3)));
 }
 
 double Rng::Normal() {
@@ -114,8 +116,7 @@ void RandomConfiguration(const Model& model, Rng& rng, Eigen::Ref<Eigen::VectorX
   for (int f : model.actuated_frames) {
     const int iq = model.idx_q[f], v = model.idx_v[f];
     switch (model.joint_type[f]) {
-      case JointType::kFixed:
-        break;
+      case JointType::kFixed: break;
       case JointType::kRevolute:
         q[iq] = BoundedOr(rng, model.lower[v], model.upper[v], -kPi, kPi);
         break;
@@ -148,12 +149,9 @@ void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
   for (int f : model.actuated_frames) {
     const int iq = model.idx_q[f], v = model.idx_v[f];
     switch (model.joint_type[f]) {
-      case JointType::kFixed:
-        break;
+      case JointType::kFixed: break;
       case JointType::kRevolute:
-      case JointType::kPrismatic:
-        q_out[iq] = q[iq] + dq[v];
-        break;
+      case JointType::kPrismatic: q_out[iq] = q[iq] + dq[v]; break;
       case JointType::kBall: {
         const Eigen::Quaterniond r = LoadQuaternion(q.data() + iq) * QuatExp(dq.segment<3>(v));
         StoreQuaternion(r.normalized(), q_out.data() + iq);
@@ -161,7 +159,8 @@ void Integrate(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
       }
       case JointType::kFree: {
         for (int k = 0; k < 3; ++k) q_out[iq + k] = q[iq + k] + dq[v + k];
-        const Eigen::Quaterniond r = LoadQuaternion(q.data() + iq + 3) * QuatExp(dq.segment<3>(v + 3));
+        const Eigen::Quaterniond r =
+            LoadQuaternion(q.data() + iq + 3) * QuatExp(dq.segment<3>(v + 3));
         StoreQuaternion(r.normalized(), q_out.data() + iq + 3);
         break;
       }
@@ -174,20 +173,17 @@ void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
   for (int f : model.actuated_frames) {
     const int iq = model.idx_q[f], v = model.idx_v[f];
     switch (model.joint_type[f]) {
-      case JointType::kFixed:
-        break;
+      case JointType::kFixed: break;
       case JointType::kRevolute: {
         const double d = q1[iq] - q0[iq];
         const bool unbounded = !std::isfinite(model.lower[v]) && !std::isfinite(model.upper[v]);
         dq[v] = unbounded ? WrapAngle(d) : d;
         break;
       }
-      case JointType::kPrismatic:
-        dq[v] = q1[iq] - q0[iq];
-        break;
+      case JointType::kPrismatic: dq[v] = q1[iq] - q0[iq]; break;
       case JointType::kBall:
-        dq.segment<3>(v) =
-            QuatLog(LoadQuaternion(q0.data() + iq).normalized().conjugate() * LoadQuaternion(q1.data() + iq).normalized());
+        dq.segment<3>(v) = QuatLog(LoadQuaternion(q0.data() + iq).normalized().conjugate() *
+                                   LoadQuaternion(q1.data() + iq).normalized());
         break;
       case JointType::kFree:
         for (int k = 0; k < 3; ++k) dq[v + k] = q1[iq + k] - q0[iq + k];
@@ -203,21 +199,24 @@ bool ClampToLimits(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {
   for (int f : model.actuated_frames) {
     const int iq = model.idx_q[f], v = model.idx_v[f];
     switch (model.joint_type[f]) {
-      case JointType::kFixed:
-        break;
+      case JointType::kFixed: break;
       case JointType::kRevolute:
       case JointType::kPrismatic: {
         const double c = std::clamp(q[iq], model.lower[v], model.upper[v]);
-        if (c != q[iq]) { q[iq] = c; changed = true; }
+        if (c != q[iq]) {
+          q[iq] = c;
+          changed = true;
+        }
         break;
       }
-      case JointType::kBall:
-        changed |= internal::ClampBallRotation(model, v, q.data() + iq);
-        break;
+      case JointType::kBall: changed |= internal::ClampBallRotation(model, v, q.data() + iq); break;
       case JointType::kFree: {
         for (int k = 0; k < 3; ++k) {
           const double c = std::clamp(q[iq + k], model.lower[v + k], model.upper[v + k]);
-          if (c != q[iq + k]) { q[iq + k] = c; changed = true; }
+          if (c != q[iq + k]) {
+            q[iq + k] = c;
+            changed = true;
+          }
         }
         changed |= internal::ClampBallRotation(model, v + 3, q.data() + iq + 3);
         break;
@@ -228,8 +227,7 @@ bool ClampToLimits(const Model& model, Eigen::Ref<Eigen::VectorXd> q) {
 }
 
 int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
-                         double tolerance,
-                         absl::FunctionRef<bool(const LimitViolation&)> visit) {
+                         double tolerance, absl::FunctionRef<bool(const LimitViolation&)> visit) {
   int count = 0;
   // Visits (and counts) when x is outside; false when the visitor asked to stop.
   auto check = [&](int f, int v, int component, double x) {
@@ -240,8 +238,7 @@ int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::Vecto
   for (int f : model.actuated_frames) {
     const int iq = model.idx_q[f], v = model.idx_v[f];
     switch (model.joint_type[f]) {
-      case JointType::kFixed:
-        break;
+      case JointType::kFixed: break;
       case JointType::kRevolute:
       case JointType::kPrismatic:
         if (!check(f, v, 0, q[iq])) return count;
@@ -256,7 +253,8 @@ int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::Vecto
         }
         const int vr = free ? v + 3 : v;
         if (!HasLimits3(model, vr)) break;
-        const Eigen::Vector3d w = QuatLog(LoadQuaternion(q.data() + iq + (free ? 3 : 0)).normalized());
+        const Eigen::Vector3d w =
+            QuatLog(LoadQuaternion(q.data() + iq + (free ? 3 : 0)).normalized());
         for (int k = 0; k < 3; ++k) {
           if (!check(f, vr + k, (free ? 3 : 0) + k, w[k])) return count;
         }
@@ -285,8 +283,7 @@ std::string Describe(const Model& model, const LimitViolation& violation) {
                                    violation.value)
                  : absl::StrFormat("joint '%s' rotation vector[%d] = %.9g", joint,
                                    violation.component - 3, violation.value);
-    default:
-      return absl::StrFormat("joint '%s' = %.9g", joint, violation.value);
+    default: return absl::StrFormat("joint '%s' = %.9g", joint, violation.value);
   }
 }
 

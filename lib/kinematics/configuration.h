@@ -108,8 +108,7 @@ std::string Describe(const Model& model, const LimitViolation& violation);
 // Calls `visit` for each bounded value of q outside its limits widened by `tolerance`, in
 // joint order, until `visit` returns false. Returns the number of violations visited.
 int VisitLimitViolations(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
-                         double tolerance,
-                         absl::FunctionRef<bool(const LimitViolation&)> visit);
+                         double tolerance, absl::FunctionRef<bool(const LimitViolation&)> visit);
 
 // NormalizeQuaternions
 //

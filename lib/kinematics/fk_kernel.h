@@ -32,9 +32,8 @@ inline Eigen::Matrix3d AxisAngle(const Eigen::Vector3d& axis, double angle) {
   const double t = 1.0 - c;
   const double x = axis.x(), y = axis.y(), z = axis.z();
   Eigen::Matrix3d r;
-  r << t * x * x + c, t * x * y - s * z, t * x * z + s * y,
-       t * x * y + s * z, t * y * y + c, t * y * z - s * x,
-       t * x * z - s * y, t * y * z + s * x, t * z * z + c;
+  r << t * x * x + c, t * x * y - s * z, t * x * z + s * y, t * x * y + s * z, t * y * y + c,
+      t * y * z - s * x, t * x * z - s * y, t * y * z + s * x, t * z * z + c;
   return r;
 }
 
@@ -56,11 +55,10 @@ ABSL_ATTRIBUTE_ALWAYS_INLINE inline void UpdateFrame(const FkStep& st, const Pos
   // world_T_joint = world_T_parent * parent_T_joint, then the joint's own motion. Quarter-turn
   // and identity rest rotations are column shuffles; a zero rest translation adds nothing.
   switch (st.placement_kind) {
-    case PlacementKind::kIdentity:
-      pose.rotation = parent.rotation;
-      break;
+    case PlacementKind::kIdentity: pose.rotation = parent.rotation; break;
     case PlacementKind::kSignedPermutation:
-      for (int c = 0; c < 3; ++c) pose.rotation.col(c) = st.sign[c] * parent.rotation.col(st.perm[c]);
+      for (int c = 0; c < 3; ++c)
+        pose.rotation.col(c) = st.sign[c] * parent.rotation.col(st.perm[c]);
       break;
     case PlacementKind::kGeneral:
       pose.rotation.noalias() = parent.rotation * st.parent_T_joint.rotation;
@@ -76,8 +74,7 @@ ABSL_ATTRIBUTE_ALWAYS_INLINE inline void UpdateFrame(const FkStep& st, const Pos
   const double value = st.idx_q < 0 ? 0.0 : q[st.idx_q];
   const double scalar = st.mimic ? st.mimic_multiplier * value + st.mimic_offset : value;
   switch (st.type) {
-    case JointType::kFixed:
-      break;
+    case JointType::kFixed: break;
     case JointType::kRevolute:
       switch (st.axis_kind) {
         case AxisKind::kX: RotateColumns(pose.rotation, 1, 2, scalar); break;

@@ -3,9 +3,9 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
-#include "kinematics/text.h"
 #include "absl/strings/str_format.h"
 #include "kinematics/fk_kernel.h"
+#include "kinematics/text.h"
 
 namespace kin {
 namespace {
@@ -23,17 +23,10 @@ namespace internal {
 Pose JointMotion(const Model& m, int i, const double* q) {
   Pose motion;
   switch (m.joint_type[i]) {
-    case JointType::kFixed:
-      break;
-    case JointType::kRevolute:
-      motion.rotation = AxisAngle(m.axis[i], ScalarValue(m, i, q));
-      break;
-    case JointType::kPrismatic:
-      motion.translation = m.axis[i] * ScalarValue(m, i, q);
-      break;
-    case JointType::kBall:
-      motion.rotation = QuaternionRotation(q + m.idx_q[i]);
-      break;
+    case JointType::kFixed: break;
+    case JointType::kRevolute: motion.rotation = AxisAngle(m.axis[i], ScalarValue(m, i, q)); break;
+    case JointType::kPrismatic: motion.translation = m.axis[i] * ScalarValue(m, i, q); break;
+    case JointType::kBall: motion.rotation = QuaternionRotation(q + m.idx_q[i]); break;
     case JointType::kFree: {
       const double* p = q + m.idx_q[i];
       motion.translation = Eigen::Vector3d(p[0], p[1], p[2]);
@@ -52,8 +45,7 @@ void ForwardKinematicsUnchecked(const Model& m, Workspace& ws, const double* q) 
   for (int i = 1; i < n; ++i) UpdateFrame(steps[i], out[steps[i].parent], q, out[i]);
 }
 
-void ForwardKinematicsToFrameUnchecked(const Model& m, Workspace& ws, const double* q,
-                                       int frame) {
+void ForwardKinematicsToFrameUnchecked(const Model& m, Workspace& ws, const double* q, int frame) {
   // Frames are numbered parents first, so the path from the root is the parent chain read
   // backwards. ws.path has room for every frame.
   Pose* out = ws.world_T_frame.data();
@@ -134,16 +126,16 @@ absl::Status ForwardKinematics(const Model& model, Workspace& ws,
 namespace {
 absl::Status CheckFrame(const Model& model, FrameIndex f, absl::string_view field) {
   if (f.value < 0 || f.value >= model.num_frames()) {
-    return absl::OutOfRangeError(absl::StrCat(field, " index ", f.value, " is outside [0, ",
-                                              model.num_frames(), ")"));
+    return absl::OutOfRangeError(
+        absl::StrCat(field, " index ", f.value, " is outside [0, ", model.num_frames(), ")"));
   }
   return absl::OkStatus();
 }
 }  // namespace
 
 absl::StatusOr<Pose> ComputeFramePose(const Model& model, Workspace& ws,
-                                      const Eigen::Ref<const Eigen::VectorXd>& q,
-                                      FrameIndex frame, FrameIndex reference) {
+                                      const Eigen::Ref<const Eigen::VectorXd>& q, FrameIndex frame,
+                                      FrameIndex reference) {
   if (absl::Status s = CheckFrame(model, frame, "frame"); !s.ok()) return s;
   if (absl::Status s = CheckFrame(model, reference, "reference frame"); !s.ok()) return s;
   if (absl::Status s = internal::CheckConfigurationAndWorkspace(model, ws, q); !s.ok()) return s;

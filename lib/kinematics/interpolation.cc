@@ -5,10 +5,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "kinematics/text.h"
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/rotation.h"
+#include "kinematics/text.h"
 
 namespace kin {
 namespace {
@@ -51,8 +51,8 @@ ScalarSample EvalScalar(const std::vector<double>& t, const std::vector<double>&
   const double m0 = m[seg], m1 = m[seg + 1];
   const double value = m0 * a * a * a / (6 * h) + m1 * b * b * b / (6 * h) +
                        (y[seg] / h - m0 * h / 6) * a + (y[seg + 1] / h - m1 * h / 6) * b;
-  const double velocity = -m0 * a * a / (2 * h) + m1 * b * b / (2 * h) -
-                          (y[seg] / h - m0 * h / 6) + (y[seg + 1] / h - m1 * h / 6);
+  const double velocity = -m0 * a * a / (2 * h) + m1 * b * b / (2 * h) - (y[seg] / h - m0 * h / 6) +
+                          (y[seg + 1] / h - m1 * h / 6);
   const double acceleration = m0 * a / h + m1 * b / h;
   return {value, velocity, acceleration};
 }
@@ -81,7 +81,8 @@ Eigen::Quaterniond EvalRotation(const RotationTrack& track, size_t seg, double u
 absl::Status CheckKeys(const Model& model, absl::Span<const Keyframe> keys) {
   for (size_t k = 0; k < keys.size(); ++k) {
     if (!std::isfinite(keys[k].time)) {
-      return absl::InvalidArgumentError(absl::StrCat("keyframes[", k, "].time = ", keys[k].time, " is not finite"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("keyframes[", k, "].time = ", keys[k].time, " is not finite"));
     }
     if (k > 0 && !(keys[k].time - keys[k - 1].time >= kMinKeySpacing)) {
       return absl::InvalidArgumentError(absl::StrFormat(
@@ -137,7 +138,10 @@ void InterpolateScalar(const Samples& in, bool cubic, int iq, int v, Trajectory*
   const std::vector<double> m =
       cubic ? SplineSecondDerivatives(in.kt, y) : std::vector<double>(n_keys, 0.0);
   for (size_t i = 0; i < in.times.size(); ++i) {
-    if (n_keys == 1) { out->positions(iq, i) = y[0]; continue; }
+    if (n_keys == 1) {
+      out->positions(iq, i) = y[0];
+      continue;
+    }
     const ScalarSample s = EvalScalar(in.kt, y, m, in.seg[i], in.times[i], cubic);
     out->positions(iq, i) = s.value;
     out->velocities(v, i) = s.velocity;
@@ -159,7 +163,10 @@ RotationTrack MakeRotationTrack(absl::Span<const Keyframe> keys, int iq, bool sq
   }
   if (squad) {
     for (size_t k = 0; k < n_keys; ++k) {
-      if (k == 0 || k + 1 == n_keys) { track.controls.push_back(track.keys[k]); continue; }
+      if (k == 0 || k + 1 == n_keys) {
+        track.controls.push_back(track.keys[k]);
+        continue;
+      }
       const Eigen::Quaterniond inv = track.keys[k].conjugate();
       const Eigen::Vector3d w = QuatLog(inv * track.keys[k + 1]) + QuatLog(inv * track.keys[k - 1]);
       track.controls.push_back(track.keys[k] * QuatExp(-0.25 * w));
@@ -213,8 +220,8 @@ void InterpolateRotation(const Samples& in, bool squad, int iq, int v, Trajector
 }
 
 // Every actuated joint's tracks.
-void InterpolateJoints(const Model& model, const Samples& in,
-                       const InterpolationOptions& options, Trajectory* out) {
+void InterpolateJoints(const Model& model, const Samples& in, const InterpolationOptions& options,
+                       Trajectory* out) {
   const bool cubic = options.scalar == ScalarInterpolation::kCubic;
   const bool squad = options.rotation == RotationInterpolation::kSquad;
   for (int f : model.actuated_frames) {
@@ -255,13 +262,16 @@ void CheckLimits(const Model& model, absl::Span<const double> times,
 absl::StatusOr<std::vector<double>> SampleTimes(double start, double end, double rate_hz,
                                                 int max_samples) {
   if (!std::isfinite(start) || !std::isfinite(end)) {
-    return absl::InvalidArgumentError(absl::StrCat("sample interval [", start, ", ", end, "] is not finite"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("sample interval [", start, ", ", end, "] is not finite"));
   }
   if (!(rate_hz > 0) || !std::isfinite(rate_hz)) {
-    return absl::InvalidArgumentError(absl::StrCat("rate_hz = ", rate_hz, " must be a finite number > 0"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("rate_hz = ", rate_hz, " must be a finite number > 0"));
   }
   if (end < start) {
-    return absl::InvalidArgumentError(absl::StrCat("end time ", end, " is before start time ", start));
+    return absl::InvalidArgumentError(
+        absl::StrCat("end time ", end, " is before start time ", start));
   }
   const double count = std::floor((end - start) * rate_hz + 1e-9) + 1;
   if (count > max_samples) {
@@ -280,7 +290,8 @@ absl::StatusOr<std::vector<double>> SampleTimes(double start, double end, double
 absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<const Keyframe> keys,
                                                 absl::Span<const double> times,
                                                 const InterpolationOptions& options) {
-  if (keys.empty()) return absl::InvalidArgumentError("keyframes is empty: at least one key is needed");
+  if (keys.empty())
+    return absl::InvalidArgumentError("keyframes is empty: at least one key is needed");
   if (absl::Status s = CheckKeys(model, keys); !s.ok()) return s;
   if (absl::Status s = CheckTimes(times, keys.front().time, keys.back().time); !s.ok()) return s;
   const size_t n = times.size();
@@ -291,8 +302,7 @@ absl::StatusOr<Trajectory> InterpolateKeyframes(const Model& model, absl::Span<c
   out.accelerations.setZero(model.nv, n);
   InterpolateJoints(model, MakeSamples(keys, times), options, &out);
   CheckLimits(model, times, options, &out);
-  if (!out.positions.allFinite() || !out.velocities.allFinite() ||
-      !out.accelerations.allFinite()) {
+  if (!out.positions.allFinite() || !out.velocities.allFinite() || !out.accelerations.allFinite()) {
     return absl::InvalidArgumentError(
         "keyframes: the interpolated curve is not finite (keys too close for the size of their "
         "values)");

@@ -39,12 +39,12 @@ struct InterpolationOptions {
 
 // Trajectory: the samples, one column each.
 struct Trajectory {
-  std::vector<double> times;        // seconds
-  Eigen::MatrixXd positions;        // nq x N
-  Eigen::MatrixXd velocities;       // nv x N (rad/s, m/s)
-  Eigen::MatrixXd accelerations;    // nv x N (rad/s^2, m/s^2); zero inside linear / slerp spans
-  int limit_violations = 0;         // (sample, DOF) pairs outside the limits before clamping
-  std::string first_violation;      // description of the first one, empty when none
+  std::vector<double> times;      // seconds
+  Eigen::MatrixXd positions;      // nq x N
+  Eigen::MatrixXd velocities;     // nv x N (rad/s, m/s)
+  Eigen::MatrixXd accelerations;  // nv x N (rad/s^2, m/s^2); zero inside linear / slerp spans
+  int limit_violations = 0;       // (sample, DOF) pairs outside the limits before clamping
+  std::string first_violation;    // description of the first one, empty when none
 };
 
 // SampleTimes

@@ -16,12 +16,20 @@ void JacobianFromPoses(const Model& m, const Workspace& ws, int frame,
   const Eigen::Index stride = jacobian.outerStride();
   for (Eigen::Index c = 0; c < jacobian.cols(); ++c) std::fill_n(base + c * stride, 6, 0.0);
   auto add = [](double* col, const Eigen::Vector3d& lin, const Eigen::Vector3d& ang, double g) {
-    col[0] += g * lin.x(); col[1] += g * lin.y(); col[2] += g * lin.z();
-    col[3] += g * ang.x(); col[4] += g * ang.y(); col[5] += g * ang.z();
+    col[0] += g * lin.x();
+    col[1] += g * lin.y();
+    col[2] += g * lin.z();
+    col[3] += g * ang.x();
+    col[4] += g * ang.y();
+    col[5] += g * ang.z();
   };
   auto set = [](double* col, const Eigen::Vector3d& lin, const Eigen::Vector3d& ang) {
-    col[0] = lin.x(); col[1] = lin.y(); col[2] = lin.z();
-    col[3] = ang.x(); col[4] = ang.y(); col[5] = ang.z();
+    col[0] = lin.x();
+    col[1] = lin.y();
+    col[2] = lin.z();
+    col[3] = ang.x();
+    col[4] = ang.y();
+    col[5] = ang.z();
   };
   const FkStep* steps = m.fk_steps.data();
   for (int i = frame; i > 0; i = steps[i].parent) {
@@ -54,7 +62,8 @@ absl::Status ComputeJacobian(const Model& model, Workspace& ws,
                              Eigen::Ref<Eigen::MatrixXd> jacobian) {
   const int n = model.num_frames();
   if (frame.value < 0 || frame.value >= n) {
-    return absl::OutOfRangeError(absl::StrCat("frame index ", frame.value, " is outside [0, ", n, ")"));
+    return absl::OutOfRangeError(
+        absl::StrCat("frame index ", frame.value, " is outside [0, ", n, ")"));
   }
   if (expressed_in.value < 0 || expressed_in.value >= n) {
     return absl::OutOfRangeError(

@@ -31,8 +31,7 @@ namespace kin {
 // model.
 [[nodiscard]] absl::Status ComputeJacobian(const Model& model, Workspace& ws,
                                            const Eigen::Ref<const Eigen::VectorXd>& q,
-                                           FrameIndex frame,
-                                           const Eigen::Vector3d& point_in_frame,
+                                           FrameIndex frame, const Eigen::Vector3d& point_in_frame,
                                            FrameIndex expressed_in,
                                            Eigen::Ref<Eigen::MatrixXd> jacobian);
 

@@ -35,8 +35,7 @@ ABSL_ATTRIBUTE_ALWAYS_INLINE inline void JointJacobianColumns(const FkStep& st, 
                                                               Column&& column) {
   const Eigen::Vector3d r = point_world - pose.translation;
   switch (st.type) {
-    case JointType::kFixed:
-      break;
+    case JointType::kFixed: break;
     case JointType::kRevolute:
     case JointType::kPrismatic: {
       // World axis: the axis is invariant under the joint's own motion.

@@ -34,8 +34,8 @@ size_t Model::MemoryBytes() const {
   size_t bytes = sizeof(Model);
   const size_t n = frame_names.size();
   for (const auto& s : frame_names) bytes += s.capacity() * 3 + 96;  // names, joint names, maps
-  bytes += n * (sizeof(int32_t) * 4 + sizeof(Pose) + sizeof(Eigen::Vector3d) + 2 +
-                sizeof(double) * 2);
+  bytes +=
+      n * (sizeof(int32_t) * 4 + sizeof(Pose) + sizeof(Eigen::Vector3d) + 2 + sizeof(double) * 2);
   bytes += static_cast<size_t>(nv) * (sizeof(int32_t) + 2 * sizeof(double) + 32);
   bytes += n * (sizeof(FrameSpec) + 64);
   return bytes;
@@ -121,8 +121,8 @@ PlacementKind ClassifyRotation(Eigen::Matrix3d* rotation, std::array<int8_t, 3>*
   if (!permutation) return PlacementKind::kGeneral;
   rotation->setZero();
   for (int c = 0; c < 3; ++c) (*rotation)((*perm)[c], c) = (*sign)[c];
-  const bool identity = *perm == std::array<int8_t, 3>{0, 1, 2} && (*sign)[0] > 0 &&
-                        (*sign)[1] > 0 && (*sign)[2] > 0;
+  const bool identity =
+      *perm == std::array<int8_t, 3>{0, 1, 2} && (*sign)[0] > 0 && (*sign)[1] > 0 && (*sign)[2] > 0;
   return identity ? PlacementKind::kIdentity : PlacementKind::kSignedPermutation;
 }
 

@@ -13,8 +13,8 @@
 #include <cstdint>
 #include <memory>
 #include <string>
-#include "absl/strings/string_view.h"
 #include <vector>
+#include "absl/strings/string_view.h"
 
 #include <Eigen/Core>
 
@@ -84,9 +84,9 @@ struct Model {
   std::vector<std::string> joint_names;  // name of the joint into this frame ("" for the root)
   std::vector<int32_t> parent;           // -1 for the root
   std::vector<JointType> joint_type;
-  std::vector<Pose> parent_T_joint;       // rest placement
-  std::vector<Eigen::Vector3d> axis;      // unit axis in the joint frame (revolute/prismatic)
-  std::vector<AxisKind> axis_kind;        // kX/kY/kZ when axis is exactly +x/+y/+z
+  std::vector<Pose> parent_T_joint;   // rest placement
+  std::vector<Eigen::Vector3d> axis;  // unit axis in the joint frame (revolute/prismatic)
+  std::vector<AxisKind> axis_kind;    // kX/kY/kZ when axis is exactly +x/+y/+z
   // Rest rotation structure. For kSignedPermutation, column j of parent_T_joint.rotation is
   // placement_sign[i][j] times unit vector placement_perm[i][j]; the rotation is stored with
   // its entries exactly 0 / +-1 (they were within 1e-12 of it).
@@ -94,9 +94,9 @@ struct Model {
   std::vector<std::array<int8_t, 3>> placement_perm;
   std::vector<std::array<double, 3>> placement_sign;
   std::vector<uint8_t> placement_has_translation;  // 0 when the rest translation is exactly 0
-  std::vector<FkStep> fk_steps;  // the same data, packed for FK
-  std::vector<int32_t> idx_q;             // first configuration index, -1 when none
-  std::vector<int32_t> idx_v;             // first tangent index, -1 when none
+  std::vector<FkStep> fk_steps;                    // the same data, packed for FK
+  std::vector<int32_t> idx_q;                      // first configuration index, -1 when none
+  std::vector<int32_t> idx_v;                      // first tangent index, -1 when none
   // Mimic joints: leader frame index (-1 when not a mimic), value = multiplier*q[leader]+offset.
   // A mimic's idx_q/idx_v are its leader's.
   std::vector<int32_t> mimic_leader;

@@ -94,14 +94,13 @@ Skeleton PlanarThreeLink(double l1, double l2, double l3) {
 }
 
 Skeleton Ur5Dh() {
-  const std::vector<Dh> rows = {{0, 0.089159, kPi / 2}, {-0.425, 0, 0},
-                                {-0.39225, 0, 0},       {0, 0.10915, kPi / 2},
-                                {0, 0.09465, -kPi / 2}, {0, 0.0823, 0}};
+  const std::vector<Dh> rows = {{0, 0.089159, kPi / 2}, {-0.425, 0, 0},         {-0.39225, 0, 0},
+                                {0, 0.10915, kPi / 2},  {0, 0.09465, -kPi / 2}, {0, 0.0823, 0}};
   return DhChain("ur5_dh", rows, std::vector<double>(6, 2 * kPi), "tool0");
 }
 
 Skeleton Iiwa14Dh() {
-  const std::vector<Dh> rows = {{0, 0.36, -kPi / 2}, {0, 0, kPi / 2},   {0, 0.42, kPi / 2},
+  const std::vector<Dh> rows = {{0, 0.36, -kPi / 2}, {0, 0, kPi / 2},     {0, 0.42, kPi / 2},
                                 {0, 0, -kPi / 2},    {0, 0.40, -kPi / 2}, {0, 0, kPi / 2},
                                 {0, 0.126, 0}};
   const double deg = kPi / 180.0;

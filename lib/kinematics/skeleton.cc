@@ -71,8 +71,9 @@ absl::Status NotFinite(const FrameSpec& f, absl::string_view field, double v) {
 // `field` = v is beyond +-kMaxCoordinate; `hint` is appended to the message.
 absl::Status BeyondBound(const FrameSpec& f, absl::string_view field, double v,
                          absl::string_view hint = "") {
-  return Invalid(f, field, absl::StrCat("= ", Num(v), " is beyond the bound of +-",
-                                        Num(kMaxCoordinate), kBoundText, hint));
+  return Invalid(f, field,
+                 absl::StrCat("= ", Num(v), " is beyond the bound of +-", Num(kMaxCoordinate),
+                              kBoundText, hint));
 }
 
 absl::Status CheckFinite(const FrameSpec& f, absl::string_view field, const double* v, int n) {
@@ -108,11 +109,11 @@ struct FrameTable {
 
 absl::Status CheckFrameCount(const Skeleton& skeleton, const ValidationOptions& options) {
   const int n = static_cast<int>(skeleton.frames.size());
-  if (n == 0) return absl::InvalidArgumentError("skeleton.frames is empty: a skeleton needs a root frame");
+  if (n == 0)
+    return absl::InvalidArgumentError("skeleton.frames is empty: a skeleton needs a root frame");
   if (n - 1 > options.max_joints) {
-    return absl::InvalidArgumentError(absl::StrCat("skeleton.frames: ", n - 1,
-                                                   " joints exceed the maximum of ",
-                                                   options.max_joints));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "skeleton.frames: ", n - 1, " joints exceed the maximum of ", options.max_joints));
   }
   return absl::OkStatus();
 }
@@ -137,22 +138,28 @@ absl::Status CheckNames(const Skeleton& skeleton) {
 // meaningless.
 absl::Status CheckRootFrame(const FrameSpec& f) {
   if (f.type != JointType::kFixed) {
-    return Invalid(f, "type", absl::StrCat("= ", JointTypeName(f.type),
-                                           ": the root frame has no joint (must be fixed)"));
+    return Invalid(
+        f, "type",
+        absl::StrCat("= ", JointTypeName(f.type), ": the root frame has no joint (must be fixed)"));
   }
   if (f.mimic) return Invalid(f, "mimic", "is set on the root frame, which has no joint");
   if (auto s = CheckFinite(f, "position", f.position.data(), 3); !s.ok()) return s;
   if (auto s = CheckFinite(f, "orientation", f.orientation.coeffs().data(), 4); !s.ok()) return s;
   if (!f.position.isZero(0.0)) {
-    return Invalid(f, "position", absl::StrCat(
-        "= (", Num(f.position.x()), ", ", Num(f.position.y()), ", ", Num(f.position.z()),
-        ") is set on the root frame, which is the world frame: it must be zero "
-        "(attach a fixed child frame to place things)"));
+    return Invalid(
+        f, "position",
+        absl::StrCat("= (", Num(f.position.x()), ", ", Num(f.position.y()), ", ",
+                     Num(f.position.z()),
+                     ") is set on the root frame, which is the world frame: it must be zero "
+                     "(attach a fixed child frame to place things)"));
   }
   if (std::abs(f.orientation.w()) != 1.0 || !f.orientation.vec().isZero(0.0)) {
-    return Invalid(f, "orientation", absl::StrFormat(
-        "= (%g, %g, %g, %g) is set on the root frame, which is the world frame: it must be the "
-        "identity", f.orientation.w(), f.orientation.x(), f.orientation.y(), f.orientation.z()));
+    return Invalid(
+        f, "orientation",
+        absl::StrFormat(
+            "= (%g, %g, %g, %g) is set on the root frame, which is the world frame: it must be the "
+            "identity",
+            f.orientation.w(), f.orientation.x(), f.orientation.y(), f.orientation.z()));
   }
   if (!f.lower.empty() || !f.upper.empty()) {
     return Invalid(f, "lower/upper", "are set on the root frame, which has no joint");
@@ -170,14 +177,14 @@ absl::Status IndexFrames(const Skeleton& skeleton, FrameTable* table) {
       return absl::InvalidArgumentError(absl::StrCat("skeleton.frames[", i, "].name is empty"));
     }
     if (!table->by_name.emplace(f.name, i).second) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "skeleton.frames[", i, "].name ", Echo(f.name), " is a duplicate frame name"));
+      return absl::InvalidArgumentError(absl::StrCat("skeleton.frames[", i, "].name ", Echo(f.name),
+                                                     " is a duplicate frame name"));
     }
     if (!f.parent.empty()) continue;
     if (table->root >= 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "frames ", Echo(skeleton.frames[table->root].name), " and ", Echo(f.name),
-          " both have no parent: a skeleton has exactly one root"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("frames ", Echo(skeleton.frames[table->root].name), " and ", Echo(f.name),
+                       " both have no parent: a skeleton has exactly one root"));
     }
     table->root = i;
     if (absl::Status s = CheckRootFrame(f); !s.ok()) return s;
@@ -212,8 +219,8 @@ absl::Status CheckPlacement(const FrameSpec& f, const ValidationOptions& options
   if (auto s = CheckFinite(f, "orientation", f.orientation.coeffs().data(), 4); !s.ok()) return s;
   const double qn = f.orientation.norm();
   if (std::abs(qn - 1.0) > options.unit_quaternion_tolerance) {
-    return Invalid(f, "orientation", absl::StrCat("has norm ", Num(qn),
-                                                  ": must be a unit quaternion"));
+    return Invalid(f, "orientation",
+                   absl::StrCat("has norm ", Num(qn), ": must be a unit quaternion"));
   }
   return absl::OkStatus();
 }
@@ -224,10 +231,11 @@ absl::Status CheckAxis(const FrameSpec& f) {
   // Any finite non-zero length is normalized exactly (CompileSkeleton scales by the largest
   // component first, so 1e-200 or 1e-310 is as good as 1).
   if (f.axis.isZero(0.0)) {
-    return Invalid(f, "axis", absl::StrCat("= (", Num(f.axis.x()), ", ", Num(f.axis.y()),
-                                           ", ", Num(f.axis.z()),
-                                           ") is zero: an axis may have any finite non-zero "
-                                           "length, but not zero"));
+    return Invalid(
+        f, "axis",
+        absl::StrCat("= (", Num(f.axis.x()), ", ", Num(f.axis.y()), ", ", Num(f.axis.z()),
+                     ") is zero: an axis may have any finite non-zero "
+                     "length, but not zero"));
   }
   return absl::OkStatus();
 }
@@ -237,9 +245,8 @@ absl::Status CheckLimits(const FrameSpec& f) {
   const size_t nv = JointNv(f.type);
   if (f.lower.size() != f.upper.size() || (!f.lower.empty() && f.lower.size() != nv)) {
     return Invalid(f, "lower/upper",
-                   absl::StrCat("have sizes ", f.lower.size(), "/", f.upper.size(),
-                                ": a ", JointTypeName(f.type), " joint takes 0 or ", nv,
-                                " limits each"));
+                   absl::StrCat("have sizes ", f.lower.size(), "/", f.upper.size(), ": a ",
+                                JointTypeName(f.type), " joint takes 0 or ", nv, " limits each"));
   }
   // One-sided limits: lower may be -inf and upper +inf; NaN and the other infinities are
   // errors. Finite limits are within kMaxCoordinate.
@@ -263,8 +270,8 @@ absl::Status CheckLimits(const FrameSpec& f) {
   for (size_t k = 0; k < f.lower.size(); ++k) {
     if (f.lower[k] > f.upper[k]) {
       return Invalid(f, absl::StrCat("lower[", k, "]"),
-                     absl::StrCat("= ", Num(f.lower[k]), " is greater than upper[", k, "] = ",
-                                  Num(f.upper[k])));
+                     absl::StrCat("= ", Num(f.lower[k]), " is greater than upper[", k,
+                                  "] = ", Num(f.upper[k])));
     }
   }
   return absl::OkStatus();
@@ -297,8 +304,9 @@ absl::Status CheckRotationBox(const FrameSpec& f) {
 absl::Status CheckMimicFields(const FrameSpec& f) {
   if (!f.mimic) return absl::OkStatus();
   if (!IsScalarJoint(f.type)) {
-    return Invalid(f, "mimic", absl::StrCat("is set on a ", JointTypeName(f.type),
-                                            " joint: only revolute and prismatic joints mimic"));
+    return Invalid(f, "mimic",
+                   absl::StrCat("is set on a ", JointTypeName(f.type),
+                                " joint: only revolute and prismatic joints mimic"));
   }
   for (const auto& [field, v] :
        {std::pair<const char*, double>{"mimic.multiplier", f.mimic->multiplier},
@@ -336,29 +344,31 @@ absl::Status CheckMimicLeaders(const Skeleton& skeleton, const FrameTable& table
     if (f.parent.empty() || !f.mimic) continue;
     auto it = table.by_joint.find(f.mimic->leader);
     if (it == table.by_joint.end()) {
-      return Invalid(f, "mimic.leader", absl::StrCat(Echo(f.mimic->leader),
-                                                     " is not a joint of the skeleton"));
+      return Invalid(f, "mimic.leader",
+                     absl::StrCat(Echo(f.mimic->leader), " is not a joint of the skeleton"));
     }
     const FrameSpec& leader = skeleton.frames[it->second];
     if (it->second == i) return Invalid(f, "mimic.leader", "is the joint itself");
     if (leader.mimic) {
-      return Invalid(f, "mimic.leader", absl::StrCat(Echo(f.mimic->leader),
-                                                     " is itself a mimic joint"));
+      return Invalid(f, "mimic.leader",
+                     absl::StrCat(Echo(f.mimic->leader), " is itself a mimic joint"));
     }
     if (!IsScalarJoint(leader.type)) {
-      return Invalid(f, "mimic.leader", absl::StrCat(Echo(f.mimic->leader), " is a ",
-                                                     JointTypeName(leader.type),
-                                                     " joint: a leader must be revolute or prismatic"));
+      return Invalid(f, "mimic.leader",
+                     absl::StrCat(Echo(f.mimic->leader), " is a ", JointTypeName(leader.type),
+                                  " joint: a leader must be revolute or prismatic"));
     }
     const double range = ScalarRange(leader);
     if (std::isfinite(range)) {
       const double reach = std::abs(f.mimic->multiplier) * range + std::abs(f.mimic->offset);
       if (!(reach <= kMaxCoordinate)) {
-        return Invalid(f, "mimic", absl::StrCat(
-            "takes values up to |multiplier| * max(|lower|, |upper|) of leader ",
-            Echo(f.mimic->leader), " + |offset| = ", Num(std::abs(f.mimic->multiplier)), " * ",
-            Num(range), " + ", Num(std::abs(f.mimic->offset)), " = ", Num(reach),
-            ", beyond the bound of ", Num(kMaxCoordinate), kBoundText));
+        return Invalid(
+            f, "mimic",
+            absl::StrCat("takes values up to |multiplier| * max(|lower|, |upper|) of leader ",
+                         Echo(f.mimic->leader),
+                         " + |offset| = ", Num(std::abs(f.mimic->multiplier)), " * ", Num(range),
+                         " + ", Num(std::abs(f.mimic->offset)), " = ", Num(reach),
+                         ", beyond the bound of ", Num(kMaxCoordinate), kBoundText));
       }
     }
   }
@@ -427,10 +437,13 @@ absl::Status CheckPathReach(const Skeleton& skeleton, const FrameTable& table) {
       const FrameSpec& f = skeleton.frames[k];
       reach[k] = reach[table.parent_of[k]] + OwnReach(skeleton, table, f);
       if (!(reach[k] <= kMaxCoordinate)) {
-        return Invalid(f, "position", absl::StrCat(
-            "makes the path from the root frame reach ", Num(reach[k]),
-            " (the sum of |position| and of the prismatic ranges from the root), beyond the "
-            "bound of ", Num(kMaxCoordinate), kBoundText));
+        return Invalid(
+            f, "position",
+            absl::StrCat(
+                "makes the path from the root frame reach ", Num(reach[k]),
+                " (the sum of |position| and of the prismatic ranges from the root), beyond the "
+                "bound of ",
+                Num(kMaxCoordinate), kBoundText));
       }
     }
   }

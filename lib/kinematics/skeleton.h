@@ -97,8 +97,8 @@ struct FrameSpec {
   std::string joint_name;
   JointType type = JointType::kFixed;
   // Rest placement of the joint frame in the parent frame.
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();                 // metres
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    // unit quaternion
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();               // metres
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // unit quaternion
   // Revolute / prismatic only: any finite non-zero length (it is normalized; 1e-200 is fine).
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
   // Limits per degree of freedom, each of size JointNv(type), or both empty (unbounded, e.g.

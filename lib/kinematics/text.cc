@@ -69,9 +69,9 @@ absl::Status CheckName(absl::string_view name, absl::string_view field, size_t m
           absl::StrCat(field, ": byte ", i, " is not valid UTF-8 (", Echo(name), ")"));
     }
     if (IsControl(cp)) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          field, ": byte ", i, absl::StrFormat(" is the control character U+%04X", cp), " (",
-          Echo(name), ")"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": byte ", i, absl::StrFormat(" is the control character U+%04X", cp),
+                       " (", Echo(name), ")"));
     }
     i += len;
   }

@@ -43,10 +43,9 @@ Eigen::Vector3d ToEigen(const urdf::Vector3& v) { return Eigen::Vector3d(v.x, v.
 std::string EchoSome(const std::vector<std::string>& links, absl::string_view separator,
                      size_t* shown) {
   *shown = std::min<size_t>(links.size(), 8);
-  return absl::StrJoin(links.begin(), links.begin() + *shown, separator,
-                       [](std::string* out, const std::string& link) {
-                         out->append(Echo(link, 32));
-                       });
+  return absl::StrJoin(
+      links.begin(), links.begin() + *shown, separator,
+      [](std::string* out, const std::string& link) { out->append(Echo(link, 32)); });
 }
 
 // The error for the cycle closed by `path` (links from child to parent) when its last link's
@@ -60,8 +59,8 @@ absl::Status CycleError(const std::vector<std::string>& path, const std::string&
   size_t shown;
   std::string text = EchoSome(cycle, " -> ", &shown);
   if (shown < cycle.size()) absl::StrAppend(&text, " -> ... (", cycle.size() - 1, " links)");
-  return absl::InvalidArgumentError(absl::StrCat(
-      "urdf: the links form a cycle (", text, "); a URDF skeleton is a tree"));
+  return absl::InvalidArgumentError(
+      absl::StrCat("urdf: the links form a cycle (", text, "); a URDF skeleton is a tree"));
 }
 
 // CheckLinkTree
@@ -96,9 +95,8 @@ absl::Status CheckLinkTree(const std::string& xml) {
     if (inserted) children.push_back(child_link);
     if (!inserted) {
       return absl::InvalidArgumentError(absl::StrCat(
-          "urdf: link ", Echo(child_link), " is the child of two joints, ",
-          Echo(it->second.joint), " and ", Echo(name),
-          "; a URDF skeleton is a tree (one parent joint per link)"));
+          "urdf: link ", Echo(child_link), " is the child of two joints, ", Echo(it->second.joint),
+          " and ", Echo(name), "; a URDF skeleton is a tree (one parent joint per link)"));
     }
   }
   absl::flat_hash_set<std::string> acyclic;  // links whose ancestry reaches a root
@@ -196,9 +194,9 @@ absl::StatusOr<FrameSpec> FrameFromJoint(const urdf::Joint& joint, const std::st
     f.axis = Eigen::Vector3d::UnitZ();  // URDF's axis is meaningless for these joints
   }
   if (joint.mimic && IsScalarJoint(f.type)) {
-    if (absl::Status s = CheckName(joint.mimic->joint_name,
-                                   absl::StrCat("urdf: <joint> ", Echo(joint.name),
-                                                " <mimic> joint"));
+    if (absl::Status s =
+            CheckName(joint.mimic->joint_name,
+                      absl::StrCat("urdf: <joint> ", Echo(joint.name), " <mimic> joint"));
         !s.ok()) {
       return s;
     }
@@ -224,8 +222,8 @@ absl::Status CheckAllLinksReached(const Skeleton& skeleton, const urdf::ModelInt
   if (shown < unreached.size()) {
     absl::StrAppend(&text, " and ", unreached.size() - shown, " more");
   }
-  return absl::InvalidArgumentError(absl::StrCat(
-      "urdf: links not connected to the root link ", Echo(skeleton.frames[0].name), ": ", text));
+  return absl::InvalidArgumentError(absl::StrCat("urdf: links not connected to the root link ",
+                                                 Echo(skeleton.frames[0].name), ": ", text));
 }
 
 // Converts urdfdom's model: the root link is the root frame, then breadth-first over the link

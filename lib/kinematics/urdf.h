@@ -39,7 +39,6 @@ struct UrdfOptions {
   // 1.5 MB -> 29 MB); a document of tiny elements at the node and attribute limits costs at
   // most ~62 MB (131k `<a b="" c=""/>`, 1.8 MB); anything over a limit is refused by the scan
   // with no allocation beyond the input (a 15 MB, 40000-link document in 14 ms).
-
 };
 
 // SkeletonFromUrdf

@@ -34,9 +34,7 @@ bool IsNameStart(char c) {
   return (u >= 'a' && u <= 'z') || (u >= 'A' && u <= 'Z') || u == '_' || u == ':' || u >= 0x80;
 }
 
-bool IsNameChar(char c) {
-  return IsNameStart(c) || (c >= '0' && c <= '9') || c == '-' || c == '.';
-}
+bool IsNameChar(char c) { return IsNameStart(c) || (c >= '0' && c <= '9') || c == '-' || c == '.'; }
 
 // An element name for a message: "<robot>" as is, anything long or non-ASCII through Echo.
 std::string Tag(absl::string_view name) {
@@ -76,8 +74,8 @@ class PreScanner {
       if (!st.ok()) return st;
     }
     if (!open_.empty()) {
-      return Error(open_.back().pos, absl::StrCat("element <", Tag(open_.back().name),
-                                                  "> is not closed"));
+      return Error(open_.back().pos,
+                   absl::StrCat("element <", Tag(open_.back().name), "> is not closed"));
     }
     if (!seen_root_) return absl::InvalidArgumentError("urdf: the document has no <robot> element");
     return absl::OkStatus();
@@ -110,7 +108,8 @@ class PreScanner {
       const size_t len = DecodeUtf8(s_, i, &cp);
       if (len == 0) {
         return Error(i, absl::StrFormat("byte 0x%02X at offset %d is not valid UTF-8 (a URDF "
-                                        "document must be UTF-8)", b, i));
+                                        "document must be UTF-8)",
+                                        b, i));
       }
       if (!IsXmlChar(cp)) {
         return Error(i, absl::StrFormat("the character U+%04X at offset %d is not allowed in XML",
@@ -125,8 +124,8 @@ class PreScanner {
     if (++nodes_ > options_.max_nodes()) {
       return Error(at, absl::StrCat("more than ", options_.max_nodes(),
                                     " XML nodes (elements, text, comments; the limit is 32 per "
-                                    "frame of UrdfOptions::max_frames = ", options_.max_frames,
-                                    ", plus 1024)"));
+                                    "frame of UrdfOptions::max_frames = ",
+                                    options_.max_frames, ", plus 1024)"));
     }
     return absl::OkStatus();
   }
@@ -218,8 +217,9 @@ class PreScanner {
       return Error(start, "DOCTYPE with an internal subset (entities) is not supported");
     }
     if (pos_ >= s_.size() || s_[pos_] != '>') {
-      return Error(start, "a DOCTYPE is not closed with '>' (expected <!DOCTYPE robot>, "
-                          "optionally with a SYSTEM or PUBLIC id)");
+      return Error(start,
+                   "a DOCTYPE is not closed with '>' (expected <!DOCTYPE robot>, "
+                   "optionally with a SYSTEM or PUBLIC id)");
     }
     ++pos_;
     return CountNode(start);
@@ -288,14 +288,14 @@ class PreScanner {
       return Error(pos_, absl::StrCat("the value of attribute ", Echo(attribute), " of <",
                                       Tag(element), "> is ", value_bytes, " bytes, more than ",
                                       max_value, is_name ? " (a name is at most " : "",
-                                      is_name ? absl::StrCat(kMaxNameBytes, " bytes)") : "",
-                                      ": ", Echo(s_.substr(pos_ + 1, value_bytes))));
+                                      is_name ? absl::StrCat(kMaxNameBytes, " bytes)") : "", ": ",
+                                      Echo(s_.substr(pos_ + 1, value_bytes))));
     }
     ++pos_;
     while (pos_ < end) {
       if (s_[pos_] == '<') {
-        return Error(pos_, absl::StrCat("'<' in the value of attribute ", Echo(attribute),
-                                        " of <", Tag(element), "> (write &lt;)"));
+        return Error(pos_, absl::StrCat("'<' in the value of attribute ", Echo(attribute), " of <",
+                                        Tag(element), "> (write &lt;)"));
       }
       if (s_[pos_] == '&') {
         if (absl::Status st = Reference(end); !st.ok()) return st;
@@ -313,13 +313,13 @@ class PreScanner {
     const int depth = static_cast<int>(open_.size());  // of this element's parent
     if (depth == 0) {
       if (seen_root_) {
-        return Error(start, absl::StrCat(
-            "a second top-level element <", Tag(name), "> (the <robot> element is on line ",
-            LineOf(root_pos_), "): a URDF document has exactly one <robot> element"));
+        return Error(start, absl::StrCat("a second top-level element <", Tag(name),
+                                         "> (the <robot> element is on line ", LineOf(root_pos_),
+                                         "): a URDF document has exactly one <robot> element"));
       }
       if (name != "robot") {
-        return Error(start, absl::StrCat("the top-level element is <", Tag(name),
-                                         ">, expected <robot>"));
+        return Error(start,
+                     absl::StrCat("the top-level element is <", Tag(name), ">, expected <robot>"));
       }
       seen_root_ = true;
       root_pos_ = start;
@@ -347,13 +347,12 @@ class PreScanner {
     }
     ++pos_;
     if (open_.empty()) {
-      return Error(start, absl::StrCat("the closing tag </", Tag(name),
-                                       "> has no open element"));
+      return Error(start, absl::StrCat("the closing tag </", Tag(name), "> has no open element"));
     }
     if (open_.back().name != name) {
-      return Error(start, absl::StrCat("the closing tag </", Tag(name), "> does not match <",
-                                       Tag(open_.back().name), "> on line ",
-                                       LineOf(open_.back().pos)));
+      return Error(start,
+                   absl::StrCat("the closing tag </", Tag(name), "> does not match <",
+                                Tag(open_.back().name), "> on line ", LineOf(open_.back().pos)));
     }
     open_.pop_back();
     return absl::OkStatus();
@@ -366,9 +365,9 @@ class PreScanner {
     const size_t semi = s_.find(';', pos_);
     // A reference is short: look no further than 16 bytes (keeps the scan linear).
     if (semi == absl::string_view::npos || semi >= end || semi - pos_ > 16) {
-      return Error(start, absl::StrCat("'&' does not start a reference (",
-                                       Echo(s_.substr(start, 12)),
-                                       "; write &amp; for a literal '&')"));
+      return Error(start,
+                   absl::StrCat("'&' does not start a reference (", Echo(s_.substr(start, 12)),
+                                "; write &amp; for a literal '&')"));
     }
     const absl::string_view ref = s_.substr(pos_ + 1, semi - pos_ - 1);
     pos_ = semi + 1;

@@ -3,9 +3,6 @@
 namespace kin {
 
 Workspace::Workspace(const Model& model)
-    : nq(model.nq),
-      nv(model.nv),
-      world_T_frame(model.num_frames()),
-      path(model.num_frames()) {}
+    : nq(model.nq), nv(model.nv), world_T_frame(model.num_frames()), path(model.num_frames()) {}
 
 }  // namespace kin

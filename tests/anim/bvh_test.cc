@@ -77,7 +77,7 @@ RefClip ReadReference(const std::string& text) {
       values += n;
     } else if (word == "End") {
       for (int i = 0; i < 6; ++i) in >> word;  // Site { OFFSET x y z
-      in >> word;                             // }
+      in >> word;                              // }
     } else if (word == "}") {
       stack.pop_back();
     } else if (word == "MOTION") {
@@ -138,7 +138,8 @@ TEST_F(BvhClipTest, LoadsWithTheRightCounts) {
   EXPECT_EQ(joints["Hips"], 6);
   // 7 End Sites.
   int ends = 0;
-  for (const auto& f : clip->skeleton.frames) ends += f.name.size() > 4 && f.name.substr(f.name.size() - 4) == "_End";
+  for (const auto& f : clip->skeleton.frames)
+    ends += f.name.size() > 4 && f.name.substr(f.name.size() - 4) == "_End";
   EXPECT_EQ(ends, 7);
 }
 
@@ -192,30 +193,55 @@ TEST_P(BvhMalformedTest, GivesItsLineNumber) {
   EXPECT_THAT(std::string(clip.status().message()), HasSubstr(m.message)) << m.what;
 }
 
-
 INSTANTIATE_TEST_SUITE_P(
     Cases, BvhMalformedTest,
     ::testing::Values(
         Malformed{"no header", "ROOT A\n", 1, "expected HIERARCHY"},
-        Malformed{"bad channel", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Wrotation\n}\n", 5, "Wrotation"},
-        Malformed{"too many channels", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 7\n", 5, "[0, 6]"},
+        Malformed{"bad channel", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Wrotation\n}\n", 5,
+                  "Wrotation"},
+        Malformed{"too many channels", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 7\n", 5,
+                  "[0, 6]"},
         Malformed{"bad offset", "HIERARCHY\nROOT A\n{\r\nOFFSET 0 x 0\r\n", 4, "OFFSET value 'x'"},
-        Malformed{"unclosed joint", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\n", 5, "not closed"},
-        Malformed{"unknown keyword", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nBONE B\n}\n", 6, "got 'BONE'"},
-        Malformed{"missing motion", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\n\nFRAMES\n", 8, "expected MOTION"},
-        Malformed{"bad value", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 nan 6\n", 11, "frame 1"},
-        Malformed{"too few values", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 5\n", 11, "file ends in frame 1"},
-        Malformed{"too many values", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3\n4\n", 11, "frame count and data disagree"},
-        Malformed{"declared frames beyond the data", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 2 Xrotation Yrotation\n}\nMOTION\nFrames: 1000000\nFrame Time: 0.1\n1 2 3 4 5 6 7 8 9 10\n", 8, "declares 1000000 frames x 2 channels = 2000000 values"},
-        Malformed{"joint name not UTF-8", "HIERARCHY\nROOT A\xFF\n{\n", 2, "joint name: byte 1 is not valid UTF-8"},
-        Malformed{"joint name with a control", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 0\n JOINT B\x7F\n", 6, "U+007F"},
-        Malformed{"value beyond the coordinate bound", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1e300\n", 10, "beyond the bound"},
-        Malformed{"zero frame time", "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 0\n}\nMOTION\nFrames: 1\nFrame Time: 0\n", 9, "must be > 0"}));
+        Malformed{"unclosed joint", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\n", 5,
+                  "not closed"},
+        Malformed{"unknown keyword", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nBONE B\n}\n",
+                  6, "got 'BONE'"},
+        Malformed{"missing motion", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\n\nFRAMES\n",
+                  8, "expected MOTION"},
+        Malformed{"bad value",
+                  "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation "
+                  "Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 nan 6\n",
+                  11, "frame 1"},
+        Malformed{"too few values",
+                  "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation "
+                  "Xrotation\n}\nMOTION\nFrames: 2\nFrame Time: 0.1\n1 2 3\n4 5\n",
+                  11, "file ends in frame 1"},
+        Malformed{"too many values",
+                  "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation "
+                  "Xrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3\n4\n",
+                  11, "frame count and data disagree"},
+        Malformed{"declared frames beyond the data",
+                  "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 2 Xrotation "
+                  "Yrotation\n}\nMOTION\nFrames: 1000000\nFrame Time: 0.1\n1 2 3 4 5 6 7 8 9 10\n",
+                  8, "declares 1000000 frames x 2 channels = 2000000 values"},
+        Malformed{"joint name not UTF-8", "HIERARCHY\nROOT A\xFF\n{\n", 2,
+                  "joint name: byte 1 is not valid UTF-8"},
+        Malformed{"joint name with a control",
+                  "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 0\n JOINT B\x7F\n", 6, "U+007F"},
+        Malformed{"value beyond the coordinate bound",
+                  "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\nFrames: "
+                  "1\nFrame Time: 0.1\n1e300\n",
+                  10, "beyond the bound"},
+        Malformed{"zero frame time",
+                  "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 0\n}\nMOTION\nFrames: 1\nFrame "
+                  "Time: 0\n",
+                  9, "must be > 0"}));
 
 TEST(BvhTest, ChannelOrderIsReproduced) {
   // X then Z rotation on the root (unusual order): local = Rx(90) Rz(90).
-  const std::string text = std::string("HIERARCHY\nROOT A\n{\n OFFSET 1 2 3\n CHANNELS 2 Xrotation Zrotation\n") +
-                           " End Site\n {\n  OFFSET 1 0 0\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.5\n90 90\n";
+  const std::string text =
+      std::string("HIERARCHY\nROOT A\n{\n OFFSET 1 2 3\n CHANNELS 2 Xrotation Zrotation\n") +
+      " End Site\n {\n  OFFSET 1 0 0\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.5\n90 90\n";
   auto clip = ParseBvh(text);
   ASSERT_TRUE(clip.ok()) << clip.status();
   auto model = CompileSkeleton(clip->skeleton);

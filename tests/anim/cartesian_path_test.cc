@@ -96,7 +96,8 @@ TEST_P(CartesianPathTest, FollowsTheStraightLineWithinTolerance) {
     const double u = path->path_parameter[k];
     // Independent check: the point on the segment and the slerped orientation at u.
     EXPECT_LT((p.translation - (a + u * (b - a))).norm(), 1e-5) << "step " << k;
-    EXPECT_LT(Eigen::Quaterniond(p.rotation).angularDistance(qa.slerp(u, qb)), 1e-5) << "step " << k;
+    EXPECT_LT(Eigen::Quaterniond(p.rotation).angularDistance(qa.slerp(u, qb)), 1e-5)
+        << "step " << k;
     if (k > 0) {
       Difference(m, path->configurations[k - 1], q, dq);
       EXPECT_LE(dq.cwiseAbs().maxCoeff(), request.jump_threshold);

@@ -68,7 +68,8 @@ Eigen::Quaterniond QuatAt(const Eigen::VectorXd& q, int iq) {
   return Eigen::Quaterniond(q[iq], q[iq + 1], q[iq + 2], q[iq + 3]);
 }
 
-class InterpolationTest : public ::testing::TestWithParam<std::pair<ScalarInterpolation, RotationInterpolation>> {
+class InterpolationTest
+    : public ::testing::TestWithParam<std::pair<ScalarInterpolation, RotationInterpolation>> {
  protected:
   std::shared_ptr<const Model> model_ = MixedModel();
 };
@@ -88,7 +89,8 @@ TEST_P(InterpolationTest, HitsTheKeysWithUnitQuaternions) {
     Difference(m, keys[k].q, traj->positions.col(k), diff);
     EXPECT_LT(diff.norm(), 1e-9) << "key " << k;
   }
-  auto dense = InterpolateKeyframes(m, keys, *SampleTimes(keys.front().time, keys.back().time, 200.0), opt);
+  auto dense =
+      InterpolateKeyframes(m, keys, *SampleTimes(keys.front().time, keys.back().time, 200.0), opt);
   ASSERT_TRUE(dense.ok());
   for (int i = 0; i < dense->positions.cols(); ++i) {
     EXPECT_NEAR(QuatAt(dense->positions.col(i), 2).norm(), 1.0, 1e-12);
@@ -123,7 +125,8 @@ TEST_P(InterpolationTest, VelocitiesMatchFiniteDifferencesAndAreContinuousAtKeys
   const bool c1_rotation = opt.rotation == RotationInterpolation::kSquad;
   for (size_t k = 1; k + 1 < keys.size(); ++k) {
     const double e = 1e-7;
-    auto around = InterpolateKeyframes(m, keys, std::vector<double>{keys[k].time - e, keys[k].time + e}, opt);
+    auto around =
+        InterpolateKeyframes(m, keys, std::vector<double>{keys[k].time - e, keys[k].time + e}, opt);
     ASSERT_TRUE(around.ok());
     const Eigen::VectorXd vl = around->velocities.col(0), vr = around->velocities.col(1);
     // Scalar DOFs: rev (0), pri (1), free position (5..7). Rotations: ball (2..4), free (8..10).
@@ -207,8 +210,7 @@ TEST(LimitsTest, BallAndFreeViolationsAreCountedNamedAndClamped) {
   ASSERT_TRUE(traj.ok()) << traj.status();
   // Rotation vector z = t: outside at 0.55, 0.75, 1.0. Position x = 2 t: outside at the same.
   EXPECT_EQ(traj->limit_violations, 6);
-  EXPECT_THAT(traj->first_violation,
-              HasSubstr("joint 'ball' rotation vector[2] = 0.55"));
+  EXPECT_THAT(traj->first_violation, HasSubstr("joint 'ball' rotation vector[2] = 0.55"));
   EXPECT_THAT(traj->first_violation, HasSubstr("at t = 0.55 s is outside [-0.5, 0.5]"));
   for (size_t i = 0; i < times.size(); ++i) {
     EXPECT_EQ(WithinLimits(m, traj->positions.col(i)), times[i] < 0.5) << times[i];

@@ -9,9 +9,9 @@
 #include <memory>
 #include <string>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -292,7 +292,7 @@ TEST_F(ConfigurationTest, DifferenceInvertsIntegrate) {
     Integrate(*model_, q0, dq, q1);
     Difference(*model_, q0, q1, back);
     EXPECT_LT((back - dq).cwiseAbs().maxCoeff(), 1e-12) << back.transpose() << "\n"
-                                                       << dq.transpose();
+                                                        << dq.transpose();
     // q0 (+) Difference(q0, q1) = q1 for any two configurations (quaternions up to sign).
     const Eigen::VectorXd q_other = RandomConfiguration(*model_, rng);
     Difference(*model_, q0, q_other, back);

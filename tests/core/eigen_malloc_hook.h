@@ -13,11 +13,11 @@ namespace kin_test {
 void EigenAssertFailed(const char* expression, const char* file, int line);
 }  // namespace kin_test
 
-#define eigen_assert(x)                                            \
-  do {                                                             \
-    if (!static_cast<bool>(x)) {                                   \
-      ::kin_test::EigenAssertFailed(#x, __FILE__, __LINE__);       \
-    }                                                              \
+#define eigen_assert(x)                                      \
+  do {                                                       \
+    if (!static_cast<bool>(x)) {                             \
+      ::kin_test::EigenAssertFailed(#x, __FILE__, __LINE__); \
+    }                                                        \
   } while (false)
 
 #endif  // KIN_TESTS_CORE_EIGEN_MALLOC_HOOK_H_

@@ -8,8 +8,8 @@
 #include <atomic>
 #include <cstdio>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"

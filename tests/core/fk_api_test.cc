@@ -10,9 +10,9 @@
 #include <memory>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -98,7 +98,8 @@ TEST_F(FkApiTest, AncestorOnlyFkReadsNoStalePose) {
       auto pose = ComputeFramePose(m, stale, q, FrameIndex(f), FrameIndex(r));
       ASSERT_TRUE(pose.ok()) << pose.status();
       EXPECT_LT(Distance(*pose, Iso(full.world_T_frame[r]).inverse() * Iso(full.world_T_frame[f])),
-                1e-12) << "frame " << f << " reference " << r;
+                1e-12)
+          << "frame " << f << " reference " << r;
       for (Pose& p : stale.world_T_frame) p.translation.setConstant(nan);
       const Eigen::Vector3d point(0.1, -0.2, 0.3);
       KIN_ASSERT_OK(ComputeJacobian(m, stale, q, FrameIndex(f), point, FrameIndex(r), jac_stale));
@@ -167,7 +168,8 @@ TEST(FkSampleTest, Ur5DhMatchesTheStandardDhProduct) {
     for (int i = 0; i < 6; ++i) {
       const double theta = q[m.idx_q[m.actuated_frames[i]]];
       t = t * Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ()) *
-          Eigen::Translation3d(a[i], 0, d[i]) * Eigen::AngleAxisd(alpha[i], Eigen::Vector3d::UnitX());
+          Eigen::Translation3d(a[i], 0, d[i]) *
+          Eigen::AngleAxisd(alpha[i], Eigen::Vector3d::UnitX());
     }
     auto pose = ComputeFramePose(m, ws, q, *tool);
     ASSERT_TRUE(pose.ok());

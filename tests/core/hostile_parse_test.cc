@@ -11,9 +11,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
-#include <cstdlib>
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <random>
@@ -50,19 +50,40 @@ bool CleanText(const std::string& s, bool allow_controls = false) {
   while (i < s.size()) {
     const int b = static_cast<uint8_t>(s[i]);
     if (!allow_controls && (b < 0x20 || b == 0x7F)) return false;
-    if (b < 0x80) { i += 1; continue; }
+    if (b < 0x80) {
+      i += 1;
+      continue;
+    }
     if (!allow_controls && b == 0xC2 && in(1, 0x80, 0x9F)) return false;  // C1
-    if (b >= 0xC2 && b <= 0xDF && in(1, 0x80, 0xBF)) { i += 2; continue; }
-    if (b == 0xE0 && in(1, 0xA0, 0xBF) && in(2, 0x80, 0xBF)) { i += 3; continue; }
+    if (b >= 0xC2 && b <= 0xDF && in(1, 0x80, 0xBF)) {
+      i += 2;
+      continue;
+    }
+    if (b == 0xE0 && in(1, 0xA0, 0xBF) && in(2, 0x80, 0xBF)) {
+      i += 3;
+      continue;
+    }
     if (((b >= 0xE1 && b <= 0xEC) || b == 0xEE || b == 0xEF) && in(1, 0x80, 0xBF) &&
-        in(2, 0x80, 0xBF)) { i += 3; continue; }
-    if (b == 0xED && in(1, 0x80, 0x9F) && in(2, 0x80, 0xBF)) { i += 3; continue; }
-    if (b == 0xF0 && in(1, 0x90, 0xBF) && in(2, 0x80, 0xBF) && in(3, 0x80, 0xBF)) { i += 4; continue; }
+        in(2, 0x80, 0xBF)) {
+      i += 3;
+      continue;
+    }
+    if (b == 0xED && in(1, 0x80, 0x9F) && in(2, 0x80, 0xBF)) {
+      i += 3;
+      continue;
+    }
+    if (b == 0xF0 && in(1, 0x90, 0xBF) && in(2, 0x80, 0xBF) && in(3, 0x80, 0xBF)) {
+      i += 4;
+      continue;
+    }
     if (b >= 0xF1 && b <= 0xF3 && in(1, 0x80, 0xBF) && in(2, 0x80, 0xBF) && in(3, 0x80, 0xBF)) {
       i += 4;
       continue;
     }
-    if (b == 0xF4 && in(1, 0x80, 0x8F) && in(2, 0x80, 0xBF) && in(3, 0x80, 0xBF)) { i += 4; continue; }
+    if (b == 0xF4 && in(1, 0x80, 0x8F) && in(2, 0x80, 0xBF) && in(3, 0x80, 0xBF)) {
+      i += 4;
+      continue;
+    }
     return false;
   }
   return true;
@@ -72,13 +93,13 @@ bool CleanText(const std::string& s, bool allow_controls = false) {
 // than none at all.
 ::testing::AssertionResult RefusedCleanly(const absl::Status& status,
                                           std::initializer_list<std::string> substrings = {}) {
-  ::testing::AssertionResult r = ::kin::testing::HasCodeAndMessage(
-      status, absl::StatusCode::kInvalidArgument, substrings);
+  ::testing::AssertionResult r =
+      ::kin::testing::HasCodeAndMessage(status, absl::StatusCode::kInvalidArgument, substrings);
   if (!r) return r;
   const std::string message(status.message());
   if (message.size() > kMaxMessageBytes) {
-    return ::testing::AssertionFailure() << "message of " << message.size() << " bytes: "
-                                         << message.substr(0, 200);
+    return ::testing::AssertionFailure()
+           << "message of " << message.size() << " bytes: " << message.substr(0, 200);
   }
   if (!CleanText(message)) {
     return ::testing::AssertionFailure() << "message is not clean UTF-8: " << Echo(message, 400);
@@ -141,13 +162,13 @@ void RunWithStack(size_t stack_bytes, const std::function<void()>& body) {
     for (int f = 0; f < m.num_frames(); ++f) {
       if (!ws.world_T_frame[f].translation.allFinite() ||
           !ws.world_T_frame[f].rotation.allFinite()) {
-        return ::testing::AssertionFailure() << "FK of frame " << Echo(m.frame_names[f])
-                                             << " is not finite";
+        return ::testing::AssertionFailure()
+               << "FK of frame " << Echo(m.frame_names[f]) << " is not finite";
       }
     }
     const FrameIndex last(m.num_frames() - 1);
-    if (absl::Status s = ComputeJacobian(m, ws, q, last, Eigen::Vector3d::Zero(), kRootFrame,
-                                         jacobian);
+    if (absl::Status s =
+            ComputeJacobian(m, ws, q, last, Eigen::Vector3d::Zero(), kRootFrame, jacobian);
         !s.ok() || !jacobian.allFinite()) {
       return ::testing::AssertionFailure() << "Jacobian not finite / refused: " << s;
     }
@@ -185,8 +206,8 @@ std::string Nested(int depth, const std::string& open = "<x>", const std::string
 
 // A name piece of one class; `bad` tells whether a name holding it must be refused.
 struct Piece {
-  std::string raw;      // bytes as they reach the skeleton
-  std::string xml;      // how a URDF attribute spells it ("" when it cannot be spelled)
+  std::string raw;  // bytes as they reach the skeleton
+  std::string xml;  // how a URDF attribute spells it ("" when it cannot be spelled)
   bool bad;
 };
 
@@ -212,7 +233,8 @@ Piece RandomPiece(std::mt19937_64& rng) {
   };
   const auto ref = [](uint32_t c) { return absl::StrFormat("&#x%X;", c); };
   // Three pieces in four are clean, so that enough names pass to check them.
-  const uint64_t roll = rng() % 4 == 0 ? 3 + rng() % 11 : std::array<uint64_t, 5>{0, 1, 2, 14, 15}[rng() % 5];
+  const uint64_t roll =
+      rng() % 4 == 0 ? 3 + rng() % 11 : std::array<uint64_t, 5>{0, 1, 2, 14, 15}[rng() % 5];
   switch (roll) {
     case 0: return {"a", "a", false};
     case 1: return {"_9", "_9", false};
@@ -221,17 +243,17 @@ Piece RandomPiece(std::mt19937_64& rng) {
       const uint32_t c = cps[rng() % 8];
       return {cp_utf8(c), rng() % 2 ? cp_utf8(c) : ref(c), false};
     }
-    case 3: return {"\xC0\x80", "", true};           // overlong NUL
-    case 4: return {"\xE0\x80\xAF", "", true};       // overlong '/'
-    case 5: return {"\xED\xA0\x80", "&#xD800;", true};  // surrogate
+    case 3: return {"\xC0\x80", "", true};                    // overlong NUL
+    case 4: return {"\xE0\x80\xAF", "", true};                // overlong '/'
+    case 5: return {"\xED\xA0\x80", "&#xD800;", true};        // surrogate
     case 6: return {"\xF4\x90\x80\x80", "&#x110000;", true};  // above U+10FFFF
-    case 7: return {"\xE2\x82", "", true};           // truncated
-    case 8: return {"\x80", "", true};               // lone continuation
+    case 7: return {"\xE2\x82", "", true};                    // truncated
+    case 8: return {"\x80", "", true};                        // lone continuation
     case 9: return {std::string(1, '\0'), "&#0;", true};
     case 10: return {"\x01", "&#x1;", true};
-    case 11: return {"\t", "&#9;", true};            // an XML character, but a control
-    case 12: return {"\x7F", "&#x7F;", true};        // DEL
-    case 13: return {"\xC2\x85", "&#x85;", true};    // C1 (NEL)
+    case 11: return {"\t", "&#9;", true};          // an XML character, but a control
+    case 12: return {"\x7F", "&#x7F;", true};      // DEL
+    case 13: return {"\xC2\x85", "&#x85;", true};  // C1 (NEL)
     case 14: return {"&", "&amp;", false};
     default: return {"<", "&lt;", false};
   }
@@ -318,8 +340,7 @@ std::string BvhHeader(const std::string& joint, int depth, int channels_per_join
   const std::string channels = channels_per_joint == 3
                                    ? " CHANNELS 3 Zrotation Yrotation Xrotation\n"
                                    : absl::StrCat(" CHANNELS ", channels_per_joint,
-                                                  channels_per_joint > 0 ? " Xposition" : "",
-                                                  "\n");
+                                                  channels_per_joint > 0 ? " Xposition" : "", "\n");
   s += channels;
   for (int i = 0; i < depth; ++i) {
     absl::StrAppend(&s, "JOINT j", i, "\n{\n OFFSET 0 1 0\n", channels);
@@ -338,9 +359,9 @@ TEST(TextTest, CheckNameRefusesEachClassNamingTheFieldAndByte) {
   KIN_ASSERT_OK(CheckName("j\xC3\xA9\xF0\x9F\x98\x80", "f"));
   EXPECT_TRUE(RefusedCleanly(CheckName("ab\xC3", "frames[3].name"),
                              {"frames[3].name: byte 2 is not valid UTF-8", "'ab\\xC3'"}));
-  EXPECT_TRUE(RefusedCleanly(CheckName("a\xC0\x80", "f"), {"byte 1", "UTF-8"}));      // overlong
-  EXPECT_TRUE(RefusedCleanly(CheckName("\xED\xA0\x80", "f"), {"byte 0", "UTF-8"}));   // surrogate
-  EXPECT_TRUE(RefusedCleanly(CheckName("\xF4\x90\x80\x80", "f"), {"UTF-8"}));         // > 10FFFF
+  EXPECT_TRUE(RefusedCleanly(CheckName("a\xC0\x80", "f"), {"byte 1", "UTF-8"}));     // overlong
+  EXPECT_TRUE(RefusedCleanly(CheckName("\xED\xA0\x80", "f"), {"byte 0", "UTF-8"}));  // surrogate
+  EXPECT_TRUE(RefusedCleanly(CheckName("\xF4\x90\x80\x80", "f"), {"UTF-8"}));        // > 10FFFF
   EXPECT_TRUE(RefusedCleanly(CheckName(std::string("a\0b", 3), "f"), {"byte 1", "U+0000"}));
   EXPECT_TRUE(RefusedCleanly(CheckName("a\x7F", "f"), {"U+007F"}));
   EXPECT_TRUE(RefusedCleanly(CheckName("a\xC2\x9F", "f"), {"U+009F"}));
@@ -389,8 +410,7 @@ TEST(TextTest, FormatDoubleRoundTrips) {
 TEST(DeepStructureTest, UrdfNestingBeyondTheLimitIsRefusedWithoutParsing) {
   for (int depth : {65, 1000, 100000}) {
     const std::string doc = UrdfChain(2, Nested(depth));
-    EXPECT_TRUE(RefusedCleanly(SkeletonFromUrdf(doc).status(), {"nested deeper than 64"}))
-        << depth;
+    EXPECT_TRUE(RefusedCleanly(SkeletonFromUrdf(doc).status(), {"nested deeper than 64"})) << depth;
   }
   // <robot> (1) and <link> (2) and 62 more: exactly the limit, parsed.
   absl::StatusOr<Skeleton> at_limit = SkeletonFromUrdf(UrdfChain(2, Nested(62)));
@@ -412,8 +432,8 @@ TEST(DeepStructureTest, UrdfNestingBeyondTheLimitIsRefusedWithoutParsing) {
 
 TEST(DeepStructureTest, DeepNestingIsRefusedOnASmallStackToo) {
   RunWithStack(256 << 10, [] {
-    EXPECT_TRUE(RefusedCleanly(SkeletonFromUrdf(UrdfChain(2, Nested(100000))).status(),
-                               {"nested deeper"}));
+    EXPECT_TRUE(
+        RefusedCleanly(SkeletonFromUrdf(UrdfChain(2, Nested(100000))).status(), {"nested deeper"}));
     EXPECT_TRUE(RefusedCleanly(ParseBvh(BvhHeader("root", 100000) + "MOTION\n").status(),
                                {"deeper than 256"}));
   });
@@ -421,18 +441,17 @@ TEST(DeepStructureTest, DeepNestingIsRefusedOnASmallStackToo) {
 
 TEST(DeepStructureTest, BvhHierarchyOf256IsParsedOnA256KiBStackAnd257IsRefused) {
   RunWithStack(256 << 10, [] {
-    const std::string motion = "MOTION\nFrames: 1\nFrame Time: 0.1\n" +
-                               [] {
-                                 std::string v;
-                                 for (int i = 0; i < 3 * 257; ++i) v += "1 ";
-                                 return v;
-                               }();
+    const std::string motion = "MOTION\nFrames: 1\nFrame Time: 0.1\n" + [] {
+      std::string v;
+      for (int i = 0; i < 3 * 257; ++i) v += "1 ";
+      return v;
+    }();
     absl::StatusOr<BvhClip> clip = ParseBvh(BvhHeader("root", 256) + motion);
     ASSERT_TRUE(clip.ok()) << clip.status();
     EXPECT_EQ(clip->frames.rows(), 3 * 257);
     EXPECT_TRUE(CompilesToFiniteFk(clip->skeleton));
-    EXPECT_TRUE(RefusedCleanly(ParseBvh(BvhHeader("root", 257) + motion).status(),
-                               {"deeper than 256"}));
+    EXPECT_TRUE(
+        RefusedCleanly(ParseBvh(BvhHeader("root", 257) + motion).status(), {"deeper than 256"}));
   });
 }
 
@@ -458,7 +477,8 @@ TEST(DeepStructureTest, UrdfChainAtTheFrameLimitImportsOnAOneMiBStack) {
   // in which freeing one link could cascade down the whole chain.
   std::string doc = "<robot name=\"r\">";
   const int n = 4096;
-  for (int i = 0; i < n; ++i) absl::StrAppend(&doc, "<link name=\"", absl::StrFormat("%05d", n - i), "\"/>");
+  for (int i = 0; i < n; ++i)
+    absl::StrAppend(&doc, "<link name=\"", absl::StrFormat("%05d", n - i), "\"/>");
   for (int i = 1; i < n; ++i) {
     absl::StrAppend(&doc, "<joint name=\"j", i, "\" type=\"continuous\"><parent link=\"",
                     absl::StrFormat("%05d", n - i + 1), "\"/><child link=\"",
@@ -511,8 +531,8 @@ TEST(DeclaredSizeTest, UrdfCountsAreCheckedWhileScanning) {
                              {"more than 4096 <link> elements"}));
   UrdfOptions small;
   small.max_frames = 10;
-  EXPECT_TRUE(RefusedCleanly(SkeletonFromUrdf(UrdfChain(11), small).status(),
-                             {"more than 10 <link>"}));
+  EXPECT_TRUE(
+      RefusedCleanly(SkeletonFromUrdf(UrdfChain(11), small).status(), {"more than 10 <link>"}));
   absl::StatusOr<Skeleton> ten = SkeletonFromUrdf(UrdfChain(10), small);
   ASSERT_TRUE(ten.ok()) << ten.status();
   // Many small elements: nodes, then attributes.
@@ -522,8 +542,7 @@ TEST(DeclaredSizeTest, UrdfCountsAreCheckedWhileScanning) {
   std::string attributes = "<a";
   for (int i = 0; i < 270000; ++i) absl::StrAppend(&attributes, " a", i, "=''");
   attributes += "/>";
-  EXPECT_TRUE(RefusedCleanly(SkeletonFromUrdf(UrdfChain(2, attributes)).status(),
-                             {"attributes"}));
+  EXPECT_TRUE(RefusedCleanly(SkeletonFromUrdf(UrdfChain(2, attributes)).status(), {"attributes"}));
   // Just under the node limit parses.
   std::string under;
   for (int i = 0; i < 100000; ++i) under += "<a/>";
@@ -540,11 +559,10 @@ TEST(TextHygieneTest, RandomNamesFromUrdfAttributesAreCleanOrRefused) {
   for (int trial = 0; trial < 400; ++trial) {
     const GeneratedName link = RandomName(rng);
     const GeneratedName joint = RandomName(rng);
-    const std::string doc =
-        "<robot name=\"r\"><link name=\"base\"/><link name=\"" + link.xml +
-        "\"/><joint name=\"" + joint.xml +
-        "\" type=\"continuous\"><parent link=\"base\"/><child link=\"" + link.xml +
-        "\"/></joint></robot>";
+    const std::string doc = "<robot name=\"r\"><link name=\"base\"/><link name=\"" + link.xml +
+                            "\"/><joint name=\"" + joint.xml +
+                            "\" type=\"continuous\"><parent link=\"base\"/><child link=\"" +
+                            link.xml + "\"/></joint></robot>";
     absl::StatusOr<Skeleton> s = SkeletonFromUrdf(doc);
     if (link.bad || joint.bad) {
       EXPECT_TRUE(RefusedCleanly(s.status())) << Echo(doc, 200);
@@ -594,9 +612,7 @@ TEST(TextHygieneTest, RandomNamesInSkeletonStructsNameTheField) {
         s.frames[2].name = name.raw;
         f.parent = name.raw;
         break;
-      case 2:
-        f.joint_name = name.raw;
-        break;
+      case 2: f.joint_name = name.raw; break;
       default:  // rename a's joint and the leader with it
         s.frames[1].joint_name = name.raw;
         f.mimic->leader = name.raw;
@@ -625,7 +641,8 @@ TEST(TextHygieneTest, RandomBvhJointNamesAreCleanOrRefusedWithTheLine) {
     for (char c : name.raw) {
       if (c != ' ' && c != '\t' && c != '\n' && c != '\r') raw += c;
     }
-    const std::string text = BvhHeader(raw, 1) + "MOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3 4 5 6\n";
+    const std::string text =
+        BvhHeader(raw, 1) + "MOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3 4 5 6\n";
     absl::StatusOr<BvhClip> clip = ParseBvh(text);
     if (!CleanText(raw)) {
       EXPECT_TRUE(RefusedCleanly(clip.status(), {"bvh line 2", "joint name"})) << Echo(raw);
@@ -707,9 +724,10 @@ double OverflowProne(std::mt19937_64& rng) {
     const double tame[] = {0, 0.5, -1, 3.0, 1e-300, 4.9e-324, 1e-200, 1e8, -2.5, 1e-9};
     return tame[rng() % 10];
   }
-  const double values[] = {0,     1,     -1,     0.5,    1e8,   -1e8,  5e8,    1e9,
-                           -1e9,  1.0000001e9, 1e10, 1e150, 1e300, -1e300, 1e-300, 4.9e-324,
-                           1e-200, 3.0,  -2.5,   std::numeric_limits<double>::max()};
+  const double values[] = {0,        1,      -1,    0.5,    1e8,
+                           -1e8,     5e8,    1e9,   -1e9,   1.0000001e9,
+                           1e10,     1e150,  1e300, -1e300, 1e-300,
+                           4.9e-324, 1e-200, 3.0,   -2.5,   std::numeric_limits<double>::max()};
   return values[rng() % (sizeof(values) / sizeof(values[0]))];
 }
 
@@ -766,8 +784,8 @@ TEST(NumericClosureTest, TinyAndHugeAxesAreAcceptedAndNormalized) {
   }
   Skeleton zero = SmallSkeleton();
   zero.frames[1].axis = Eigen::Vector3d::Zero();
-  EXPECT_TRUE(RefusedCleanly(ValidateSkeleton(zero), {"axis = (0, 0, 0) is zero",
-                                                      "any finite non-zero length"}));
+  EXPECT_TRUE(RefusedCleanly(ValidateSkeleton(zero),
+                             {"axis = (0, 0, 0) is zero", "any finite non-zero length"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -785,13 +803,14 @@ TEST(UrdfDocumentTest, TopLevelAndDoctype) {
   for (const std::string& doctype :
        {std::string("<!DOCTYPE robot>"), std::string("<!DOCTYPE robot SYSTEM \"urdf.dtd\">"),
         std::string("<!DOCTYPE robot PUBLIC \"-//x//y\" 'urdf.dtd' >")}) {
-    absl::StatusOr<Skeleton> s = SkeletonFromUrdf("<?xml version=\"1.0\"?>\n" + doctype + "\n" + robot);
+    absl::StatusOr<Skeleton> s =
+        SkeletonFromUrdf("<?xml version=\"1.0\"?>\n" + doctype + "\n" + robot);
     ASSERT_TRUE(s.ok()) << doctype << ": " << s.status();
     EXPECT_EQ(s->frames.size(), 2u);
   }
-  EXPECT_TRUE(RefusedCleanly(
-      SkeletonFromUrdf("<!DOCTYPE robot [ <!ENTITY e \"x\"> ]>\n" + robot).status(),
-      {"DOCTYPE with an internal subset (entities) is not supported"}));
+  EXPECT_TRUE(
+      RefusedCleanly(SkeletonFromUrdf("<!DOCTYPE robot [ <!ENTITY e \"x\"> ]>\n" + robot).status(),
+                     {"DOCTYPE with an internal subset (entities) is not supported"}));
   EXPECT_TRUE(RefusedCleanly(SkeletonFromUrdf("<!ENTITY e \"x\">" + robot).status(),
                              {"unsupported markup"}));
 }

@@ -12,8 +12,8 @@
 #include <ostream>
 #include <vector>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -126,7 +126,9 @@ TEST_P(JacobianFdTest, MatchesCentralDifferencesOfFk) {
       KIN_ASSERT_OK(ComputeJacobian(model, ws, q, FrameIndex(f), point, kRootFrame, jac));
       EXPECT_LT(::kin::testing::MaxAbs(jac - fd), tol)
           << "seed " << tc.seed << " config " << config << " frame " << model.frame_names[f]
-          << "\nours\n" << jac << "\nfd\n" << fd;
+          << "\nours\n"
+          << jac << "\nfd\n"
+          << fd;
       // The internal hot path from the same poses gives the same matrix.
       KIN_ASSERT_OK(ForwardKinematics(model, ws, q));
       internal::JacobianFromPoses(model, ws, f, at_q[f].Act(point), jac_internal);

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <memory>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -239,7 +239,8 @@ TEST(LectureExerciseTest, FivePinsAndPrismaticJacobianIsTheLecturesFormula) {
     KIN_ASSERT_OK(ComputeJacobian(*model, ws, q, e_frame, Vec3::Zero(), kRootFrame, jac));
     Eigen::Matrix<double, 6, 5> got;
     for (int j = 0; j < 5; ++j) got.col(j) = jac.col(V(*model, names[j]));
-    EXPECT_LT(MaxAbs(got - expected), kTol) << "trial " << trial << "\n" << got << "\n\n"
+    EXPECT_LT(MaxAbs(got - expected), kTol) << "trial " << trial << "\n"
+                                            << got << "\n\n"
                                             << expected;
   }
 }
@@ -272,10 +273,8 @@ struct Exercise2 {
                  Joint("E", "A2z", JointType::kFixed, oe)};
     Skeleton sb;
     sb.name = "exercise2_ball";
-    sb.frames = {world,
-                 Joint("A1", "world", JointType::kPrismatic, Vec3::Zero(), a1),
-                 Joint("A2", "A1", JointType::kBall, o2),
-                 Joint("E", "A2", JointType::kFixed, oe)};
+    sb.frames = {world, Joint("A1", "world", JointType::kPrismatic, Vec3::Zero(), a1),
+                 Joint("A2", "A1", JointType::kBall, o2), Joint("E", "A2", JointType::kFixed, oe)};
     pins = Compile(sp);
     ball = Compile(sb);
   }
@@ -361,7 +360,7 @@ TEST(LectureExerciseTest, PrismaticAndBallAsThreePinsAndAsQuaternionAgree) {
     const Eigen::Matrix<double, 6, 1> twist_p = jp * dqp;
     const Eigen::Matrix<double, 6, 1> twist_b = jb * dqb;
     EXPECT_LT(MaxAbs(twist_p - twist_b), 1e-11) << twist_p.transpose() << "\n"
-                                               << twist_b.transpose();
+                                                << twist_b.transpose();
     // And that twist is the motion of E: a small step along either parameterization moves E
     // the same way, to second order.
     const double h = 1e-6;

@@ -10,14 +10,14 @@
 // operator new is counted (Eigen allocates with malloc, so that build checks std containers
 // only; the normal build checks everything).
 
-#include <cerrno>
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <new>
 #include <string>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -103,8 +103,12 @@ void* operator new[](std::size_t size) {
   if (p == nullptr) throw std::bad_alloc();
   return p;
 }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return CountedAlloc(size, 0); }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return CountedAlloc(size, 0); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  return CountedAlloc(size, 0);
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  return CountedAlloc(size, 0);
+}
 void* operator new(std::size_t size, std::align_val_t al) {
   void* p = CountedAlloc(size, static_cast<std::size_t>(al));
   if (p == nullptr) throw std::bad_alloc();
@@ -180,8 +184,8 @@ void ExpectNoAllocations(const Model& model, uint64_t seed) {
 }
 
 TEST(NoAllocationTest, SampleArms) {
-  for (const Skeleton& s : {samples::PlanarTwoLink(), samples::PlanarThreeLink(),
-                            samples::Ur5Dh(), samples::Iiwa14Dh()}) {
+  for (const Skeleton& s : {samples::PlanarTwoLink(), samples::PlanarThreeLink(), samples::Ur5Dh(),
+                            samples::Iiwa14Dh()}) {
     auto m = CompileSkeleton(s);
     ASSERT_TRUE(m.ok()) << m.status();
     ExpectNoAllocations(**m, 1);

@@ -61,9 +61,9 @@ inline Skeleton RandomSkeleton(Rng& rng, int num_joints, const RandomSkeletonOpt
   s.frames.push_back(root);
   // Scalar, non-mimic joints that a mimic may follow: (name, type).
   std::vector<std::pair<std::string, JointType>> leaders;
-  const double weights[] = {o.w_fixed, o.w_revolute_aligned, o.w_revolute_general,
-                            o.w_prismatic, o.w_ball,           o.w_free,
-                            o.w_mimic};
+  const double weights[] = {
+      o.w_fixed, o.w_revolute_aligned, o.w_revolute_general, o.w_prismatic, o.w_ball, o.w_free,
+      o.w_mimic};
   double total = 0;
   for (double w : weights) total += w;
   for (int i = 1; i <= num_joints; ++i) {
@@ -84,9 +84,7 @@ inline Skeleton RandomSkeleton(Rng& rng, int num_joints, const RandomSkeletonOpt
     if (o.every_kind && i <= 7) kind = i - 1;
     if (kind == 6 && leaders.empty()) kind = 1;
     switch (kind) {
-      case 0:
-        f.type = JointType::kFixed;
-        break;
+      case 0: f.type = JointType::kFixed; break;
       case 1:
       case 2:
       case 3: {
@@ -107,12 +105,8 @@ inline Skeleton RandomSkeleton(Rng& rng, int num_joints, const RandomSkeletonOpt
         leaders.emplace_back(f.joint_name, f.type);
         break;
       }
-      case 4:
-        f.type = JointType::kBall;
-        break;
-      case 5:
-        f.type = JointType::kFree;
-        break;
+      case 4: f.type = JointType::kBall; break;
+      case 5: f.type = JointType::kFree; break;
       case 6: {
         const auto& leader = leaders[rng.Next() % leaders.size()];
         f.type = leader.second;

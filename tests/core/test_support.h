@@ -13,8 +13,8 @@
 #include <initializer_list>
 #include <string>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
@@ -50,10 +50,10 @@ inline ::testing::AssertionResult HasCodeAndMessage(
 #define EXPECT_STATUS(expr, code, ...) \
   EXPECT_TRUE(::kin::testing::HasCodeAndMessage((expr), (code), ##__VA_ARGS__))
 
-#define KIN_ASSERT_OK(expr)                                   \
-  do {                                                        \
-    const ::absl::Status kin_status_ = (expr);                \
-    ASSERT_TRUE(kin_status_.ok()) << kin_status_;             \
+#define KIN_ASSERT_OK(expr)                       \
+  do {                                            \
+    const ::absl::Status kin_status_ = (expr);    \
+    ASSERT_TRUE(kin_status_.ok()) << kin_status_; \
   } while (0)
 
 // ModelsDir
@@ -75,9 +75,15 @@ inline std::string ModelsDir() {
                     "urdf/, default " KIN_DEFAULT_MODELS_DIR ")";                           \
   }
 
-inline Eigen::Matrix3d Rx(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
-inline Eigen::Matrix3d Ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
-inline Eigen::Matrix3d Rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+inline Eigen::Matrix3d Rx(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix();
+}
+inline Eigen::Matrix3d Ry(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
+}
+inline Eigen::Matrix3d Rz(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
 
 // RotationLog
 //

@@ -9,8 +9,8 @@
 #include <thread>
 #include <vector>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -25,8 +25,7 @@ namespace kin {
 namespace {
 
 // Everything one run computes for one configuration, flattened.
-std::vector<double> Compute(const Model& model, Workspace& ws, const Eigen::VectorXd& q,
-                            bool* ok) {
+std::vector<double> Compute(const Model& model, Workspace& ws, const Eigen::VectorXd& q, bool* ok) {
   std::vector<double> out;
   *ok = ForwardKinematics(model, ws, q).ok();
   for (const Pose& p : ws.world_T_frame) {
@@ -84,9 +83,8 @@ void RunThreads(std::shared_ptr<const Model> model, uint64_t seed) {
     EXPECT_EQ(failures[t], 0) << "thread " << t;
     for (int k = 0; k < kConfigs; ++k) {
       ASSERT_EQ(results[t][k].size(), serial[k].size());
-      EXPECT_EQ(std::memcmp(results[t][k].data(), serial[k].data(),
-                            serial[k].size() * sizeof(double)),
-                0)
+      EXPECT_EQ(
+          std::memcmp(results[t][k].data(), serial[k].data(), serial[k].size() * sizeof(double)), 0)
           << "thread " << t << " configuration " << k;
     }
   }

@@ -8,8 +8,8 @@
 #include <limits>
 #include <string>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -39,10 +39,8 @@ void PrintTo(const RobotCounts& r, std::ostream* os) { *os << r.file; }
 
 // From SOURCES.md ("links / joints (XML count)", "movable joints", mimic joints).
 const RobotCounts kRobots[] = {
-    {"ur5.urdf", "world", 11, 10, 6, 0},
-    {"panda.urdf", "panda_link0", 13, 12, 9, 1},
-    {"iiwa14.urdf", "base", 11, 10, 7, 0},
-    {"talos_full_v2.urdf", "base_link", 60, 59, 44, 12},
+    {"ur5.urdf", "world", 11, 10, 6, 0},      {"panda.urdf", "panda_link0", 13, 12, 9, 1},
+    {"iiwa14.urdf", "base", 11, 10, 7, 0},    {"talos_full_v2.urdf", "base_link", 60, 59, 44, 12},
     {"anymal_c.urdf", "base", 78, 77, 12, 0},
 };
 
@@ -147,10 +145,10 @@ TEST(UrdfTest, LinkGraphThatIsNotATreeIsInvalidArgumentNamingTheLinks) {
                     .status(),
                 absl::StatusCode::kInvalidArgument, {"link 'd'", "'j3'", "'self'"});
   // A cycle away from the root a: b -> c -> d -> b.
-  EXPECT_STATUS(SkeletonFromUrdf(robot(joint("j1", "b", "c") + joint("j2", "c", "d") +
-                                       joint("j3", "d", "b")))
-                    .status(),
-                absl::StatusCode::kInvalidArgument, {"cycle", "'b' -> 'c' -> 'd' -> 'b'"});
+  EXPECT_STATUS(
+      SkeletonFromUrdf(robot(joint("j1", "b", "c") + joint("j2", "c", "d") + joint("j3", "d", "b")))
+          .status(),
+      absl::StatusCode::kInvalidArgument, {"cycle", "'b' -> 'c' -> 'd' -> 'b'"});
   // A link with two parent joints.
   EXPECT_STATUS(SkeletonFromUrdf(robot(joint("j1", "a", "b") + joint("j2", "a", "c") +
                                        joint("j3", "b", "d") + joint("j4", "c", "d")))
@@ -279,8 +277,8 @@ TEST(UrdfTest, EveryJointKindOriginAndLimits) {
       T(rpy(0.1, 0.2, 0.3), Eigen::Vector3d(0.1, 0.2, 0.3)) *
       T(q_float.toRotationMatrix(), p_float) *
       T(rpy(-0.4, 0.7, 1.1), Eigen::Vector3d(0.5, -0.1, 0.2)) *
-      T(axis_angle(Eigen::Vector3d(0, 0, 1), rev), zero) *
-      T(id, Eigen::Vector3d(0, 0.3, 0)) * T(axis_angle(Eigen::Vector3d(1, 1, 0), cont), zero) *
+      T(axis_angle(Eigen::Vector3d(0, 0, 1), rev), zero) * T(id, Eigen::Vector3d(0, 0.3, 0)) *
+      T(axis_angle(Eigen::Vector3d(1, 1, 0), cont), zero) *
       T(rpy(0.3, 0, 0), Eigen::Vector3d(0, 0, 0.1)) * T(id, Eigen::Vector3d(0, slide, 0)) *
       T(id, Eigen::Vector3d(0.2, 0, 0)) *
       T(axis_angle(Eigen::Vector3d(1, 0, 0), -0.5 * rev + 0.25), zero) *
@@ -303,14 +301,17 @@ TEST(UrdfTest, DoctypeIsAcceptedOrRefusedClearly) {
     EXPECT_EQ(s->frames.size(), 1u);
   }
   EXPECT_STATUS(SkeletonFromUrdf("<?xml version=\"1.0\"?>\n<!DOCTYPE robot [\n<!ENTITY big "
-                                 "\"x\">\n]>\n" + robot).status(),
+                                 "\"x\">\n]>\n" +
+                                 robot)
+                    .status(),
                 absl::StatusCode::kInvalidArgument,
                 {"urdf line 2", "DOCTYPE with an internal subset (entities) is not supported"});
 }
 
 TEST(UrdfTest, ASecondRobotIsRefusedNotIgnored) {
   EXPECT_STATUS(SkeletonFromUrdf(R"(<robot name="r"><link name="a"/></robot>
-<robot name="s"><link name="b"/></robot>)").status(),
+<robot name="s"><link name="b"/></robot>)")
+                    .status(),
                 absl::StatusCode::kInvalidArgument,
                 {"urdf line 2", "a second top-level element <robot>"});
 }

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
@@ -88,9 +88,11 @@ void PrintTo(const Rule& r, std::ostream* os) { *os << r.name; }
 const std::vector<Rule>& Rules() {
   static const auto* rules = new std::vector<Rule>{
       {"EmptySkeleton", [](Skeleton& s, ValidationOptions&) { s.frames.clear(); }, {}},
-      {"EmptyName", [](Skeleton& s, ValidationOptions&) { Find(s, "slider").name = ""; },
+      {"EmptyName",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "slider").name = ""; },
        {"name", "empty"}},
-      {"DuplicateName", [](Skeleton& s, ValidationOptions&) { Find(s, "tip").name = "slider"; },
+      {"DuplicateName",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").name = "slider"; },
        {"slider", "duplicate"}},
       {"DuplicateJointName",
        [](Skeleton& s, ValidationOptions&) { Find(s, "slider").joint_name = "arm_joint"; },
@@ -104,11 +106,14 @@ const std::vector<Rule>& Rules() {
          s.frames.push_back(Frame("loop_b", "loop_a", JointType::kFixed));
        },
        {"loop_", "parent", "cycle"}},
-      {"SelfParent", [](Skeleton& s, ValidationOptions&) { Find(s, "tip").parent = "tip"; },
+      {"SelfParent",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").parent = "tip"; },
        {"tip", "parent", "cycle"}},
-      {"ZeroRoots", [](Skeleton& s, ValidationOptions&) { Find(s, "world").parent = "tip"; },
+      {"ZeroRoots",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "world").parent = "tip"; },
        {"root"}},
-      {"TwoRoots", [](Skeleton& s, ValidationOptions&) { Find(s, "tip").parent = ""; },
+      {"TwoRoots",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").parent = ""; },
        {"root", "world", "tip"}},
       {"RootWithAJoint",
        [](Skeleton& s, ValidationOptions&) { Find(s, "world").type = JointType::kRevolute; },
@@ -125,9 +130,11 @@ const std::vector<Rule>& Rules() {
       {"InfOrientation",
        [](Skeleton& s, ValidationOptions&) { Find(s, "tip").orientation.w() = kInf; },
        {"tip", "orientation", "inf"}},
-      {"NaNAxis", [](Skeleton& s, ValidationOptions&) { Find(s, "slider").axis.x() = kNaN; },
+      {"NaNAxis",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "slider").axis.x() = kNaN; },
        {"slider", "axis", "nan"}},
-      {"InfAxis", [](Skeleton& s, ValidationOptions&) { Find(s, "arm").axis.z() = kInf; },
+      {"InfAxis",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "arm").axis.z() = kInf; },
        {"arm", "axis", "inf"}},
       {"ZeroAxis",
        [](Skeleton& s, ValidationOptions&) { Find(s, "arm").axis = Eigen::Vector3d::Zero(); },
@@ -136,14 +143,10 @@ const std::vector<Rule>& Rules() {
        [](Skeleton& s, ValidationOptions&) { Find(s, "slider").axis = Eigen::Vector3d::Zero(); },
        {"slider", "axis", "zero"}},
       {"NonUnitQuaternion",
-       [](Skeleton& s, ValidationOptions&) {
-         Find(s, "ball").orientation.coeffs() *= 1.1;
-       },
+       [](Skeleton& s, ValidationOptions&) { Find(s, "ball").orientation.coeffs() *= 1.1; },
        {"ball", "orientation", "1.1"}},
       {"ZeroQuaternion",
-       [](Skeleton& s, ValidationOptions&) {
-         Find(s, "tip").orientation.coeffs().setZero();
-       },
+       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").orientation.coeffs().setZero(); },
        {"tip", "orientation"}},
       {"LowerAboveUpper",
        [](Skeleton& s, ValidationOptions&) {
@@ -154,15 +157,21 @@ const std::vector<Rule>& Rules() {
       {"BallLowerAboveUpper",
        [](Skeleton& s, ValidationOptions&) { Find(s, "ball").lower[2] = 2.0; },
        {"ball", "lower[2]"}},
-      {"NaNLower", [](Skeleton& s, ValidationOptions&) { Find(s, "arm").lower = {kNaN}; },
+      {"NaNLower",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "arm").lower = {kNaN}; },
        {"arm", "lower", "nan"}},
       // One-sided limits are allowed (lower -inf, upper +inf), the other infinities are not.
-      {"MinusInfUpper", [](Skeleton& s, ValidationOptions&) { Find(s, "arm").upper = {-kInf}; },
+      {"MinusInfUpper",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "arm").upper = {-kInf}; },
        {"arm", "upper", "inf"}},
-      {"PlusInfLower", [](Skeleton& s, ValidationOptions&) { Find(s, "slider").lower = {kInf};
-                                                             Find(s, "slider").upper = {kInf}; },
+      {"PlusInfLower",
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "slider").lower = {kInf};
+         Find(s, "slider").upper = {kInf};
+       },
        {"slider", "lower", "inf"}},
-      {"NaNBallUpper", [](Skeleton& s, ValidationOptions&) { Find(s, "ball").upper[1] = kNaN; },
+      {"NaNBallUpper",
+       [](Skeleton& s, ValidationOptions&) { Find(s, "ball").upper[1] = kNaN; },
        {"ball", "upper[1]", "nan"}},
       {"LimitSizeTwoForRevolute",
        [](Skeleton& s, ValidationOptions&) {
@@ -202,10 +211,14 @@ const std::vector<Rule>& Rules() {
        },
        {"follower2", "mimic", "leader", "follower"}},
       {"MimicOnABall",
-       [](Skeleton& s, ValidationOptions&) { Find(s, "ball").mimic = Mimic{"arm_joint", 1, 0}; },
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "ball").mimic = Mimic{"arm_joint", 1, 0};
+       },
        {"ball", "mimic"}},
       {"MimicOnAFixedJoint",
-       [](Skeleton& s, ValidationOptions&) { Find(s, "tip").mimic = Mimic{"arm_joint", 1, 0}; },
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "tip").mimic = Mimic{"arm_joint", 1, 0};
+       },
        {"tip", "mimic"}},
       {"MimicLeaderIsABall",
        [](Skeleton& s, ValidationOptions&) { Find(s, "follower").mimic->leader = "ball"; },
@@ -237,7 +250,9 @@ const std::vector<Rule>& Rules() {
        [](Skeleton& s, ValidationOptions&) { Find(s, "arm").joint_name = "arm\xC2\x85"; },
        {"skeleton.frames[2].joint_name", "U+0085"}},
       {"MimicLeaderTooLong",
-       [](Skeleton& s, ValidationOptions&) { Find(s, "follower").mimic->leader = std::string(300, 'x'); },
+       [](Skeleton& s, ValidationOptions&) {
+         Find(s, "follower").mimic->leader = std::string(300, 'x');
+       },
        {"skeleton.frames[5].mimic.leader", "300 bytes", "maximum of 256"}},
       {"SkeletonNameWithControl",
        [](Skeleton& s, ValidationOptions&) { s.name = "a\x1B[31m"; },
@@ -321,9 +336,9 @@ TEST(ValidationTest, TheBaseSkeletonIsValid) {
 // The proto promises an axis of any non-zero length: 1e-200 (whose squared norm underflows)
 // and denormals are accepted and normalized exactly; only an exact zero is refused.
 TEST(ValidationTest, TinyAxesAreAcceptedAndNormalized) {
-  for (const Eigen::Vector3d& axis : {Eigen::Vector3d(0, 1e-200, 1e-200),
-                                      Eigen::Vector3d(4.9e-324, 0, 0),
-                                      Eigen::Vector3d(1e300, 1e300, 0)}) {
+  for (const Eigen::Vector3d& axis :
+       {Eigen::Vector3d(0, 1e-200, 1e-200), Eigen::Vector3d(4.9e-324, 0, 0),
+        Eigen::Vector3d(1e300, 1e300, 0)}) {
     Skeleton s = ValidSkeleton();
     Find(s, "arm").axis = axis;
     KIN_ASSERT_OK(ValidateSkeleton(s));
@@ -444,9 +459,9 @@ TEST_F(ArgumentTest, FkAndJacobianPropagateBadConfigurations) {
   EXPECT_STATUS(ComputeFramePose(*model_, *ws_, q, FrameIndex(2)).status(),
                 absl::StatusCode::kInvalidArgument, {"slider"});
   Eigen::MatrixXd jac(6, model_->nv);
-  EXPECT_STATUS(ComputeJacobian(*model_, *ws_, q, FrameIndex(2), Eigen::Vector3d::Zero(),
-                                kRootFrame, jac),
-                absl::StatusCode::kInvalidArgument, {"slider"});
+  EXPECT_STATUS(
+      ComputeJacobian(*model_, *ws_, q, FrameIndex(2), Eigen::Vector3d::Zero(), kRootFrame, jac),
+      absl::StatusCode::kInvalidArgument, {"slider"});
   const Eigen::VectorXd empty(0);
   EXPECT_STATUS(ForwardKinematics(*model_, *ws_, empty), absl::StatusCode::kInvalidArgument);
 }
@@ -470,12 +485,12 @@ TEST_F(ArgumentTest, FrameIndicesOutOfRange) {
 
 TEST_F(ArgumentTest, JacobianOfTheWrongSizeOrNonFinitePoint) {
   Eigen::MatrixXd small(6, model_->nv - 1), tall(7, model_->nv);
-  EXPECT_STATUS(ComputeJacobian(*model_, *ws_, q_, FrameIndex(3), Eigen::Vector3d::Zero(),
-                                kRootFrame, small),
-                absl::StatusCode::kInvalidArgument, {"jacobian", "6 x 10"});
-  EXPECT_STATUS(ComputeJacobian(*model_, *ws_, q_, FrameIndex(3), Eigen::Vector3d::Zero(),
-                                kRootFrame, tall),
-                absl::StatusCode::kInvalidArgument, {"jacobian", "7 x 11"});
+  EXPECT_STATUS(
+      ComputeJacobian(*model_, *ws_, q_, FrameIndex(3), Eigen::Vector3d::Zero(), kRootFrame, small),
+      absl::StatusCode::kInvalidArgument, {"jacobian", "6 x 10"});
+  EXPECT_STATUS(
+      ComputeJacobian(*model_, *ws_, q_, FrameIndex(3), Eigen::Vector3d::Zero(), kRootFrame, tall),
+      absl::StatusCode::kInvalidArgument, {"jacobian", "7 x 11"});
   Eigen::MatrixXd jac(6, model_->nv);
   EXPECT_STATUS(ComputeJacobian(*model_, *ws_, q_, FrameIndex(3), Eigen::Vector3d(kNaN, 0, 0),
                                 kRootFrame, jac),

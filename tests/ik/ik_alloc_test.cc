@@ -75,11 +75,13 @@ TEST_P(NoAllocationTest, IterationsDoNotAllocate) {
   EXPECT_EQ(small, large) << "allocations grow with the number of iterations / restarts";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllIterativeMethods, NoAllocationTest,
-    testing::Values(IkMethod::kDampedLeastSquares, IkMethod::kPseudoinverse,
-                    IkMethod::kJacobianTranspose, IkMethod::kCcd, IkMethod::kFabrik),
-    [](const testing::TestParamInfo<IkMethod>& info) { return IkMethodName(info.param); });
+INSTANTIATE_TEST_SUITE_P(AllIterativeMethods, NoAllocationTest,
+                         testing::Values(IkMethod::kDampedLeastSquares, IkMethod::kPseudoinverse,
+                                         IkMethod::kJacobianTranspose, IkMethod::kCcd,
+                                         IkMethod::kFabrik),
+                         [](const testing::TestParamInfo<IkMethod>& info) {
+                           return IkMethodName(info.param);
+                         });
 
 }  // namespace
 }  // namespace kin

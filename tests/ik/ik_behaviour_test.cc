@@ -101,7 +101,7 @@ TEST(Analytic2LinkTest, UnreachableStretchesTowardTarget) {
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_FALSE(r->converged);
   EXPECT_EQ(r->stop_reason, StopReason::kUnreachable);
-  EXPECT_NEAR(Wrap(r->q[1]), 0.0, 1e-9);                         // stretched
+  EXPECT_NEAR(Wrap(r->q[1]), 0.0, 1e-9);                          // stretched
   EXPECT_NEAR(Wrap(r->q[0] - std::atan2(2.0, -2.0)), 0.0, 1e-9);  // toward the target
   EXPECT_NEAR(r->position_error, std::sqrt(8.0) - (l1 + l2), 1e-9);
   // Too close for l1 != l2: folded, the error is the gap to the inner circle.
@@ -276,8 +276,8 @@ TEST(MultiTargetTest, TalosBothHandsAndFoot) {
       }
       absl::StatusOr<IkResult> r = SolveIk(*model, ws, request);
       ASSERT_TRUE(r.ok()) << r.status();
-      ASSERT_TRUE(r->converged) << StopReasonName(r->stop_reason) << " pos "
-                                << r->position_error << " rot " << r->orientation_error;
+      ASSERT_TRUE(r->converged) << StopReasonName(r->stop_reason) << " pos " << r->position_error
+                                << " rot " << r->orientation_error;
       ASSERT_EQ(r->target_errors.size(), 3u);
       ExpectReaches(*model, request, *r);
       EXPECT_TRUE(WithinLimits(*model, r->q));
@@ -730,9 +730,9 @@ TEST_F(BadRequestTest, FixedJointCannotBeLocked) {
 }
 
 TEST(MethodNamesTest, RoundTrip) {
-  for (IkMethod m : {IkMethod::kAnalytic2Link, IkMethod::kPseudoinverse,
-                     IkMethod::kDampedLeastSquares, IkMethod::kJacobianTranspose, IkMethod::kCcd,
-                     IkMethod::kFabrik}) {
+  for (IkMethod m :
+       {IkMethod::kAnalytic2Link, IkMethod::kPseudoinverse, IkMethod::kDampedLeastSquares,
+        IkMethod::kJacobianTranspose, IkMethod::kCcd, IkMethod::kFabrik}) {
     absl::StatusOr<IkMethod> back = IkMethodFromName(IkMethodName(m));
     ASSERT_TRUE(back.ok());
     EXPECT_EQ(*back, m);

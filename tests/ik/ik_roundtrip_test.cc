@@ -75,8 +75,8 @@ TEST_P(RoundTripTest, FkIkFk) {
     absl::StatusOr<IkResult> r = SolveIk(*model, ws, request);
     ASSERT_TRUE(r.ok()) << r.status();
     ASSERT_TRUE(r->converged) << "sample " << i << ": stop " << StopReasonName(r->stop_reason)
-                              << " position error " << r->position_error
-                              << " orientation error " << r->orientation_error;
+                              << " position error " << r->position_error << " orientation error "
+                              << r->orientation_error;
     EXPECT_EQ(r->stop_reason, StopReason::kConverged);
     EXPECT_EQ(r->method, c.method);
     ExpectReaches(*model, request, *r);

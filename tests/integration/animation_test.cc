@@ -16,8 +16,8 @@
 #include <utility>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
@@ -41,11 +41,10 @@ using testing::RunStdout;
 using testing::ServerProcess;
 using testing::ToProto;
 
-#define EXPECT_CODE(expr, expected_code)                                 \
-  do {                                                                   \
-    const auto& result_ = (expr);                                        \
-    EXPECT_EQ(result_.status().code(), absl::StatusCode::expected_code) \
-        << result_.status();                                             \
+#define EXPECT_CODE(expr, expected_code)                                                     \
+  do {                                                                                       \
+    const auto& result_ = (expr);                                                            \
+    EXPECT_EQ(result_.status().code(), absl::StatusCode::expected_code) << result_.status(); \
   } while (0)
 
 constexpr char kClip[] = "/bvh/cmu_131_01.bvh";
@@ -180,8 +179,8 @@ TEST_F(AnimationTest, InterpolateSlerpKeepsUnitNormHitsKeysAndMatchesLibrary) {
   ASSERT_EQ(at_keys->count(), 3);
   for (int i = 0; i < 3; ++i) {
     const double* q = at_keys->positions().data() + 5 * i;
-    const double dot = q[0] * keys[i].q[0] + q[1] * keys[i].q[1] + q[2] * keys[i].q[2] +
-                       q[3] * keys[i].q[3];
+    const double dot =
+        q[0] * keys[i].q[0] + q[1] * keys[i].q[1] + q[2] * keys[i].q[2] + q[3] * keys[i].q[3];
     EXPECT_NEAR(std::abs(dot), 1.0, 1e-12) << "key " << i;
     EXPECT_NEAR(q[4], keys[i].q[4], 1e-12) << "key " << i;
   }
@@ -262,8 +261,7 @@ TEST_F(AnimationTest, InterpolateErrors) {
   r.add_sample_times(1.5);  // outside [0, 1]
   auto outside = client_->Interpolate(r);
   EXPECT_CODE(outside, kInvalidArgument);
-  EXPECT_TRUE(absl::StrContains(outside.status().message(), "sample_times[0]"))
-      << outside.status();
+  EXPECT_TRUE(absl::StrContains(outside.status().message(), "sample_times[0]")) << outside.status();
   r = good;
   r.set_rate_hz(-1);
   EXPECT_CODE(client_->Interpolate(r), kInvalidArgument);
@@ -358,7 +356,7 @@ TEST_F(CartesianPathTest, Ur5StaysOnTheStraightLine) {
     }
   }
   EXPECT_LT((FkTool(Eigen::Map<const Eigen::VectorXd>(
-                 r->configurations().data() + 6 * (r->count() - 1), 6))
+                        r->configurations().data() + 6 * (r->count() - 1), 6))
                  .translation -
              b)
                 .norm(),
@@ -600,8 +598,8 @@ TEST_F(AnimationCliTest, Interpolate) {
   EXPECT_TRUE(absl::StrContains(out, "\"positions\":[0,0,0.25,-0.25,0.5,-0.5,0.75,-0.75,1,-1]"))
       << out;
   auto [bad_rc, bad_out] = RunStdout(Cli() + "interpolate --skeleton_id=" + id +
-                                      " --keys='[{\"time\":0,\"configuration\":[0,0]}]'"
-                                      " --scalar=quintic 2>&1");
+                                     " --keys='[{\"time\":0,\"configuration\":[0,0]}]'"
+                                     " --scalar=quintic 2>&1");
   EXPECT_EQ(bad_rc, 2) << bad_out;  // a value outside the flag's set: a usage error
   EXPECT_TRUE(absl::StrContains(bad_out, "--scalar")) << bad_out;
 }
@@ -618,8 +616,7 @@ TEST_F(AnimationCliTest, Motion) {
   EXPECT_TRUE(absl::StrContains(out, "\"clip_frames\":994")) << out.substr(0, 500);
   EXPECT_TRUE(absl::StrContains(out, "\"frames\":[\"Hips\",\"LeftAnkle\"]")) << out.substr(0, 500);
   EXPECT_TRUE(absl::StrContains(out, ",980,990]")) << out.substr(0, 500);  // 100 frames played
-  auto [bad_rc, bad_out] =
-      RunStdout(Cli() + "motion --bvh=" + path + " --frames=NoSuchBone 2>&1");
+  auto [bad_rc, bad_out] = RunStdout(Cli() + "motion --bvh=" + path + " --frames=NoSuchBone 2>&1");
   EXPECT_EQ(bad_rc, 5) << bad_out;  // NOT_FOUND
 }
 
@@ -634,19 +631,20 @@ TEST_F(AnimationCliTest, CartesianPath) {
   ASSERT_TRUE(ForwardKinematics(*model, ws, q).ok());
   const Pose& p = ws.world_T_frame[model->frame_by_name.at("tool0")];
   const Eigen::Quaterniond o(p.rotation);
-  const std::string waypoint = absl::StrCat(
-      "[{\"position\":{\"x\":", p.translation.x(), ",\"y\":", p.translation.y(),
-      ",\"z\":", p.translation.z() - 0.1, "},\"orientation\":{\"w\":", o.w(), ",\"x\":", o.x(),
-      ",\"y\":", o.y(), ",\"z\":", o.z(), "}}]");
+  const std::string waypoint =
+      absl::StrCat("[{\"position\":{\"x\":", p.translation.x(), ",\"y\":", p.translation.y(),
+                   ",\"z\":", p.translation.z() - 0.1, "},\"orientation\":{\"w\":", o.w(),
+                   ",\"x\":", o.x(), ",\"y\":", o.y(), ",\"z\":", o.z(), "}}]");
   auto [rc, out] = RunStdout(Cli() + "cartesian-path --skeleton_id=" + id +
-                              " --start='[0.1,-1.2,1.4,-1.5,-1.57,0.2]' --frame=tool0"
-                              " --waypoints='" + waypoint + "'");
+                             " --start='[0.1,-1.2,1.4,-1.5,-1.57,0.2]' --frame=tool0"
+                             " --waypoints='" +
+                             waypoint + "'");
   EXPECT_EQ(rc, 0) << out;
   EXPECT_TRUE(absl::StrContains(out, "CARTESIAN_PATH_STOP_COMPLETED")) << out;
   EXPECT_TRUE(absl::StrContains(out, "\"fraction\":1")) << out;
   auto [bad_rc, bad_out] = RunStdout(Cli() + "cartesian-path --skeleton_id=" + id +
-                                      " --start='[0.1,-1.2,1.4,-1.5,-1.57,0.2]' --frame=tool0"
-                                      " --waypoints='[]' 2>&1");
+                                     " --start='[0.1,-1.2,1.4,-1.5,-1.57,0.2]' --frame=tool0"
+                                     " --waypoints='[]' 2>&1");
   EXPECT_EQ(bad_rc, 3) << bad_out;  // INVALID_ARGUMENT: no waypoints
   EXPECT_TRUE(absl::StrContains(bad_out, "waypoints")) << bad_out;
 }

@@ -108,9 +108,10 @@ TEST_F(CoreCacheTest, CachedRequestsNeitherCompileNorGrowScratch) {
     v1::ForwardKinematicsResponse r;
     ASSERT_TRUE(core_.ForwardKinematics(inline_fk, &r, CallContext{}).ok());
   });
-  std::printf("heap allocations per request (handler, fresh response): FK %ld, Jacobian %ld, "
-              "SolveIk %ld, FK with inline skeleton %ld\n",
-              fk_allocs, jac_allocs, ik_allocs, inline_allocs);
+  std::printf(
+      "heap allocations per request (handler, fresh response): FK %ld, Jacobian %ld, "
+      "SolveIk %ld, FK with inline skeleton %ld\n",
+      fk_allocs, jac_allocs, ik_allocs, inline_allocs);
   // The answer's fields only: FK = the poses array + the frame name; Jacobian = the matrix.
   EXPECT_LE(fk_allocs, 3);
   EXPECT_LE(jac_allocs, 2);
@@ -128,8 +129,7 @@ TEST_F(CoreCacheTest, CanonicalBytesIgnoreSignOfZeroAndQuaternion) {
   c.frames[1].position.y() = 1e-12;
   EXPECT_NE(CanonicalSkeletonBytes(a), CanonicalSkeletonBytes(c));
   // Known-answer check of the hash itself (SHA-256 of "abc").
-  EXPECT_EQ(Sha256Hex("abc"),
-            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 
 // Concurrent first requests with the same source share one build. The build sleeps 50 ms so
@@ -208,7 +208,8 @@ TEST_F(CoreCacheTest, ConcurrentFirstLookupsOfOneSourceBuildOnce) {
 // The same through the handler: 8 threads registering one URDF text at once get one id, and
 // it was parsed and compiled once.
 TEST_F(CoreCacheTest, ConcurrentRegistrationsOfOneUrdfCompileOnce) {
-  const std::string urdf = testing::ReadFileOrEmpty(std::string(KIN_SAMPLES_DIR) + "/planar_2link.urdf");
+  const std::string urdf =
+      testing::ReadFileOrEmpty(std::string(KIN_SAMPLES_DIR) + "/planar_2link.urdf");
   ASSERT_FALSE(urdf.empty());
   constexpr int kThreads = 8;
   std::atomic<int> ready{0};

@@ -11,14 +11,14 @@
 #include <cstdlib>
 
 #include <algorithm>
-#include <chrono>
 #include <atomic>
-#include <cstdio>
-#include <utility>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <grpcpp/create_channel.h>
@@ -50,11 +50,10 @@ using testing::ToProto;
 constexpr double kL1 = 1.0;
 constexpr double kL2 = 1.0;
 
-#define EXPECT_CODE(expr, expected_code)                                     \
-  do {                                                                       \
-    const auto& result_ = (expr);                                            \
-    EXPECT_EQ(result_.status().code(), absl::StatusCode::expected_code)     \
-        << result_.status();                                                 \
+#define EXPECT_CODE(expr, expected_code)                                                     \
+  do {                                                                                       \
+    const auto& result_ = (expr);                                                            \
+    EXPECT_EQ(result_.status().code(), absl::StatusCode::expected_code) << result_.status(); \
   } while (0)
 
 // Two position targets for the same frame 10 cm apart: no configuration meets both, so a solve
@@ -71,8 +70,8 @@ void AddConflictingTargets(v1::IkProblem* problem) {
 class ServiceTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    server_ = new ServerProcess({"--max_batch=5000", "--max_dof=100", "--max_ik_timeout_ms=5000",
-                                 "--log_errors=false"});
+    server_ = new ServerProcess(
+        {"--max_batch=5000", "--max_dof=100", "--max_ik_timeout_ms=5000", "--log_errors=false"});
     ASSERT_TRUE(server_->ok()) << "kinematics-server did not start";
   }
   static void TearDownTestSuite() {
@@ -208,8 +207,8 @@ TEST_F(ServiceTest, ForwardKinematicsBatchAllFramesReferenceAndMatrix) {
   ASSERT_TRUE(rr.ok()) << rr.status();
   Workspace ws(**model);
   Eigen::Vector2d qq(0.9, 0.4);
-  auto expected = ComputeFramePose(**model, ws, qq, *(*model)->FindFrame("tip"),
-                                   *(*model)->FindFrame(ref));
+  auto expected =
+      ComputeFramePose(**model, ws, qq, *(*model)->FindFrame("tip"), *(*model)->FindFrame(ref));
   ASSERT_TRUE(expected.ok());
   EXPECT_NEAR(rr->poses(0), expected->translation.x(), 1e-12);
   EXPECT_NEAR(rr->poses(1), expected->translation.y(), 1e-12);
@@ -234,8 +233,7 @@ TEST_F(ServiceTest, LargeBatchForwardKinematicsMatchesTheLibrary) {
   const FrameIndex flange = *m.FindFrame("flange");
   int mismatches = 0;
   for (int k = 0; k < n; ++k) {
-    auto e = ComputeFramePose(m, ws, Eigen::Map<const Eigen::VectorXd>(&q[k * m.nq], m.nq),
-                              flange);
+    auto e = ComputeFramePose(m, ws, Eigen::Map<const Eigen::VectorXd>(&q[k * m.nq], m.nq), flange);
     ASSERT_TRUE(e.ok());
     for (int i = 0; i < 3; ++i) {
       if (std::abs(r->poses(k * 7 + i) - e->translation[i]) > 1e-12) ++mismatches;
@@ -667,8 +665,7 @@ TEST_F(ServiceTest, SixteenThreadsOfMixedCallsMatchTheLibrary) {
             auto r = client.ForwardKinematics(iiwa_, {q.data(), static_cast<size_t>(q.size())},
                                               {"flange"});
             auto e = ComputeFramePose(m, ws, q, flange);
-            if (!r.ok() || !e.ok() ||
-                std::abs(r->poses(0) - e->translation.x()) > 1e-12 ||
+            if (!r.ok() || !e.ok() || std::abs(r->poses(0) - e->translation.x()) > 1e-12 ||
                 std::abs(r->poses(1) - e->translation.y()) > 1e-12 ||
                 std::abs(r->poses(2) - e->translation.z()) > 1e-12) {
               ++failures;
@@ -676,8 +673,8 @@ TEST_F(ServiceTest, SixteenThreadsOfMixedCallsMatchTheLibrary) {
             break;
           }
           case 1: {
-            auto r = client.ComputeJacobian(iiwa_, {q.data(), static_cast<size_t>(q.size())},
-                                            "flange");
+            auto r =
+                client.ComputeJacobian(iiwa_, {q.data(), static_cast<size_t>(q.size())}, "flange");
             absl::Status s =
                 ComputeJacobian(m, ws, q, flange, Eigen::Vector3d::Zero(), kRootFrame, jacobian);
             if (!r.ok() || !s.ok()) {
@@ -933,9 +930,9 @@ TEST(ServiceTlsTest, MutualTlsAcceptsOnlyClientsWithACertificate) {
       "; openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key -CAcreateserial"
       " -out client.pem -days 1";
   ASSERT_EQ(std::system(("(" + script + ") > /dev/null 2>&1").c_str()), 0);
-  testing::ServerOptions options = testing::WithFlags(
-      {"--tls_cert=" + dir + "/server.pem", "--tls_key=" + dir + "/server.key",
-       "--tls_client_ca=" + dir + "/ca.pem", "--log_errors=false"});
+  testing::ServerOptions options =
+      testing::WithFlags({"--tls_cert=" + dir + "/server.pem", "--tls_key=" + dir + "/server.key",
+                          "--tls_client_ca=" + dir + "/ca.pem", "--log_errors=false"});
   options.probe_health = false;  // the port file alone: this test probes with its own clients
   ServerProcess server(options);
   auto connect = [&](const client::TlsOptions& tls) {
@@ -1028,21 +1025,24 @@ TEST_F(ServiceCliTest, HealthOfOneServiceAndAServiceConfig) {
   // The service config is applied: a 1 ms per-method timeout fails the call (it has to connect
   // first; gRPC rounds timeouts to whole ms, so 1 us would mean none), a retry policy and
   // round_robin (from a file) let it through.
-  const std::string fk = " fk --skeleton=" + std::string(KIN_SAMPLES_DIR) +
-                         "/planar_2link.urdf --q='[0.5,0.3]' 2>&1";
-  auto [timeout_rc, timeout_out] = RunStdout(
-      cli + "--service_config='{\"methodConfig\":[{\"name\":[{\"service\":"
-            "\"kinematics.v1.Kinematics\"}],\"timeout\":\"0.001s\"}]}'" + fk);
+  const std::string fk =
+      " fk --skeleton=" + std::string(KIN_SAMPLES_DIR) + "/planar_2link.urdf --q='[0.5,0.3]' 2>&1";
+  auto [timeout_rc, timeout_out] =
+      RunStdout(cli +
+                "--service_config='{\"methodConfig\":[{\"name\":[{\"service\":"
+                "\"kinematics.v1.Kinematics\"}],\"timeout\":\"0.001s\"}]}'" +
+                fk);
   EXPECT_EQ(timeout_rc, 4) << timeout_out;  // DEADLINE_EXCEEDED
   const std::string config_file = ::testing::TempDir() + "/service_config.json";
   {
     std::FILE* f = std::fopen(config_file.c_str(), "w");
     ASSERT_NE(f, nullptr);
-    std::fputs("{\"loadBalancingConfig\":[{\"round_robin\":{}}],\"methodConfig\":[{\"name\":[{"
-               "\"service\":\"kinematics.v1.Kinematics\"}],\"retryPolicy\":{\"maxAttempts\":3,"
-               "\"initialBackoff\":\"0.05s\",\"maxBackoff\":\"1s\",\"backoffMultiplier\":2,"
-               "\"retryableStatusCodes\":[\"UNAVAILABLE\"]}}]}",
-               f);
+    std::fputs(
+        "{\"loadBalancingConfig\":[{\"round_robin\":{}}],\"methodConfig\":[{\"name\":[{"
+        "\"service\":\"kinematics.v1.Kinematics\"}],\"retryPolicy\":{\"maxAttempts\":3,"
+        "\"initialBackoff\":\"0.05s\",\"maxBackoff\":\"1s\",\"backoffMultiplier\":2,"
+        "\"retryableStatusCodes\":[\"UNAVAILABLE\"]}}]}",
+        f);
     std::fclose(f);
   }
   auto [file_rc, file_out] = RunStdout(cli + "--service_config=@" + config_file + fk);
@@ -1083,17 +1083,16 @@ TEST(ServiceConnectionAgeTest, OldConnectionsAreClosedAndClientsCarryOn) {
     // gRPC adds up to +-10 % jitter to the age; 1.5 s covers it and the grace. (A synchronous
     // client reads the socket only while something polls: WaitForStateChange does, GetState
     // does not.)
-    EXPECT_EQ(channel->WaitForStateChange(GRPC_CHANNEL_READY,
-                                          std::chrono::system_clock::now() +
-                                              std::chrono::milliseconds(1500)),
+    EXPECT_EQ(channel->WaitForStateChange(GRPC_CHANNEL_READY, std::chrono::system_clock::now() +
+                                                                  std::chrono::milliseconds(1500)),
               aged);
     auto reg = client.RegisterSkeleton(ToProto(samples::PlanarTwoLink()));
     EXPECT_TRUE(reg.ok()) << reg.status();
     EXPECT_EQ(server.Stop(), 0);
   }
   // Negative values are refused at start.
-  auto [rc, out] = RunStdout(testing::ServerBinary() +
-                              " --listen=127.0.0.1:0 --max_connection_age_ms=-5 2>&1");
+  auto [rc, out] =
+      RunStdout(testing::ServerBinary() + " --listen=127.0.0.1:0 --max_connection_age_ms=-5 2>&1");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_TRUE(absl::StrContains(out, "--max_connection_age_ms=-5")) << out;
 }

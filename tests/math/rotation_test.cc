@@ -5,9 +5,9 @@
 #include <cmath>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "kinematics/configuration.h"
 #include "kinematics/rotation.h"
@@ -56,8 +56,8 @@ TEST(RotationTest, LogOfExpIsIdentityNearZeroAndNearPi) {
         EXPECT_EQ(back, Eigen::Vector3d::Zero());
         continue;
       }
-      EXPECT_LE((back - w).norm(), 2 * kEps * angle) << "angle " << angle << " axis "
-                                                     << u.transpose();
+      EXPECT_LE((back - w).norm(), 2 * kEps * angle)
+          << "angle " << angle << " axis " << u.transpose();
     }
   }
 }
@@ -67,10 +67,9 @@ TEST(RotationTest, LogMatchesClosedForm) {
   for (const Eigen::Vector3d& u : Axes()) {
     for (double angle : Angles()) {
       const long double half = 0.5L * static_cast<long double>(angle);
-      const Eigen::Quaterniond q(static_cast<double>(std::cos(half)),
-                                 static_cast<double>(std::sin(half) * u.x()),
-                                 static_cast<double>(std::sin(half) * u.y()),
-                                 static_cast<double>(std::sin(half) * u.z()));
+      const Eigen::Quaterniond q(
+          static_cast<double>(std::cos(half)), static_cast<double>(std::sin(half) * u.x()),
+          static_cast<double>(std::sin(half) * u.y()), static_cast<double>(std::sin(half) * u.z()));
       const Eigen::Vector3d w = QuatLog(q);
       EXPECT_LE((w - angle * u).norm(), 2 * kEps * std::max(angle, 1e-300)) << angle;
       // -q is the same rotation: the same (shortest) rotation vector.

@@ -105,8 +105,8 @@ TEST(FuzzRegressionTest, BallBoxWithCornersPastPiGivesConfigurationsInside) {
     Rng rng(20261213);
     for (int i = 0; i < 2000; ++i) {
       Eigen::VectorXd q = RandomConfiguration(m, rng);
-      ASSERT_TRUE(WithinLimits(m, q, 1e-9)) << "box [" << lo << ", " << hi << "], sample " << i
-                                            << ": q = " << q.transpose();
+      ASSERT_TRUE(WithinLimits(m, q, 1e-9))
+          << "box [" << lo << ", " << hi << "], sample " << i << ": q = " << q.transpose();
       // Any rotation, clamped.
       Eigen::Quaterniond r = Eigen::Quaterniond::UnitRandom();
       q << r.w(), r.x(), r.y(), r.z();

@@ -18,9 +18,9 @@
 
 #include <gtest/gtest.h>
 
+#include <future>
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include <future>
 
 #include <grpcpp/generic/generic_stub.h>
 
@@ -45,8 +45,7 @@ struct Case {
 };
 
 template <typename Req, typename Resp>
-grpc::Status Call(Stub& stub,
-                  grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*),
+grpc::Status Call(Stub& stub, grpc::Status (Stub::*method)(grpc::ClientContext*, const Req&, Resp*),
                   const Req& req) {
   grpc::ClientContext ctx;
   ctx.set_deadline(DeadlineIn(absl::Seconds(20)));
@@ -163,16 +162,21 @@ class BadInputCatalogue : public ::testing::Test {
  protected:
   void SetUp() override {
     ServerOptions options;
-    options.flags = {"--max_message_mb=1", "--max_dof=16",  "--max_frames=64",
-                     "--max_batch=64",     "--threads=2",   "--max_ik_timeout_ms=1000",
-                     "--default_ik_timeout_ms=20",          "--log_errors=false"};
+    options.flags = {"--max_message_mb=1",
+                     "--max_dof=16",
+                     "--max_frames=64",
+                     "--max_batch=64",
+                     "--threads=2",
+                     "--max_ik_timeout_ms=1000",
+                     "--default_ik_timeout_ms=20",
+                     "--log_errors=false"};
     server_ = std::make_unique<ServerProcess>(options);
     ASSERT_TRUE(server_->ok()) << server_->log();
     grpc::ChannelArguments args;
     args.SetMaxSendMessageSize(64 << 20);
     args.SetMaxReceiveMessageSize(64 << 20);
-    channel_ = grpc::CreateCustomChannel(server_->address(), grpc::InsecureChannelCredentials(),
-                                         args);
+    channel_ =
+        grpc::CreateCustomChannel(server_->address(), grpc::InsecureChannelCredentials(), args);
     stub_ = v1::Kinematics::NewStub(channel_);
     id_ = RegisterOrEmpty(*stub_, Base());
     ASSERT_FALSE(id_.empty());
@@ -207,9 +211,10 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   const auto FP = StatusCode::FAILED_PRECONDITION;
 
   // ---- RegisterSkeleton: message skeletons --------------------------------------------------
-  c.push_back({"register: empty request",
-               [](Stub& s) { return Call(s, &Stub::RegisterSkeleton, v1::RegisterSkeletonRequest()); },
-               IA, "source: not set"});
+  c.push_back(
+      {"register: empty request",
+       [](Stub& s) { return Call(s, &Stub::RegisterSkeleton, v1::RegisterSkeletonRequest()); }, IA,
+       "source: not set"});
   c.push_back({"register: source without kind",
                [](Stub& s) {
                  v1::SkeletonSource src;
@@ -217,182 +222,213 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                  return RegisterSource(s, src);
                },
                IA, "source: no skeleton given"});
-  c.push_back(Skel("register: zero frames", [](v1::Skeleton* s) { s->clear_frames(); }, IA,
-                   "source.skeleton.frames: empty"));
-  c.push_back(Skel("register: position.x NaN",
-                   [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_position()->set_x(kNan); },
-                   IA, "frame 'link1': position[0] = nan"));
-  c.push_back(Skel("register: position.y +Inf",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->mutable_position()->set_y(kInf); },
-                   IA, "frame 'link2': position[1] = inf"));
-  c.push_back(Skel("register: position.z -Inf",
-                   [](v1::Skeleton* s) { s->mutable_frames(3)->mutable_position()->set_z(-kInf); },
-                   IA, "frame 'tip': position[2] = -inf"));
-  c.push_back(Skel("register: orientation.w NaN",
-                   [](v1::Skeleton* s) {
-                     auto* q = s->mutable_frames(1)->mutable_orientation();
-                     q->set_w(kNan);
-                   },
-                   IA, "frame 'link1': orientation"));
-  c.push_back(Skel("register: orientation.x +Inf",
-                   [](v1::Skeleton* s) {
-                     auto* q = s->mutable_frames(2)->mutable_orientation();
-                     q->set_w(1);
-                     q->set_x(kInf);
-                   },
-                   IA, "frame 'link2': orientation"));
-  c.push_back(Skel("register: non-unit orientation quaternion",
-                   [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_orientation()->set_w(0.5); },
-                   IA, "frame 'link1': orientation has norm 0.5"));
-  c.push_back(Skel("register: zero orientation quaternion",
-                   [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_orientation(); }, IA,
-                   "frame 'link1': orientation has norm 0"));
-  c.push_back(Skel("register: zero axis",
-                   [](v1::Skeleton* s) {
-                     auto* a = s->mutable_frames(1)->mutable_axis();
-                     a->set_x(0);
-                     a->set_y(0);
-                     a->set_z(0);
-                   },
-                   IA, "frame 'link1': axis = (0, 0, 0) is zero"));
-  c.push_back(Skel("register: axis.x NaN",
-                   [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_axis()->set_x(kNan); }, IA,
-                   "frame 'link1': axis[0] = nan"));
-  c.push_back(Skel("register: axis.z -Inf",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->mutable_axis()->set_z(-kInf); }, IA,
-                   "frame 'link2': axis[2] = -inf"));
-  c.push_back(Skel("register: inverted limits",
-                   [](v1::Skeleton* s) {
-                     s->mutable_frames(1)->add_lower(1.0);
-                     s->mutable_frames(1)->add_upper(-1.0);
-                   },
-                   IA, "frame 'link1': lower[0] = 1 is greater than upper[0] = -1"));
-  c.push_back(Skel("register: lower NaN",
-                   [](v1::Skeleton* s) {
-                     s->mutable_frames(1)->add_lower(kNan);
-                     s->mutable_frames(1)->add_upper(1.0);
-                   },
-                   IA, "frame 'link1': lower[0] = nan"));
-  c.push_back(Skel("register: upper NaN",
-                   [](v1::Skeleton* s) {
-                     s->mutable_frames(1)->add_lower(-1.0);
-                     s->mutable_frames(1)->add_upper(kNan);
-                   },
-                   IA, "frame 'link1': upper[0] = nan"));
-  c.push_back(Skel("register: lower +Inf",
-                   [](v1::Skeleton* s) {
-                     s->mutable_frames(2)->add_lower(kInf);
-                     s->mutable_frames(2)->add_upper(kInf);
-                   },
-                   IA, "frame 'link2': lower[0] = inf"));
-  c.push_back(Skel("register: upper -Inf",
-                   [](v1::Skeleton* s) {
-                     s->mutable_frames(2)->add_lower(-kInf);
-                     s->mutable_frames(2)->add_upper(-kInf);
-                   },
-                   IA, "frame 'link2': upper[0] = -inf"));
-  c.push_back(Skel("register: limits of the wrong size",
-                   [](v1::Skeleton* s) {
-                     for (int k = 0; k < 2; ++k) {
-                       s->mutable_frames(1)->add_lower(-1);
-                       s->mutable_frames(1)->add_upper(1);
-                     }
-                   },
-                   IA, "frame 'link1': lower/upper have sizes 2/2"));
-  c.push_back(Skel("register: lower without upper",
-                   [](v1::Skeleton* s) { s->mutable_frames(1)->add_lower(-1); }, IA,
-                   "frame 'link1': lower/upper have sizes 1/0"));
-  c.push_back(Skel("register: duplicate frame names",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->set_name("link1"); }, IA,
-                   "'link1' is a duplicate frame name"));
-  c.push_back(Skel("register: duplicate joint names",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->set_joint_name("joint1"); }, IA,
-                   "'joint1' is a duplicate joint name"));
-  c.push_back(Skel("register: cycle of two frames",
-                   [](v1::Skeleton* s) {
-                     v1::Frame* a = s->add_frames();
-                     a->set_name("loop_a");
-                     a->set_parent("loop_b");
-                     a->set_type(v1::JOINT_TYPE_FIXED);
-                     v1::Frame* b = s->add_frames();
-                     b->set_name("loop_b");
-                     b->set_parent("loop_a");
-                     b->set_type(v1::JOINT_TYPE_FIXED);
-                   },
-                   IA, "closes a cycle"));
-  c.push_back(Skel("register: frame is its own parent",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->set_parent("link2"); }, IA,
-                   "frame 'link2': parent is the frame itself (a cycle)"));
-  c.push_back(Skel("register: unknown parent",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->set_parent("nowhere"); }, IA,
-                   "frame 'link2': parent 'nowhere' is not a frame"));
-  c.push_back(Skel("register: two roots",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->clear_parent();
-                                         s->mutable_frames(2)->set_type(v1::JOINT_TYPE_FIXED); },
-                   IA, "exactly one root"));
-  c.push_back(Skel("register: no root",
-                   [](v1::Skeleton* s) { s->mutable_frames(0)->set_parent("tip"); }, IA,
-                   "no root"));
-  c.push_back(Skel("register: unknown joint type enum",
-                   [](v1::Skeleton* s) {
-                     s->mutable_frames(1)->set_type(static_cast<v1::JointType>(99));
-                   },
-                   IA, "frames[1] ('link1').type: unknown joint type value 99"));
-  c.push_back(Skel("register: JOINT_TYPE_UNSPECIFIED on a child",
-                   [](v1::Skeleton* s) { s->mutable_frames(2)->set_type(v1::JOINT_TYPE_UNSPECIFIED); },
-                   IA, "frames[2] ('link2').type: JOINT_TYPE_UNSPECIFIED"));
-  c.push_back(Skel("register: empty frame name",
-                   [](v1::Skeleton* s) { s->mutable_frames(3)->clear_name(); }, IA,
-                   "frames[3].name is empty"));
-  c.push_back(Skel("register: root with a position",
-                   [](v1::Skeleton* s) { s->mutable_frames(0)->mutable_position()->set_x(1); }, IA,
-                   "frame 'base': position"));
-  c.push_back(Skel("register: root orientation NaN",
-                   [](v1::Skeleton* s) { s->mutable_frames(0)->mutable_orientation()->set_w(kNan); },
-                   IA, "frame 'base': orientation"));
-  c.push_back(Skel("register: mimic multiplier NaN",
-                   [](v1::Skeleton* s) {
-                     auto* m = s->mutable_frames(2)->mutable_mimic();
-                     m->set_leader("joint1");
-                     m->set_multiplier(kNan);
-                   },
-                   IA, "frame 'link2': mimic.multiplier = nan"));
-  c.push_back(Skel("register: mimic offset +Inf",
-                   [](v1::Skeleton* s) {
-                     auto* m = s->mutable_frames(2)->mutable_mimic();
-                     m->set_leader("joint1");
-                     m->set_multiplier(1);
-                     m->set_offset(kInf);
-                   },
-                   IA, "frame 'link2': mimic.offset = inf"));
-  c.push_back(Skel("register: mimic of an unknown leader",
-                   [](v1::Skeleton* s) {
-                     auto* m = s->mutable_frames(2)->mutable_mimic();
-                     m->set_leader("ghost");
-                     m->set_multiplier(1);
-                   },
-                   IA, "frame 'link2': mimic.leader 'ghost'"));
+  c.push_back(Skel(
+      "register: zero frames", [](v1::Skeleton* s) { s->clear_frames(); }, IA,
+      "source.skeleton.frames: empty"));
+  c.push_back(Skel(
+      "register: position.x NaN",
+      [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_position()->set_x(kNan); }, IA,
+      "frame 'link1': position[0] = nan"));
+  c.push_back(Skel(
+      "register: position.y +Inf",
+      [](v1::Skeleton* s) { s->mutable_frames(2)->mutable_position()->set_y(kInf); }, IA,
+      "frame 'link2': position[1] = inf"));
+  c.push_back(Skel(
+      "register: position.z -Inf",
+      [](v1::Skeleton* s) { s->mutable_frames(3)->mutable_position()->set_z(-kInf); }, IA,
+      "frame 'tip': position[2] = -inf"));
+  c.push_back(Skel(
+      "register: orientation.w NaN",
+      [](v1::Skeleton* s) {
+        auto* q = s->mutable_frames(1)->mutable_orientation();
+        q->set_w(kNan);
+      },
+      IA, "frame 'link1': orientation"));
+  c.push_back(Skel(
+      "register: orientation.x +Inf",
+      [](v1::Skeleton* s) {
+        auto* q = s->mutable_frames(2)->mutable_orientation();
+        q->set_w(1);
+        q->set_x(kInf);
+      },
+      IA, "frame 'link2': orientation"));
+  c.push_back(Skel(
+      "register: non-unit orientation quaternion",
+      [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_orientation()->set_w(0.5); }, IA,
+      "frame 'link1': orientation has norm 0.5"));
+  c.push_back(Skel(
+      "register: zero orientation quaternion",
+      [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_orientation(); }, IA,
+      "frame 'link1': orientation has norm 0"));
+  c.push_back(Skel(
+      "register: zero axis",
+      [](v1::Skeleton* s) {
+        auto* a = s->mutable_frames(1)->mutable_axis();
+        a->set_x(0);
+        a->set_y(0);
+        a->set_z(0);
+      },
+      IA, "frame 'link1': axis = (0, 0, 0) is zero"));
+  c.push_back(Skel(
+      "register: axis.x NaN",
+      [](v1::Skeleton* s) { s->mutable_frames(1)->mutable_axis()->set_x(kNan); }, IA,
+      "frame 'link1': axis[0] = nan"));
+  c.push_back(Skel(
+      "register: axis.z -Inf",
+      [](v1::Skeleton* s) { s->mutable_frames(2)->mutable_axis()->set_z(-kInf); }, IA,
+      "frame 'link2': axis[2] = -inf"));
+  c.push_back(Skel(
+      "register: inverted limits",
+      [](v1::Skeleton* s) {
+        s->mutable_frames(1)->add_lower(1.0);
+        s->mutable_frames(1)->add_upper(-1.0);
+      },
+      IA, "frame 'link1': lower[0] = 1 is greater than upper[0] = -1"));
+  c.push_back(Skel(
+      "register: lower NaN",
+      [](v1::Skeleton* s) {
+        s->mutable_frames(1)->add_lower(kNan);
+        s->mutable_frames(1)->add_upper(1.0);
+      },
+      IA, "frame 'link1': lower[0] = nan"));
+  c.push_back(Skel(
+      "register: upper NaN",
+      [](v1::Skeleton* s) {
+        s->mutable_frames(1)->add_lower(-1.0);
+        s->mutable_frames(1)->add_upper(kNan);
+      },
+      IA, "frame 'link1': upper[0] = nan"));
+  c.push_back(Skel(
+      "register: lower +Inf",
+      [](v1::Skeleton* s) {
+        s->mutable_frames(2)->add_lower(kInf);
+        s->mutable_frames(2)->add_upper(kInf);
+      },
+      IA, "frame 'link2': lower[0] = inf"));
+  c.push_back(Skel(
+      "register: upper -Inf",
+      [](v1::Skeleton* s) {
+        s->mutable_frames(2)->add_lower(-kInf);
+        s->mutable_frames(2)->add_upper(-kInf);
+      },
+      IA, "frame 'link2': upper[0] = -inf"));
+  c.push_back(Skel(
+      "register: limits of the wrong size",
+      [](v1::Skeleton* s) {
+        for (int k = 0; k < 2; ++k) {
+          s->mutable_frames(1)->add_lower(-1);
+          s->mutable_frames(1)->add_upper(1);
+        }
+      },
+      IA, "frame 'link1': lower/upper have sizes 2/2"));
+  c.push_back(Skel(
+      "register: lower without upper", [](v1::Skeleton* s) { s->mutable_frames(1)->add_lower(-1); },
+      IA, "frame 'link1': lower/upper have sizes 1/0"));
+  c.push_back(Skel(
+      "register: duplicate frame names",
+      [](v1::Skeleton* s) { s->mutable_frames(2)->set_name("link1"); }, IA,
+      "'link1' is a duplicate frame name"));
+  c.push_back(Skel(
+      "register: duplicate joint names",
+      [](v1::Skeleton* s) { s->mutable_frames(2)->set_joint_name("joint1"); }, IA,
+      "'joint1' is a duplicate joint name"));
+  c.push_back(Skel(
+      "register: cycle of two frames",
+      [](v1::Skeleton* s) {
+        v1::Frame* a = s->add_frames();
+        a->set_name("loop_a");
+        a->set_parent("loop_b");
+        a->set_type(v1::JOINT_TYPE_FIXED);
+        v1::Frame* b = s->add_frames();
+        b->set_name("loop_b");
+        b->set_parent("loop_a");
+        b->set_type(v1::JOINT_TYPE_FIXED);
+      },
+      IA, "closes a cycle"));
+  c.push_back(Skel(
+      "register: frame is its own parent",
+      [](v1::Skeleton* s) { s->mutable_frames(2)->set_parent("link2"); }, IA,
+      "frame 'link2': parent is the frame itself (a cycle)"));
+  c.push_back(Skel(
+      "register: unknown parent",
+      [](v1::Skeleton* s) { s->mutable_frames(2)->set_parent("nowhere"); }, IA,
+      "frame 'link2': parent 'nowhere' is not a frame"));
+  c.push_back(Skel(
+      "register: two roots",
+      [](v1::Skeleton* s) {
+        s->mutable_frames(2)->clear_parent();
+        s->mutable_frames(2)->set_type(v1::JOINT_TYPE_FIXED);
+      },
+      IA, "exactly one root"));
+  c.push_back(Skel(
+      "register: no root", [](v1::Skeleton* s) { s->mutable_frames(0)->set_parent("tip"); }, IA,
+      "no root"));
+  c.push_back(Skel(
+      "register: unknown joint type enum",
+      [](v1::Skeleton* s) { s->mutable_frames(1)->set_type(static_cast<v1::JointType>(99)); }, IA,
+      "frames[1] ('link1').type: unknown joint type value 99"));
+  c.push_back(Skel(
+      "register: JOINT_TYPE_UNSPECIFIED on a child",
+      [](v1::Skeleton* s) { s->mutable_frames(2)->set_type(v1::JOINT_TYPE_UNSPECIFIED); }, IA,
+      "frames[2] ('link2').type: JOINT_TYPE_UNSPECIFIED"));
+  c.push_back(Skel(
+      "register: empty frame name", [](v1::Skeleton* s) { s->mutable_frames(3)->clear_name(); }, IA,
+      "frames[3].name is empty"));
+  c.push_back(Skel(
+      "register: root with a position",
+      [](v1::Skeleton* s) { s->mutable_frames(0)->mutable_position()->set_x(1); }, IA,
+      "frame 'base': position"));
+  c.push_back(Skel(
+      "register: root orientation NaN",
+      [](v1::Skeleton* s) { s->mutable_frames(0)->mutable_orientation()->set_w(kNan); }, IA,
+      "frame 'base': orientation"));
+  c.push_back(Skel(
+      "register: mimic multiplier NaN",
+      [](v1::Skeleton* s) {
+        auto* m = s->mutable_frames(2)->mutable_mimic();
+        m->set_leader("joint1");
+        m->set_multiplier(kNan);
+      },
+      IA, "frame 'link2': mimic.multiplier = nan"));
+  c.push_back(Skel(
+      "register: mimic offset +Inf",
+      [](v1::Skeleton* s) {
+        auto* m = s->mutable_frames(2)->mutable_mimic();
+        m->set_leader("joint1");
+        m->set_multiplier(1);
+        m->set_offset(kInf);
+      },
+      IA, "frame 'link2': mimic.offset = inf"));
+  c.push_back(Skel(
+      "register: mimic of an unknown leader",
+      [](v1::Skeleton* s) {
+        auto* m = s->mutable_frames(2)->mutable_mimic();
+        m->set_leader("ghost");
+        m->set_multiplier(1);
+      },
+      IA, "frame 'link2': mimic.leader 'ghost'"));
   c.push_back({"register: DOF past --max_dof (17 > 16)",
                [](Stub& s) { return RegisterSkel(s, ChainSkeleton(17, 0.1, "too_many_dof")); }, RE,
                "--max_dof = 16"});
-  c.push_back({"register: frames past --max_frames (71 > 64)",
-               [](Stub& s) {
-                 v1::Skeleton sk;
-                 sk.set_name("too_many_frames");
-                 sk.add_frames()->set_name("base");
-                 for (int i = 0; i < 70; ++i) {
-                   v1::Frame* f = sk.add_frames();
-                   f->set_name(absl::StrCat("f", i));
-                   f->set_parent("base");
-                   f->set_type(v1::JOINT_TYPE_FIXED);
-                 }
-                 return RegisterSkel(s, sk);
-               },
-               IA, "source.skeleton.frames: 71 frames, more than the server's limit --max_frames = 64"});
+  c.push_back(
+      {"register: frames past --max_frames (71 > 64)",
+       [](Stub& s) {
+         v1::Skeleton sk;
+         sk.set_name("too_many_frames");
+         sk.add_frames()->set_name("base");
+         for (int i = 0; i < 70; ++i) {
+           v1::Frame* f = sk.add_frames();
+           f->set_name(absl::StrCat("f", i));
+           f->set_parent("base");
+           f->set_type(v1::JOINT_TYPE_FIXED);
+         }
+         return RegisterSkel(s, sk);
+       },
+       IA, "source.skeleton.frames: 71 frames, more than the server's limit --max_frames = 64"});
 
   // ---- RegisterSkeleton: URDF and BVH text ---------------------------------------------------
-  c.push_back({"register: empty URDF text",
-               [](Stub& s) { return RegisterSource(s, Urdf("")); }, IA, "source.urdf: empty"});
+  c.push_back({"register: empty URDF text", [](Stub& s) { return RegisterSource(s, Urdf("")); }, IA,
+               "source.urdf: empty"});
   c.push_back({"register: truncated URDF",
                [](Stub& s) {
                  return RegisterSource(s, Urdf("<?xml version=\"1.0\"?><robot name=\"r\"><link "));
@@ -409,8 +445,9 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                IA, "SkeletonSource.urdf"});
   c.push_back({"register: bytes that are not a protobuf message (raw bytes)",
                [this](Stub&) { return RawCall(channel_, "RegisterSkeleton", "\xff\xff\xff\xff"); },
-               IA, "RegisterSkeleton: the request (4 bytes) does not decode as a "
-                   "kinematics.v1.RegisterSkeletonRequest"});
+               IA,
+               "RegisterSkeleton: the request (4 bytes) does not decode as a "
+               "kinematics.v1.RegisterSkeletonRequest"});
   c.push_back({"register: URDF joint to a missing link",
                [](Stub& s) {
                  return RegisterSource(
@@ -502,9 +539,9 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                },
                IA, "kinematics.v1.ForwardKinematicsRequest"});
   c.push_back({"session: a stream message that is not a protobuf message (raw bytes)",
-               [this](Stub&) { return RawSession(channel_, "\xff\xff\xff"); },
-               IA, "IkSession: message 1 of the stream (3 bytes) does not decode as a "
-                   "kinematics.v1.IkSessionRequest"});
+               [this](Stub&) { return RawSession(channel_, "\xff\xff\xff"); }, IA,
+               "IkSession: message 1 of the stream (3 bytes) does not decode as a "
+               "kinematics.v1.IkSessionRequest"});
 
   // ---- ForwardKinematics ------------------------------------------------------------------------
   auto fk = [id](std::function<void(v1::ForwardKinematicsRequest*)> m) {
@@ -517,9 +554,10 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
       return Call(s, &Stub::ForwardKinematics, r);
     };
   };
-  c.push_back({"fk: empty request",
-               [](Stub& s) { return Call(s, &Stub::ForwardKinematics, v1::ForwardKinematicsRequest()); },
-               IA, "skeleton_id: empty"});
+  c.push_back(
+      {"fk: empty request",
+       [](Stub& s) { return Call(s, &Stub::ForwardKinematics, v1::ForwardKinematicsRequest()); },
+       IA, "skeleton_id: empty"});
   c.push_back({"fk: unknown id", fk([](auto* r) { r->set_skeleton_id(kUnknownId); }), NF,
                "is not registered"});
   c.push_back({"fk: 3 values for nq = 2", fk([](auto* r) { r->add_configurations(0.3); }), IA,
@@ -530,16 +568,14 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                "configurations[0]"});
   c.push_back({"fk: configuration +Inf", fk([](auto* r) { r->set_configurations(1, kInf); }), IA,
                "configuration[1] = inf"});
-  c.push_back({"fk: -Inf in the second configuration",
-               fk([](auto* r) {
+  c.push_back({"fk: -Inf in the second configuration", fk([](auto* r) {
                  r->add_configurations(0.0);
                  r->add_configurations(-kInf);
                }),
                IA, "configurations[1]"});
   c.push_back({"fk: unknown frame", fk([](auto* r) { r->add_frames("ghost"); }), NF,
                "frames[0]: 'ghost' is not a frame"});
-  c.push_back({"fk: second frame unknown",
-               fk([](auto* r) {
+  c.push_back({"fk: second frame unknown", fk([](auto* r) {
                  r->add_frames("tip");
                  r->add_frames("ghost");
                }),
@@ -549,14 +585,12 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"fk: unknown layout enum",
                fk([](auto* r) { r->set_layout(static_cast<v1::PoseLayout>(7)); }), IA,
                "layout: unknown PoseLayout value 7"});
-  c.push_back({"fk: batch past --max_batch (65 > 64)",
-               fk([](auto* r) {
+  c.push_back({"fk: batch past --max_batch (65 > 64)", fk([](auto* r) {
                  r->clear_configurations();
                  for (int i = 0; i < 65 * 2; ++i) r->add_configurations(0.01 * i);
                }),
                RE, "--max_batch = 64"});
-  c.push_back({"fk: message past --max_message_mb (1.6 MB > 1 MiB)",
-               fk([](auto* r) {
+  c.push_back({"fk: message past --max_message_mb (1.6 MB > 1 MiB)", fk([](auto* r) {
                  r->clear_configurations();
                  for (int i = 0; i < 200000; ++i) r->add_configurations(0.0);
                }),
@@ -601,22 +635,23 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
       return Call(s, &Stub::ComputeJacobian, r);
     };
   };
-  c.push_back({"jacobian: empty request",
-               [](Stub& s) { return Call(s, &Stub::ComputeJacobian, v1::ComputeJacobianRequest()); },
-               IA, "skeleton_id: empty"});
+  c.push_back(
+      {"jacobian: empty request",
+       [](Stub& s) { return Call(s, &Stub::ComputeJacobian, v1::ComputeJacobianRequest()); }, IA,
+       "skeleton_id: empty"});
   c.push_back({"jacobian: 1 value for nq = 2",
                jac([](auto* r) { r->mutable_configuration()->RemoveLast(); }), IA,
                "configuration: 1 values, expected nq = 2"});
   c.push_back({"jacobian: configuration NaN", jac([](auto* r) { r->set_configuration(0, kNan); }),
                IA, "configuration[0] = nan"});
-  c.push_back({"jacobian: configuration -Inf",
-               jac([](auto* r) { r->set_configuration(1, -kInf); }), IA, "configuration[1] = -inf"});
-  c.push_back({"jacobian: empty frame", jac([](auto* r) { r->clear_frame(); }), IA,
-               "frame: empty"});
+  c.push_back({"jacobian: configuration -Inf", jac([](auto* r) { r->set_configuration(1, -kInf); }),
+               IA, "configuration[1] = -inf"});
+  c.push_back(
+      {"jacobian: empty frame", jac([](auto* r) { r->clear_frame(); }), IA, "frame: empty"});
   c.push_back({"jacobian: unknown frame", jac([](auto* r) { r->set_frame("ghost"); }), NF,
                "frame: 'ghost'"});
-  c.push_back({"jacobian: unknown expressed_in",
-               jac([](auto* r) { r->set_expressed_in("ghost"); }), NF, "expressed_in: 'ghost'"});
+  c.push_back({"jacobian: unknown expressed_in", jac([](auto* r) { r->set_expressed_in("ghost"); }),
+               NF, "expressed_in: 'ghost'"});
   c.push_back({"jacobian: point NaN", jac([](auto* r) { r->mutable_point()->set_x(kNan); }), IA,
                "point: non-finite"});
   c.push_back({"jacobian: point +Inf", jac([](auto* r) { r->mutable_point()->set_z(kInf); }), IA,
@@ -644,8 +679,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                "skeleton_id: empty"});
   c.push_back({"ik: unknown id", ik([](auto* r) { r->set_skeleton_id(kUnknownId); }), NF,
                "is not registered"});
-  c.push_back({"ik: no problem", ik([](auto* r) { r->clear_problems(); }), IA,
-               "problems: empty"});
+  c.push_back({"ik: no problem", ik([](auto* r) { r->clear_problems(); }), IA, "problems: empty"});
   c.push_back({"ik: problem without target",
                ik([](auto* r) { r->mutable_problems(0)->clear_targets(); }), IA,
                "problems[0].targets: no target"});
@@ -663,8 +697,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"ik: position.y +Inf",
                ik([target](auto* r) { target(r)->mutable_position()->set_y(kInf); }), IA,
                "problems[0].targets[0].position: non-finite"});
-  c.push_back({"ik: position.z -Inf in the second problem",
-               ik([](auto* r) {
+  c.push_back({"ik: position.z -Inf in the second problem", ik([](auto* r) {
                  v1::IkTarget* t = r->add_problems()->add_targets();
                  t->set_frame("tip");
                  t->mutable_position()->set_z(-kInf);
@@ -676,8 +709,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"ik: zero target orientation",
                ik([target](auto* r) { target(r)->mutable_orientation(); }), IA,
                "problems[0].targets[0].orientation"});
-  c.push_back({"ik: target orientation NaN",
-               ik([target](auto* r) {
+  c.push_back({"ik: target orientation NaN", ik([target](auto* r) {
                  target(r)->mutable_orientation()->set_w(1);
                  target(r)->mutable_orientation()->set_z(kNan);
                }),
@@ -694,19 +726,16 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"ik: position_weight +Inf",
                ik([target](auto* r) { target(r)->set_position_weight(kInf); }), IA,
                "problems[0].targets[0].position_weight: inf"});
-  c.push_back({"ik: seed of 3 values for nq = 2",
-               ik([](auto* r) {
+  c.push_back({"ik: seed of 3 values for nq = 2", ik([](auto* r) {
                  for (int i = 0; i < 3; ++i) r->mutable_problems(0)->add_seed(0.1);
                }),
                IA, "problems[0].seed: 3 values, expected nq = 2"});
-  c.push_back({"ik: seed NaN",
-               ik([](auto* r) {
+  c.push_back({"ik: seed NaN", ik([](auto* r) {
                  r->mutable_problems(0)->add_seed(kNan);
                  r->mutable_problems(0)->add_seed(0);
                }),
                IA, "seed[0] = nan"});
-  c.push_back({"ik: seed -Inf",
-               ik([](auto* r) {
+  c.push_back({"ik: seed -Inf", ik([](auto* r) {
                  r->mutable_problems(0)->add_seed(0);
                  r->mutable_problems(0)->add_seed(-kInf);
                }),
@@ -714,13 +743,13 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"ik: unknown method enum",
                ik([](auto* r) { r->mutable_options()->set_method(static_cast<v1::IkMethod>(42)); }),
                IA, "options.method: unknown IkMethod value 42"});
-  c.push_back({"ik: unknown continuity enum",
-               ik([](auto* r) {
+  c.push_back({"ik: unknown continuity enum", ik([](auto* r) {
                  r->mutable_options()->set_continuity(static_cast<v1::Continuity>(9));
                }),
                IA, "options.continuity: unknown Continuity value 9"});
-  c.push_back({"ik: negative timeout", ik([](auto* r) { r->mutable_options()->set_timeout_ms(-5); }),
-               IA, "options.timeout_ms: -5"});
+  c.push_back({"ik: negative timeout",
+               ik([](auto* r) { r->mutable_options()->set_timeout_ms(-5); }), IA,
+               "options.timeout_ms: -5"});
   c.push_back({"ik: timeout NaN", ik([](auto* r) { r->mutable_options()->set_timeout_ms(kNan); }),
                IA, "options.timeout_ms: nan"});
   c.push_back({"ik: timeout +Inf", ik([](auto* r) { r->mutable_options()->set_timeout_ms(kInf); }),
@@ -769,8 +798,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                  return Call(s, &Stub::SolveIk, r);
                },
                IA, "analytic_2link"});
-  c.push_back({"ik: batch past --max_batch (65 > 64)",
-               ik([](auto* r) {
+  c.push_back({"ik: batch past --max_batch (65 > 64)", ik([](auto* r) {
                  for (int i = 0; i < 64; ++i) *r->add_problems() = r->problems(0);
                }),
                RE, "--max_batch = 64"});
@@ -795,10 +823,10 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   auto session = [](std::vector<v1::IkSessionRequest> msgs) {
     return [msgs](Stub& s) { return Session(s, msgs); };
   };
-  c.push_back({"session: targets before open", session({step_msg(none)}), FP,
-               "the session is not open"});
-  c.push_back({"session: open twice", session({open_msg(none), open_msg(none)}), FP,
-               "already open"});
+  c.push_back(
+      {"session: targets before open", session({step_msg(none)}), FP, "the session is not open"});
+  c.push_back(
+      {"session: open twice", session({open_msg(none), open_msg(none)}), FP, "already open"});
   c.push_back({"session: empty message", session({v1::IkSessionRequest()}), IA,
                "kind: neither open nor targets"});
   c.push_back({"session: open on an unknown id",
@@ -810,8 +838,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"session: open seed of 1 value",
                session({open_msg([](auto* o) { o->add_seed(0.1); })}), IA,
                "open.seed: 1 values, expected nq = 2"});
-  c.push_back({"session: open seed NaN",
-               session({open_msg([](auto* o) {
+  c.push_back({"session: open seed NaN", session({open_msg([](auto* o) {
                  o->add_seed(kNan);
                  o->add_seed(0.1);
                })}),
@@ -819,8 +846,7 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
   c.push_back({"session: open timeout negative",
                session({open_msg([](auto* o) { o->mutable_options()->set_timeout_ms(-1); })}), IA,
                "open.options.timeout_ms: -1"});
-  c.push_back({"session: open unknown method enum",
-               session({open_msg([](auto* o) {
+  c.push_back({"session: open unknown method enum", session({open_msg([](auto* o) {
                  o->mutable_options()->set_method(static_cast<v1::IkMethod>(-7));
                })}),
                IA, "open.options.method: unknown IkMethod value -7"});
@@ -828,8 +854,9 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                session({open_msg(none), step_msg([](auto* t) { t->clear_targets(); })}), IA,
                "targets.targets: no target"});
   c.push_back({"session: step position NaN",
-               session({open_msg(none),
-                        step_msg([](auto* t) { t->mutable_targets(0)->mutable_position()->set_y(kNan); })}),
+               session({open_msg(none), step_msg([](auto* t) {
+                          t->mutable_targets(0)->mutable_position()->set_y(kNan);
+                        })}),
                IA, "targets.targets[0].position: non-finite"});
   c.push_back({"session: step non-unit orientation",
                session({open_msg(none), step_msg([](auto* t) {
@@ -840,16 +867,15 @@ std::vector<Case> BadInputCatalogue::Catalogue() {
                session({open_msg(none),
                         step_msg([](auto* t) { t->mutable_targets(0)->set_frame("ghost"); })}),
                NF, "unknown frame 'ghost'"});
-  c.push_back({"session: reseed of 3 values",
-               session({open_msg(none), step_msg([](auto* t) {
-                          for (int i = 0; i < 3; ++i) t->add_reseed(0);
-                        })}),
+  c.push_back({"session: reseed of 3 values", session({open_msg(none), step_msg([](auto* t) {
+                                                         for (int i = 0; i < 3; ++i)
+                                                           t->add_reseed(0);
+                                                       })}),
                IA, "targets.reseed: 3 values"});
-  c.push_back({"session: reseed +Inf",
-               session({open_msg(none), step_msg([](auto* t) {
-                          t->add_reseed(kInf);
-                          t->add_reseed(0);
-                        })}),
+  c.push_back({"session: reseed +Inf", session({open_msg(none), step_msg([](auto* t) {
+                                                  t->add_reseed(kInf);
+                                                  t->add_reseed(0);
+                                                })}),
                IA, "targets.reseed"});
   return c;
 }
@@ -876,7 +902,6 @@ TEST_F(BadInputCatalogue, EveryMalformedRequestGetsItsCodeAndAFieldNamingMessage
 }
 
 void BadInputCatalogue::ExpectStillServing() {
-
   // Still serving, and still answering a correct request correctly.
   auto health = grpc::health::v1::Health::NewStub(channel_);
   for (const char* service : {"", "kinematics.v1.Kinematics"}) {

@@ -252,8 +252,8 @@ TEST_F(Deadlines, CancelledSingleLongSolveStopsPromptly) {
   const double before = server_->CpuSeconds();
   absl::SleepFor(absl::Milliseconds(500));
   const double growth = server_->CpuSeconds() - before;
-  EXPECT_LT(growth, 0.1) << "1.5 s after the cancellation the server still burns "
-                         << growth / 0.5 << " cores on the cancelled solve";
+  EXPECT_LT(growth, 0.1) << "1.5 s after the cancellation the server still burns " << growth / 0.5
+                         << " cores on the cancelled solve";
   WaitQuiet(absl::Milliseconds(500), 0.1, absl::Seconds(8));  // let it finish before teardown
 }
 

@@ -117,9 +117,8 @@ TEST(Faults, SigtermWithCallsInFlightLosesNone) {
   std::vector<absl::Status> results(kCalls);
   std::vector<std::thread> threads;
   for (int i = 0; i < kCalls; ++i) {
-    threads.emplace_back([&, i] {
-      results[i] = client.SolveIk(ik, CallOptions{absl::Seconds(60)}).status();
-    });
+    threads.emplace_back(
+        [&, i] { results[i] = client.SolveIk(ik, CallOptions{absl::Seconds(60)}).status(); });
   }
   absl::SleepFor(absl::Milliseconds(300));  // let the calls reach the server
   server->Signal(SIGTERM);
@@ -151,13 +150,13 @@ class CliFiles : public ::testing::Test {
                         const std::string& substring, const std::string& stdin_file = "") {
     std::string out;
     const std::string command =
-        absl::StrCat(CliBinary(), " --server=", server_->address(), " --deadline_ms=10000 ",
-                     args, stdin_file.empty() ? " </dev/null" : " <" + stdin_file);
+        absl::StrCat(CliBinary(), " --server=", server_->address(), " --deadline_ms=10000 ", args,
+                     stdin_file.empty() ? " </dev/null" : " <" + stdin_file);
     const int status = RunCommand(command, &out);
     EXPECT_GT(status, 0) << command << "\n" << out;
     EXPECT_LT(status, 128) << command << "\n" << out;
     EXPECT_TRUE(absl::StrContains(out, absl::StrCat("error: ", code, ": "))) << command << "\n"
-                                                                               << out;
+                                                                             << out;
     EXPECT_TRUE(absl::StrContains(out, substring)) << command << "\n" << out;
     // The message after "error: CODE: " says something.
     const size_t at = out.find(absl::StrCat("error: ", code, ": "));
@@ -176,8 +175,8 @@ TEST_F(CliFiles, TruncatedCorruptedEmptyAndMissingFilesGiveCleanErrors) {
   // Sanity: the intact file registers.
   ASSERT_TRUE(WriteFile(dir_.File("good.urdf"), urdf_));
   std::string out;
-  ASSERT_EQ(RunCommand(absl::StrCat(CliBinary(), " --server=", server_->address(),
-                                    " register ", dir_.File("good.urdf")),
+  ASSERT_EQ(RunCommand(absl::StrCat(CliBinary(), " --server=", server_->address(), " register ",
+                                    dir_.File("good.urdf")),
                        &out),
             0)
       << out;
@@ -185,7 +184,8 @@ TEST_F(CliFiles, TruncatedCorruptedEmptyAndMissingFilesGiveCleanErrors) {
   ASSERT_TRUE(WriteFile(dir_.File("truncated.urdf"), urdf_.substr(0, urdf_.size() / 2)));
   ExpectCleanError("register " + dir_.File("truncated.urdf"), "INVALID_ARGUMENT", "source.urdf");
   std::string corrupted = urdf_;
-  for (size_t i = 40; i < corrupted.size(); i += 37) corrupted[i] = static_cast<char>(0x80 + i % 97);
+  for (size_t i = 40; i < corrupted.size(); i += 37)
+    corrupted[i] = static_cast<char>(0x80 + i % 97);
   ASSERT_TRUE(WriteFile(dir_.File("corrupted.urdf"), corrupted));
   // Bytes that are not UTF-8 in a URDF file: the text goes into a proto3 string field, so the
   // request is not a valid message; still a clean INVALID_ARGUMENT with a message is expected.
@@ -197,11 +197,9 @@ TEST_F(CliFiles, TruncatedCorruptedEmptyAndMissingFilesGiveCleanErrors) {
   // A JSON skeleton cut in the middle, and one with a wrong type.
   ASSERT_TRUE(WriteFile(dir_.File("truncated.json"),
                         "{\"name\": \"x\", \"frames\": [{\"name\": \"base\"}, {\"na"));
-  ExpectCleanError("register " + dir_.File("truncated.json"), "INVALID_ARGUMENT",
-                   "truncated.json");
+  ExpectCleanError("register " + dir_.File("truncated.json"), "INVALID_ARGUMENT", "truncated.json");
   ASSERT_TRUE(WriteFile(dir_.File("wrongtype.json"), "{\"name\": 3, \"frames\": \"no\"}"));
-  ExpectCleanError("register " + dir_.File("wrongtype.json"), "INVALID_ARGUMENT",
-                   "wrongtype.json");
+  ExpectCleanError("register " + dir_.File("wrongtype.json"), "INVALID_ARGUMENT", "wrongtype.json");
   // BVH cut after the hierarchy opened.
   ASSERT_TRUE(WriteFile(dir_.File("truncated.bvh"),
                         "HIERARCHY\nROOT Hips\n{\n  OFFSET 0.0 0.0 0.0\n  CHANNELS 6 Xposition"));
@@ -219,12 +217,11 @@ TEST_F(CliFiles, TruncatedCorruptedEmptyAndMissingFilesGiveCleanErrors) {
   ExpectCleanError("ik --skeleton=" + dir_.File("good.urdf") + " --target='{\"frame\":'",
                    "INVALID_ARGUMENT", "--target");
   ASSERT_TRUE(WriteFile(dir_.File("session.in"), "{\"frame\":\"tip\",\"position\":{\"x\":1.2\n"));
-  ExpectCleanError("session --skeleton=" + dir_.File("good.urdf"), "INVALID_ARGUMENT",
-                   "stdin line", dir_.File("session.in"));
+  ExpectCleanError("session --skeleton=" + dir_.File("good.urdf"), "INVALID_ARGUMENT", "stdin line",
+                   dir_.File("session.in"));
   // The server is unharmed.
-  ASSERT_EQ(RunCommand(absl::StrCat(CliBinary(), " --server=", server_->address(), " health"),
-                       &out),
-            0)
+  ASSERT_EQ(
+      RunCommand(absl::StrCat(CliBinary(), " --server=", server_->address(), " health"), &out), 0)
       << out;
 }
 

@@ -73,8 +73,8 @@ TEST(HandlerRegression, HugeFiniteAxisNormalizesToAUnitAxisOrIsRefused) {
   const v1::Vector3& axis = got.skeleton().frames(1).axis();
   EXPECT_EQ(axis.x(), 0.0);
   EXPECT_EQ(axis.y(), 0.0);
-  EXPECT_EQ(axis.z(), -1.0) << "normalized axis of link1: (" << axis.x() << ", " << axis.y()
-                            << ", " << axis.z() << ")";
+  EXPECT_EQ(axis.z(), -1.0) << "normalized axis of link1: (" << axis.x() << ", " << axis.y() << ", "
+                            << axis.z() << ")";
   // And the joint moves the chain: FK of q = (0.5, 0, 0) puts the tip at angle -0.5 rad.
   v1::ForwardKinematicsRequest fk;
   fk.set_skeleton_id(resp.info().skeleton_id());

@@ -104,8 +104,10 @@ std::string Robot(const std::string& body, const std::string& name = "r") {
 // A two-link URDF whose second link is named `link_name` (raw attribute text).
 std::string UrdfWithLinkName(const std::string& link_name) {
   return Robot(absl::StrCat(
-      "<link name=\"base\"/><link name=\"", link_name, "\"/>\n"
-      "<joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"", link_name,
+      "<link name=\"base\"/><link name=\"", link_name,
+      "\"/>\n"
+      "<joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"",
+      link_name,
       "\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>"
       "</joint>"));
 }
@@ -122,7 +124,8 @@ std::string DeepUrdf(int depth) {
 // A BVH hierarchy `depth` joints deep, one frame of motion.
 std::string DeepBvh(int depth) {
   std::string s = "HIERARCHY\nROOT hips\n{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\n";
-  for (int i = 0; i < depth; ++i) absl::StrAppend(&s, "JOINT j", i, "\n{\nOFFSET 0 1 0\nCHANNELS 0\n");
+  for (int i = 0; i < depth; ++i)
+    absl::StrAppend(&s, "JOINT j", i, "\n{\nOFFSET 0 1 0\nCHANNELS 0\n");
   for (int i = 0; i < depth; ++i) s += "}\n";
   s += "}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0\n";
   return s;
@@ -131,10 +134,12 @@ std::string DeepBvh(int depth) {
 // A BVH with `joints` joints of 6 channels declaring `frames` frames, followed by `values`
 // numbers only.
 std::string DeclaredBvh(int joints, long frames, int values) {
-  std::string s = "HIERARCHY\nROOT hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition "
-                  "Zposition Zrotation Xrotation Yrotation\n";
+  std::string s =
+      "HIERARCHY\nROOT hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition "
+      "Zposition Zrotation Xrotation Yrotation\n";
   for (int i = 1; i < joints; ++i) {
-    absl::StrAppend(&s, "JOINT j", i, "\n{\nOFFSET 0 1 0\nCHANNELS 6 Xposition Yposition "
+    absl::StrAppend(&s, "JOINT j", i,
+                    "\n{\nOFFSET 0 1 0\nCHANNELS 6 Xposition Yposition "
                     "Zposition Zrotation Xrotation Yrotation\n}\n");
   }
   absl::StrAppend(&s, "}\nMOTION\nFrames: ", frames, "\nFrame Time: 0.01\n");
@@ -164,7 +169,8 @@ bool NameCodePointOk(uint32_t c) {
 // A skeleton frame chain `n` long whose frames are `offset` apart along x.
 v1::Skeleton OffsetChain(int n, double offset) {
   v1::Skeleton sk = ChainSkeleton(n, 0.1, "offsets");
-  for (int i = 1; i < sk.frames_size(); ++i) sk.mutable_frames(i)->mutable_position()->set_x(offset);
+  for (int i = 1; i < sk.frames_size(); ++i)
+    sk.mutable_frames(i)->mutable_position()->set_x(offset);
   return sk;
 }
 
@@ -224,25 +230,26 @@ std::vector<Case> Catalogue() {
   }
   c.push_back({"urdf: 30 nested elements (allowed)", reg(Urdf(DeepUrdf(30))), OK, ""});
   for (int depth : {257, kDeep}) {
-    c.push_back({absl::StrCat("bvh: ", depth, " nested joints"), reg(Bvh(DeepBvh(depth))), IA,
-                 "bvh"});
+    c.push_back(
+        {absl::StrCat("bvh: ", depth, " nested joints"), reg(Bvh(DeepBvh(depth))), IA, "bvh"});
   }
   // 2. Declared sizes.
   c.push_back({"bvh: 1e6 frames x 600 channels declared, 10 values sent",
                reg(Bvh(DeclaredBvh(100, 1000000, 10))), IA, "bvh"});
   c.push_back({"bvh: 2^31 frames declared", reg(Bvh(DeclaredBvh(1, 2147483648L, 6))), IA, "bvh"});
   // 3. Text hygiene.
-  for (const char* ref : {"&#xD800;", "&#xDFFF;", "&#0;", "&#x1;", "&#x7F;", "&#x85;",
-                          "&#x110000;", "&#xFFFFFFFF;"}) {
-    c.push_back({absl::StrCat("urdf: link name with ", ref), reg(Urdf(UrdfWithLinkName(
-                                                                  absl::StrCat("a", ref, "b")))),
-                 IA, "urdf"});
+  for (const char* ref : {"&#xD800;", "&#xDFFF;", "&#0;", "&#x1;", "&#x7F;", "&#x85;", "&#x110000;",
+                          "&#xFFFFFFFF;"}) {
+    c.push_back({absl::StrCat("urdf: link name with ", ref),
+                 reg(Urdf(UrdfWithLinkName(absl::StrCat("a", ref, "b")))), IA, "urdf"});
   }
   c.push_back({"urdf: raw control character in a name",
-               reg(Urdf(UrdfWithLinkName(std::string("a\x01" "b")))), IA, "urdf"});
-  c.push_back({"urdf: NUL byte inside the document",
-               reg(Urdf(UrdfWithLinkName("ab") + std::string(1, '\0') + "<robot name=\"x\"/>")),
+               reg(Urdf(UrdfWithLinkName(std::string("a\x01"
+                                                     "b")))),
                IA, "urdf"});
+  c.push_back({"urdf: NUL byte inside the document",
+               reg(Urdf(UrdfWithLinkName("ab") + std::string(1, '\0') + "<robot name=\"x\"/>")), IA,
+               "urdf"});
   c.push_back({"urdf: a second <robot>",
                reg(Urdf(UrdfWithLinkName("l1") + Robot("<link name=\"other\"/>", "second"))), IA,
                "urdf"});
@@ -254,8 +261,8 @@ std::vector<Case> Catalogue() {
     v1::Skeleton sk = ChainSkeleton(2);
     sk.mutable_frames(1)->set_name(std::string("link\x1b[31m", 9));
     sk.mutable_frames(2)->set_parent(sk.frames(1).name());
-    c.push_back({"skeleton: escape sequence in a frame name", reg(Proto(sk)), IA,
-                 "frames[1].name"});
+    c.push_back(
+        {"skeleton: escape sequence in a frame name", reg(Proto(sk)), IA, "frames[1].name"});
   }
   // 4. Error size.
   const std::string huge(kHugeBytes, 'n');
@@ -385,9 +392,10 @@ TEST_F(Hostile, EveryClassGetsItsCodeABoundedMessageAndTheServerKeepsServing) {
     std::printf("hostile: %-55s code %d, %zu-byte message, server peak RSS %ld KiB\n",
                 k.name.c_str(), s.error_code(), s.error_message().size(), server_->VmHwmKb());
   }
-  std::printf("hostile catalogue: %zu cases, %d answered as expected; server peak RSS %ld -> %ld "
-              "KiB\n",
-              cases.size(), passed, rss_start, server_->VmHwmKb());
+  std::printf(
+      "hostile catalogue: %zu cases, %d answered as expected; server peak RSS %ld -> %ld "
+      "KiB\n",
+      cases.size(), passed, rss_start, server_->VmHwmKb());
   EXPECT_TRUE(server_->Alive());
   // Log lines are bounded too (the messages above echoed the huge names).
   size_t longest = 0;
@@ -437,7 +445,8 @@ TEST_F(Hostile, RandomCodePointsInNamesAreRefusedExactlyWhenInvalid) {
 // with large but accepted placements (1e6 per frame, 50 frames) and prismatic joints.
 TEST_F(Hostile, OkAnswersHoldOnlyFiniteNumbers) {
   v1::Skeleton sk = OffsetChain(50, 1e6);
-  for (int i = 1; i < sk.frames_size() - 1; i += 2) sk.mutable_frames(i)->set_type(v1::JOINT_TYPE_PRISMATIC);
+  for (int i = 1; i < sk.frames_size() - 1; i += 2)
+    sk.mutable_frames(i)->set_type(v1::JOINT_TYPE_PRISMATIC);
   const std::string id = RegisterOrEmpty(*stub_, sk);
   ASSERT_FALSE(id.empty());
   std::mt19937 rng(7);
@@ -471,8 +480,9 @@ TEST(HostileLimits, MaxFramesCountsFrames) {
   EXPECT_TRUE(Register(*stub, Proto(ChainSkeleton(8))).ok());  // base + 8 links + tip
   const grpc::Status s = Register(*stub, Proto(ChainSkeleton(9)));
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_TRUE(absl::StrContains(s.error_message(), "11 frames, more than the server's limit "
-                                                   "--max_frames = 10"))
+  EXPECT_TRUE(absl::StrContains(s.error_message(),
+                                "11 frames, more than the server's limit "
+                                "--max_frames = 10"))
       << s.error_message();
 }
 

@@ -23,11 +23,11 @@ namespace {
 
 using client::KinematicsClient;
 
-#define EXPECT_STATUS(expr, absl_code, substring)                                       \
-  do {                                                                                  \
-    const auto& r_ = (expr);                                                            \
-    EXPECT_EQ(r_.status().code(), absl::StatusCode::absl_code) << r_.status();          \
-    EXPECT_TRUE(absl::StrContains(r_.status().message(), substring)) << r_.status();    \
+#define EXPECT_STATUS(expr, absl_code, substring)                                    \
+  do {                                                                               \
+    const auto& r_ = (expr);                                                         \
+    EXPECT_EQ(r_.status().code(), absl::StatusCode::absl_code) << r_.status();       \
+    EXPECT_TRUE(absl::StrContains(r_.status().message(), substring)) << r_.status(); \
   } while (0)
 
 struct Server {
@@ -198,7 +198,8 @@ TEST(Limits, CacheMemoryEvictsAndRefusesASkeletonLargerThanTheCache) {
   EXPECT_LT(kept, 100);
   // Least recently used first: the cached ones are the newest, contiguous.
   for (size_t i = 1; i < cached.size(); ++i) {
-    EXPECT_TRUE(!cached[i - 1] || cached[i]) << "entry " << i - 1 << " kept but " << i << " evicted";
+    EXPECT_TRUE(!cached[i - 1] || cached[i])
+        << "entry " << i - 1 << " kept but " << i << " evicted";
   }
 }
 

@@ -72,7 +72,7 @@ constexpr bool kSanitized = false;
 #endif
 
 enum Op { kFk, kBatchFk, kJacobian, kIk, kSession, kGet, kRegister, kNumOps };
-const char* kOpNames[kNumOps] = {"fk",      "batch_fk", "jacobian", "solve_ik",
+const char* kOpNames[kNumOps] = {"fk",      "batch_fk", "jacobian",    "solve_ik",
                                  "session", "get",      "register|old"};
 // Relative weights of the call kinds.
 const int kWeights[kNumOps] = {30, 8, 20, 15, 7, 8, 12};
@@ -97,8 +97,8 @@ double Percentile(std::vector<int64_t>& v, double p) {
   return static_cast<double>(v[k]) / 1000.0;  // ms
 }
 
-void RunStream(int index, KinematicsClient* client, const std::vector<Base>& bases,
-               absl::Time end, uint64_t seed, StreamStats* stats) {
+void RunStream(int index, KinematicsClient* client, const std::vector<Base>& bases, absl::Time end,
+               uint64_t seed, StreamStats* stats) {
   std::mt19937_64 rng(seed * 1000003 + index);
   std::uniform_real_distribution<double> angle(-2.0, 2.0);
   std::discrete_distribution<int> pick(std::begin(kWeights), std::end(kWeights));
@@ -206,12 +206,11 @@ void RunStream(int index, KinematicsClient* client, const std::vector<Base>& bas
         if (stats->history.size() < 64) stats->history.emplace_back(r->info().skeleton_id(), n);
         // Use it at once (it may already be evicted by the other streams: then the client
         // library re-registers it transparently).
-        status = client->ForwardKinematics(r->info().skeleton_id(), random_q(n), {"tip"}, call)
-                     .status();
+        status =
+            client->ForwardKinematics(r->info().skeleton_id(), random_q(n), {"tip"}, call).status();
         break;
       }
-      case kNumOps:
-        break;
+      case kNumOps: break;
     }
     const int64_t us = absl::ToInt64Microseconds(absl::Now() - start);
     if (status.ok()) {
@@ -234,8 +233,7 @@ int main(int argc, char** argv) {
   // Watchdog: the soak stops by itself whatever happens.
   std::thread([duration_s] {
     absl::SleepFor(absl::Seconds(duration_s + 120));
-    std::fprintf(stderr, "kin-soak: watchdog: still running %g s after the end, aborting\n",
-                 120.0);
+    std::fprintf(stderr, "kin-soak: watchdog: still running %g s after the end, aborting\n", 120.0);
     _exit(3);
   }).detach();
 
@@ -327,7 +325,8 @@ int main(int argc, char** argv) {
               elapsed_s, address.c_str());
   for (int op = 0; op < kNumOps; ++op) {
     std::vector<int64_t> v;
-    for (StreamStats& s : stats) v.insert(v.end(), s.latency_us[op].begin(), s.latency_us[op].end());
+    for (StreamStats& s : stats)
+      v.insert(v.end(), s.latency_us[op].begin(), s.latency_us[op].end());
     all.insert(all.end(), v.begin(), v.end());
     const size_t n = v.size();
     const double p50 = Percentile(v, 0.50), p99 = Percentile(v, 0.99);
@@ -348,27 +347,28 @@ int main(int argc, char** argv) {
                p999 = Percentile(all, 0.999);
   std::printf("  total        %9zu calls  QPS %.0f  p50 %.2f ms  p99 %.2f ms  p99.9 %.2f ms\n",
               total, total / elapsed_s, p50, p99, p999);
-  std::printf("  unexpected errors: %lld; fresh registrations: %lld (cache: %d skeletons / %d "
-              "MiB); transparent re-registrations: %d\n",
-              static_cast<long long>(errors), static_cast<long long>(registrations),
-              absl::GetFlag(FLAGS_max_skeletons), cache_mb, reregistrations);
+  std::printf(
+      "  unexpected errors: %lld; fresh registrations: %lld (cache: %d skeletons / %d "
+      "MiB); transparent re-registrations: %d\n",
+      static_cast<long long>(errors), static_cast<long long>(registrations),
+      absl::GetFlag(FLAGS_max_skeletons), cache_mb, reregistrations);
   for (const std::string& e : first_errors) std::printf("    error: %s\n", e.c_str());
 
   bool ok = errors == 0 && total > 0;
   auto health = clients[0]->Health("", CallOptions{absl::Seconds(10)});
-  const bool serving =
-      health.ok() && *health == grpc::health::v1::HealthCheckResponse::SERVING;
+  const bool serving = health.ok() && *health == grpc::health::v1::HealthCheckResponse::SERVING;
   std::printf("  server still SERVING: %s\n", serving ? "yes" : "NO");
   ok = ok && serving;
   if (server) {
     const long hwm_kb = server->VmHwmKb();
     const long bound_kb =
         baseline_kb + 2L * cache_mb * 1024 + absl::GetFlag(FLAGS_rss_slack_mb) * 1024L;
-    std::printf("  server memory: baseline RSS %.1f MiB, peak RSS %.1f MiB, VmHWM %.1f MiB, "
-                "bound %.1f MiB (baseline + 2 x %d MiB cache + %d MiB slack)%s\n",
-                baseline_kb / 1024.0, peak_rss_kb.load() / 1024.0, hwm_kb / 1024.0,
-                bound_kb / 1024.0, cache_mb, absl::GetFlag(FLAGS_rss_slack_mb),
-                kSanitized ? " [sanitizer build: not enforced]" : "");
+    std::printf(
+        "  server memory: baseline RSS %.1f MiB, peak RSS %.1f MiB, VmHWM %.1f MiB, "
+        "bound %.1f MiB (baseline + 2 x %d MiB cache + %d MiB slack)%s\n",
+        baseline_kb / 1024.0, peak_rss_kb.load() / 1024.0, hwm_kb / 1024.0, bound_kb / 1024.0,
+        cache_mb, absl::GetFlag(FLAGS_rss_slack_mb),
+        kSanitized ? " [sanitizer build: not enforced]" : "");
     if (!kSanitized && (peak_rss_kb.load() > bound_kb || hwm_kb > bound_kb)) {
       std::printf("  FAIL: server memory above the bound\n");
       ok = false;

@@ -42,19 +42,19 @@ class Pki {
     const std::string d = dir_.path();
     const std::string ec = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
     auto ca = [&](const std::string& name) {
-      return absl::StrCat("openssl req -x509 ", ec, " -keyout ", d, "/", name, ".key -out ", d,
-                          "/", name, ".pem -days 2 -subj '/CN=kin test ", name, "'",
+      return absl::StrCat("openssl req -x509 ", ec, " -keyout ", d, "/", name, ".key -out ", d, "/",
+                          name, ".pem -days 2 -subj '/CN=kin test ", name, "'",
                           " -addext basicConstraints=critical,CA:TRUE",
                           " -addext keyUsage=critical,keyCertSign,cRLSign");
     };
     auto leaf = [&](const std::string& name, const std::string& ca_name, const std::string& cn,
                     const std::string& ext) {
-      return absl::StrCat(
-          "openssl req ", ec, " -keyout ", d, "/", name, ".key -out ", d, "/", name,
-          ".csr -subj '/CN=", cn, "' && printf '", ext, "' > ", d, "/", name, ".ext",
-          " && openssl x509 -req -in ", d, "/", name, ".csr -CA ", d, "/", ca_name, ".pem -CAkey ",
-          d, "/", ca_name, ".key -set_serial ", name.size() * 7919 + cn.size(), " -days 2 -out ",
-          d, "/", name, ".pem -extfile ", d, "/", name, ".ext");
+      return absl::StrCat("openssl req ", ec, " -keyout ", d, "/", name, ".key -out ", d, "/", name,
+                          ".csr -subj '/CN=", cn, "' && printf '", ext, "' > ", d, "/", name,
+                          ".ext", " && openssl x509 -req -in ", d, "/", name, ".csr -CA ", d, "/",
+                          ca_name, ".pem -CAkey ", d, "/", ca_name, ".key -set_serial ",
+                          name.size() * 7919 + cn.size(), " -days 2 -out ", d, "/", name,
+                          ".pem -extfile ", d, "/", name, ".ext");
     };
     const std::string server_ext =
         "subjectAltName=IP:127.0.0.1,DNS:localhost\\nbasicConstraints=CA:FALSE\\n"
@@ -82,9 +82,8 @@ class Pki {
   std::string error_;
 };
 
-std::shared_ptr<grpc::ChannelCredentials> Creds(const std::string& ca,
-                                                 const std::string& cert = "",
-                                                 const std::string& key = "") {
+std::shared_ptr<grpc::ChannelCredentials> Creds(const std::string& ca, const std::string& cert = "",
+                                                const std::string& key = "") {
   auto c = client::MakeTlsCredentials(TlsOptions{ca, cert, key});
   return c.ok() ? *c : nullptr;
 }
@@ -101,8 +100,8 @@ class Tls : public ::testing::Test {
     options.flags = {"--tls_cert=" + F("server.pem"), "--tls_key=" + F("server.key"),
                      "--log_errors=false"};
     if (mutual) options.flags.push_back("--tls_client_ca=" + F("ca.pem"));
-    options.probe_credentials = mutual ? Creds(F("ca.pem"), F("client.pem"), F("client.key"))
-                                        : Creds(F("ca.pem"));
+    options.probe_credentials =
+        mutual ? Creds(F("ca.pem"), F("client.pem"), F("client.key")) : Creds(F("ca.pem"));
     return std::make_unique<ServerProcess>(options);
   }
 
@@ -185,12 +184,12 @@ TEST_F(Tls, MutualTlsRequiresAClientCertificateFromTheConfiguredCa) {
   absl::Status no_cert = Probe(*server, Creds(F("ca.pem")));
   EXPECT_EQ(no_cert.code(), absl::StatusCode::kUnavailable) << no_cert;
   // A certificate signed by another CA: refused.
-  absl::Status intruder = Probe(*server, Creds(F("ca.pem"), F("other_client.pem"),
-                                               F("other_client.key")));
+  absl::Status intruder =
+      Probe(*server, Creds(F("ca.pem"), F("other_client.pem"), F("other_client.key")));
   EXPECT_EQ(intruder.code(), absl::StatusCode::kUnavailable) << intruder;
   // A good certificate, but the client trusts another CA for the server: refused.
-  absl::Status other_ca = Probe(*server, Creds(F("other_ca.pem"), F("client.pem"),
-                                               F("client.key")));
+  absl::Status other_ca =
+      Probe(*server, Creds(F("other_ca.pem"), F("client.pem"), F("client.key")));
   EXPECT_EQ(other_ca.code(), absl::StatusCode::kUnavailable) << other_ca;
   // Plaintext: refused.
   absl::Status plain = Probe(*server, nullptr);
@@ -204,8 +203,8 @@ TEST_F(Tls, MutualTlsRequiresAClientCertificateFromTheConfiguredCa) {
   EXPECT_EQ(CliHealth(*server, "--tls_ca=" + F("ca.pem"), &out), 14) << out;
   EXPECT_TRUE(absl::StrContains(out, "error: UNAVAILABLE")) << out;
   EXPECT_EQ(CliHealth(*server,
-                      absl::StrCat("--tls_ca=", F("ca.pem"), " --tls_cert=",
-                                   F("other_client.pem"), " --tls_key=", F("other_client.key")),
+                      absl::StrCat("--tls_ca=", F("ca.pem"), " --tls_cert=", F("other_client.pem"),
+                                   " --tls_key=", F("other_client.key")),
                       &out),
             14)
       << out;
@@ -290,8 +289,9 @@ TEST_F(Tls, PlaintextOnANonLoopbackAddressNeedsThePlaintextFlag) {
   ServerProcess server(refused);
   EXPECT_FALSE(server.ok());
   EXPECT_EQ(server.Wait(), 2);
-  EXPECT_TRUE(absl::StrContains(server.log(), "--listen=0.0.0.0:0 is reachable from other "
-                                              "machines"))
+  EXPECT_TRUE(absl::StrContains(server.log(),
+                                "--listen=0.0.0.0:0 is reachable from other "
+                                "machines"))
       << server.log();
   EXPECT_TRUE(absl::StrContains(server.log(), "--plaintext")) << server.log();
 

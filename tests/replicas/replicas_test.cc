@@ -180,9 +180,8 @@ class ReplicasTest : public ::testing::Test {
           std::vector<std::string>{"--threads=1", "--preload_samples=false"});
       ASSERT_TRUE(s->ok()) << s->log();
     }
-    const std::string target =
-        absl::StrCat("ipv4:", servers_[0]->address(), ",", servers_[1]->address(), ",",
-                     servers_[2]->address());
+    const std::string target = absl::StrCat("ipv4:", servers_[0]->address(), ",",
+                                            servers_[1]->address(), ",", servers_[2]->address());
     grpc::ChannelArguments args;
     args.SetServiceConfigJSON(kServiceConfig);
     std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>> icpt;
@@ -201,8 +200,7 @@ class ReplicasTest : public ::testing::Test {
   void CheckedFk(std::mt19937* rng, std::atomic<int>* failures) {
     std::uniform_real_distribution<double> angle(-3.0, 3.0);
     std::vector<double> q = {angle(*rng), angle(*rng), angle(*rng)};
-    absl::StatusOr<v1::ForwardKinematicsResponse> fk =
-        client_->ForwardKinematics(id_, q, {"tip"});
+    absl::StatusOr<v1::ForwardKinematicsResponse> fk = client_->ForwardKinematics(id_, q, {"tip"});
     if (!fk.ok()) {
       ++*failures;
       ADD_FAILURE() << "FK failed: " << fk.status();
@@ -241,8 +239,7 @@ TEST_F(ReplicasTest, CallsSpreadOverAllReplicasWhichHoldTheSameSkeletonId) {
   int total_ok = 0;
   for (int r = 0; r < 3; ++r) {
     // Round robin over three healthy replicas: each serves about a third of the calls.
-    EXPECT_GE(OkOn(r), 50) << "replica " << r << " served too few calls: "
-                           << stats_.DebugString();
+    EXPECT_GE(OkOn(r), 50) << "replica " << r << " served too few calls: " << stats_.DebugString();
     total_ok += OkOn(r);
   }
   EXPECT_EQ(total_ok, 300) << stats_.DebugString();
@@ -260,8 +257,7 @@ TEST_F(ReplicasTest, CallsSpreadOverAllReplicasWhichHoldTheSameSkeletonId) {
     absl::StatusOr<v1::GetSkeletonResponse> got = direct.GetSkeleton(id_);
     ASSERT_TRUE(got.ok()) << "replica " << r << ": " << got.status();
     EXPECT_EQ(got->info().skeleton_id(), id_);
-    absl::StatusOr<v1::RegisterSkeletonResponse> again =
-        direct.RegisterSkeleton(PlanarThreeLink());
+    absl::StatusOr<v1::RegisterSkeletonResponse> again = direct.RegisterSkeleton(PlanarThreeLink());
     ASSERT_TRUE(again.ok()) << again.status();
     EXPECT_EQ(again->info().skeleton_id(), id_) << "replica " << r;
     EXPECT_TRUE(again->already_registered()) << "replica " << r;
@@ -315,9 +311,9 @@ void ReplicasTest::RunStopOneReplicaMidRun(int signal_number) {
   // The survivors took over the rest.
   EXPECT_GT(OkOn(0), before_kill[0]);
   EXPECT_GT(OkOn(2), before_kill[2]);
-  std::cout << "[ replicas ] signal " << signal_number << " to replica 1; before it: "
-            << before_kill[0] << "/" << before_kill[1] << "/" << before_kill[2]
-            << " OK; at the end: " << stats_.DebugString() << "\n";
+  std::cout << "[ replicas ] signal " << signal_number
+            << " to replica 1; before it: " << before_kill[0] << "/" << before_kill[1] << "/"
+            << before_kill[2] << " OK; at the end: " << stats_.DebugString() << "\n";
 
   client_.reset();
   channel_.reset();

@@ -181,9 +181,8 @@ long StatusFieldKb(pid_t pid, const char* field) {
   std::string line;
   while (std::getline(in, line)) {
     if (line.rfind(field, 0) == 0) {
-      std::vector<std::string> parts =
-          absl::StrSplit(line.substr(std::string(field).size()), absl::ByAnyChar(" \t"),
-                         absl::SkipEmpty());
+      std::vector<std::string> parts = absl::StrSplit(line.substr(std::string(field).size()),
+                                                      absl::ByAnyChar(" \t"), absl::SkipEmpty());
       long kb = -1;
       if (!parts.empty() && absl::SimpleAtoi(parts[0], &kb)) return kb;
     }

@@ -54,7 +54,8 @@ bool FitAngle(double value, double seed, double lower, double upper, double* out
 absl::Status ShapeError(const std::string& why) {
   return absl::InvalidArgumentError(absl::StrCat(
       "method analytic_2link needs one position target moved by exactly two parallel revolute "
-      "joints: ", why));
+      "joints: ",
+      why));
 }
 
 // One position target moved by exactly two independent revolute joints (their parallelism is
@@ -84,12 +85,12 @@ absl::Status CheckShape(const Model& model, const IkWorkspace& ws) {
 // The arm in the plane orthogonal to the common axis a, through the shoulder: u along the
 // first link, w = a x u.
 struct PlanarArm {
-  double s2 = 1.0;    // +1 when the elbow's axis points along a, -1 against
-  double l1 = 0.0;    // distance between the two axes
-  double l2 = 0.0;    // distance from the elbow's axis to the target point
-  double px = 0.0;    // target, in (u, w)
+  double s2 = 1.0;  // +1 when the elbow's axis points along a, -1 against
+  double l1 = 0.0;  // distance between the two axes
+  double l2 = 0.0;  // distance from the elbow's axis to the target point
+  double px = 0.0;  // target, in (u, w)
   double py = 0.0;
-  double phi = 0.0;   // current elbow angle
+  double phi = 0.0;            // current elbow angle
   double height_change = 0.0;  // |change of the target point's height along a| needed
 };
 
@@ -107,9 +108,7 @@ absl::StatusOr<PlanarArm> ProjectArm(const Model& model, IkWorkspace& ws, const 
   arm.s2 = a.dot(a2) > 0.0 ? 1.0 : -1.0;
   const Eigen::Vector3d o1 = pose1.translation;
   const Eigen::Vector3d p = tip.rotation * task.point + tip.translation;
-  const auto perp = [&](const Eigen::Vector3d& x) -> Eigen::Vector3d {
-    return x - a * a.dot(x);
-  };
+  const auto perp = [&](const Eigen::Vector3d& x) -> Eigen::Vector3d { return x - a * a.dot(x); };
   const Eigen::Vector3d v1 = perp(pose2.translation - o1);
   const Eigen::Vector3d v2 = perp(p - pose2.translation);
   arm.l1 = v1.norm();
@@ -156,8 +155,8 @@ struct Branch {
 };
 
 // The branch of elbow angle `theta2` from ws.q (columns c1 shoulder, c2 elbow).
-Branch ElbowBranch(const PlanarArm& arm, double theta2, const Eigen::VectorXd& q,
-                   const Column& c1, const Column& c2, bool respect_limits) {
+Branch ElbowBranch(const PlanarArm& arm, double theta2, const Eigen::VectorXd& q, const Column& c1,
+                   const Column& c2, bool respect_limits) {
   const double q1 = q[c1.q];
   const double q2 = q[c2.q];
   const double theta1 = std::atan2(arm.py, arm.px) -
@@ -166,9 +165,9 @@ Branch ElbowBranch(const PlanarArm& arm, double theta2, const Eigen::VectorXd& q
   double v2_new;
   const bool f1 = FitAngle(q1 + theta1, q1, respect_limits ? c1.lower : -INFINITY,
                            respect_limits ? c1.upper : INFINITY, &v1_new);
-  const bool f2 = FitAngle(q2 + arm.s2 * (theta2 - arm.phi), q2,
-                           respect_limits ? c2.lower : -INFINITY,
-                           respect_limits ? c2.upper : INFINITY, &v2_new);
+  const bool f2 =
+      FitAngle(q2 + arm.s2 * (theta2 - arm.phi), q2, respect_limits ? c2.lower : -INFINITY,
+               respect_limits ? c2.upper : INFINITY, &v2_new);
   Branch branch{q, f1 && f2, 0.0};
   branch.q[c1.q] = v1_new;
   branch.q[c2.q] = v2_new;

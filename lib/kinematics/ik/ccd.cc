@@ -32,8 +32,7 @@ void UpdatePoints(IkWorkspace& ws) {
 
 }  // namespace
 
-AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings,
-                   Budget& budget) {
+AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings, Budget& budget) {
   AttemptLoop loop(settings, budget, /*window=*/32, /*decrease=*/0.95);
   if (!loop.Start(model, ws)) return loop.stop();
   while (loop.Next()) {

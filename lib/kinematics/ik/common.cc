@@ -8,8 +8,8 @@
 #include "kinematics/ik/common.h"
 
 #include <algorithm>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #include "kinematics/fk_kernel.h"
@@ -113,16 +113,14 @@ void RotateStored(const Eigen::Vector3d& w, double* p) {
 
 }  // namespace
 
-void IntegrateColumns(const IkWorkspace& ws, const Eigen::VectorXd& q,
-                      const Eigen::VectorXd& step, bool respect_limits, Eigen::VectorXd& out) {
+void IntegrateColumns(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& step,
+                      bool respect_limits, Eigen::VectorXd& out) {
   if (&out != &q) out = q;
   for (int c = 0; c < ws.cols; ++c) {
     const Column& col = ws.columns[c];
     switch (col.type) {
       case JointType::kRevolute:
-      case JointType::kPrismatic:
-        out[col.q] += step[c];
-        break;
+      case JointType::kPrismatic: out[col.q] += step[c]; break;
       case JointType::kBall:
         if (col.sub == 0) RotateStored(step.segment<3>(c), out.data() + col.q);
         break;
@@ -133,8 +131,7 @@ void IntegrateColumns(const IkWorkspace& ws, const Eigen::VectorXd& q,
           RotateStored(step.segment<3>(c), out.data() + col.q + 3);
         }
         break;
-      default:
-        break;
+      default: break;
     }
   }
   if (respect_limits) ClampColumns(ws, out);
@@ -161,8 +158,7 @@ void RandomColumns(const IkWorkspace& ws, Rng& rng, Eigen::VectorXd& q) {
   }
 }
 
-double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q,
-                    const Eigen::VectorXd& seed) {
+double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed) {
   double sum = 0.0;
   for (int c = 0; c < ws.cols; ++c) {
     const Column& col = ws.columns[c];

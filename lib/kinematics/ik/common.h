@@ -47,7 +47,8 @@ class Budget {
  public:
   Budget(int max_iterations, absl::Time deadline, int clock_period,
          const std::function<bool()>* cancelled = nullptr)
-      : left_(max_iterations), deadline_(deadline),
+      : left_(max_iterations),
+        deadline_(deadline),
         cancelled_(cancelled != nullptr && *cancelled ? cancelled : nullptr),
         check_clock_(deadline != absl::InfiniteFuture() || cancelled_ != nullptr),
         clock_period_(clock_period) {}
@@ -127,8 +128,8 @@ void TaskJacobian(const Model& model, IkWorkspace& ws);
 // out = q (+) step over the moving degrees of freedom (scalars add, ball / free rotations are
 // multiplied on the right by exp(step), free translations add), then, when limits are
 // respected, clamped into them. `out` may alias `q`.
-void IntegrateColumns(const IkWorkspace& ws, const Eigen::VectorXd& q,
-                      const Eigen::VectorXd& step, bool respect_limits, Eigen::VectorXd& out);
+void IntegrateColumns(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& step,
+                      bool respect_limits, Eigen::VectorXd& out);
 
 // ClampColumns
 //
@@ -147,8 +148,7 @@ void RandomColumns(const IkWorkspace& ws, Rng& rng, Eigen::VectorXd& q);
 //
 // Squared distance between q and the seed over the moving degrees of freedom (unbounded revolute
 // modulo 2 pi, ball by angle).
-double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q,
-                    const Eigen::VectorXd& seed);
+double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed);
 
 // SolveStep
 //
@@ -259,8 +259,7 @@ AttemptStop RunDampedLeastSquares(const Model& model, IkWorkspace& ws, const Set
                                   Budget& budget);
 AttemptStop RunJacobianTranspose(const Model& model, IkWorkspace& ws, const Settings& settings,
                                  Budget& budget);
-AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings,
-                   Budget& budget);
+AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings, Budget& budget);
 AttemptStop RunFabrik(const Model& model, IkWorkspace& ws, const Settings& settings,
                       Budget& budget);
 

@@ -12,11 +12,11 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#include "kinematics/text.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "kinematics/configuration.h"
 #include "kinematics/ik/common.h"
+#include "kinematics/text.h"
 
 namespace kin {
 
@@ -33,9 +33,9 @@ const char* IkMethodName(IkMethod method) {
 }
 
 absl::StatusOr<IkMethod> IkMethodFromName(std::string_view name) {
-  for (IkMethod m : {IkMethod::kAnalytic2Link, IkMethod::kPseudoinverse,
-                     IkMethod::kDampedLeastSquares, IkMethod::kJacobianTranspose, IkMethod::kCcd,
-                     IkMethod::kFabrik}) {
+  for (IkMethod m :
+       {IkMethod::kAnalytic2Link, IkMethod::kPseudoinverse, IkMethod::kDampedLeastSquares,
+        IkMethod::kJacobianTranspose, IkMethod::kCcd, IkMethod::kFabrik}) {
     if (name == IkMethodName(m)) return m;
   }
   return absl::InvalidArgumentError(absl::StrCat(
@@ -92,21 +92,23 @@ absl::Status ValidateScalars(const IkRequest& r) {
         absl::StrFormat("step_length must be in (0, 2], got %g", r.step_length));
   }
   if (!(r.initial_damping >= 0.0) || !std::isfinite(r.initial_damping)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "initial_damping must be a finite value >= 0, got %g", r.initial_damping));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("initial_damping must be a finite value >= 0, got %g", r.initial_damping));
   }
   switch (r.method) {
-    case IkMethod::kAnalytic2Link: case IkMethod::kPseudoinverse:
-    case IkMethod::kDampedLeastSquares: case IkMethod::kJacobianTranspose:
-    case IkMethod::kCcd: case IkMethod::kFabrik:
-      break;
+    case IkMethod::kAnalytic2Link:
+    case IkMethod::kPseudoinverse:
+    case IkMethod::kDampedLeastSquares:
+    case IkMethod::kJacobianTranspose:
+    case IkMethod::kCcd:
+    case IkMethod::kFabrik: break;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("method: unknown value ", static_cast<int>(r.method)));
   }
   switch (r.continuity) {
-    case Continuity::kFirstSolution: case Continuity::kNearestToSeed:
-      break;
+    case Continuity::kFirstSolution:
+    case Continuity::kNearestToSeed: break;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("continuity: unknown value ", static_cast<int>(r.continuity)));
@@ -117,8 +119,8 @@ absl::Status ValidateScalars(const IkRequest& r) {
 
 absl::Status ValidateSeed(const Model& model, const Eigen::VectorXd& seed) {
   if (seed.size() != model.nq) {
-    return absl::InvalidArgumentError(absl::StrCat("seed has size ", seed.size(),
-                                                   ", the model needs nq = ", model.nq));
+    return absl::InvalidArgumentError(
+        absl::StrCat("seed has size ", seed.size(), ", the model needs nq = ", model.nq));
   }
   for (int i = 0; i < model.nq; ++i) {
     if (!std::isfinite(seed[i])) {
@@ -131,9 +133,9 @@ absl::Status ValidateSeed(const Model& model, const Eigen::VectorXd& seed) {
     const int at = model.idx_q[f] + (t == JointType::kFree ? 3 : 0);
     const double norm = seed.segment<4>(at).norm();
     if (std::abs(norm - 1.0) > 1e-6) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "seed[%d..%d]: quaternion of joint '%s' has norm %.9g, expected 1", at, at + 3,
-          model.joint_names[f], norm));
+      return absl::InvalidArgumentError(
+          absl::StrFormat("seed[%d..%d]: quaternion of joint '%s' has norm %.9g, expected 1", at,
+                          at + 3, model.joint_names[f], norm));
     }
   }
   return absl::OkStatus();
@@ -155,9 +157,9 @@ absl::Status ResolveLockedJoints(const Model& model, IkWorkspace& ws, const IkRe
           absl::StrCat("locked_joints[", i, "]: joint '", name, "' is fixed"));
     }
     if (model.mimic_leader[fi] >= 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "locked_joints[", i, "]: joint '", name, "' is a mimic; lock its leader '",
-          model.joint_names[model.mimic_leader[fi]], "'"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("locked_joints[", i, "]: joint '", name, "' is a mimic; lock its leader '",
+                       model.joint_names[model.mimic_leader[fi]], "'"));
     }
     for (int k = 0; k < JointNv(model.joint_type[fi]); ++k) ws.locked_v[model.idx_v[fi] + k] = 1;
   }
@@ -169,14 +171,14 @@ absl::Status ResolvePosition(const IkTarget& target, const std::string& field, T
                              int& rows) {
   if (!target.position.has_value()) return absl::OkStatus();
   if (!Finite3(*target.position)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s.position = (%g, %g, %g) is not finite", field, target.position->x(),
-        target.position->y(), target.position->z()));
+    return absl::InvalidArgumentError(absl::StrFormat("%s.position = (%g, %g, %g) is not finite",
+                                                      field, target.position->x(),
+                                                      target.position->y(), target.position->z()));
   }
   if (!(target.position_weight > 0.0) || !std::isfinite(target.position_weight)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s.position_weight must be finite and > 0 when a position is set, got %g", field,
-        target.position_weight));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s.position_weight must be finite and > 0 when a position is set, got %g",
+                        field, target.position_weight));
   }
   task.has_position = true;
   task.position = *target.position;
@@ -193,13 +195,13 @@ absl::Status ResolveOrientation(const IkTarget& target, const std::string& field
   const double norm = quat.coeffs().norm();
   if (!quat.coeffs().allFinite() || std::abs(norm - 1.0) > 1e-6) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "%s.orientation = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g)",
-        field, quat.w(), quat.x(), quat.y(), quat.z(), norm));
+        "%s.orientation = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g)", field,
+        quat.w(), quat.x(), quat.y(), quat.z(), norm));
   }
   if (!(target.orientation_weight > 0.0) || !std::isfinite(target.orientation_weight)) {
     return absl::InvalidArgumentError(absl::StrFormat(
-        "%s.orientation_weight must be finite and > 0 when an orientation is set, got %g",
-        field, target.orientation_weight));
+        "%s.orientation_weight must be finite and > 0 when an orientation is set, got %g", field,
+        target.orientation_weight));
   }
   task.has_orientation = true;
   task.rotation = quat.normalized().toRotationMatrix();
@@ -217,8 +219,7 @@ absl::Status ResolveTargets(const Model& model, IkWorkspace& ws, const IkRequest
     const std::string field = absl::StrCat("targets[", i, "]");
     absl::StatusOr<FrameIndex> f = model.FindFrame(target.frame);
     if (!f.ok()) {
-      return absl::NotFoundError(
-          absl::StrCat(field, ".frame: unknown frame ", Echo(target.frame)));
+      return absl::NotFoundError(absl::StrCat(field, ".frame: unknown frame ", Echo(target.frame)));
     }
     if (!target.position.has_value() && !target.orientation.has_value()) {
       return absl::InvalidArgumentError(
@@ -390,21 +391,19 @@ AttemptStop RunMethod(IkMethod method, const Model& model, IkWorkspace& ws,
       return ik_internal::RunPseudoinverse(model, ws, settings, budget);
     case IkMethod::kJacobianTranspose:
       return ik_internal::RunJacobianTranspose(model, ws, settings, budget);
-    case IkMethod::kCcd:
-      return ik_internal::RunCcd(model, ws, settings, budget);
-    case IkMethod::kFabrik:
-      return ik_internal::RunFabrik(model, ws, settings, budget);
+    case IkMethod::kCcd: return ik_internal::RunCcd(model, ws, settings, budget);
+    case IkMethod::kFabrik: return ik_internal::RunFabrik(model, ws, settings, budget);
     case IkMethod::kDampedLeastSquares:
     case IkMethod::kAnalytic2Link:
-    default:
-      return ik_internal::RunDampedLeastSquares(model, ws, settings, budget);
+    default: return ik_internal::RunDampedLeastSquares(model, ws, settings, budget);
   }
 }
 
 int DefaultAttemptIterations(IkMethod method) {
   switch (method) {
     case IkMethod::kJacobianTranspose: return 4000;
-    case IkMethod::kCcd: case IkMethod::kFabrik: return 400;
+    case IkMethod::kCcd:
+    case IkMethod::kFabrik: return 400;
     default: return 64;
   }
 }
@@ -495,8 +494,8 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
   if (request.method == IkMethod::kFabrik) ik_internal::PrepareFabrik(model, ws);
   const bool costly_iterations =
       request.method == IkMethod::kCcd || request.method == IkMethod::kFabrik;
-  ik_internal::Budget budget(request.max_iterations, request.deadline,
-                             costly_iterations ? 1 : 8, &request.cancelled);
+  ik_internal::Budget budget(request.max_iterations, request.deadline, costly_iterations ? 1 : 8,
+                             &request.cancelled);
   const ik_internal::Evaluation first = ik_internal::Evaluate(model, ws, settings, ws.q, ws.error);
   ws.best_cost = std::numeric_limits<double>::infinity();
   ik_internal::RecordBest(ws, ws.q, first.cost);
@@ -520,8 +519,7 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
 }
 
 // Errors at result->q (per target and the largest), convergence.
-void ReportErrors(const Model& model, IkWorkspace& ws, const Settings& settings,
-                  IkResult* result) {
+void ReportErrors(const Model& model, IkWorkspace& ws, const Settings& settings, IkResult* result) {
   const ik_internal::Evaluation final_eval =
       ik_internal::Evaluate(model, ws, settings, result->q, ws.error);
   result->converged = final_eval.converged;

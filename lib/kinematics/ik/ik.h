@@ -21,8 +21,8 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
-#include <string_view>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -94,7 +94,7 @@ enum class Continuity {
 struct IkTarget {
   std::string frame;  // frame name (Model::frame_names); kNotFound when unknown
   Eigen::Vector3d point_in_frame = Eigen::Vector3d::Zero();  // metres, in `frame`'s axes
-  std::optional<Eigen::Vector3d> position;  // metres, world (root) frame
+  std::optional<Eigen::Vector3d> position;                   // metres, world (root) frame
   // World orientation of `frame`; a unit quaternion (norm within 1e-6 of 1).
   std::optional<Eigen::Quaterniond> orientation;
   // Weights (finite and > 0 for the parts present; ignored for absent parts) of the squared
@@ -132,7 +132,7 @@ struct IkRequest {
   // Restart from a random configuration within the limits (drawn from random_seed) when an
   // attempt stalls. A target provably out of reach gets at most 2 restarts.
   bool restarts = true;
-  int max_restarts = 1000;  // >= 0; attempts = 1 + restarts used
+  int max_restarts = 1000;   // >= 0; attempts = 1 + restarts used
   uint64_t random_seed = 0;  // seeds the restarts: the same request gives the same answer
   // When true (default) no returned or intermediate configuration leaves the joint limits
   // (Jacobian methods: the lecture's column removal; ccd / fabrik: clamping).
@@ -158,14 +158,14 @@ struct IkResult {
   Eigen::VectorXd q;  // the configuration reached (the best one when not converged), size nq
   bool converged = false;
   std::vector<IkTargetError> target_errors;  // one per request target, at q
-  double position_error = 0.0;     // worst over targets, metres
-  double orientation_error = 0.0;  // worst over targets, radians
-  int iterations = 0;              // over all attempts
-  int restarts = 0;                // restarts used (attempts - 1)
+  double position_error = 0.0;               // worst over targets, metres
+  double orientation_error = 0.0;            // worst over targets, radians
+  int iterations = 0;                        // over all attempts
+  int restarts = 0;                          // restarts used (attempts - 1)
   // Diagnostic: how many times a joint was held at a limit (its Jacobian column removed, the
   // lecture's rule) over the solve; 0 for ccd, fabrik and analytic_2link (they clamp).
   int limit_holds = 0;
-  absl::Duration elapsed;          // wall time of the solve
+  absl::Duration elapsed;  // wall time of the solve
   IkMethod method = IkMethod::kDampedLeastSquares;
   StopReason stop_reason = StopReason::kIterationLimit;
   // analytic_2link only: both elbow branches (the returned one first), each a full configuration.

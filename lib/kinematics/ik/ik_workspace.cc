@@ -4,8 +4,7 @@
 
 namespace kin {
 
-IkWorkspace::IkWorkspace(const Model& m)
-    : model(&m), world_T_frame(m.num_frames()) {
+IkWorkspace::IkWorkspace(const Model& m) : model(&m), world_T_frame(m.num_frames()) {
   tasks.reserve(4);
   columns.reserve(m.nv);
   frames.reserve(m.num_frames());

@@ -57,11 +57,11 @@ struct Task {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // in frame
   bool has_position = false;
   bool has_orientation = false;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();         // world
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();     // world
-  double sqrt_wp = 1.0;  // square roots of the weights
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();      // world
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // world
+  double sqrt_wp = 1.0;                                    // square roots of the weights
   double sqrt_wo = 1.0;
-  int32_t row = 0;       // first row in the stacked error
+  int32_t row = 0;         // first row in the stacked error
   int32_t path_begin = 0;  // range in IkWorkspace::path
   int32_t path_end = 0;
   // Current state (after Evaluate).
@@ -93,11 +93,11 @@ struct IkWorkspace {
   std::vector<Pose> world_T_frame;
 
   // Iteration state.
-  Eigen::VectorXd q;        // current configuration
-  Eigen::VectorXd q_trial;  // candidate configuration
-  Eigen::VectorXd q_best;   // best configuration of the solve
-  Eigen::VectorXd q_seed;   // the (clamped) seed
-  Eigen::VectorXd q_found;  // nearest-to-seed solution so far
+  Eigen::VectorXd q;            // current configuration
+  Eigen::VectorXd q_trial;      // candidate configuration
+  Eigen::VectorXd q_best;       // best configuration of the solve
+  Eigen::VectorXd q_seed;       // the (clamped) seed
+  Eigen::VectorXd q_found;      // nearest-to-seed solution so far
   Eigen::VectorXd error;        // stacked weighted error, rows
   Eigen::VectorXd error_trial;  // stacked weighted error at q_trial
   Eigen::MatrixXd jacobian;     // weighted task Jacobian, rows x cols
@@ -118,7 +118,7 @@ struct IkWorkspace {
   std::vector<int32_t> desc_begin;   // descendants of node i: desc[desc_begin[i]..desc_end[i])
   std::vector<int32_t> desc_end;
   std::vector<int32_t> desc;
-  std::vector<double> node_length;  // distance to the parent node
+  std::vector<double> node_length;             // distance to the parent node
   std::vector<Eigen::Vector3d> node_now;       // current positions
   std::vector<Eigen::Vector3d> node_backward;  // after the backward pass
   std::vector<Eigen::Vector3d> node_forward;   // after the forward pass
