@@ -108,10 +108,18 @@ grpc::ServerUnaryReactor* KinematicsService::Dispatch(
     call->Complete(live);
     return call;
   }
-  absl::Status parsed = ParseRaw(*raw, absl::StrCat(method, ": the request"), &call->request);
-  if (!parsed.ok() && ctx->IsCancelled()) {
-    // A call cancelled before its request arrived has no bytes to decode: say so.
-    parsed = absl::CancelledError(absl::StrCat(method, ": the call was cancelled"));
+  absl::Status parsed;
+  if (!raw->Valid()) {
+    // No request message at all (an empty message is a valid, zero-length buffer): the client
+    // cancelled or reset the stream before its request arrived. The cancellation may not have
+    // reached the context yet, so this is not left to ctx->IsCancelled().
+    parsed = absl::CancelledError(absl::StrCat(
+        method, ": the call was cancelled before its request arrived (no request message)"));
+  } else {
+    parsed = ParseRaw(*raw, absl::StrCat(method, ": the request"), &call->request);
+    if (!parsed.ok() && ctx->IsCancelled()) {
+      parsed = absl::CancelledError(absl::StrCat(method, ": the call was cancelled"));
+    }
   }
   if (!parsed.ok()) {
     LogFailure(method, parsed);
