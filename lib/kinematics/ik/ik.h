@@ -87,23 +87,104 @@ enum class Continuity {
   kNearestToSeed,
 };
 
-// IkTarget
+// AxisBounds
 //
-// One goal: the point `point_in_frame` fixed in frame `frame` should reach `position` and / or
-// the frame should reach `orientation`. At least one of the two must be set.
-struct IkTarget {
-  std::string frame;  // frame name (Model::frame_names); kNotFound when unknown
-  Eigen::Vector3d point_in_frame = Eigen::Vector3d::Zero();  // metres, in `frame`'s axes
-  std::optional<Eigen::Vector3d> position;                   // metres, world (root) frame
-  // World orientation of `frame`; a unit quaternion (norm within 1e-6 of 1).
-  std::optional<Eigen::Quaterniond> orientation;
-  // Weights (finite and > 0 for the parts present; ignored for absent parts) of the squared
-  // position error (1/m^2) and squared orientation error (1/rad^2) in the least-squares cost;
-  // they balance targets and components against each other. Convergence uses the tolerances.
-  double position_weight = 1.0;
-  double orientation_weight = 1.0;
+// Per-component tolerance box (TRAC-IK's "bounds"): component i is satisfied when it lies in
+// [lower[i], upper[i]]. A component with both bounds infinite is free: it adds no error and no
+// Jacobian row. lower <= upper, no NaN.
+struct AxisBounds {
+  Eigen::Vector3d lower = Eigen::Vector3d::Zero();
+  Eigen::Vector3d upper = Eigen::Vector3d::Zero();
 };
 
+// IkCone
+//
+// Orientation cone: the unit axis `axis` of the tool (in tool axes) must lie within `max_angle`
+// (radians, in (0, pi]) of the unit `direction` (in the target's reference frame axes).
+struct IkCone {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();
+  double max_angle = 0.0;
+};
+
+// IkLookAt
+//
+// Aiming: the unit axis `axis` of the tool (in tool axes) must point at `point` (metres, in the
+// target's reference frame). Its error is the angle between the axis and the direction from the
+// tool's origin to the point.
+struct IkLookAt {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+};
+
+// IkTarget
+//
+// One goal on a tool: the pose (point_in_frame, tool_orientation) fixed in frame `frame`. The
+// tool should reach `position` and / or `orientation`, given in `reference_frame`, which may
+// itself move with q (a hand relative to the other hand); the error and its Jacobian are those
+// of the relative pose. The target frame is reference_frame * (position, orientation) (each part
+// identity when unset); per-axis bounds are expressed in its axes. At least one of position,
+// orientation, cone and look_at must be set.
+struct IkTarget {
+  std::string frame;  // frame name (Model::frame_names, or "world"); kNotFound when unknown
+  Eigen::Vector3d point_in_frame = Eigen::Vector3d::Zero();  // metres, in `frame`'s axes
+  // Orientation of the tool in `frame`; a unit quaternion. The orientation goal, cone and
+  // look-at axes apply to the tool's axes.
+  Eigen::Quaterniond tool_orientation = Eigen::Quaterniond::Identity();
+  // Frame the position, orientation, cone direction and look-at point are given in. Empty: the
+  // request's chain base when one is set, else the root; "world" is always the root.
+  std::string reference_frame;
+  std::optional<Eigen::Vector3d> position;  // metres, in reference_frame
+  // Orientation of the tool in reference_frame; a unit quaternion (norm within 1e-6 of 1).
+  std::optional<Eigen::Quaterniond> orientation;
+  // Allowed offset of the tool's position from `position`, in the target frame's axes (metres).
+  // Unset: exactly [0, 0] on every axis (a point target). Needs `position`.
+  std::optional<AxisBounds> position_bounds;
+  // Allowed rotation of the tool from `orientation`: bounds on the rotation vector
+  // log(R_target^T R_tool) in the target frame's axes (radians); e.g. z in (-inf, inf) leaves
+  // the rotation about the target's z free (5-DOF targets). Needs `orientation`.
+  std::optional<AxisBounds> orientation_bounds;
+  std::optional<IkCone> cone;
+  std::optional<IkLookAt> look_at;
+  // Weights (finite and > 0 for the parts present; ignored for absent parts) of the squared
+  // position error (1/m^2) and squared orientation error (1/rad^2, also cone and look-at) in
+  // the least-squares cost; they balance targets and components against each other.
+  // Convergence uses the tolerances.
+  double position_weight = 1.0;
+  double orientation_weight = 1.0;
+  // Priority level (>= 0, 0 the highest). Level 0 is solved first (restarts, convergence);
+  // each lower level is then solved in the null space of the levels above it and can never
+  // degrade them. Levels need not be contiguous.
+  int priority = 0;
+};
+
+// IkJointWeight
+//
+// Weight of a joint in the step metric: a weight w > 1 makes the joint w times costlier to move
+// (the step minimizes sum w_j dq_j^2), so lighter joints do the work.
+struct IkJointWeight {
+  std::string joint;  // Model::dof_joint_names or the frame the joint moves
+  double weight = 1.0;  // finite, > 0
+};
+
+// IkObjectives
+//
+// Secondary objectives, optimized in the null space of the targets once the targets have
+// converged; only configurations that keep every level-0 target within tolerance are accepted,
+// so they never change whether a solve converges. Weights >= 0; 0 turns an objective off.
+struct IkObjectives {
+  // Attraction to `posture` (size nq; empty: the seed, i.e. minimal displacement from the
+  // seed): 0.5 * weight * |q (-) posture|^2 over the moving joints.
+  double posture_weight = 0.0;
+  Eigen::VectorXd posture;
+  // Joint-limit avoidance: 0.5 * weight * sum ((q - mid) / (upper - lower))^2 over bounded
+  // moving scalar joints.
+  double limit_centering_weight = 0.0;
+  // Manipulability: - weight * log det(J J^T) of the level-0 targets (away from singularities).
+  double manipulability_weight = 0.0;
+  // Iterations of the null-space phase (> 0).
+  int max_iterations = 200;
+};
 // IkRequest
 //
 // Everything a solve needs. Plain data with defaults: a service layer maps each field.
@@ -140,6 +221,26 @@ struct IkRequest {
   // Joint names (Model::dof_joint_names, or the name of the frame a joint moves) kept at their
   // seed value; kNotFound when unknown, kInvalidArgument for a fixed or mimic joint.
   std::vector<std::string> locked_joints;
+  // Chain: when `base` or `tips` is set, only the joints on the paths from `base` (the root
+  // when empty) down to each tip move (every other joint is locked), and targets without a
+  // reference_frame are given in `base`. Tips default to the targets' frames. The base must be
+  // an ancestor of every tip (kInvalidArgument); kNotFound for unknown names.
+  std::string base;
+  std::vector<std::string> tips;
+  // When not empty, only these joints (names as locked_joints) may move (intersected with the
+  // chain, minus locked_joints).
+  std::vector<std::string> active_joints;
+  // Per-joint weights of the step metric (joints not listed weigh 1).
+  std::vector<IkJointWeight> joint_weights;
+  IkObjectives objectives;
+  // Continuity radius (radians / metres, >= 0; 0: off). With kNearestToSeed, the restart loop
+  // stops at the first converged configuration within this distance of the seed (largest
+  // per-joint difference, as max_joint_step measures it).
+  double continuity_radius = 0.0;
+  // Largest accepted per-joint change from the seed (> 0; 0: off). A converged configuration
+  // farther than this is not returned: the result is the best configuration within the bound
+  // (converged false, IkResult::joint_step_exceeded true) unless one converges within it.
+  double max_joint_step = 0.0;
   Continuity continuity = Continuity::kFirstSolution;
   // The lecture's step length gamma for pseudoinverse and jacobian_transpose, in (0, 2].
   double step_length = 1.0;
@@ -151,6 +252,14 @@ struct IkRequest {
 struct IkTargetError {
   double position_error = 0.0;     // metres; 0 when the target has no position
   double orientation_error = 0.0;  // radians; 0 when the target has no orientation
+};
+
+// IkLevelResidual: the worst errors of the targets of one priority level at IkResult::q.
+struct IkLevelResidual {
+  int priority = 0;
+  double position_error = 0.0;
+  double orientation_error = 0.0;
+  bool converged = false;
 };
 
 // IkResult
@@ -170,6 +279,16 @@ struct IkResult {
   StopReason stop_reason = StopReason::kIterationLimit;
   // analytic_2link only: both elbow branches (the returned one first), each a full configuration.
   std::vector<Eigen::VectorXd> branches;
+  // One per priority level present, highest (0) first.
+  std::vector<IkLevelResidual> levels;
+  // Largest per-joint change from the seed (radians or metres; ball / free rotations by angle;
+  // unbounded revolute joints modulo 2 pi, as returned: wrapped to the value nearest the seed).
+  double max_joint_step = 0.0;
+  // The request's max_joint_step refused every converged configuration it found.
+  bool joint_step_exceeded = false;
+  // Value of the secondary objectives (IkObjectives) at q; 0 when none is set.
+  double objective = 0.0;
+  int objective_iterations = 0;  // iterations of the null-space phase
 };
 
 // SolveIk
