@@ -15,6 +15,8 @@ namespace kin {
 absl::StatusOr<FrameIndex> Model::FindFrame(absl::string_view name) const {
   auto it = frame_by_name.find(name);
   if (it == frame_by_name.end()) {
+    // "world" names the root whatever the root link is called (URDF roots often are not).
+    if (name == "world") return FrameIndex(0);
     return absl::NotFoundError(
         absl::StrCat("frame ", Echo(name), " is not in skeleton ", Echo(skeleton.name)));
   }

@@ -124,7 +124,8 @@ struct Model {
 
   // FindFrame
   //
-  // Index of the frame called `name`; kNotFound naming it otherwise.
+  // Index of the frame called `name`; "world" names the root (frame 0) unless a frame is
+  // called "world". kNotFound naming it otherwise.
   [[nodiscard]] absl::StatusOr<FrameIndex> FindFrame(absl::string_view name) const;
   // FindJoint
   //

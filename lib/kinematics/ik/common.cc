@@ -31,12 +31,15 @@ void ChainFk(const Model& model, IkWorkspace& ws, const Eigen::VectorXd& q) {
   }
 }
 
-Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& settings,
-                    const Eigen::VectorXd& q, Eigen::VectorXd& error) {
-  ChainFk(model, ws, q);
-  Evaluation ev;
-  ev.converged = true;
-  for (Task& task : ws.tasks) {
+bool EvaluateTasks(IkWorkspace& ws, const Settings& settings, int begin, int end,
+                   Eigen::VectorXd& error) {
+  bool converged = true;
+  for (int t = begin; t < end; ++t) {
+    Task& task = ws.tasks[t];
+    if (task.general) {
+      if (!EvaluateGeneralTask(ws, settings, task, error.data())) converged = false;
+      continue;
+    }
     const Pose& pose = ws.world_T_frame[task.frame];
     task.point_world.noalias() = pose.rotation * task.point;
     task.point_world += pose.translation;
@@ -46,7 +49,7 @@ Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& setting
       task.position_error = e.norm();
       error.segment<3>(row) = task.sqrt_wp * e;
       row += 3;
-      if (!(task.position_error <= settings.position_tolerance)) ev.converged = false;
+      if (!(task.position_error <= settings.position_tolerance)) converged = false;
     }
     if (task.has_orientation) {
       Eigen::Matrix3d r_err;
@@ -54,19 +57,31 @@ Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& setting
       const Eigen::Vector3d w = RotationLog(r_err);
       task.orientation_error = w.norm();
       error.segment<3>(row) = task.sqrt_wo * w;
-      if (!(task.orientation_error <= settings.orientation_tolerance)) ev.converged = false;
+      if (!(task.orientation_error <= settings.orientation_tolerance)) converged = false;
     }
   }
-  ev.cost = 0.5 * error.squaredNorm();
+  return converged;
+}
+
+Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& settings,
+                    const Eigen::VectorXd& q, Eigen::VectorXd& error) {
+  ChainFk(model, ws, q);
+  Evaluation ev;
+  ev.converged = EvaluateTasks(ws, settings, 0, ws.primary_tasks, error);
+  ev.cost = 0.5 * error.head(ws.rows).squaredNorm();
   if (!std::isfinite(ev.cost)) ev.converged = false;
   return ev;
 }
 
-void TaskJacobian(const Model& model, IkWorkspace& ws) {
-  Eigen::MatrixXd& jac = ws.jacobian;
+void TaskRows(const Model& model, IkWorkspace& ws, int begin, int end, Eigen::MatrixXd& jac) {
   jac.setZero();
   const FkStep* steps = model.fk_steps.data();
-  for (const Task& task : ws.tasks) {
+  for (int t = begin; t < end; ++t) {
+    const Task& task = ws.tasks[t];
+    if (task.general) {
+      GeneralTaskRows(model, ws, task, jac);
+      continue;
+    }
     const int pos_row = task.row;
     const int rot_row = task.row + (task.has_position ? 3 : 0);
     for (int32_t k = task.path_begin; k < task.path_end; ++k) {
@@ -83,6 +98,10 @@ void TaskJacobian(const Model& model, IkWorkspace& ws) {
           });
     }
   }
+}
+
+void TaskJacobian(const Model& model, IkWorkspace& ws) {
+  TaskRows(model, ws, 0, ws.primary_tasks, ws.jacobian);
 }
 
 void ClampColumns(const IkWorkspace& ws, Eigen::VectorXd& q) {
@@ -177,6 +196,35 @@ double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen
     }
   }
   return sum;
+}
+
+double MaxJointStep(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed) {
+  double largest = 0.0;
+  for (int c = 0; c < ws.cols; ++c) {
+    const Column& col = ws.columns[c];
+    const bool scalar = col.type == JointType::kRevolute || col.type == JointType::kPrismatic ||
+                        (col.type == JointType::kFree && col.sub < 3);
+    if (scalar) {
+      double d = q[col.q + col.sub] - seed[col.q + col.sub];
+      if (col.type == JointType::kRevolute && !col.bounded) d = WrapAngle(d);
+      largest = std::max(largest, std::abs(d));
+    } else if ((col.type == JointType::kBall && col.sub == 0) ||
+               (col.type == JointType::kFree && col.sub == 3)) {
+      const int off = col.type == JointType::kFree ? 3 : 0;
+      const Eigen::Quaterniond a = LoadQuaternion(q.data() + col.q + off).normalized();
+      const Eigen::Quaterniond b = LoadQuaternion(seed.data() + col.q + off).normalized();
+      largest = std::max(largest, QuatLog(b.conjugate() * a).norm());
+    }
+  }
+  return largest;
+}
+
+void WrapContinuous(const IkWorkspace& ws, const Eigen::VectorXd& seed, Eigen::VectorXd& q) {
+  for (const Column& col : ws.columns) {
+    if (col.type != JointType::kRevolute || col.bounded) continue;
+    const double s = seed[col.q];
+    q[col.q] = s + WrapAngle(q[col.q] - s);
+  }
 }
 
 bool CholeskySolveInPlace(double* a, int n, int lda, double* b) {
@@ -319,6 +367,12 @@ void SolveFree(IkWorkspace& ws, double lambda, int free_count) {
 
 int SolveStep(IkWorkspace& ws, const Eigen::VectorXd& q, double lambda, bool respect_limits) {
   const int n = ws.cols;
+  // Joint weights: solve for y = W^(1/2) dq with the columns scaled by W^(-1/2) (the weighted
+  // least-norm step), then map back; `scale` is 1 for every column without weights.
+  const double* scale = ws.weighted ? ws.column_scale.data() : nullptr;
+  if (scale != nullptr) {
+    for (int c = 0; c < n; ++c) ws.jacobian.col(c) *= scale[c];
+  }
   std::fill(ws.held.begin(), ws.held.end(), 0);
   ws.held_step.setZero();
   ws.residual = ws.error;
@@ -332,7 +386,8 @@ int SolveStep(IkWorkspace& ws, const Eigen::VectorXd& q, double lambda, bool res
       const Column& col = ws.columns[c];
       if (ws.held[c] || !col.bounded) continue;
       const double value = q[col.q + col.sub];
-      const double next = value + ws.step[c];
+      const double s = scale != nullptr ? scale[c] : 1.0;
+      const double next = value + s * ws.step[c];
       double target;
       if (next > col.upper) {
         target = col.upper;
@@ -343,7 +398,7 @@ int SolveStep(IkWorkspace& ws, const Eigen::VectorXd& q, double lambda, bool res
       }
       // Hold the joint at its limit and remove its column.
       ws.held[c] = 1;
-      ws.held_step[c] = target - value;
+      ws.held_step[c] = (target - value) / s;
       ws.residual.noalias() -= ws.jacobian.col(c) * ws.held_step[c];
       --free_count;
       ++held_count;
@@ -354,11 +409,18 @@ int SolveStep(IkWorkspace& ws, const Eigen::VectorXd& q, double lambda, bool res
   for (int c = 0; c < n; ++c) {
     if (ws.held[c]) ws.step[c] = ws.held_step[c];
   }
+  if (scale != nullptr) {
+    for (int c = 0; c < n; ++c) {
+      ws.step[c] *= scale[c];
+      ws.jacobian.col(c) /= scale[c];
+    }
+  }
   return held_count;
 }
 
 void RecordBest(IkWorkspace& ws, const Eigen::VectorXd& q, double cost) {
   if (cost < ws.best_cost) {
+    if (ws.max_joint_step > 0.0 && MaxJointStep(ws, q, ws.q_seed) > ws.max_joint_step) return;
     ws.best_cost = cost;
     ws.q_best = q;
   }

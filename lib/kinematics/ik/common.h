@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "absl/status/status.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "kinematics/configuration.h"
@@ -102,6 +103,13 @@ struct Evaluation {
   bool converged = false;
 };
 
+// SetUp (setup.cc)
+//
+// Resolves the request's chain, active / locked joints, weights and targets (tasks ordered by
+// priority, ws.levels), the frames to compute, the moving columns and paths, and sizes the
+// buffers. Errors name the request field.
+[[nodiscard]] absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request);
+
 // ChainFk
 //
 // world_T_frame for every frame in ws.frames (into ws.world_T_frame), from q (size nq, unit
@@ -114,6 +122,27 @@ void ChainFk(const Model& model, IkWorkspace& ws, const Eigen::VectorXd& q);
 // world points in ws.tasks, the cost and whether every target is within tolerance.
 Evaluation Evaluate(const Model& model, IkWorkspace& ws, const Settings& settings,
                     const Eigen::VectorXd& q, Eigen::VectorXd& error);
+
+// EvaluateTasks
+//
+// Errors of ws.tasks[begin, end) at the poses of the last ChainFk into `error` (rows from each
+// task's row: a level's stacked error), per-task errors in ws.tasks. True when all are within
+// tolerance.
+bool EvaluateTasks(IkWorkspace& ws, const Settings& settings, int begin, int end,
+                   Eigen::VectorXd& error);
+
+// TaskRows
+//
+// The weighted Jacobian of ws.tasks[begin, end) (a level) into `jac` (its rows x ws.cols), at
+// the state of the last EvaluateTasks over them.
+void TaskRows(const Model& model, IkWorkspace& ws, int begin, int end, Eigen::MatrixXd& jac);
+
+// General goals (goals.cc): a task with `general` set. EvaluateGeneralTask writes its error
+// rows into error[task.row ...] and its state; true when within tolerance. GeneralTaskRows
+// writes its Jacobian rows into `jac` (uses ws.tool_jacobian, ws.ref_jacobian).
+bool EvaluateGeneralTask(const IkWorkspace& ws, const Settings& settings, Task& task,
+                         double* error);
+void GeneralTaskRows(const Model& model, IkWorkspace& ws, const Task& task, Eigen::MatrixXd& jac);
 
 // TaskJacobian
 //
@@ -150,6 +179,19 @@ void RandomColumns(const IkWorkspace& ws, Rng& rng, Eigen::VectorXd& q);
 // modulo 2 pi, ball by angle).
 double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed);
 
+// MaxJointStep
+//
+// Largest per-degree-of-freedom difference between q and the seed over the moving joints
+// (scalars by absolute difference, unbounded revolute modulo 2 pi, ball / free rotations by
+// angle).
+double MaxJointStep(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed);
+
+// WrapContinuous
+//
+// Moves every moving unbounded revolute joint of q to the representative (modulo 2 pi)
+// nearest its seed value: the same pose.
+void WrapContinuous(const IkWorkspace& ws, const Eigen::VectorXd& seed, Eigen::VectorXd& q);
+
 // SolveStep
 //
 // ws.step = argmin |ws.error - J dq|^2 + lambda |dq|^2 (J = ws.jacobian), through the smaller
@@ -170,7 +212,8 @@ bool CholeskySolveInPlace(double* a, int n, int lda, double* b);
 
 // RecordBest
 //
-// Keeps q in ws.q_best when its cost is the lowest of the solve.
+// Keeps q in ws.q_best when its cost is the lowest of the solve (among configurations within
+// ws.max_joint_step of the seed when that bound is set).
 void RecordBest(IkWorkspace& ws, const Eigen::VectorXd& q, double cost);
 
 // Joint-at-a-time helpers shared by ccd and fabrik.
@@ -262,6 +305,24 @@ AttemptStop RunJacobianTranspose(const Model& model, IkWorkspace& ws, const Sett
 AttemptStop RunCcd(const Model& model, IkWorkspace& ws, const Settings& settings, Budget& budget);
 AttemptStop RunFabrik(const Model& model, IkWorkspace& ws, const Settings& settings,
                       Budget& budget);
+
+// RefineInNullSpace (null_space.cc)
+//
+// From ws.q_found (its first level converged), lowers the lower levels' errors (each in the
+// null space of the levels above it) and then the secondary objectives, accepting only
+// configurations that keep the first level within tolerance and do not worsen a higher level.
+// Returns the iterations used; ws.q_found holds the refined configuration.
+int RefineInNullSpace(const Model& model, IkWorkspace& ws, const Settings& settings,
+                      const IkRequest& request, Budget& budget);
+
+// LowerLevelsCost: 0.5 |e|^2 summed over the levels below the first at q; `converged` says
+// whether all of them are within tolerance.
+double LowerLevelsCost(const Model& model, IkWorkspace& ws, const Settings& settings,
+                       const Eigen::VectorXd& q, bool* converged);
+
+// ObjectiveValue: the secondary objectives (IkObjectives) at q (ChainFk done for q).
+double ObjectiveValue(const Model& model, IkWorkspace& ws, const IkRequest& request,
+                      const Eigen::VectorXd& q);
 
 // PrepareFabrik
 //

@@ -58,12 +58,9 @@ const char* StopReasonName(StopReason reason) {
 namespace {
 
 using ik_internal::AttemptStop;
-using ik_internal::Column;
 using ik_internal::PathEntry;
 using ik_internal::Settings;
 using ik_internal::Task;
-
-bool Finite3(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 absl::Status ValidateScalars(const IkRequest& r) {
   if (!(r.position_tolerance > 0.0) || !std::isfinite(r.position_tolerance)) {
@@ -114,6 +111,73 @@ absl::Status ValidateScalars(const IkRequest& r) {
           absl::StrCat("continuity: unknown value ", static_cast<int>(r.continuity)));
   }
   if (r.targets.empty()) return absl::InvalidArgumentError("targets: at least one is needed");
+  if (!(r.continuity_radius >= 0.0) || !std::isfinite(r.continuity_radius)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "continuity_radius must be a finite value >= 0, got %g", r.continuity_radius));
+  }
+  if (!(r.max_joint_step >= 0.0) || !std::isfinite(r.max_joint_step)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("max_joint_step must be a finite value >= 0, got %g", r.max_joint_step));
+  }
+  return absl::OkStatus();
+}
+
+bool HasObjectives(const IkObjectives& o) {
+  return o.posture_weight > 0.0 || o.limit_centering_weight > 0.0 ||
+         o.manipulability_weight > 0.0;
+}
+
+absl::Status ValidateObjectives(const Model& model, const IkObjectives& o) {
+  const double weights[] = {o.posture_weight, o.limit_centering_weight, o.manipulability_weight};
+  const char* const names[] = {"posture_weight", "limit_centering_weight",
+                               "manipulability_weight"};
+  for (int i = 0; i < 3; ++i) {
+    if (!(weights[i] >= 0.0) || !std::isfinite(weights[i])) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "objectives.%s must be a finite value >= 0, got %g", names[i], weights[i]));
+    }
+  }
+  if (o.max_iterations <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("objectives.max_iterations must be > 0, got ", o.max_iterations));
+  }
+  if (o.posture.size() != 0) {
+    if (o.posture.size() != model.nq) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "objectives.posture has size ", o.posture.size(), ", the model needs nq = ", model.nq));
+    }
+    if (!o.posture.allFinite()) {
+      return absl::InvalidArgumentError("objectives.posture has a value that is not finite");
+    }
+  }
+  return absl::OkStatus();
+}
+
+// What the closed form, ccd and fabrik cannot do (they work on world targets of one level).
+absl::Status CheckMethodSupports(const IkWorkspace& ws, const IkRequest& r) {
+  const bool joint_at_a_time = r.method == IkMethod::kCcd || r.method == IkMethod::kFabrik;
+  const bool analytic = r.method == IkMethod::kAnalytic2Link;
+  if (!joint_at_a_time && !analytic) {
+    return absl::OkStatus();
+  }
+  const char* method = IkMethodName(r.method);
+  for (const Task& task : ws.tasks) {
+    if (task.general) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "targets[", task.index, "]: method ", method,
+          " supports position / orientation targets in the world only (no reference_frame, "
+          "tool_orientation, bounds, cone or look_at); use damped_least_squares"));
+    }
+  }
+  if (!r.joint_weights.empty() && r.method != IkMethod::kJacobianTranspose) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "joint_weights: method ", method,
+        " has no step metric; use damped_least_squares, pseudoinverse or jacobian_transpose"));
+  }
+  if (analytic && (ws.levels.size() > 1 || HasObjectives(r.objectives))) {
+    return absl::InvalidArgumentError(
+        "method analytic_2link: priorities and objectives need an iterative method");
+  }
   return absl::OkStatus();
 }
 
@@ -141,217 +205,13 @@ absl::Status ValidateSeed(const Model& model, const Eigen::VectorXd& seed) {
   return absl::OkStatus();
 }
 
-// Marks the tangent entries of the request's locked joints in ws.locked_v.
-absl::Status ResolveLockedJoints(const Model& model, IkWorkspace& ws, const IkRequest& request) {
-  ws.locked_v.assign(model.nv, 0);
-  for (size_t i = 0; i < request.locked_joints.size(); ++i) {
-    const std::string& name = request.locked_joints[i];
-    absl::StatusOr<FrameIndex> f = model.FindJoint(name);
-    if (!f.ok()) {
-      return absl::NotFoundError(
-          absl::StrCat("locked_joints[", i, "]: unknown joint ", Echo(name)));
-    }
-    const int fi = f->value;
-    if (model.joint_type[fi] == JointType::kFixed || model.idx_v[fi] < 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("locked_joints[", i, "]: joint '", name, "' is fixed"));
-    }
-    if (model.mimic_leader[fi] >= 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("locked_joints[", i, "]: joint '", name, "' is a mimic; lock its leader '",
-                       model.joint_names[model.mimic_leader[fi]], "'"));
-    }
-    for (int k = 0; k < JointNv(model.joint_type[fi]); ++k) ws.locked_v[model.idx_v[fi] + k] = 1;
-  }
-  return absl::OkStatus();
-}
-
-// The position part of target `field` into `task` (rows 3 more when set).
-absl::Status ResolvePosition(const IkTarget& target, const std::string& field, Task& task,
-                             int& rows) {
-  if (!target.position.has_value()) return absl::OkStatus();
-  if (!Finite3(*target.position)) {
-    return absl::InvalidArgumentError(absl::StrFormat("%s.position = (%g, %g, %g) is not finite",
-                                                      field, target.position->x(),
-                                                      target.position->y(), target.position->z()));
-  }
-  if (!(target.position_weight > 0.0) || !std::isfinite(target.position_weight)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("%s.position_weight must be finite and > 0 when a position is set, got %g",
-                        field, target.position_weight));
-  }
-  task.has_position = true;
-  task.position = *target.position;
-  task.sqrt_wp = std::sqrt(target.position_weight);
-  rows += 3;
-  return absl::OkStatus();
-}
-
-// The orientation part of target `field` into `task` (rows 3 more when set).
-absl::Status ResolveOrientation(const IkTarget& target, const std::string& field, Task& task,
-                                int& rows) {
-  if (!target.orientation.has_value()) return absl::OkStatus();
-  const Eigen::Quaterniond& quat = *target.orientation;
-  const double norm = quat.coeffs().norm();
-  if (!quat.coeffs().allFinite() || std::abs(norm - 1.0) > 1e-6) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s.orientation = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g)", field,
-        quat.w(), quat.x(), quat.y(), quat.z(), norm));
-  }
-  if (!(target.orientation_weight > 0.0) || !std::isfinite(target.orientation_weight)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s.orientation_weight must be finite and > 0 when an orientation is set, got %g", field,
-        target.orientation_weight));
-  }
-  task.has_orientation = true;
-  task.rotation = quat.normalized().toRotationMatrix();
-  task.sqrt_wo = std::sqrt(target.orientation_weight);
-  rows += 3;
-  return absl::OkStatus();
-}
-
-// One Task per target into ws.tasks, their rows in the stacked error, ws.rows.
-absl::Status ResolveTargets(const Model& model, IkWorkspace& ws, const IkRequest& request) {
-  ws.tasks.clear();
-  int rows = 0;
-  for (size_t i = 0; i < request.targets.size(); ++i) {
-    const IkTarget& target = request.targets[i];
-    const std::string field = absl::StrCat("targets[", i, "]");
-    absl::StatusOr<FrameIndex> f = model.FindFrame(target.frame);
-    if (!f.ok()) {
-      return absl::NotFoundError(absl::StrCat(field, ".frame: unknown frame ", Echo(target.frame)));
-    }
-    if (!target.position.has_value() && !target.orientation.has_value()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(field, ": neither position nor orientation is set"));
-    }
-    if (!Finite3(target.point_in_frame)) {
-      return absl::InvalidArgumentError(absl::StrCat(field, ".point_in_frame is not finite"));
-    }
-    Task task;
-    task.frame = f->value;
-    task.point = target.point_in_frame;
-    task.row = rows;
-    if (absl::Status s = ResolvePosition(target, field, task, rows); !s.ok()) return s;
-    if (absl::Status s = ResolveOrientation(target, field, task, rows); !s.ok()) return s;
-    ws.tasks.push_back(task);
-  }
-  ws.rows = rows;
-  return absl::OkStatus();
-}
-
-// Frames the targets depend on (ancestors of target frames) into ws.frames, model order.
-void SelectFrames(const Model& model, IkWorkspace& ws) {
-  const int nf = model.num_frames();
-  ws.needed_frame.assign(nf, 0);
-  std::vector<char>& needed = ws.needed_frame;
-  needed[0] = 1;
-  for (const Task& task : ws.tasks) {
-    for (int g = task.frame; g > 0 && !needed[g]; g = model.parent[g]) needed[g] = 1;
-  }
-  ws.frames.clear();
-  for (int g = 0; g < nf; ++g) {
-    if (needed[g]) ws.frames.push_back(g);
-  }
-}
-
-// Columns: moving degrees of freedom of joints that move some target (and leaders of mimics
-// among them, whose columns move them), in model order.
-void BuildColumns(const Model& model, IkWorkspace& ws) {
-  const int nf = model.num_frames();
-  ws.column_of_v.assign(model.nv, -1);
-  ws.columns.clear();
-  std::vector<char>& owner = ws.held;  // reused as scratch: frame owns columns
-  owner.assign(nf, 0);
-  for (int32_t g : ws.frames) {
-    if (g == 0 || model.idx_v[g] < 0) continue;
-    const int leader = model.mimic_leader[g] >= 0 ? model.mimic_leader[g] : g;
-    owner[leader] = 1;
-  }
-  for (int g = 1; g < nf; ++g) {
-    if (!owner[g]) continue;
-    const JointType type = model.joint_type[g];
-    const int nvj = JointNv(type);
-    for (int k = 0; k < nvj; ++k) {
-      const int v = model.idx_v[g] + k;
-      if (ws.locked_v[v]) continue;
-      Column col;
-      col.frame = g;
-      col.v = v;
-      col.q = model.idx_q[g];
-      col.sub = k;
-      col.type = type;
-      col.lower = model.lower[v];
-      col.upper = model.upper[v];
-      const bool scalar_like = type == JointType::kRevolute || type == JointType::kPrismatic ||
-                               (type == JointType::kFree && k < 3);
-      col.bounded = scalar_like && (std::isfinite(col.lower) || std::isfinite(col.upper));
-      ws.column_of_v[v] = static_cast<int32_t>(ws.columns.size());
-      ws.columns.push_back(col);
-    }
-  }
-  ws.cols = static_cast<int>(ws.columns.size());
-}
-
-// Paths (tip to root) of each task over moving joints.
-void BuildPaths(const Model& model, IkWorkspace& ws) {
-  ws.path.clear();
-  for (Task& task : ws.tasks) {
-    task.path_begin = static_cast<int32_t>(ws.path.size());
-    for (int g = task.frame; g > 0; g = model.parent[g]) {
-      if (model.idx_v[g] < 0 || model.joint_type[g] == JointType::kFixed) continue;
-      const int c = ws.column_of_v[model.idx_v[g]];
-      if (c < 0) continue;
-      PathEntry entry;
-      entry.frame = g;
-      entry.column = c;
-      entry.multiplier = model.mimic_leader[g] >= 0 ? model.mimic_multiplier[g] : 1.0;
-      ws.path.push_back(entry);
-    }
-    task.path_end = static_cast<int32_t>(ws.path.size());
-  }
-}
-
-// Buffers sized for ws.rows x ws.cols (no reallocation when the shape repeats).
-void SizeBuffers(IkWorkspace& ws) {
-  const int m = std::max(ws.rows, 1);
-  const int n = std::max(ws.cols, 1);
-  if (ws.error.size() != m) {
-    ws.error.resize(m);
-    ws.error_trial.resize(m);
-    ws.residual.resize(m);
-    ws.jdq.resize(m);
-  }
-  ws.error.setZero();
-  ws.error_trial.setZero();
-  if (ws.jacobian.rows() != m || ws.jacobian.cols() != n) ws.jacobian.resize(m, n);
-  const int k = std::max(m, n);
-  if (ws.normal.rows() != k) ws.normal.resize(k, k);
-  if (ws.rhs.size() != k) ws.rhs.resize(k);
-  if (ws.step.size() != n) {
-    ws.step.resize(n);
-    ws.held_step.resize(n);
-  }
-  ws.step.setZero();
-  ws.held.assign(n, 0);
-}
-
-// Resolves targets, locked joints, moving columns, paths and the frames to compute.
-absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request) {
-  if (absl::Status s = ResolveLockedJoints(model, ws, request); !s.ok()) return s;
-  if (absl::Status s = ResolveTargets(model, ws, request); !s.ok()) return s;
-  SelectFrames(model, ws);
-  BuildColumns(model, ws);
-  BuildPaths(model, ws);
-  SizeBuffers(ws);
-  return absl::OkStatus();
-}
-
 // True when some position target is farther from the first moving joint of its path than the
 // whole chain can reach (checked at the poses of the last evaluation).
 bool ProvablyUnreachable(const Model& model, const IkWorkspace& ws, double tolerance) {
-  for (const Task& task : ws.tasks) {
-    if (!task.has_position) continue;
+  for (int t = 0; t < ws.primary_tasks; ++t) {
+    const Task& task = ws.tasks[t];
+    // A general goal's target moves with its reference frame (or is a box): no simple bound.
+    if (!task.has_position || task.general) continue;
     double reach = 0.0;
     Eigen::Vector3d previous = task.point_world;
     bool ok = true;
@@ -442,6 +302,7 @@ struct Restarts {
   bool found = false;  // ws.q_found holds a converged configuration
   AttemptStop stop = AttemptStop::kStalled;
   int restarts = 0;
+  bool step_exceeded = false;  // a converged configuration beyond max_joint_step was refused
 };
 
 // Runs the method from ws.q, then from random configurations, until a solution is found
@@ -454,6 +315,11 @@ Restarts RestartLoop(const Model& model, IkWorkspace& ws, const IkRequest& reque
   double found_distance = std::numeric_limits<double>::infinity();
   while (true) {
     out.stop = RunMethod(request.method, model, ws, settings, budget);
+    if (out.stop == AttemptStop::kConverged && request.max_joint_step > 0.0 &&
+        ik_internal::MaxJointStep(ws, ws.q, ws.q_seed) > request.max_joint_step) {
+      out.step_exceeded = true;  // a solution, but too far from the seed: keep looking
+      out.stop = AttemptStop::kStalled;
+    }
     if (out.stop == AttemptStop::kConverged) {
       if (request.continuity == Continuity::kFirstSolution) {
         out.found = true;
@@ -465,6 +331,11 @@ Restarts RestartLoop(const Model& model, IkWorkspace& ws, const IkRequest& reque
         out.found = true;
         found_distance = d;
         ws.q_found = ws.q;
+      }
+      // Near enough to the seed: no restart will be worth its time.
+      if (request.continuity_radius > 0.0 &&
+          ik_internal::MaxJointStep(ws, ws.q, ws.q_seed) <= request.continuity_radius) {
+        break;
       }
     } else if (out.stop == AttemptStop::kDeadline || out.stop == AttemptStop::kIterationLimit) {
       break;
@@ -486,6 +357,36 @@ StopReason ReasonOf(const Restarts& run, bool unreachable) {
   if (run.stop == AttemptStop::kIterationLimit) return StopReason::kIterationLimit;
   if (unreachable) return StopReason::kUnreachable;
   return StopReason::kStalled;
+}
+
+// The null-space phase from ws.q_found; while a lower level is not reached and restarts are
+// left, further converged starts are refined too and the one with the lowest lower-level cost
+// kept (a lower level may need another branch of the first level's solutions). Returns the
+// phase's iterations.
+int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& request,
+                      const Settings& settings, ik_internal::Budget& budget, int max_restarts,
+                      Restarts* run) {
+  int iterations = ik_internal::RefineInNullSpace(model, ws, settings, request, budget);
+  if (ws.levels.size() < 2) return iterations;
+  bool converged = false;
+  double best = ik_internal::LowerLevelsCost(model, ws, settings, ws.q_found, &converged);
+  Eigen::VectorXd best_q = ws.q_found;
+  Rng rng(request.random_seed ^ 0x9e3779b97f4a7c15ULL);
+  while (!converged && run->restarts < max_restarts && ws.cols > 0 && !budget.Expired()) {
+    ++run->restarts;
+    ik_internal::RandomColumns(ws, rng, ws.q);
+    const AttemptStop stop = RunMethod(request.method, model, ws, settings, budget);
+    if (stop != AttemptStop::kConverged) continue;
+    ws.q_found = ws.q;
+    iterations += ik_internal::RefineInNullSpace(model, ws, settings, request, budget);
+    const double cost = ik_internal::LowerLevelsCost(model, ws, settings, ws.q_found, &converged);
+    if (cost < best) {
+      best = cost;
+      best_q = ws.q_found;
+    }
+  }
+  ws.q_found = best_q;
+  return iterations;
 }
 
 // An iterative method (all but the analytic one): result q, iterations, restarts, stop reason.
@@ -512,26 +413,60 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
   } else {
     run = RestartLoop(model, ws, request, settings, budget, max_restarts);
   }
+  if (run.found && (ws.levels.size() > 1 || HasObjectives(request.objectives))) {
+    result->objective_iterations = RefineLowerLevels(model, ws, request, settings, budget,
+                                                     max_restarts, &run);
+  }
   result->iterations = budget.used();
   result->restarts = run.restarts;
   result->q = run.found ? ws.q_found : ws.q_best;
   result->stop_reason = ReasonOf(run, unreachable);
+  result->joint_step_exceeded = run.step_exceeded && !run.found;
 }
 
-// Errors at result->q (per target and the largest), convergence.
-void ReportErrors(const Model& model, IkWorkspace& ws, const Settings& settings, IkResult* result) {
-  const ik_internal::Evaluation final_eval =
-      ik_internal::Evaluate(model, ws, settings, result->q, ws.error);
-  result->converged = final_eval.converged;
-  if (result->converged) result->stop_reason = StopReason::kConverged;
+// Errors at result->q (per target, per level and the largest), convergence, the joint step
+// and the objective. Continuous joints are first wrapped to the value nearest the seed.
+void ReportErrors(const Model& model, IkWorkspace& ws, const IkRequest& request,
+                  const Settings& settings, IkResult* result) {
+  ik_internal::WrapContinuous(ws, ws.q_seed, result->q);
+  ik_internal::Evaluation level0 = ik_internal::Evaluate(model, ws, settings, result->q, ws.error);
+  result->converged = level0.converged;
+  result->levels.resize(ws.levels.size());
+  Eigen::VectorXd lower_error;  // only for lower levels
+  for (size_t l = 0; l < ws.levels.size(); ++l) {
+    const ik_internal::Level& level = ws.levels[l];
+    bool converged = level0.converged;
+    if (l > 0) {
+      lower_error.setZero(std::max(level.rows, 1));
+      converged = ik_internal::EvaluateTasks(ws, settings, level.task_begin, level.task_end,
+                                             lower_error);
+      result->converged = result->converged && converged;
+    }
+    IkLevelResidual& out = result->levels[l];
+    out.priority = level.priority;
+    out.converged = converged;
+    for (int t = level.task_begin; t < level.task_end; ++t) {
+      out.position_error = std::max(out.position_error, ws.tasks[t].position_error);
+      out.orientation_error = std::max(out.orientation_error, ws.tasks[t].orientation_error);
+    }
+  }
+  if (result->converged) {
+    result->stop_reason = StopReason::kConverged;
+  } else if (result->stop_reason == StopReason::kConverged) {
+    result->stop_reason = StopReason::kStalled;  // the first level only: lower ones not reached
+  }
   result->target_errors.resize(ws.tasks.size());
-  for (size_t i = 0; i < ws.tasks.size(); ++i) {
-    const Task& task = ws.tasks[i];
-    IkTargetError& e = result->target_errors[i];
+  for (const Task& task : ws.tasks) {
+    IkTargetError& e = result->target_errors[task.index];
+    const bool orientation_goal = task.has_orientation || task.has_cone || task.has_look_at;
     e.position_error = task.has_position ? task.position_error : 0.0;
-    e.orientation_error = task.has_orientation ? task.orientation_error : 0.0;
+    e.orientation_error = orientation_goal ? task.orientation_error : 0.0;
     result->position_error = std::max(result->position_error, e.position_error);
     result->orientation_error = std::max(result->orientation_error, e.orientation_error);
+  }
+  result->max_joint_step = ik_internal::MaxJointStep(ws, result->q, ws.q_seed);
+  if (HasObjectives(request.objectives)) {
+    result->objective = ik_internal::ObjectiveValue(model, ws, request, result->q);
   }
 }
 
@@ -547,9 +482,12 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
   if (request.seed.size() != 0) {
     if (absl::Status s = ValidateSeed(model, request.seed); !s.ok()) return s;
   }
-  if (absl::Status s = SetUp(model, ws, request); !s.ok()) return s;
+  if (absl::Status s = ValidateObjectives(model, request.objectives); !s.ok()) return s;
+  if (absl::Status s = ik_internal::SetUp(model, ws, request); !s.ok()) return s;
+  if (absl::Status s = CheckMethodSupports(ws, request); !s.ok()) return s;
   const Settings settings = MakeSettings(request);
   StartFromSeed(model, ws, request, settings);
+  ws.max_joint_step = request.max_joint_step;
 
   IkResult result;
   result.method = request.method;
@@ -561,7 +499,7 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
   } else {
     SolveIterative(model, ws, request, settings, start, &result);
   }
-  ReportErrors(model, ws, settings, &result);
+  ReportErrors(model, ws, request, settings, &result);
   result.limit_holds = ws.limit_holds;
   result.elapsed = absl::Now() - start;
   return result;

@@ -68,6 +68,54 @@ struct Task {
   Eigen::Vector3d point_world = Eigen::Vector3d::Zero();
   double position_error = 0.0;
   double orientation_error = 0.0;
+
+  int32_t index = 0;     // in the request's targets
+  int32_t priority = 0;  // IkTarget::priority
+  int32_t num_rows = 0;  // rows in its level's stacked error
+
+  // General goal (goals.cc): a reference frame, a tool orientation, bounds, a cone or a
+  // look-at. `position` / `rotation` are then given in frame `ref`; the error rows are those of
+  // the relative pose (position offset and rotation vector in the target frame's axes).
+  bool general = false;
+  int32_t ref = 0;
+  Eigen::Matrix3d tool_rotation = Eigen::Matrix3d::Identity();  // tool in frame
+  Eigen::Vector3d position_lower = Eigen::Vector3d::Zero();     // bounds, target axes
+  Eigen::Vector3d position_upper = Eigen::Vector3d::Zero();
+  Eigen::Vector3d orientation_lower = Eigen::Vector3d::Zero();
+  Eigen::Vector3d orientation_upper = Eigen::Vector3d::Zero();
+  uint8_t position_axes = 7;     // bit i: component i has a row (not free)
+  uint8_t orientation_axes = 7;
+  bool has_cone = false;
+  Eigen::Vector3d cone_axis = Eigen::Vector3d::UnitZ();       // tool axes
+  Eigen::Vector3d cone_direction = Eigen::Vector3d::UnitZ();  // ref axes
+  double cone_angle = 0.0;
+  bool has_look_at = false;
+  Eigen::Vector3d look_axis = Eigen::Vector3d::UnitZ();    // tool axes
+  Eigen::Vector3d look_point = Eigen::Vector3d::Zero();    // ref
+  int32_t ref_path_begin = 0;  // range in IkWorkspace::path: joints moving `ref`
+  int32_t ref_path_end = 0;
+  // State of the last evaluation, for the Jacobian.
+  Eigen::Matrix3d tool_world = Eigen::Matrix3d::Identity();    // tool rotation, world
+  Eigen::Matrix3d target_world = Eigen::Matrix3d::Identity();  // target frame rotation, world
+  Eigen::Vector3d target_point = Eigen::Vector3d::Zero();      // target position, world
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();            // tool - target, world
+  Eigen::Vector3d rotation_vector = Eigen::Vector3d::Zero();   // log(R_target^T R_tool)
+  uint8_t position_active = 0;  // bit i: component i outside its bounds (non-zero row)
+  uint8_t orientation_active = 0;
+  bool cone_active = false;
+  Eigen::Vector3d cone_normal = Eigen::Vector3d::Zero();  // unit (u x v) / |u x v|
+  Eigen::Vector3d look_u = Eigen::Vector3d::Zero();       // tool axis, world
+  Eigen::Vector3d look_v = Eigen::Vector3d::Zero();       // unit direction to the point, world
+  Eigen::Vector3d look_target = Eigen::Vector3d::Zero();  // the point, world
+  double look_distance = 0.0;
+};
+
+// One priority level: tasks [task_begin, task_end) of IkWorkspace::tasks, `rows` error rows.
+struct Level {
+  int32_t priority = 0;
+  int32_t task_begin = 0;
+  int32_t task_end = 0;
+  int32_t rows = 0;
 };
 
 }  // namespace ik_internal
@@ -86,8 +134,23 @@ struct IkWorkspace {
   std::vector<int32_t> column_of_v;  // tangent index -> column, -1 when not moving
   std::vector<char> locked_v;        // tangent index -> locked by the request
   std::vector<char> needed_frame;    // frame -> in `frames`
-  int rows = 0;                      // size of the stacked error
+  int rows = 0;                      // size of the stacked error of the first level
   int cols = 0;                      // number of moving degrees of freedom
+  // Tasks are ordered by priority (stable); the solve's iterations see the first level's
+  // tasks only (tasks[0 .. primary_tasks)), the null-space phase the others.
+  std::vector<ik_internal::Level> levels;
+  int primary_tasks = 0;
+  std::vector<char> allowed_v;       // tangent index -> may move (chain and active_joints)
+  // Step metric: column c is scaled by column_scale[c] = 1 / sqrt(weight) (all 1 when
+  // `weighted` is false).
+  bool weighted = false;
+  Eigen::VectorXd column_scale;
+  // Spatial Jacobians of a general task: the tool point and the reference frame's origin
+  // (rows: linear, angular; world axes), 6 x cols.
+  Eigen::MatrixXd tool_jacobian;
+  Eigen::MatrixXd ref_jacobian;
+  // Largest per-joint step from the seed a recorded best may take (0: no bound).
+  double max_joint_step = 0.0;
 
   // Poses of the frames in `frames` (model indexed, only those entries are kept current).
   std::vector<Pose> world_T_frame;

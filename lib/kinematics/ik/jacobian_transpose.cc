@@ -22,6 +22,9 @@ AttemptStop RunJacobianTranspose(const Model& model, IkWorkspace& ws, const Sett
   while (loop.Next()) {
     TaskJacobian(model, ws);
     ws.step.head(n).noalias() = ws.jacobian.transpose() * ws.error;
+    if (ws.weighted) {  // the weighted metric: dq = W^-1 J^T e
+      ws.step.head(n).array() *= ws.column_scale.head(n).array().square();
+    }
     if (settings.respect_limits) {
       for (int c = 0; c < n; ++c) {
         const Column& col = ws.columns[c];
