@@ -48,8 +48,8 @@ Skeleton TwoArms() {
   for (const char* side : {"l", "r"}) {
     const std::string p(side);
     const double y = p == "l" ? 0.2 : -0.2;
-    s.frames.push_back(Joint(p + "_shoulder", "torso", JointType::kRevolute, {0, y, 0.4},
-                             {0, 1, 0}));
+    s.frames.push_back(
+        Joint(p + "_shoulder", "torso", JointType::kRevolute, {0, y, 0.4}, {0, 1, 0}));
     s.frames.push_back(
         Joint(p + "_upper", p + "_shoulder", JointType::kRevolute, {0, 0, 0}, {1, 0, 0}));
     s.frames.push_back(
@@ -119,7 +119,8 @@ std::vector<FdCase> FdCases() {
     FdCase c{"tool_pose_in_world", {}};
     c.target.frame = "r_hand";
     c.target.point_in_frame = Eigen::Vector3d(0.05, 0.02, 0.1);
-    c.target.tool_orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()));
+    c.target.tool_orientation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()));
     c.target.position = Eigen::Vector3d(0.4, -0.2, 0.8);
     c.target.orientation = q_target;
     c.target.position_weight = 2.0;
@@ -299,8 +300,8 @@ TEST(Goals, FreeRotationAboutTheToolZ) {
     t.frame = "panda_link8";
     t.position = goal.translation;
     // The goal rotated about its own z: the same 5-DOF target.
-    t.orientation = Eigen::Quaterniond(goal.rotation *
-                                       Eigen::AngleAxisd(rng.Uniform(-3, 3), Eigen::Vector3d::UnitZ()));
+    t.orientation = Eigen::Quaterniond(
+        goal.rotation * Eigen::AngleAxisd(rng.Uniform(-3, 3), Eigen::Vector3d::UnitZ()));
     AxisBounds free_z;
     free_z.lower = Eigen::Vector3d(0, 0, -HUGE_VAL);
     free_z.upper = Eigen::Vector3d(0, 0, HUGE_VAL);
@@ -359,8 +360,8 @@ TEST(Goals, PositionFreeAlongALine) {
   const IkResult r = Solve(*model, request);
   ASSERT_TRUE(r.converged);
   const Eigen::Matrix3d frame = t.orientation->toRotationMatrix();
-  const Eigen::Vector3d d = frame.transpose() * (FramePose(*model, r.q, "l_hand").translation -
-                                                 *t.position);
+  const Eigen::Vector3d d =
+      frame.transpose() * (FramePose(*model, r.q, "l_hand").translation - *t.position);
   EXPECT_LE(std::hypot(d.y(), d.z()), 1.1e-5);
 }
 

@@ -116,16 +116,16 @@ bool EvaluateGeneralTask(const IkWorkspace& ws, const Settings& settings, Task& 
   if (task.has_position) {
     task.offset = task.point_world - task.target_point;
     const Eigen::Vector3d d = task.target_world.transpose() * task.offset;
-    task.position_error = BoundedRows(d, task.position_lower, task.position_upper,
-                                      task.position_axes, task.sqrt_wp, error, &row,
-                                      &task.position_active);
+    task.position_error =
+        BoundedRows(d, task.position_lower, task.position_upper, task.position_axes, task.sqrt_wp,
+                    error, &row, &task.position_active);
   }
   if (task.has_orientation) {
     const Eigen::Matrix3d e = task.target_world.transpose() * task.tool_world;
     task.rotation_vector = RotationLog(e);
-    task.orientation_error = BoundedRows(task.rotation_vector, task.orientation_lower,
-                                         task.orientation_upper, task.orientation_axes,
-                                         task.sqrt_wo, error, &row, &task.orientation_active);
+    task.orientation_error =
+        BoundedRows(task.rotation_vector, task.orientation_lower, task.orientation_upper,
+                    task.orientation_axes, task.sqrt_wo, error, &row, &task.orientation_active);
   }
   if (task.has_cone) {
     const Eigen::Vector3d u = task.tool_world * task.cone_axis;
@@ -145,7 +145,8 @@ bool EvaluateGeneralTask(const IkWorkspace& ws, const Settings& settings, Task& 
     const Eigen::Vector3d r = task.look_target - task.point_world;
     task.look_distance = r.norm();
     // A point at the tool's origin gives no direction: nothing to aim at.
-    task.look_v = task.look_distance > 1e-12 ? Eigen::Vector3d(r / task.look_distance) : task.look_u;
+    task.look_v =
+        task.look_distance > 1e-12 ? Eigen::Vector3d(r / task.look_distance) : task.look_u;
     for (int i = 0; i < 3; ++i) error[row++] = task.sqrt_wo * (task.look_v[i] - task.look_u[i]);
     task.orientation_error = std::max(task.orientation_error, Angle(task.look_u, task.look_v));
   }
@@ -168,8 +169,7 @@ void GeneralTaskRows(const Model& model, IkWorkspace& ws, const Task& task, Eige
     for (int c = 0; c < ws.cols; ++c) {
       const Eigen::Vector3d w_ref = jr.block<3, 1>(3, c);
       const Eigen::Vector3d v_target = jr.block<3, 1>(0, c) + w_ref.cross(lever);
-      const Eigen::Vector3d dd =
-          rt * (jt.block<3, 1>(0, c) - v_target + task.offset.cross(w_ref));
+      const Eigen::Vector3d dd = rt * (jt.block<3, 1>(0, c) - v_target + task.offset.cross(w_ref));
       int r = row;
       for (int i = 0; i < 3; ++i) {
         if (!(task.position_axes & (1u << i))) continue;
@@ -193,8 +193,7 @@ void GeneralTaskRows(const Model& model, IkWorkspace& ws, const Task& task, Eige
   }
   if (task.has_cone) {
     for (int c = 0; c < ws.cols; ++c) {
-      const double dtheta =
-          task.cone_normal.dot(jr.block<3, 1>(3, c) - jt.block<3, 1>(3, c));
+      const double dtheta = task.cone_normal.dot(jr.block<3, 1>(3, c) - jt.block<3, 1>(3, c));
       jac(row, c) = task.cone_active ? task.sqrt_wo * dtheta : 0.0;
     }
     ++row;

@@ -123,14 +123,12 @@ absl::Status ValidateScalars(const IkRequest& r) {
 }
 
 bool HasObjectives(const IkObjectives& o) {
-  return o.posture_weight > 0.0 || o.limit_centering_weight > 0.0 ||
-         o.manipulability_weight > 0.0;
+  return o.posture_weight > 0.0 || o.limit_centering_weight > 0.0 || o.manipulability_weight > 0.0;
 }
 
 absl::Status ValidateObjectives(const Model& model, const IkObjectives& o) {
   const double weights[] = {o.posture_weight, o.limit_centering_weight, o.manipulability_weight};
-  const char* const names[] = {"posture_weight", "limit_centering_weight",
-                               "manipulability_weight"};
+  const char* const names[] = {"posture_weight", "limit_centering_weight", "manipulability_weight"};
   for (int i = 0; i < 3; ++i) {
     if (!(weights[i] >= 0.0) || !std::isfinite(weights[i])) {
       return absl::InvalidArgumentError(absl::StrFormat(
@@ -414,8 +412,8 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
     run = RestartLoop(model, ws, request, settings, budget, max_restarts);
   }
   if (run.found && (ws.levels.size() > 1 || HasObjectives(request.objectives))) {
-    result->objective_iterations = RefineLowerLevels(model, ws, request, settings, budget,
-                                                     max_restarts, &run);
+    result->objective_iterations =
+        RefineLowerLevels(model, ws, request, settings, budget, max_restarts, &run);
   }
   result->iterations = budget.used();
   result->restarts = run.restarts;
@@ -438,8 +436,8 @@ void ReportErrors(const Model& model, IkWorkspace& ws, const IkRequest& request,
     bool converged = level0.converged;
     if (l > 0) {
       lower_error.setZero(std::max(level.rows, 1));
-      converged = ik_internal::EvaluateTasks(ws, settings, level.task_begin, level.task_end,
-                                             lower_error);
+      converged =
+          ik_internal::EvaluateTasks(ws, settings, level.task_begin, level.task_end, lower_error);
       result->converged = result->converged && converged;
     }
     IkLevelResidual& out = result->levels[l];

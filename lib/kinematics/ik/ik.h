@@ -163,7 +163,7 @@ struct IkTarget {
 // Weight of a joint in the step metric: a weight w > 1 makes the joint w times costlier to move
 // (the step minimizes sum w_j dq_j^2), so lighter joints do the work.
 struct IkJointWeight {
-  std::string joint;  // Model::dof_joint_names or the frame the joint moves
+  std::string joint;    // Model::dof_joint_names or the frame the joint moves
   double weight = 1.0;  // finite, > 0
 };
 

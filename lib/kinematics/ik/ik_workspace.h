@@ -83,15 +83,15 @@ struct Task {
   Eigen::Vector3d position_upper = Eigen::Vector3d::Zero();
   Eigen::Vector3d orientation_lower = Eigen::Vector3d::Zero();
   Eigen::Vector3d orientation_upper = Eigen::Vector3d::Zero();
-  uint8_t position_axes = 7;     // bit i: component i has a row (not free)
+  uint8_t position_axes = 7;  // bit i: component i has a row (not free)
   uint8_t orientation_axes = 7;
   bool has_cone = false;
   Eigen::Vector3d cone_axis = Eigen::Vector3d::UnitZ();       // tool axes
   Eigen::Vector3d cone_direction = Eigen::Vector3d::UnitZ();  // ref axes
   double cone_angle = 0.0;
   bool has_look_at = false;
-  Eigen::Vector3d look_axis = Eigen::Vector3d::UnitZ();    // tool axes
-  Eigen::Vector3d look_point = Eigen::Vector3d::Zero();    // ref
+  Eigen::Vector3d look_axis = Eigen::Vector3d::UnitZ();  // tool axes
+  Eigen::Vector3d look_point = Eigen::Vector3d::Zero();  // ref
   int32_t ref_path_begin = 0;  // range in IkWorkspace::path: joints moving `ref`
   int32_t ref_path_end = 0;
   // State of the last evaluation, for the Jacobian.
@@ -140,7 +140,7 @@ struct IkWorkspace {
   // tasks only (tasks[0 .. primary_tasks)), the null-space phase the others.
   std::vector<ik_internal::Level> levels;
   int primary_tasks = 0;
-  std::vector<char> allowed_v;       // tangent index -> may move (chain and active_joints)
+  std::vector<char> allowed_v;  // tangent index -> may move (chain and active_joints)
   // Step metric: column c is scaled by column_scale[c] = 1 / sqrt(weight) (all 1 when
   // `weighted` is false).
   bool weighted = false;

@@ -10,9 +10,9 @@
 // then adds the objectives' descent direction projected by the last N, and takes the longest of
 // the steps t * dq (t = 1, 1/2, ... 1/16) whose configuration, brought back onto level 0 by a
 // few Gauss-Newton corrections (the null space is first order only), keeps level 0 within
-// tolerance and is lexicographically better: a lower level may only improve when every level above it is
-// unchanged (or within tolerance), the objectives only when every level is. The first-order null
-// space makes the step cheap to accept; the acceptance test makes "never degrades a higher
+// tolerance and is lexicographically better: a lower level may only improve when every level above
+// it is unchanged (or within tolerance), the objectives only when every level is. The first-order
+// null space makes the step cheap to accept; the acceptance test makes "never degrades a higher
 // level" exact rather than first order. The phase stops when no step is accepted, at
 // IkObjectives::max_iterations or when the solve's budget ends.
 //
@@ -91,7 +91,8 @@ void SimpleGradient(const IkWorkspace& ws, const IkRequest& request, const Eigen
 // -log det(J_0 J_0^T + eps I) at the poses of the last Evaluate (Jacobian computed here).
 double LogManipulability(const Model& model, IkWorkspace& ws) {
   TaskJacobian(model, ws);
-  const Eigen::MatrixXd jj = ws.jacobian.topRows(ws.rows) * ws.jacobian.topRows(ws.rows).transpose();
+  const Eigen::MatrixXd jj =
+      ws.jacobian.topRows(ws.rows) * ws.jacobian.topRows(ws.rows).transpose();
   Eigen::LDLT<Eigen::MatrixXd> ldlt(jj + 1e-12 * Eigen::MatrixXd::Identity(jj.rows(), jj.rows()));
   double log_det = 0.0;
   const Eigen::VectorXd d = ldlt.vectorD();

@@ -44,9 +44,9 @@ absl::StatusOr<int> FindMovingJoint(const Model& model, const std::string& name,
     return absl::InvalidArgumentError(absl::StrCat(field, ": joint '", name, "' is fixed"));
   }
   if (model.mimic_leader[fi] >= 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(field, ": joint '", name, "' is a mimic; name its leader '",
-                     model.joint_names[model.mimic_leader[fi]], "'"));
+    return absl::InvalidArgumentError(absl::StrCat(field, ": joint '", name,
+                                                   "' is a mimic; name its leader '",
+                                                   model.joint_names[model.mimic_leader[fi]], "'"));
   }
   return fi;
 }
@@ -115,8 +115,8 @@ absl::Status ResolveJoints(const Model& model, IkWorkspace& ws, const IkRequest&
   if (!request.active_joints.empty()) {
     std::vector<char> active(model.nv, 0);
     for (size_t i = 0; i < request.active_joints.size(); ++i) {
-      absl::StatusOr<int> f = FindMovingJoint(model, request.active_joints[i],
-                                              absl::StrCat("active_joints[", i, "]"));
+      absl::StatusOr<int> f =
+          FindMovingJoint(model, request.active_joints[i], absl::StrCat("active_joints[", i, "]"));
       if (!f.ok()) return f.status();
       MarkJoint(model, *f, 1, active);
     }
@@ -125,8 +125,8 @@ absl::Status ResolveJoints(const Model& model, IkWorkspace& ws, const IkRequest&
   ws.locked_v.assign(model.nv, 0);
   for (int v = 0; v < model.nv; ++v) ws.locked_v[v] = !ws.allowed_v[v];
   for (size_t i = 0; i < request.locked_joints.size(); ++i) {
-    absl::StatusOr<int> f = FindMovingJoint(model, request.locked_joints[i],
-                                            absl::StrCat("locked_joints[", i, "]"));
+    absl::StatusOr<int> f =
+        FindMovingJoint(model, request.locked_joints[i], absl::StrCat("locked_joints[", i, "]"));
     if (!f.ok()) return f.status();
     MarkJoint(model, *f, 1, ws.locked_v);
   }
@@ -154,9 +154,9 @@ absl::Status ResolvePosition(const IkTarget& target, const std::string& field, T
 absl::Status CheckUnitQuaternion(const Eigen::Quaterniond& quat, const std::string& field) {
   const double norm = quat.coeffs().norm();
   if (!quat.coeffs().allFinite() || !IsUnitQuaternion(quat)) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "%s = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g)", field, quat.w(),
-        quat.x(), quat.y(), quat.z(), norm));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g)", field,
+                        quat.w(), quat.x(), quat.y(), quat.z(), norm));
   }
   return absl::OkStatus();
 }
@@ -164,8 +164,7 @@ absl::Status CheckUnitQuaternion(const Eigen::Quaterniond& quat, const std::stri
 // The orientation part of target `field` into `task`.
 absl::Status ResolveOrientation(const IkTarget& target, const std::string& field, Task& task) {
   if (!target.orientation.has_value()) return absl::OkStatus();
-  if (absl::Status s = CheckUnitQuaternion(*target.orientation, field + ".orientation");
-      !s.ok()) {
+  if (absl::Status s = CheckUnitQuaternion(*target.orientation, field + ".orientation"); !s.ok()) {
     return s;
   }
   if (!(target.orientation_weight > 0.0) || !std::isfinite(target.orientation_weight)) {
@@ -226,21 +225,21 @@ absl::Status ResolveGoals(const IkTarget& target, const std::string& field, Task
       return absl::InvalidArgumentError(
           absl::StrCat(field, ".position_bounds: needs a position (the box is around it)"));
     }
-    if (absl::Status s = ResolveBounds(*target.position_bounds, field + ".position_bounds",
-                                       task.position_lower, task.position_upper,
-                                       task.position_axes);
+    if (absl::Status s =
+            ResolveBounds(*target.position_bounds, field + ".position_bounds", task.position_lower,
+                          task.position_upper, task.position_axes);
         !s.ok()) {
       return s;
     }
   }
   if (target.orientation_bounds.has_value()) {
     if (!target.orientation.has_value()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          field, ".orientation_bounds: needs an orientation (the box is around it)"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ".orientation_bounds: needs an orientation (the box is around it)"));
     }
-    if (absl::Status s = ResolveBounds(*target.orientation_bounds, field + ".orientation_bounds",
-                                       task.orientation_lower, task.orientation_upper,
-                                       task.orientation_axes);
+    if (absl::Status s =
+            ResolveBounds(*target.orientation_bounds, field + ".orientation_bounds",
+                          task.orientation_lower, task.orientation_upper, task.orientation_axes);
         !s.ok()) {
       return s;
     }
@@ -285,8 +284,8 @@ absl::Status ResolveTarget(const Model& model, const IkRequest& request, size_t 
   const std::string field = absl::StrCat("targets[", i, "]");
   absl::StatusOr<int> f = FindFrameField(model, target.frame, field + ".frame");
   if (!f.ok()) return f.status();
-  if (!target.position.has_value() && !target.orientation.has_value() &&
-      !target.cone.has_value() && !target.look_at.has_value()) {
+  if (!target.position.has_value() && !target.orientation.has_value() && !target.cone.has_value() &&
+      !target.look_at.has_value()) {
     return absl::InvalidArgumentError(
         absl::StrCat(field, ": neither position nor orientation (nor a cone or look_at) is set"));
   }
@@ -307,7 +306,8 @@ absl::Status ResolveTarget(const Model& model, const IkRequest& request, size_t 
   task.point = target.point_in_frame;
   task.ref = 0;
   if (!target.reference_frame.empty()) {
-    absl::StatusOr<int> r = FindFrameField(model, target.reference_frame, field + ".reference_frame");
+    absl::StatusOr<int> r =
+        FindFrameField(model, target.reference_frame, field + ".reference_frame");
     if (!r.ok()) return r.status();
     task.ref = *r;
   } else if (base >= 0) {
@@ -317,8 +317,8 @@ absl::Status ResolveTarget(const Model& model, const IkRequest& request, size_t 
   if (absl::Status s = ResolveOrientation(target, field, task); !s.ok()) return s;
   if (absl::Status s = ResolveGoals(target, field, task); !s.ok()) return s;
   task.tool_rotation = target.tool_orientation.normalized().toRotationMatrix();
-  const bool tool_rotated = !target.tool_orientation.normalized().isApprox(
-      Eigen::Quaterniond::Identity(), 0.0);
+  const bool tool_rotated =
+      !target.tool_orientation.normalized().isApprox(Eigen::Quaterniond::Identity(), 0.0);
   task.general = task.ref != 0 || tool_rotated || target.position_bounds.has_value() ||
                  target.orientation_bounds.has_value() || task.has_cone || task.has_look_at;
   task.num_rows = 0;
