@@ -115,8 +115,8 @@ TEST_F(CoreCacheTest, CachedRequestsNeitherCompileNorGrowScratch) {
   // The answer's fields only: FK = the poses array + the frame name; Jacobian = the matrix.
   EXPECT_LE(fk_allocs, 3);
   EXPECT_LE(jac_allocs, 2);
-  // IK: the result message and the library's IkResult (q, target errors).
-  EXPECT_LE(ik_allocs, 12);
+  // IK: the result message and the library's IkResult (q, target errors, per-level residuals).
+  EXPECT_LE(ik_allocs, 13);
 }
 
 TEST_F(CoreCacheTest, CanonicalBytesIgnoreSignOfZeroAndQuaternion) {
