@@ -1,16 +1,25 @@
 // File: kinematics/ik/ik.h
 //
-// Inverse kinematics: find a configuration q such that one or more frames (or points fixed in
-// them) reach target positions and / or orientations given in the world (root) frame. One entry
+// Inverse kinematics: find a configuration q such that one or more tools (poses fixed in frames)
+// reach targets given in any frame of the skeleton, which may itself move with q. One entry
 // point, `SolveIk`, and one plain request struct; the method is a field of the request. Methods
 // (one file each under kinematics/ik/): the lecture's closed form for a 2-link planar arm, the
 // Jacobian pseudo-inverse, damped least squares (Levenberg-Marquardt, the default), the Jacobian
 // transpose, cyclic coordinate descent and FABRIK.
 //
+// Beyond "this frame at that world pose" (docs/ik.md has one example of each): a chain (base and
+// tips: every other joint locked, targets in the base), targets relative to a moving frame, tool
+// orientations, per-axis bounds (free axes, TRAC-IK's bounds), orientation cones, aiming
+// (look-at), joint weights, strict priority levels (each solved in the null space of the levels
+// above it) and secondary objectives (posture, joint-limit centering, manipulability) optimized
+// once the targets converge. ccd, fabrik and analytic_2link take world targets only.
+//
 // Units: metres and radians everywhere. Errors: position error is the Euclidean distance (m)
-// between the target point and the current point; orientation error is the angle (rad) of the
-// rotation R_target * R_current^T (the norm of its log), so both are frame independent and
-// "error <= tolerance" implies every component, in any frame, is within the tolerance.
+// between the target point and the current point (outside the bounds box when bounds are set);
+// orientation error is the angle (rad) of the rotation between the target and the current
+// orientation (the norm of its log, outside the bounds box), or the cone's excess angle or the
+// look-at angle, so "error <= tolerance" implies every component, in any frame, is within the
+// tolerance. Unbounded (continuous) revolute joints are returned at the value nearest the seed.
 //
 // Not converging is a result (`converged == false` with the best configuration found), never an
 // error. Only a malformed request gives a non-OK status.
