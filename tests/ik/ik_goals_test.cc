@@ -398,6 +398,32 @@ TEST(Goals, ConflictingLowerLevelNeverDegradesLevelZero) {
   }
 }
 
+TEST(Goals, ALowerLevelWithManyRowsStaysCheap) {
+  // 2000 targets in level 1 (12000 rows against 10 columns): the null-space phase works on the
+  // 10 x 10 systems, not on 12000 x 12000 ones.
+  const std::shared_ptr<const Model> model = Compile(TwoArms());
+  IkRequest request;
+  IkTarget left;
+  left.frame = "l_hand";
+  left.position = Eigen::Vector3d(0.3, 0.3, 1.0);
+  request.targets = {left};
+  Rng rng(18);
+  for (int i = 0; i < 2000; ++i) {
+    IkTarget t;
+    t.frame = "r_hand";
+    t.position = Eigen::Vector3d(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(0, 2));
+    t.orientation = RandomQuaternion(rng);
+    t.priority = 1;
+    request.targets.push_back(t);
+  }
+  request.objectives.max_iterations = 5;
+  const IkResult r = Solve(*model, request);
+  ASSERT_EQ(r.levels.size(), 2u);
+  EXPECT_TRUE(r.levels[0].converged);
+  EXPECT_FALSE(r.levels[1].converged);
+  EXPECT_TRUE(r.q.allFinite());
+}
+
 TEST(Goals, ReachableLowerLevelConverges) {
   const std::shared_ptr<const Model> model = Compile(TwoArms());
   Rng rng(14);
@@ -662,6 +688,15 @@ TEST(Goals, BadInputNamesTheField) {
     r.objectives.posture_weight = 1;
     r.objectives.posture = Eigen::VectorXd::Zero(3);
     expect(r, absl::StatusCode::kInvalidArgument, "objectives.posture has size 3");
+  }
+  {
+    IkRequest r = base;
+    for (int level = 1; level <= kMaxPriorityLevels; ++level) {
+      r.targets.push_back(t);
+      r.targets.back().priority = 3 * level;
+    }
+    expect(r, absl::StatusCode::kInvalidArgument,
+           "targets[16].priority: 48 would be priority level 17; at most 16");
   }
   {
     IkRequest r = base;

@@ -358,7 +358,7 @@ StopReason ReasonOf(const Restarts& run, bool unreachable) {
 }
 
 // The null-space phase from ws.q_found; while a lower level is not reached and restarts are
-// left, further converged starts are refined too and the one with the lowest lower-level cost
+// left (at most 8 more starts), further converged starts are refined too and the one with the lowest lower-level cost
 // kept (a lower level may need another branch of the first level's solutions). Returns the
 // phase's iterations.
 int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& request,
@@ -370,7 +370,11 @@ int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& requ
   double best = ik_internal::LowerLevelsCost(model, ws, settings, ws.q_found, &converged);
   Eigen::VectorXd best_q = ws.q_found;
   Rng rng(request.random_seed ^ 0x9e3779b97f4a7c15ULL);
-  while (!converged && run->restarts < max_restarts && ws.cols > 0 && !budget.Expired()) {
+  // Conflicting levels are common and each start costs a whole null-space phase: a few more
+  // starts, not the whole restart budget.
+  constexpr int kLowerLevelStarts = 8;
+  const int limit = std::min(max_restarts, run->restarts + kLowerLevelStarts);
+  while (!converged && run->restarts < limit && ws.cols > 0 && !budget.Expired()) {
     ++run->restarts;
     ik_internal::RandomColumns(ws, rng, ws.q);
     const AttemptStop stop = RunMethod(request.method, model, ws, settings, budget);

@@ -163,9 +163,13 @@ struct IkTarget {
   double orientation_weight = 1.0;
   // Priority level (>= 0, 0 the highest). Level 0 is solved first (restarts, convergence);
   // each lower level is then solved in the null space of the levels above it and can never
-  // degrade them. Levels need not be contiguous.
+  // degrade them. When a lower level is not reached, up to 8 more starts (within max_restarts)
+  // are tried and the best kept; `converged` then needs every level. Levels need not be contiguous; at most kMaxPriorityLevels distinct ones.
   int priority = 0;
 };
+
+// Distinct IkTarget::priority values a request may use.
+inline constexpr int kMaxPriorityLevels = 16;
 
 // IkJointWeight
 //

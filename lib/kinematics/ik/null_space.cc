@@ -40,12 +40,20 @@ struct Merit {
   double objective = 0.0;
 };
 
-// (A A^T + lambda I)^-1 A, transposed: the damped pseudo-inverse of A (m x n), n x m.
+// The damped pseudo-inverse of A (m x n), n x m: A^T (A A^T + mu I)^-1 = (A^T A + mu I)^-1 A^T,
+// through the smaller of the two systems (a level may have many more rows than columns), with
+// mu = lambda (1 + the largest diagonal entry).
 Eigen::MatrixXd DampedPinv(const Eigen::MatrixXd& a, double lambda) {
-  Eigen::MatrixXd g = a * a.transpose();
-  const double scale = g.rows() > 0 ? g.diagonal().maxCoeff() : 0.0;
+  if (a.rows() <= a.cols()) {
+    Eigen::MatrixXd g = a * a.transpose();
+    const double scale = g.rows() > 0 ? g.diagonal().maxCoeff() : 0.0;
+    g.diagonal().array() += lambda * (1.0 + scale);
+    return g.ldlt().solve(a).transpose();
+  }
+  Eigen::MatrixXd g = a.transpose() * a;
+  const double scale = g.diagonal().maxCoeff();
   g.diagonal().array() += lambda * (1.0 + scale);
-  return g.ldlt().solve(a).transpose();
+  return g.ldlt().solve(a.transpose());
 }
 
 // Gradient of the posture and limit-centering objectives over the columns, and the diagonal of
@@ -243,7 +251,9 @@ int RefineInNullSpace(const Model& model, IkWorkspace& ws, const Settings& setti
   Eigen::VectorXd trial(q.size());
   Merit current = Measure(model, ws, settings, request, q);
   int iterations = 0;
-  while (iterations < request.objectives.max_iterations && budget.Tick()) {
+  // The clock is read every iteration here: one iteration costs a few Jacobians and dense
+  // decompositions, far more than a solver iteration.
+  while (iterations < request.objectives.max_iterations && budget.Tick() && !budget.Expired()) {
     ++iterations;
     const Eigen::VectorXd step = PrioritizedStep(model, ws, settings, request, q);
     bool accepted = false;

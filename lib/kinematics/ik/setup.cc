@@ -344,6 +344,12 @@ absl::Status ResolveTargets(const Model& model, IkWorkspace& ws, const IkRequest
   for (int t = 0; t < static_cast<int>(ws.tasks.size()); ++t) {
     Task& task = ws.tasks[t];
     if (ws.levels.empty() || ws.levels.back().priority != task.priority) {
+      // Each level costs dense decompositions per null-space iteration: a bounded number.
+      if (ws.levels.size() == static_cast<size_t>(kMaxPriorityLevels)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "targets[", task.index, "].priority: ", task.priority, " would be priority level ",
+            kMaxPriorityLevels + 1, "; at most ", kMaxPriorityLevels, " distinct levels"));
+      }
       Level level;
       level.priority = task.priority;
       level.task_begin = t;
