@@ -183,6 +183,7 @@ void FillSkeletonInfo(const Model& model, const std::string& skeleton_id, v1::Sk
     info->add_joint_names(model.joint_names[frame]);
     info->add_joint_q_index(model.idx_q[frame]);
     info->add_joint_types(JointTypeToProto(model.joint_type[frame]));
+    info->add_joint_continuous(IsContinuousJoint(model, frame));
   }
   for (int i = 0; i < model.nv; ++i) {
     info->add_lower(model.lower[i]);

@@ -176,8 +176,7 @@ void Difference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
       case JointType::kFixed: break;
       case JointType::kRevolute: {
         const double d = q1[iq] - q0[iq];
-        const bool unbounded = !std::isfinite(model.lower[v]) && !std::isfinite(model.upper[v]);
-        dq[v] = unbounded ? WrapAngle(d) : d;
+        dq[v] = IsContinuousJoint(model, f) ? WrapAngle(d) : d;
         break;
       }
       case JointType::kPrismatic: dq[v] = q1[iq] - q0[iq]; break;

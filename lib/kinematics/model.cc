@@ -30,6 +30,14 @@ absl::StatusOr<FrameIndex> Model::FindJoint(absl::string_view name) const {
       absl::StrCat("joint ", Echo(name), " is not in skeleton ", Echo(skeleton.name)));
 }
 
+bool IsContinuousJoint(const Model& model, int32_t frame) {
+  if (model.joint_type[frame] != JointType::kRevolute || model.mimic_leader[frame] >= 0) {
+    return false;
+  }
+  const int v = model.idx_v[frame];
+  return !std::isfinite(model.lower[v]) && !std::isfinite(model.upper[v]);
+}
+
 size_t Model::MemoryBytes() const {
   size_t bytes = sizeof(Model);
   const size_t n = frame_names.size();
@@ -197,6 +205,14 @@ void LayOutConfiguration(Model* model) {
     m.mimic_offset[k] = f.mimic->offset;
     m.idx_q[k] = m.idx_q[leader];
     m.idx_v[k] = m.idx_v[leader];
+    // The mimic's own limits narrow its leader's, so that both stay within their limits
+    // (ValidateSkeleton has checked that something is left).
+    if (f.lower.empty()) continue;
+    const int v = m.idx_v[leader];
+    const ScalarInterval narrowed =
+        Meet({lower[v], upper[v]}, MimicLeaderRange(*f.mimic, {f.lower[0], f.upper[0]}));
+    lower[v] = narrowed.lower;
+    upper[v] = narrowed.upper;
   }
   m.lower = Eigen::Map<const Eigen::VectorXd>(lower.data(), lower.size());
   m.upper = Eigen::Map<const Eigen::VectorXd>(upper.data(), upper.size());

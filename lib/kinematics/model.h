@@ -105,7 +105,9 @@ struct Model {
 
   // Per degree of freedom (size nv): the frame whose joint owns it, and its limits
   // (-inf / +inf when unbounded). For scalar joints the limit applies to q directly; for ball
-  // and free joints see FrameSpec::lower.
+  // and free joints see FrameSpec::lower. A mimic leader's limits are its own met with the
+  // MimicLeaderRange of each of its mimics' own limits (skeleton.h), so a configuration within
+  // them keeps every mimic within its own limits too.
   std::vector<int32_t> dof_frame;
   Eigen::VectorXd lower;
   Eigen::VectorXd upper;
@@ -136,6 +138,13 @@ struct Model {
   // Approximate heap footprint in bytes (used by caches to bound memory).
   size_t MemoryBytes() const;
 };
+
+// IsContinuousJoint
+//
+// True when the joint of `frame` is revolute, owns its value (not a mimic) and has no finite
+// limit on either side, like URDF's continuous joint: angles a whole turn apart are then the
+// same joint position. A continuous leader whose mimics' own limits bound it is not.
+bool IsContinuousJoint(const Model& model, int32_t frame);
 
 // CompileSkeleton
 //

@@ -52,6 +52,46 @@ bool IsScalarJoint(JointType type) {
 
 namespace {
 
+// Moves `x` toward `inward` (+inf or -inf) until ok(x) holds: one ulp first, then doubling
+// steps, so even a gap of many ulps closes in a few steps. `ok` is monotone along the way (a
+// rounded multiplier * x + offset never goes back as x moves), so the first x found is where it
+// starts to hold, give or take the last step.
+template <typename Ok>
+double NudgeInward(double x, double inward, Ok ok) {
+  if (!std::isfinite(x)) return x;
+  double step = std::abs(std::nextafter(x, inward) - x);
+  for (int i = 0; i < 64 && !ok(x); ++i, step *= 2) x += std::copysign(step, inward);
+  return x;
+}
+
+}  // namespace
+
+ScalarInterval MimicLeaderRange(const Mimic& mimic, ScalarInterval own) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr ScalarInterval kNone{kInf, -kInf};
+  const double m = mimic.multiplier, c = mimic.offset;
+  if (own.empty()) return kNone;
+  if (m == 0.0) return own.lower <= c && c <= own.upper ? ScalarInterval{} : kNone;
+  ScalarInterval r{(own.lower - c) / m, (own.upper - c) / m};
+  if (m < 0) std::swap(r.lower, r.upper);
+  // The mimic's value grows with x when m > 0, so the lower end answers to own.lower; when
+  // m < 0 it falls, and the lower end answers to own.upper.
+  const auto value = [m, c](double x) { return m * x + c; };
+  r.lower = NudgeInward(r.lower, kInf, [&](double x) {
+    return m > 0 ? value(x) >= own.lower : value(x) <= own.upper;
+  });
+  r.upper = NudgeInward(r.upper, -kInf, [&](double x) {
+    return m > 0 ? value(x) <= own.upper : value(x) >= own.lower;
+  });
+  if (r.lower > kMaxCoordinate || r.upper < -kMaxCoordinate) return kNone;
+  if (r.lower < -kMaxCoordinate) r.lower = -kInf;
+  if (r.upper > kMaxCoordinate) r.upper = kInf;
+  // Adding +0 turns a -0 (from 0 / -m) into +0, which reads better in limits and messages.
+  return {r.lower + 0.0, r.upper + 0.0};
+}
+
+namespace {
+
 absl::Status Invalid(const FrameSpec& f, absl::string_view field, absl::string_view what) {
   return absl::InvalidArgumentError(absl::StrCat("frame ", Echo(f.name), ": ", field, " ", what));
 }
@@ -375,6 +415,57 @@ absl::Status CheckMimicLeaders(const Skeleton& skeleton, const FrameTable& table
   return absl::OkStatus();
 }
 
+// The limits of scalar joint `f` as an interval (the whole line when it has none).
+ScalarInterval OwnLimits(const FrameSpec& f) {
+  if (f.lower.size() != 1 || f.upper.size() != 1) return ScalarInterval{};
+  return ScalarInterval{f.lower[0], f.upper[0]};
+}
+
+std::string Text(ScalarInterval r) {
+  return absl::StrCat("[", Num(r.lower), ", ", Num(r.upper), "]");
+}
+
+// A mimic's own limits narrow its leader's range (MimicLeaderRange); each leader's range must
+// keep some value after all its mimics have narrowed it, else no configuration keeps them all
+// within their limits. Mimics narrow in frame order, so the one named is the first that leaves
+// nothing. Runs after CheckMimicLeaders (leaders exist and are scalar, limits are valid).
+absl::Status CheckMimicLimits(const Skeleton& skeleton, const FrameTable& table) {
+  absl::flat_hash_map<int, ScalarInterval> narrowed;  // leader frame -> its range so far
+  for (const FrameSpec& f : skeleton.frames) {
+    if (f.parent.empty() || !f.mimic || f.lower.empty()) continue;
+    const Mimic& mimic = *f.mimic;
+    const int l = table.by_joint.at(mimic.leader);
+    const auto [range, first] = narrowed.try_emplace(l, OwnLimits(skeleton.frames[l]));
+    const ScalarInterval own = OwnLimits(f);
+    const ScalarInterval mapped = MimicLeaderRange(mimic, own);
+    const ScalarInterval meet = Meet(range->second, mapped);
+    if (!meet.empty()) {
+      range->second = meet;
+      continue;
+    }
+    const std::string& joint = f.joint_name.empty() ? f.name : f.joint_name;
+    std::string what;
+    if (mimic.multiplier == 0.0) {
+      what = absl::StrCat("do not contain ", Num(mimic.offset),
+                          ", the value multiplier 0 holds it at");
+    } else if (mapped.empty()) {
+      what = absl::StrCat("map to leader values beyond +-", Num(kMaxCoordinate), kBoundText,
+                          ", which no configuration reaches");
+    } else {
+      what = absl::StrCat(
+          "map to leader range ", Text(mapped), ", which does not meet ",
+          first ? "the leader's limits " : "the leader's range left by its other mimics ",
+          Text(range->second));
+    }
+    return Invalid(f, "lower/upper",
+                   absl::StrCat("= ", Text(own), ": joint ", Echo(joint), " mimics ",
+                                Echo(mimic.leader), " (multiplier ", Num(mimic.multiplier),
+                                ", offset ", Num(mimic.offset), ") and its own limits ", what,
+                                ": no configuration keeps these joints within their limits"));
+  }
+  return absl::OkStatus();
+}
+
 // Cycles: walk up from every frame; a walk that meets its own path is a cycle. Memoized via
 // state so the whole check is O(n), iterative (no recursion however deep the tree).
 absl::Status CheckTree(const Skeleton& skeleton, const FrameTable& table) {
@@ -461,6 +552,7 @@ absl::Status ValidateSkeleton(const Skeleton& skeleton, const ValidationOptions&
   if (absl::Status s = IndexFrames(skeleton, &table); !s.ok()) return s;
   if (absl::Status s = CheckJoints(skeleton, options, &table); !s.ok()) return s;
   if (absl::Status s = CheckMimicLeaders(skeleton, table); !s.ok()) return s;
+  if (absl::Status s = CheckMimicLimits(skeleton, table); !s.ok()) return s;
   if (absl::Status s = CheckTree(skeleton, table); !s.ok()) return s;
   return CheckPathReach(skeleton, table);
 }

@@ -16,6 +16,8 @@
 #ifndef KINEMATICS_SKELETON_H_
 #define KINEMATICS_SKELETON_H_
 
+#include <algorithm>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,12 +55,29 @@ bool IsScalarJoint(JointType type);
 //
 // URDF-style coupling: this joint's value is `multiplier * leader + offset` and it adds no
 // degree of freedom. Only revolute and prismatic joints may mimic, and only a revolute or
-// prismatic leader that is not itself a mimic.
+// prismatic leader that is not itself a mimic. A mimic's own limits (its FrameSpec's lower /
+// upper) narrow its leader's, so that both joints stay within their limits: see
+// MimicLeaderRange.
 struct Mimic {
   std::string leader;  // joint name of the leader
   double multiplier = 1.0;
   double offset = 0.0;  // radians or metres, as the joint
 };
+
+// ScalarInterval
+//
+// The closed interval [lower, upper] of one revolute or prismatic value (radians or metres);
+// lower may be -inf and upper +inf. Empty when lower > upper.
+struct ScalarInterval {
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
+  bool empty() const { return !(lower <= upper); }
+};
+
+// Intersection of `a` and `b` (empty when they do not meet).
+inline ScalarInterval Meet(ScalarInterval a, ScalarInterval b) {
+  return {std::max(a.lower, b.lower), std::min(a.upper, b.upper)};
+}
 
 // kMaxCoordinate
 //
@@ -73,6 +92,20 @@ struct Mimic {
 // With every coordinate within it, every pose translation is below 2e9 and every angle is
 // finite, so FK and Jacobians stay finite.
 inline constexpr double kMaxCoordinate = 1e9;
+
+// MimicLeaderRange
+//
+// The leader values that keep a mimic within its own limits `own` (finite ends within
+// kMaxCoordinate, either end may be infinite): the x with multiplier * x + offset in `own`,
+// that is `own` shifted by -offset and divided by the multiplier, its ends swapped when the
+// multiplier is negative. Each finite end is moved inward by what rounding needs, so that the
+// mimic's value computed as multiplier * x + offset from any x inside lies within `own`. An end
+// beyond kMaxCoordinate on the outer side becomes infinite (no configuration value reaches it,
+// see kMaxConfigurationValue). A multiplier of 0 holds the mimic at `offset`: the whole line
+// when `own` contains it, else empty. Empty, too, when no value within kMaxCoordinate qualifies.
+// The leader's effective limits are its own met with this range of each of its mimics
+// (Model::lower / upper); ValidateSkeleton refuses a skeleton where that leaves nothing.
+ScalarInterval MimicLeaderRange(const Mimic& mimic, ScalarInterval own);
 
 // kMaxLimitedRotation
 //
@@ -105,7 +138,8 @@ struct FrameSpec {
   // URDF's continuous joint). Revolute: radians; prismatic: metres; ball: bounds on each
   // component of the rotation vector log(rotation) in radians; free: position (3, metres) then
   // rotation vector (3, radians). A lower bound may be -inf and an upper bound +inf (one-sided
-  // limits); NaN, lower = +inf and upper = -inf are invalid.
+  // limits); NaN, lower = +inf and upper = -inf are invalid. A mimic's limits bound its own
+  // value and so narrow its leader's range (MimicLeaderRange).
   std::vector<double> lower;
   std::vector<double> upper;
   std::optional<Mimic> mimic;
@@ -141,6 +175,10 @@ struct ValidationOptions {
 //   - limits of the wrong size, NaN, or lower > upper,
 //   - a mimic on a joint that cannot mimic, a missing leader or a leader that is itself a
 //     mimic or not scalar,
+//   - a mimic whose own limits, mapped onto its leader (MimicLeaderRange), do not meet the
+//     leader's limits as its earlier mimics (in frame order) left them: no configuration would
+//     keep every one of these joints within its limits (the message names both joints and the
+//     ranges),
 //   - a number beyond kMaxCoordinate (see there: positions, limits, mimic ranges, path reach),
 //   - more joints than `options.max_joints`.
 // Runs in time linear in the number of frames and without recursion (a chain of any length is

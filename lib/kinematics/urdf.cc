@@ -71,12 +71,7 @@ absl::Status CycleError(const std::vector<std::string>& path, const std::string&
 // checked first, on the same TinyXML parse urdfdom itself uses: every link is the child of at
 // most one joint and following parents from any link never comes back to it. Joints without a
 // name, parent or child are left to urdfdom, which rejects them with its own message.
-absl::Status CheckLinkTree(const std::string& xml) {
-  TiXmlDocument doc;
-  doc.Parse(xml.c_str());
-  if (doc.Error()) return absl::OkStatus();  // urdfdom reports the XML error
-  const TiXmlElement* robot = doc.FirstChildElement("robot");
-  if (robot == nullptr) return absl::OkStatus();
+absl::Status CheckLinkTree(const TiXmlElement* robot) {
   struct Parent {
     std::string link;
     std::string joint;
@@ -112,6 +107,40 @@ absl::Status CheckLinkTree(const std::string& xml) {
     acyclic.insert(path.begin(), path.end());
   }
   return absl::OkStatus();
+}
+
+// Names of the mimic joints whose <limit> states neither lower nor upper. urdfdom reads such
+// a limit as [0, 0] (the URDF default of each side), and a mimic's own limits narrow its
+// leader's range: [0, 0] would pin the leader. Such an element is there because urdfdom
+// requires one on a revolute or prismatic joint (for effort and velocity), not to bound the
+// mimic, so these mimics keep no limits of their own.
+absl::flat_hash_set<std::string> MimicsWithoutStatedLimits(const TiXmlElement* robot) {
+  absl::flat_hash_set<std::string> names;
+  for (const TiXmlElement* joint = robot->FirstChildElement("joint"); joint != nullptr;
+       joint = joint->NextSiblingElement("joint")) {
+    const char* name = joint->Attribute("name");
+    const TiXmlElement* limit = joint->FirstChildElement("limit");
+    if (name == nullptr || limit == nullptr || joint->FirstChildElement("mimic") == nullptr) {
+      continue;
+    }
+    if (limit->Attribute("lower") == nullptr && limit->Attribute("upper") == nullptr) {
+      names.insert(name);
+    }
+  }
+  return names;
+}
+
+// The checks and facts that need the document itself rather than urdfdom's model, from one
+// TinyXML parse (freed before urdfdom parses again): CheckLinkTree, then the mimics of
+// MimicsWithoutStatedLimits. XML errors are left to urdfdom, which reports them.
+absl::StatusOr<absl::flat_hash_set<std::string>> CheckDocument(const std::string& xml) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  if (doc.Error()) return absl::flat_hash_set<std::string>();
+  const TiXmlElement* robot = doc.FirstChildElement("robot");
+  if (robot == nullptr) return absl::flat_hash_set<std::string>();
+  if (absl::Status tree = CheckLinkTree(robot); !tree.ok()) return tree;
+  return MimicsWithoutStatedLimits(robot);
 }
 
 // Bounded rendering of urdfdom's messages (they quote the document): the first one, cut.
@@ -168,8 +197,10 @@ absl::StatusOr<JointType> ConvertJointType(const urdf::Joint& joint) {
   }
 }
 
-// The frame of `joint`'s child link, hanging from `parent_link`.
-absl::StatusOr<FrameSpec> FrameFromJoint(const urdf::Joint& joint, const std::string& parent_link) {
+// The frame of `joint`'s child link, hanging from `parent_link`; `keep_limits` is false for a
+// mimic whose <limit> states no bound (MimicsWithoutStatedLimits).
+absl::StatusOr<FrameSpec> FrameFromJoint(const urdf::Joint& joint, const std::string& parent_link,
+                                         bool keep_limits) {
   if (absl::Status s = CheckName(joint.name, "urdf: <joint> name"); !s.ok()) return s;
   if (absl::Status s = CheckName(joint.child_link_name, "urdf: <link> name"); !s.ok()) return s;
   FrameSpec f;
@@ -184,9 +215,10 @@ absl::StatusOr<FrameSpec> FrameFromJoint(const urdf::Joint& joint, const std::st
   absl::StatusOr<JointType> type = ConvertJointType(joint);
   if (!type.ok()) return type.status();
   f.type = *type;
-  // Revolute and prismatic joints keep their limits; a continuous joint is unbounded.
+  // Revolute and prismatic joints keep their limits, mimics too (theirs narrow the leader's
+  // range: MimicLeaderRange, skeleton.h); a continuous joint is unbounded.
   if ((joint.type == urdf::Joint::REVOLUTE || joint.type == urdf::Joint::PRISMATIC) &&
-      joint.limits) {
+      joint.limits && keep_limits) {
     f.lower = {joint.limits->lower};
     f.upper = {joint.limits->upper};
   }
@@ -201,7 +233,6 @@ absl::StatusOr<FrameSpec> FrameFromJoint(const urdf::Joint& joint, const std::st
       return s;
     }
     f.mimic = Mimic{joint.mimic->joint_name, joint.mimic->multiplier, joint.mimic->offset};
-    // A mimic joint's own limits do not constrain anything: it has no DOF.
   }
   return f;
 }
@@ -227,8 +258,10 @@ absl::Status CheckAllLinksReached(const Skeleton& skeleton, const urdf::ModelInt
 }
 
 // Converts urdfdom's model: the root link is the root frame, then breadth-first over the link
-// tree, children in urdfdom's (joint-name) order.
-absl::StatusOr<Skeleton> ConvertModel(const urdf::ModelInterface& urdf_model) {
+// tree, children in urdfdom's (joint-name) order. `limitless_mimics` are the joints of
+// MimicsWithoutStatedLimits.
+absl::StatusOr<Skeleton> ConvertModel(const urdf::ModelInterface& urdf_model,
+                                      const absl::flat_hash_set<std::string>& limitless_mimics) {
   const urdf::LinkConstSharedPtr root = urdf_model.getRoot();
   if (!root) return absl::InvalidArgumentError("urdf: the document has no root link");
   if (absl::Status s = CheckName(urdf_model.getName(), "urdf: <robot> name"); !s.ok()) return s;
@@ -242,7 +275,8 @@ absl::StatusOr<Skeleton> ConvertModel(const urdf::ModelInterface& urdf_model) {
   for (size_t head = 0; head < queue.size(); ++head) {
     const urdf::LinkConstSharedPtr link = queue[head];
     for (const urdf::JointSharedPtr& joint : link->child_joints) {
-      absl::StatusOr<FrameSpec> frame = FrameFromJoint(*joint, link->name);
+      absl::StatusOr<FrameSpec> frame =
+          FrameFromJoint(*joint, link->name, !limitless_mimics.contains(joint->name));
       if (!frame.ok()) return frame.status();
       skeleton.frames.push_back(*std::move(frame));
       urdf::LinkConstSharedPtr child = urdf_model.getLink(joint->child_link_name);
@@ -258,10 +292,11 @@ absl::StatusOr<Skeleton> ConvertModel(const urdf::ModelInterface& urdf_model) {
 absl::StatusOr<Skeleton> SkeletonFromUrdf(absl::string_view urdf_xml, const UrdfOptions& options) {
   if (absl::Status scan = internal::ScanUrdf(urdf_xml, options); !scan.ok()) return scan;
   const std::string xml = WithByteOrderMark(urdf_xml);
-  if (absl::Status tree = CheckLinkTree(xml); !tree.ok()) return tree;
+  absl::StatusOr<absl::flat_hash_set<std::string>> limitless_mimics = CheckDocument(xml);
+  if (!limitless_mimics.ok()) return limitless_mimics.status();
   absl::StatusOr<urdf::ModelInterfaceSharedPtr> urdf_model = ParseWithUrdfdom(xml);
   if (!urdf_model.ok()) return urdf_model.status();
-  return ConvertModel(**urdf_model);
+  return ConvertModel(**urdf_model, *limitless_mimics);
 }
 
 absl::StatusOr<Skeleton> LoadUrdfFile(const std::string& path, const UrdfOptions& options) {

@@ -5,6 +5,10 @@
 // limits, continuous -> unbounded kRevolute, prismatic -> kPrismatic, fixed -> kFixed,
 // floating -> kFree, <mimic> -> Mimic. The joint's origin xyz / rpy is the rest placement and
 // its axis the joint axis. Planar joints have no exact representation and are rejected.
+// A mimic keeps its own <limit>, which narrows its leader's range when the skeleton is compiled
+// (MimicLeaderRange, skeleton.h; a mimic whose limits leave the leader no value is refused
+// there), except a <limit> that states neither lower nor upper: urdfdom would read it as
+// [0, 0] and pin the leader, so such a mimic has no limits of its own.
 
 #ifndef KINEMATICS_URDF_H_
 #define KINEMATICS_URDF_H_

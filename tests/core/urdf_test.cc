@@ -2,15 +2,20 @@
 //
 // URDF import: the five shared robots load and compile with the counts of SOURCES.md; small
 // inline documents check each joint kind, origin xyz / rpy (R = Rz(yaw) Ry(pitch) Rx(roll), the
-// URDF convention), limits and mimic; planar joints and malformed XML are kInvalidArgument.
+// URDF convention), limits and mimic (a mimic's own limits narrowing its leader's); planar joints
+// and malformed XML are kInvalidArgument.
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <Eigen/Core>
 
+#include "absl/strings/str_cat.h"
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/model.h"
@@ -347,6 +352,290 @@ TEST(UrdfTest, FrameLimitIsCheckedWhileScanning) {
   options.max_frames = 5000;
   EXPECT_STATUS(SkeletonFromUrdf(doc, options).status(), absl::StatusCode::kInvalidArgument,
                 {"not a valid urdf"});  // now urdfdom sees it: links without joints
+}
+
+// ---------------------------------------------------------------------------------------------
+// A mimic's own limits narrow its leader's range (MimicLeaderRange). Each expected range below
+// is solved by hand from lower_f <= multiplier * q + offset <= upper_f, on values exact in
+// binary.
+// ---------------------------------------------------------------------------------------------
+
+// Two joints hanging from link "base" (so each child frame's world pose is its joint motion
+// alone): `leader` and `follower`, which mimics it. `*_limit` are the attributes of the joint's
+// <limit>, none when empty. Revolute joints turn about z, prismatic ones slide along x.
+struct MimicPair {
+  std::string leader = "leader_joint";
+  std::string leader_type = "revolute";
+  std::string leader_limit = R"(lower="-1" upper="2")";
+  std::string follower = "follower_joint";
+  std::string follower_type = "revolute";
+  std::string follower_limit;
+  double multiplier = 1.0;
+  double offset = 0.0;
+  bool follower_first = false;  // the follower's <joint> comes first in the document
+};
+
+std::string JointXml(const std::string& name, const std::string& type, const std::string& child,
+                     const std::string& limit, const std::string& mimic) {
+  return "<joint name=\"" + name + "\" type=\"" + type +
+         "\"><parent link=\"base\"/><child link=\"" + child + "\"/><axis xyz=\"" +
+         (type == "prismatic" ? "1 0 0" : "0 0 1") + "\"/>" +
+         (limit.empty() ? "" : "<limit " + limit + " effort=\"1\" velocity=\"1\"/>") + mimic +
+         "</joint>\n";
+}
+
+std::string Urdf(const MimicPair& p) {
+  const std::string leader = JointXml(p.leader, p.leader_type, "leader_link", p.leader_limit, "");
+  const std::string follower =
+      JointXml(p.follower, p.follower_type, "follower_link", p.follower_limit,
+               "<mimic joint=\"" + p.leader + "\" multiplier=\"" + absl::StrCat(p.multiplier) +
+                   "\" offset=\"" + absl::StrCat(p.offset) + "\"/>");
+  return "<robot name=\"pair\"><link name=\"base\"/><link name=\"leader_link\"/>"
+         "<link name=\"follower_link\"/>\n" +
+         (p.follower_first ? follower + leader : leader + follower) + "</robot>";
+}
+
+absl::StatusOr<std::shared_ptr<const Model>> Compile(const MimicPair& p) {
+  absl::StatusOr<Skeleton> skeleton = SkeletonFromUrdf(Urdf(p));
+  if (!skeleton.ok()) return skeleton.status();
+  return CompileSkeleton(*skeleton);
+}
+
+// The leader's limits in the model, [lower, upper].
+std::pair<double, double> LeaderLimits(const Model& m, const MimicPair& p) {
+  const int v = m.idx_v[m.FindJoint(p.leader)->value];
+  return {m.lower[v], m.upper[v]};
+}
+
+TEST(UrdfMimicLimitsTest, AFollowerTighterThanItsLeaderNarrowsTheLeader) {
+  MimicPair p;  // leader [-1, 2]
+  // 2 q + 0.5 in [-0.5, 1.5]  <=>  q in [-0.5, 0.5]: tighter on both sides.
+  p.follower_limit = R"(lower="-0.5" upper="1.5")";
+  p.multiplier = 2.0;
+  p.offset = 0.5;
+  auto m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-0.5, 0.5));
+  // q + 0 in [0, 5]  <=>  q in [0, 5]: tighter below only, so [0, 2].
+  p.follower_limit = R"(lower="0" upper="5")";
+  p.multiplier = 1.0;
+  p.offset = 0.0;
+  m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(0.0, 2.0));
+  // A follower looser than its leader leaves it as it is.
+  p.follower_limit = R"(lower="-10" upper="10")";
+  m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-1.0, 2.0));
+}
+
+TEST(UrdfMimicLimitsTest, ANegativeMultiplierFlipsTheMappedRange) {
+  MimicPair p;  // leader [-1, 2]
+  // -2 q + 0.5 in [-2.5, 1.5]  <=>  q in [(1.5 - 0.5) / -2, (-2.5 - 0.5) / -2] = [-0.5, 1.5].
+  p.follower_limit = R"(lower="-2.5" upper="1.5")";
+  p.multiplier = -2.0;
+  p.offset = 0.5;
+  auto m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-0.5, 1.5));
+}
+
+TEST(UrdfMimicLimitsTest, AContinuousLeaderTakesTheMappedRange) {
+  MimicPair p;
+  p.leader_type = "continuous";
+  p.leader_limit = "";
+  // 0.5 q - 0.25 in [-0.75, 0.25]  <=>  q in [-1, 1].
+  p.follower_limit = R"(lower="-0.75" upper="0.25")";
+  p.multiplier = 0.5;
+  p.offset = -0.25;
+  auto m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-1.0, 1.0));
+  // Now bounded, it no longer wraps: 0.9 - (-0.9) is 1.8, not 1.8 - 2 pi.
+  EXPECT_FALSE(IsContinuousJoint(**m, (*m)->FindJoint(p.leader)->value));
+  Eigen::VectorXd q0(1), q1(1), dq(1);
+  q0 << -0.9;
+  q1 << 0.9;
+  Difference(**m, q0, q1, dq);
+  EXPECT_DOUBLE_EQ(dq[0], 1.8);
+  // With a continuous follower (no limits of its own) it stays continuous, unbounded.
+  p.follower_type = "continuous";
+  p.follower_limit = "";
+  m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-kInf, kInf));
+  EXPECT_TRUE(IsContinuousJoint(**m, (*m)->FindJoint(p.leader)->value));
+}
+
+TEST(UrdfMimicLimitsTest, LimitsThatDoNotMeetAreRefusedNamingBothJointsAndRanges) {
+  // The PR2 gripper's shape: a revolute finger mimics the prismatic gap joint.
+  MimicPair p;
+  p.leader = "r_gripper_joint";
+  p.leader_type = "prismatic";
+  p.leader_limit = R"(lower="0" upper="0.09")";
+  p.follower = "r_gripper_l_finger_joint";
+  p.follower_limit = R"(lower="0.6" upper="0.8")";  // q in [0.6, 0.8]: misses [0, 0.09]
+  absl::StatusOr<Skeleton> skeleton = SkeletonFromUrdf(Urdf(p));
+  ASSERT_TRUE(skeleton.ok()) << skeleton.status();  // refused where skeletons are validated
+  EXPECT_STATUS(CompileSkeleton(*skeleton).status(), absl::StatusCode::kInvalidArgument,
+                {"joint 'r_gripper_l_finger_joint' mimics 'r_gripper_joint'", "[0.6, 0.8]",
+                 "map to leader range [0.6, 0.8]", "the leader's limits [0, 0.09]"});
+  EXPECT_STATUS(ValidateSkeleton(*skeleton), absl::StatusCode::kInvalidArgument,
+                {"r_gripper_l_finger_joint", "r_gripper_joint"});
+  // Flipped: -q + 0 in [0.6, 0.8]  <=>  q in [-0.8, -0.6], which misses [0, 0.09] too.
+  p.multiplier = -1.0;
+  EXPECT_STATUS(Compile(p).status(), absl::StatusCode::kInvalidArgument,
+                {"map to leader range [-0.8, -0.6]", "[0, 0.09]"});
+  // Touching at one point is enough: q + 0.6 in [0.6, 0.8]  <=>  q in [0, 0.2], met at [0, 0.09].
+  p.multiplier = 1.0;
+  p.offset = 0.6;
+  auto m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(0.0, 0.09));
+  p.offset = 0.0;
+  p.follower_limit = R"(lower="0.09" upper="0.8")";
+  m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(0.09, 0.09));
+}
+
+TEST(UrdfMimicLimitsTest, MultiplierZeroHoldsTheFollowerAtItsOffset) {
+  MimicPair p;  // leader [-1, 2]
+  p.multiplier = 0.0;
+  p.offset = 0.25;
+  // The follower stays at 0.25, within [0, 0.5]: the leader is free within its own limits.
+  p.follower_limit = R"(lower="0" upper="0.5")";
+  auto m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-1.0, 2.0));
+  // 0.25 is outside [0.5, 1]: no leader value helps.
+  p.follower_limit = R"(lower="0.5" upper="1")";
+  EXPECT_STATUS(Compile(p).status(), absl::StatusCode::kInvalidArgument,
+                {"joint 'follower_joint' mimics 'leader_joint'", "[0.5, 1]",
+                 "do not contain 0.25, the value multiplier 0 holds it at"});
+}
+
+TEST(UrdfMimicLimitsTest, AFollowerDeclaredAndOrderedBeforeItsLeader) {
+  MimicPair p;  // leader [-1, 2]
+  p.leader = "b_leader";
+  p.follower = "a_follower";  // urdfdom orders a link's child joints by name: a_ first
+  p.follower_first = true;
+  // 2 q + 0.5 in [-0.5, 1.5]  <=>  q in [-0.5, 0.5].
+  p.follower_limit = R"(lower="-0.5" upper="1.5")";
+  p.multiplier = 2.0;
+  p.offset = 0.5;
+  absl::StatusOr<Skeleton> skeleton = SkeletonFromUrdf(Urdf(p));
+  ASSERT_TRUE(skeleton.ok()) << skeleton.status();
+  ASSERT_EQ(skeleton->frames.size(), 3u);
+  EXPECT_EQ(skeleton->frames[1].joint_name, "a_follower");  // the case this test is about
+  auto m = CompileSkeleton(*skeleton);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-0.5, 0.5));
+  p.follower_limit = R"(lower="5" upper="6")";
+  EXPECT_STATUS(Compile(p).status(), absl::StatusCode::kInvalidArgument,
+                {"'a_follower' mimics 'b_leader'"});
+}
+
+// urdfdom reads a <limit> without lower and upper as [0, 0] (URDF's default for each side);
+// on a mimic that would pin the leader, so such a mimic keeps no limits of its own.
+TEST(UrdfMimicLimitsTest, AMimicLimitStatingNoBoundDoesNotPinTheLeader) {
+  const std::string plain = "<robot name=\"r\"><link name=\"base\"/><link name=\"leader_link\"/>" +
+                            JointXml("j", "revolute", "leader_link", " ", "") + "</robot>";
+  absl::StatusOr<Skeleton> s = SkeletonFromUrdf(plain);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->frames[1].lower, std::vector<double>{0.0});  // what urdfdom reads
+  EXPECT_EQ(s->frames[1].upper, std::vector<double>{0.0});
+  MimicPair p;             // leader [-1, 2]
+  p.follower_limit = " ";  // <limit effort="1" velocity="1"/>
+  p.multiplier = 2.0;
+  p.offset = 0.5;
+  auto m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-1.0, 2.0));
+  // One stated side is a limit, the other side URDF's default 0: 2 q + 0.5 in [0, 1.5]
+  // <=>  q in [-0.25, 0.5].
+  p.follower_limit = R"(upper="1.5")";
+  m = Compile(p);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(LeaderLimits(**m, p), std::make_pair(-0.25, 0.5));
+}
+
+// Every configuration that RandomConfiguration draws, and every one ClampToLimits brings into
+// the limits, keeps each follower within its own URDF limits. The follower values are read off
+// the FK (each child link's pose from "base" is its joint motion) and from the mimic formula.
+TEST(UrdfMimicLimitsTest, RandomAndClampedConfigurationsKeepFollowersInTheirOwnLimits) {
+  const char* urdf = R"(<robot name="fingers">
+  <link name="base"/><link name="lead"/><link name="cont"/>
+  <link name="f1"/><link name="f2"/><link name="f3"/><link name="f4"/>
+  <joint name="lead" type="revolute"><parent link="base"/><child link="lead"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="cont" type="continuous"><parent link="base"/><child link="cont"/>
+    <axis xyz="0 0 1"/></joint>
+  <joint name="f1" type="revolute"><parent link="base"/><child link="f1"/><axis xyz="0 0 1"/>
+    <limit lower="-0.5" upper="2.5" effort="1" velocity="1"/>
+    <mimic joint="lead" multiplier="2" offset="0.5"/></joint>
+  <joint name="f2" type="prismatic"><parent link="base"/><child link="f2"/><axis xyz="1 0 0"/>
+    <limit lower="-0.3" upper="0.7" effort="1" velocity="1"/>
+    <mimic joint="lead" multiplier="-0.7" offset="0.1"/></joint>
+  <joint name="f3" type="revolute"><parent link="base"/><child link="f3"/><axis xyz="0 0 1"/>
+    <limit lower="-0.2" upper="0.9" effort="1" velocity="1"/>
+    <mimic joint="cont" multiplier="0.3" offset="-0.05"/></joint>
+  <joint name="f4" type="prismatic"><parent link="base"/><child link="f4"/><axis xyz="1 0 0"/>
+    <limit lower="0.2" upper="0.35" effort="1" velocity="1"/>
+    <mimic joint="cont" multiplier="-0.1" offset="0.25"/></joint>
+</robot>)";
+  auto skeleton = SkeletonFromUrdf(urdf);
+  ASSERT_TRUE(skeleton.ok()) << skeleton.status();
+  auto compiled = CompileSkeleton(*skeleton);
+  ASSERT_TRUE(compiled.ok()) << compiled.status();
+  const Model& m = **compiled;
+  ASSERT_EQ(m.nq, 2);
+  const int lead = m.idx_v[m.FindJoint("lead")->value], cont = m.idx_v[m.FindJoint("cont")->value];
+  EXPECT_NEAR(m.lower[lead], -0.5, 1e-15);
+  EXPECT_NEAR(m.upper[lead], 4.0 / 7.0, 1e-15);
+  EXPECT_NEAR(m.lower[cont], -0.5, 1e-15);
+  EXPECT_NEAR(m.upper[cont], 0.5, 1e-15);
+  struct Follower {
+    const char* joint;
+    double lower, upper;  // the URDF's
+  };
+  // Each binds one side of its leader: lead in [-0.5 (f1), 4 / 7 (f2)], cont in [-0.5 (f3),
+  // 0.5 (f4)].
+  const Follower followers[] = {
+      {"f1", -0.5, 2.5}, {"f2", -0.3, 0.7}, {"f3", -0.2, 0.9}, {"f4", 0.2, 0.35}};
+  Workspace ws(m);
+  // Checks every follower of q, read off the FK and from the formula.
+  auto check = [&](const Eigen::VectorXd& q, int draw) {
+    KIN_ASSERT_OK(ForwardKinematics(m, ws, q));
+    for (const Follower& f : followers) {
+      const int k = m.FindJoint(f.joint)->value;
+      const Pose& pose = ws.world_T_frame[k];
+      const double from_fk = m.joint_type[k] == JointType::kPrismatic
+                                 ? pose.translation.x()
+                                 : std::atan2(pose.rotation(1, 0), pose.rotation(0, 0));
+      EXPECT_GE(from_fk, f.lower - 1e-12) << f.joint << " draw " << draw;
+      EXPECT_LE(from_fk, f.upper + 1e-12) << f.joint << " draw " << draw;
+      const double value = m.mimic_multiplier[k] * q[m.idx_q[k]] + m.mimic_offset[k];
+      EXPECT_GE(value, f.lower) << f.joint << " draw " << draw;
+      EXPECT_LE(value, f.upper) << f.joint << " draw " << draw;
+    }
+  };
+  Rng rng(20240611);
+  for (int draw = 0; draw < 2000; ++draw) {
+    check(RandomConfiguration(m, rng), draw);
+    Eigen::VectorXd wide(m.nq);
+    for (int i = 0; i < m.nq; ++i) wide[i] = rng.Uniform(-10.0, 10.0);
+    ClampToLimits(m, wide);
+    check(wide, draw);
+  }
+  // The extremes themselves, where rounding would show.
+  for (int side = 0; side < 4; ++side) {
+    Eigen::VectorXd q(2);
+    q << ((side & 1) ? m.upper[0] : m.lower[0]), ((side & 2) ? m.upper[1] : m.lower[1]);
+    check(q, -1 - side);
+  }
 }
 
 }  // namespace

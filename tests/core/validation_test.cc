@@ -5,12 +5,15 @@
 // CheckConfiguration, ForwardKinematics, ComputeFramePose, ComputeJacobian and the name lookups
 // give their exact codes.
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <initializer_list>
 #include <limits>
 #include <memory>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -226,6 +229,39 @@ const std::vector<Rule>& Rules() {
       {"MimicLeaderIsItself",
        [](Skeleton& s, ValidationOptions&) { Find(s, "follower").mimic->leader = "follower"; },
        {"follower", "leader"}},
+      // A mimic's own limits narrow its leader's range (base: follower = 2 arm_joint + 0.1,
+      // arm_joint in [-1, 1]); refused when nothing is left.
+      {"MimicOwnLimitsMissTheLeader",
+       [](Skeleton& s, ValidationOptions&) {
+         FrameSpec& f = Find(s, "follower");
+         f.mimic->offset = 0.0;
+         f.lower = {4};  // 2 q in [4, 6]  <=>  q in [2, 3]
+         f.upper = {6};
+       },
+       {"frame 'follower': lower/upper = [4, 6]", "joint 'follower' mimics 'arm_joint'",
+        "map to leader range [2, 3]", "the leader's limits [-1, 1]"}},
+      {"MimicHeldOutsideItsOwnLimits",
+       [](Skeleton& s, ValidationOptions&) {
+         FrameSpec& f = Find(s, "follower");
+         f.mimic->multiplier = 0.0;
+         f.lower = {0.5};
+         f.upper = {1};
+       },
+       {"follower", "'arm_joint'", "[0.5, 1]", "do not contain 0.1"}},
+      {"TwoMimicsLeaveTheLeaderNothing",
+       [](Skeleton& s, ValidationOptions&) {
+         FrameSpec& f = Find(s, "follower");
+         f.mimic->offset = 0.0;
+         f.lower = {-2};  // q in [-1, 0]
+         f.upper = {0};
+         FrameSpec second = Frame("follower2", "tip", JointType::kRevolute);
+         second.mimic = Mimic{"arm_joint", 1.0, 0.0};
+         second.lower = {0.5};  // q in [0.5, 1]: meets [-1, 1], not [-1, 0]
+         second.upper = {1};
+         s.frames.push_back(second);
+       },
+       {"follower2", "'arm_joint'", "map to leader range [0.5, 1]",
+        "left by its other mimics [-1, 0]"}},
       {"TooManyJoints",
        [](Skeleton&, ValidationOptions& o) { o.max_joints = 5; },  // the skeleton has 6
        {"6", "5"}},
@@ -399,6 +435,75 @@ TEST(ValidationTest, LimitsAndToleranceBoundaries) {
   ASSERT_TRUE(r.ok()) << r.status();
   for (int i = 1; i < (*r)->num_frames(); ++i) EXPECT_LT((*r)->parent[i], i);
   EXPECT_EQ((*r)->frame_names[0], "world");
+}
+
+// The rule the URDF importer relies on holds for any skeleton (a message's frames too): each
+// mimic's own limits, one-sided ones included, narrow its leader; expected values by hand.
+TEST(ValidationTest, MimicOwnLimitsNarrowTheLeader) {
+  Skeleton s = ValidSkeleton();  // arm_joint in [-1, 1]
+  FrameSpec& f = Find(s, "follower");
+  f.mimic = Mimic{"arm_joint", 2.0, 0.5};
+  f.lower = {-kInf};  // 2 q + 0.5 <= 1.5  <=>  q <= 0.5
+  f.upper = {1.5};
+  FrameSpec second = Frame("follower2", "tip", JointType::kPrismatic);
+  second.mimic = Mimic{"arm_joint", -1.0, 0.0};
+  second.lower = {-kInf};  // -q <= 0.75  <=>  q >= -0.75
+  second.upper = {0.75};
+  s.frames.push_back(second);
+  auto m = CompileSkeleton(s);
+  ASSERT_TRUE(m.ok()) << m.status();
+  const int v = (*m)->idx_v[(*m)->FindJoint("arm_joint")->value];
+  EXPECT_EQ((*m)->lower[v], -0.75);
+  EXPECT_EQ((*m)->upper[v], 0.5);
+  // The normalized skeleton keeps each frame's own limits (the narrowing is the model's), so
+  // compiling it again narrows the same way.
+  const std::vector<FrameSpec>& kept = (*m)->skeleton.frames;
+  EXPECT_EQ(kept[(*m)->FindJoint("arm_joint")->value].lower, std::vector<double>{-1.0});
+  EXPECT_EQ(kept[(*m)->FindJoint("follower2")->value].upper, std::vector<double>{0.75});
+}
+
+TEST(MimicLeaderRangeTest, MultiplierZeroInfiniteEndsAndTheCoordinateBound) {
+  auto range = [](double multiplier, double offset, double lower, double upper) {
+    return MimicLeaderRange(Mimic{"leader", multiplier, offset}, ScalarInterval{lower, upper});
+  };
+  const ScalarInterval all = range(0.0, 0.3, 0.0, 1.0);  // held at 0.3, within [0, 1]
+  EXPECT_EQ(all.lower, -kInf);
+  EXPECT_EQ(all.upper, kInf);
+  EXPECT_TRUE(range(0.0, 1.5, 0.0, 1.0).empty());
+  const ScalarInterval one_sided = range(-2.0, 0.0, -kInf, 1.0);  // -2 q <= 1  <=>  q >= -0.5
+  EXPECT_EQ(one_sided.lower, -0.5);
+  EXPECT_EQ(one_sided.upper, kInf);
+  // 1e-12 q in [-1, 1] needs |q| <= 1e12, beyond any configuration value: no bound at all.
+  const ScalarInterval beyond = range(-1e-12, 0.0, -1.0, 1.0);
+  EXPECT_EQ(beyond.lower, -kInf);
+  EXPECT_EQ(beyond.upper, kInf);
+  // 1e-9 q in [2, 3] needs q in [2e9, 3e9]: no configuration value reaches it.
+  EXPECT_TRUE(range(1e-9, 0.0, 2.0, 3.0).empty());
+  EXPECT_TRUE(range(1.0, 0.0, 1.0, 0.0).empty());  // inverted own limits
+  // 0 / -1 is -0, reported as 0.
+  EXPECT_FALSE(std::signbit(range(-1.0, 0.0, 0.0, 1.0).upper));
+}
+
+// The ends are moved inward past rounding: the mimic's value computed from either end, as FK
+// computes it (multiplier * q + offset), is within its own limits; and they stay within a few
+// ulps of the exact quotient.
+TEST(MimicLeaderRangeTest, EndsKeepTheMimicWithinItsLimitsDespiteRounding) {
+  Rng rng(41);
+  for (int i = 0; i < 200000; ++i) {
+    const double m = (rng.Uniform01() < 0.5 ? -1 : 1) * std::exp(rng.Uniform(-8.0, 3.0));
+    const double c = rng.Uniform(-3.0, 3.0);
+    const double lo = rng.Uniform(-3.0, 3.0), hi = lo + rng.Uniform(0.0, 2.0);
+    const ScalarInterval r = MimicLeaderRange(Mimic{"leader", m, c}, ScalarInterval{lo, hi});
+    if (r.empty()) continue;
+    const double exact_lo = (m > 0 ? lo - c : hi - c) / m, exact_hi = (m > 0 ? hi - c : lo - c) / m;
+    for (const auto& [end, exact] : {std::pair{r.lower, exact_lo}, std::pair{r.upper, exact_hi}}) {
+      if (!std::isfinite(end)) continue;
+      const double value = m * end + c;
+      ASSERT_GE(value, lo) << "m " << m << " c " << c << " end " << end;
+      ASSERT_LE(value, hi) << "m " << m << " c " << c << " end " << end;
+      ASSERT_NEAR(end, exact, 1e-12 * std::max(1.0, std::abs(exact)));
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

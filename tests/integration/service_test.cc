@@ -417,6 +417,70 @@ TEST_F(ServiceTest, RegistersBvhText) {
   EXPECT_CODE(client_->Register(bad_scale), kInvalidArgument);
 }
 
+// SkeletonInfo.joint_continuous, one per joint: true for a continuous joint alone, not for a
+// limited revolute or a prismatic joint, nor for a continuous leader that its mimic's own
+// <limit> bounds. That leader's limits are the mimic's mapped back, by hand: -0.5 q in
+// [-0.25, 0.5]  <=>  q in [-1, 0.5]. A message skeleton (the 2-link sample: unbounded revolute
+// joints) is marked the same way.
+TEST_F(ServiceTest, SkeletonInfoMarksContinuousJoints) {
+  const std::string urdf = R"(<robot name="continuous_marks">
+  <link name="base"/><link name="a"/><link name="b"/><link name="c"/><link name="d"/>
+  <link name="e"/>
+  <joint name="spin" type="continuous"><parent link="base"/><child link="a"/>
+    <axis xyz="0 0 1"/></joint>
+  <joint name="elbow" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="slide" type="prismatic"><parent link="b"/><child link="c"/><axis xyz="1 0 0"/>
+    <limit lower="0" upper="0.2" effort="1" velocity="1"/></joint>
+  <joint name="wrist" type="continuous"><parent link="c"/><child link="d"/>
+    <axis xyz="0 0 1"/></joint>
+  <joint name="finger" type="revolute"><parent link="d"/><child link="e"/><axis xyz="0 0 1"/>
+    <limit lower="-0.25" upper="0.5" effort="1" velocity="1"/>
+    <mimic joint="wrist" multiplier="-0.5" offset="0"/></joint>
+</robot>)";
+  auto r = client_->RegisterUrdf(urdf);
+  ASSERT_TRUE(r.ok()) << r.status();
+  auto got = client_->GetSkeleton(r->info().skeleton_id());
+  ASSERT_TRUE(got.ok()) << got.status();
+  for (const v1::SkeletonInfo& info : {r->info(), got->info()}) {
+    ASSERT_EQ(info.joint_names_size(), 4);  // the mimic owns no value
+    ASSERT_EQ(info.joint_continuous_size(), info.joint_names_size());
+    ASSERT_EQ(info.lower_size(), 4);
+    for (int j = 0; j < info.joint_names_size(); ++j) {
+      const std::string& name = info.joint_names(j);
+      EXPECT_EQ(info.joint_continuous(j), name == "spin") << name;
+      const int v = info.joint_q_index(j);  // = its DOF index: scalar joints only
+      if (name == "spin") {
+        EXPECT_EQ(info.lower(v), -INFINITY);
+        EXPECT_EQ(info.upper(v), INFINITY);
+      }
+      if (name == "wrist") {
+        EXPECT_EQ(info.lower(v), -1.0);
+        EXPECT_EQ(info.upper(v), 0.5);
+      }
+    }
+  }
+  auto two_link = client_->GetSkeleton(two_link_);
+  ASSERT_TRUE(two_link.ok()) << two_link.status();
+  ASSERT_EQ(two_link->info().joint_continuous_size(), 2);
+  EXPECT_TRUE(two_link->info().joint_continuous(0));
+  EXPECT_TRUE(two_link->info().joint_continuous(1));
+  // A mimic whose own limits leave its leader no value is refused, naming both joints: -0.5 q
+  // in [0.75, 0.8] needs q in [-1.6, -1.5], which misses the leader's [-1, 1].
+  const std::string refused = R"(<robot name="refused">
+  <link name="base"/><link name="d"/><link name="e"/>
+  <joint name="wrist" type="revolute"><parent link="base"/><child link="d"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="finger" type="revolute"><parent link="d"/><child link="e"/><axis xyz="0 0 1"/>
+    <limit lower="0.75" upper="0.8" effort="1" velocity="1"/>
+    <mimic joint="wrist" multiplier="-0.5" offset="0"/></joint>
+</robot>)";
+  auto bad = client_->RegisterUrdf(refused);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument) << bad.status();
+  EXPECT_TRUE(absl::StrContains(bad.status().message(), "joint 'finger' mimics 'wrist'"))
+      << bad.status();
+}
+
 // ---------------------------------------------------------------------------------------------
 // Error paths, each with its exact code
 // ---------------------------------------------------------------------------------------------
