@@ -358,9 +358,9 @@ StopReason ReasonOf(const Restarts& run, bool unreachable) {
 }
 
 // The null-space phase from ws.q_found; while a lower level is not reached and restarts are
-// left (at most 8 more starts), further converged starts are refined too and the one with the lowest lower-level cost
-// kept (a lower level may need another branch of the first level's solutions). Returns the
-// phase's iterations.
+// left (at most 8 more starts), further converged starts are refined too and the one with the
+// lowest lower-level cost kept (a lower level may need another branch of the first level's
+// solutions). Returns the phase's iterations.
 int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& request,
                       const Settings& settings, ik_internal::Budget& budget, int max_restarts,
                       Restarts* run) {

@@ -40,20 +40,30 @@ struct Merit {
   double objective = 0.0;
 };
 
-// The damped pseudo-inverse of A (m x n), n x m: A^T (A A^T + mu I)^-1 = (A^T A + mu I)^-1 A^T,
-// through the smaller of the two systems (a level may have many more rows than columns), with
-// mu = lambda (1 + the largest diagonal entry).
-Eigen::MatrixXd DampedPinv(const Eigen::MatrixXd& a, double lambda) {
-  if (a.rows() <= a.cols()) {
-    Eigen::MatrixXd g = a * a.transpose();
-    const double scale = g.rows() > 0 ? g.diagonal().maxCoeff() : 0.0;
-    g.diagonal().array() += lambda * (1.0 + scale);
-    return g.ldlt().solve(a).transpose();
+// With A^+_mu = A^T (A A^T + mu I)^-1 = (A^T A + mu I)^-1 A^T (A: m x n), the step A^+_mu r
+// (mu: `step_damping`) and the projector A^+_nu A (nu: `projector_damping`), each damping
+// relative to 1 + the largest diagonal entry, through the smaller of the two systems (a level
+// may have many more rows than columns) and without forming A^+ itself.
+void DampedSolve(const Eigen::MatrixXd& a, const Eigen::VectorXd& r, double step_damping,
+                 double projector_damping, Eigen::VectorXd* step, Eigen::MatrixXd* projector) {
+  const bool by_rows = a.rows() <= a.cols();
+  const Eigen::MatrixXd g =
+      by_rows ? Eigen::MatrixXd(a * a.transpose()) : Eigen::MatrixXd(a.transpose() * a);
+  const double scale = 1.0 + (g.rows() > 0 ? g.diagonal().maxCoeff() : 0.0);
+  const auto damped = [&](double lambda) {
+    Eigen::MatrixXd d = g;
+    d.diagonal().array() += lambda * scale;
+    return Eigen::LDLT<Eigen::MatrixXd>(d);
+  };
+  const Eigen::LDLT<Eigen::MatrixXd> for_step = damped(step_damping);
+  const Eigen::LDLT<Eigen::MatrixXd> for_projector = damped(projector_damping);
+  if (by_rows) {
+    *step = a.transpose() * for_step.solve(r);
+    *projector = a.transpose() * for_projector.solve(a);
+  } else {
+    *step = for_step.solve(a.transpose() * r);
+    *projector = for_projector.solve(g);
   }
-  Eigen::MatrixXd g = a.transpose() * a;
-  const double scale = g.diagonal().maxCoeff();
-  g.diagonal().array() += lambda * (1.0 + scale);
-  return g.ldlt().solve(a.transpose());
 }
 
 // Gradient of the posture and limit-centering objectives over the columns, and the diagonal of
@@ -162,10 +172,12 @@ Eigen::VectorXd PrioritizedStep(const Model& model, IkWorkspace& ws, const Setti
   const Eigen::MatrixXd j0 = ws.jacobian.topRows(ws.rows);
   Eigen::MatrixXd nullspace = Eigen::MatrixXd::Identity(n, n);
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd step;
+  Eigen::MatrixXd projector;
   if (ws.rows > 0) {
-    const Eigen::MatrixXd p0 = DampedPinv(j0, 1e-10);
-    dq = p0 * ws.error.head(ws.rows);
-    nullspace -= p0 * j0;
+    DampedSolve(j0, ws.error.head(ws.rows), 1e-10, 1e-10, &step, &projector);
+    dq = step;
+    nullspace -= projector;
   }
   Eigen::VectorXd e;
   Eigen::MatrixXd jl;
@@ -177,8 +189,9 @@ Eigen::VectorXd PrioritizedStep(const Model& model, IkWorkspace& ws, const Setti
     EvaluateTasks(ws, settings, level.task_begin, level.task_end, e);
     TaskRows(model, ws, level.task_begin, level.task_end, jl);
     const Eigen::MatrixXd a = jl * nullspace;
-    dq += DampedPinv(a, 1e-6) * (e - jl * dq);
-    nullspace -= DampedPinv(a, 1e-10) * a;
+    DampedSolve(a, e - jl * dq, 1e-6, 1e-10, &step, &projector);
+    dq += step;
+    nullspace -= projector;
   }
   const IkObjectives& o = request.objectives;
   if (o.posture_weight > 0.0 || o.limit_centering_weight > 0.0 || o.manipulability_weight > 0.0) {
