@@ -47,12 +47,13 @@ absl::Status CheckConfigurationSize(const Model& model, int size, absl::string_v
 
 absl::StatusOr<FrameIndex> LookupFrame(const Model& model, const std::string& name,
                                        absl::string_view field) {
-  auto it = model.frame_by_name.find(name);
-  if (it == model.frame_by_name.end()) {
+  // Model::FindFrame: "world" names the root whatever the root link is called.
+  absl::StatusOr<FrameIndex> frame = model.FindFrame(name);
+  if (!frame.ok()) {
     return absl::NotFoundError(absl::StrCat(field, ": ", Echo(name), " is not a frame of skeleton ",
                                             Echo(model.skeleton.name)));
   }
-  return FrameIndex(it->second);
+  return *frame;
 }
 
 }  // namespace kin::server
