@@ -541,6 +541,75 @@ TEST(Goals, ObjectivesNeverChangeWhetherTheTargetsConverge) {
   }
 }
 
+TEST(Goals, ObjectivesNeverStopALowerLevelFromConverging) {
+  const std::shared_ptr<const Model> model = Compile(TwoArms());
+  Rng rng(19);
+  int plain_converged = 0, with_converged = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const Eigen::VectorXd goal_q = RandomConfiguration(*model, rng);
+    IkTarget left;
+    left.frame = "l_hand";
+    left.position = FramePose(*model, goal_q, "l_hand").translation;
+    IkTarget right = left;
+    right.frame = "r_hand";
+    right.position = FramePose(*model, goal_q, "r_hand").translation;
+    right.priority = 1;
+    IkRequest request;
+    request.seed = RandomConfiguration(*model, rng);
+    request.targets = {left, right};
+    plain_converged += Solve(*model, request).converged ? 1 : 0;
+    request.objectives.posture_weight = 1.0;
+    const IkResult with = Solve(*model, request);
+    with_converged += with.converged ? 1 : 0;
+  }
+  EXPECT_EQ(plain_converged, 30);
+  EXPECT_EQ(with_converged, plain_converged);
+}
+
+TEST(Goals, TheNullSpacePhaseKeepsMaxJointStep) {
+  const std::shared_ptr<const Model> model = iktest::LoadShared("iiwa14.urdf");
+  if (model == nullptr) GTEST_SKIP() << "../shared/models/urdf/iiwa14.urdf is absent";
+  Rng rng(20);
+  const std::string tip = model->frame_names.back();
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::VectorXd seed = RandomConfiguration(*model, rng);
+    IkRequest request;
+    request.seed = seed;
+    IkTarget t;
+    t.frame = tip;
+    t.position = FramePose(*model, seed, tip).translation + Eigen::Vector3d(0.01, 0, 0);
+    request.targets = {t};
+    request.max_joint_step = 0.5;
+    request.objectives.limit_centering_weight = 1.0;
+    const IkResult r = Solve(*model, request);
+    EXPECT_LE(r.max_joint_step, 0.5 + 1e-12) << trial;
+  }
+}
+
+TEST(Goals, AFixedChainBaseIsFoldedIntoWorldTargets) {
+  // With the torso locked nothing moves the chain's base: ccd (world targets only) takes the
+  // chain, and the answer is the same pose in the base.
+  const std::shared_ptr<const Model> model = Compile(TwoArms());
+  Rng rng(21);
+  const Eigen::VectorXd goal_q = RandomConfiguration(*model, rng);
+  IkRequest request;
+  request.base = "torso";
+  request.tips = {"l_hand"};
+  request.locked_joints = {"torso"};
+  IkTarget t;
+  t.frame = "l_hand";
+  t.position = FramePose(*model, goal_q, "l_hand", "torso").translation;
+  request.targets = {t};
+  request.seed = RandomConfiguration(*model, rng);
+  for (IkMethod method : {IkMethod::kDampedLeastSquares, IkMethod::kCcd}) {
+    request.method = method;
+    const IkResult r = Solve(*model, request);
+    EXPECT_TRUE(r.converged) << IkMethodName(method);
+    EXPECT_LE((FramePose(*model, r.q, "l_hand", "torso").translation - *t.position).norm(), 1.1e-5)
+        << IkMethodName(method);
+  }
+}
+
 TEST(Goals, JointWeightsShiftTheWorkToLighterJoints) {
   const std::shared_ptr<const Model> model = Compile(PlanarArm({0.5, 0.4, 0.3}));
   const Eigen::VectorXd seed = Eigen::Vector3d(0.3, 0.6, 0.4);

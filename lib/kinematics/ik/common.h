@@ -110,6 +110,14 @@ struct Evaluation {
 // buffers. Errors name the request field.
 [[nodiscard]] absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request);
 
+// FoldFixedReferences (setup.cc)
+//
+// A target whose only general feature is a reference frame that no moving joint moves (a
+// chain's base, joints above it locked) is the same target in the world: its pose is mapped
+// through the reference's pose at ws.q_seed once and it takes the plain path (exact, not an
+// approximation: the reference cannot move during the solve). Call after the seed is set.
+void FoldFixedReferences(const Model& model, IkWorkspace& ws);
+
 // ChainFk
 //
 // world_T_frame for every frame in ws.frames (into ws.world_T_frame), from q (size nq, unit

@@ -163,7 +163,7 @@ absl::Status CheckMethodSupports(const IkWorkspace& ws, const IkRequest& r) {
     if (task.general) {
       return absl::InvalidArgumentError(absl::StrCat(
           "targets[", task.index, "]: method ", method,
-          " supports position / orientation targets in the world only (no reference_frame, "
+          " supports position / orientation targets in the world only (no moving reference_frame, "
           "tool_orientation, bounds, cone or look_at); use damped_least_squares"));
     }
   }
@@ -486,9 +486,10 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
   }
   if (absl::Status s = ValidateObjectives(model, request.objectives); !s.ok()) return s;
   if (absl::Status s = ik_internal::SetUp(model, ws, request); !s.ok()) return s;
-  if (absl::Status s = CheckMethodSupports(ws, request); !s.ok()) return s;
   const Settings settings = MakeSettings(request);
   StartFromSeed(model, ws, request, settings);
+  ik_internal::FoldFixedReferences(model, ws);
+  if (absl::Status s = CheckMethodSupports(ws, request); !s.ok()) return s;
   ws.max_joint_step = request.max_joint_step;
 
   IkResult result;

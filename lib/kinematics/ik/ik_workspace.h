@@ -77,6 +77,7 @@ struct Task {
   // look-at. `position` / `rotation` are then given in frame `ref`; the error rows are those of
   // the relative pose (position offset and rotation vector in the target frame's axes).
   bool general = false;
+  bool reference_only = false;  // general only because of `ref` (no tool rotation, bounds...)
   int32_t ref = 0;
   Eigen::Matrix3d tool_rotation = Eigen::Matrix3d::Identity();  // tool in frame
   Eigen::Vector3d position_lower = Eigen::Vector3d::Zero();     // bounds, target axes

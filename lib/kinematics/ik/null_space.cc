@@ -163,9 +163,10 @@ void ManipulabilityGradient(const Model& model, IkWorkspace& ws, const Settings&
   }
 }
 
-// The prioritized step at q (ChainFk / Evaluate of q done by the caller's Measure).
+// The prioritized step at q, with the objectives' projected descent when `with_objectives`.
 Eigen::VectorXd PrioritizedStep(const Model& model, IkWorkspace& ws, const Settings& settings,
-                                const IkRequest& request, const Eigen::VectorXd& q) {
+                                const IkRequest& request, const Eigen::VectorXd& q,
+                                bool with_objectives) {
   const int n = ws.cols;
   Evaluate(model, ws, settings, q, ws.error);
   TaskJacobian(model, ws);
@@ -194,7 +195,7 @@ Eigen::VectorXd PrioritizedStep(const Model& model, IkWorkspace& ws, const Setti
     nullspace -= projector;
   }
   const IkObjectives& o = request.objectives;
-  if (o.posture_weight > 0.0 || o.limit_centering_weight > 0.0 || o.manipulability_weight > 0.0) {
+  if (with_objectives) {
     Eigen::VectorXd g, h;
     SimpleGradient(ws, request, q, g, h);
     if (o.manipulability_weight > 0.0) {
@@ -263,16 +264,41 @@ int RefineInNullSpace(const Model& model, IkWorkspace& ws, const Settings& setti
   Eigen::VectorXd q = ws.q_found;
   Eigen::VectorXd trial(q.size());
   Merit current = Measure(model, ws, settings, request, q);
+  // Two stages: the lower levels alone until they converge or stop improving, then the
+  // objectives too. A large objective step added to a level's correction could otherwise make
+  // every step length fail the level's test and stall it.
+  const bool has_objectives = request.objectives.posture_weight > 0.0 ||
+                              request.objectives.limit_centering_weight > 0.0 ||
+                              request.objectives.manipulability_weight > 0.0;
+  const auto all_levels = [](const Merit& m) {
+    for (char c : m.converged) {
+      if (!c) return false;
+    }
+    return true;
+  };
+  bool objectives = !has_objectives ? false : all_levels(current);
+  // Stall rule: the total lower-level cost plus objective must fall by 1e-6 (relative) every
+  // kWindow iterations.
+  constexpr int kWindow = 10;
+  const auto total = [](const Merit& m) {
+    double t = m.objective;
+    for (double c : m.costs) t += c;
+    return t;
+  };
+  double window_start = total(current);
   int iterations = 0;
-  // The clock is read every iteration here: one iteration costs a few Jacobians and dense
+  // The clock is read every step length here: one costs a few Jacobians and dense
   // decompositions, far more than a solver iteration.
   while (iterations < request.objectives.max_iterations && budget.Tick() && !budget.Expired()) {
     ++iterations;
-    const Eigen::VectorXd step = PrioritizedStep(model, ws, settings, request, q);
+    const Eigen::VectorXd step = PrioritizedStep(model, ws, settings, request, q, objectives);
     bool accepted = false;
-    for (double t = 1.0; t >= 1.0 / 16.0 && !accepted; t *= 0.5) {
+    for (double t = 1.0; t >= 1.0 / 16.0 && !accepted && !budget.Expired(); t *= 0.5) {
       IntegrateColumns(ws, q, t * step, settings.respect_limits, trial);
       if (!CorrectLevelZero(model, ws, settings, trial)) continue;
+      if (ws.max_joint_step > 0.0 && MaxJointStep(ws, trial, ws.q_seed) > ws.max_joint_step) {
+        continue;  // the request's bound on the change from the seed holds here too
+      }
       Merit next = Measure(model, ws, settings, request, trial);
       if (Better(next, current)) {
         q = trial;
@@ -280,7 +306,19 @@ int RefineInNullSpace(const Model& model, IkWorkspace& ws, const Settings& setti
         accepted = true;
       }
     }
-    if (!accepted) break;
+    bool stalled = !accepted;
+    if (accepted && iterations % kWindow == 0) {
+      const double now = total(current);
+      stalled = !(now < window_start - 1e-6 * std::abs(window_start));
+      window_start = now;
+    }
+    if (stalled) {
+      if (objectives || !has_objectives) break;
+      objectives = true;  // the levels are done: the objectives' stage
+      window_start = total(current);
+    } else if (!objectives && has_objectives && all_levels(current)) {
+      objectives = true;
+    }
   }
   ws.q_found = q;
   return iterations;

@@ -319,8 +319,11 @@ absl::Status ResolveTarget(const Model& model, const IkRequest& request, size_t 
   task.tool_rotation = target.tool_orientation.normalized().toRotationMatrix();
   const bool tool_rotated =
       !target.tool_orientation.normalized().isApprox(Eigen::Quaterniond::Identity(), 0.0);
-  task.general = task.ref != 0 || tool_rotated || target.position_bounds.has_value() ||
-                 target.orientation_bounds.has_value() || task.has_cone || task.has_look_at;
+  const bool goal_features = tool_rotated || target.position_bounds.has_value() ||
+                             target.orientation_bounds.has_value() || task.has_cone ||
+                             task.has_look_at;
+  task.general = task.ref != 0 || goal_features;
+  task.reference_only = task.general && !goal_features;
   task.num_rows = 0;
   if (task.has_position) task.num_rows += task.general ? PopCount3(task.position_axes) : 3;
   if (task.has_orientation) task.num_rows += task.general ? PopCount3(task.orientation_axes) : 3;
@@ -515,6 +518,24 @@ absl::Status SetUp(const Model& model, IkWorkspace& ws, const IkRequest& request
   SizeBuffers(ws);
   if (absl::Status s = ResolveWeights(model, ws, request); !s.ok()) return s;
   return absl::OkStatus();
+}
+
+void FoldFixedReferences(const Model& model, IkWorkspace& ws) {
+  bool any = false;
+  for (const Task& task : ws.tasks) {
+    any = any || (task.reference_only && task.ref_path_begin == task.ref_path_end);
+  }
+  if (!any) return;
+  ChainFk(model, ws, ws.q_seed);
+  for (Task& task : ws.tasks) {
+    if (!task.reference_only || task.ref_path_begin != task.ref_path_end) continue;
+    const Pose& ref = ws.world_T_frame[task.ref];
+    task.position = ref.rotation * task.position + ref.translation;
+    task.rotation = ref.rotation * task.rotation;
+    task.ref = 0;
+    task.general = false;
+    task.reference_only = false;
+  }
 }
 
 }  // namespace ik_internal
