@@ -4,7 +4,9 @@
 // run. Fixtures build the Model / IkWorkspace (and the KDL chain and solvers) in SetUp; each
 // benchmark cycles over 256 reachable targets (FK of configurations drawn within the limits,
 // fixed seed) from the mid-range seed. Counters: "success" (fraction converged). KDL calls are
-// single shot (no restarts); ours use the default request (restarts within 5 ms).
+// single shot (no restarts); ours use the default request (restarts within 5 ms), either with
+// the joints off the chain locked by hand and world targets (OursDampedLeastSquares) or through
+// the chain API, IkRequest.base / tips and the targets in the base frame (OursChainApi).
 
 #include <algorithm>
 #include <cmath>
@@ -97,6 +99,7 @@ class IkFixture : public benchmark::Fixture {
       const kin::Pose b =
           *kin::ComputeFramePose(*model_, fk, q, kin::FrameIndex(tip), kin::FrameIndex(base));
       world_.push_back(w);
+      base_.push_back(b);
       KDL::Frame frame;
       for (int r = 0; r < 3; ++r) {
         frame.p(r) = b.translation[r];
@@ -106,20 +109,28 @@ class IkFixture : public benchmark::Fixture {
     }
     request_.targets.resize(1);
     request_.targets[0].frame = c.tip;
+    chain_request_.seed = request_.seed;
+    chain_request_.base = c.base;
+    chain_request_.tips = {c.tip};
+    chain_request_.targets = request_.targets;
   }
   void TearDown(const benchmark::State&) override {
     ws_.reset();
     model_.reset();
     world_.clear();
+    base_.clear();
     goals_.clear();
     request_ = kin::IkRequest();
+    chain_request_ = kin::IkRequest();
   }
 
  protected:
   std::shared_ptr<const kin::Model> model_;
   std::unique_ptr<kin::IkWorkspace> ws_;
-  kin::IkRequest request_;
+  kin::IkRequest request_;        // world targets, joints off the chain locked by hand
+  kin::IkRequest chain_request_;  // base / tips, targets in the base frame
   std::vector<kin::Pose> world_;
+  std::vector<kin::Pose> base_;
   std::vector<KDL::Frame> goals_;
   KDL::Chain kdl_chain_;
   KDL::JntArray kdl_min_, kdl_max_, kdl_seed_;
@@ -138,6 +149,25 @@ BENCHMARK_DEFINE_F(IkFixture, OursDampedLeastSquares)(benchmark::State& state) {
     request_.targets[0].orientation = Eigen::Quaterniond(goal.rotation).normalized();
     request_.deadline = absl::Now() + absl::Milliseconds(5);
     absl::StatusOr<kin::IkResult> r = kin::SolveIk(*model_, *ws_, request_);
+    ok += r.ok() && r->converged;
+    ++n;
+  }
+  state.counters["success"] = n ? static_cast<double>(ok) / n : 0.0;
+}
+
+BENCHMARK_DEFINE_F(IkFixture, OursChainApi)(benchmark::State& state) {
+  if (!model_) {
+    state.SkipWithError("shared models not found (KIN_MODELS_DIR)");
+    return;
+  }
+  size_t i = 0;
+  int64_t ok = 0, n = 0;
+  for (auto _ : state) {
+    const kin::Pose& goal = base_[i++ % base_.size()];
+    chain_request_.targets[0].position = goal.translation;
+    chain_request_.targets[0].orientation = Eigen::Quaterniond(goal.rotation).normalized();
+    chain_request_.deadline = absl::Now() + absl::Milliseconds(5);
+    absl::StatusOr<kin::IkResult> r = kin::SolveIk(*model_, *ws_, chain_request_);
     ok += r.ok() && r->converged;
     ++n;
   }
@@ -182,6 +212,7 @@ BENCHMARK_DEFINE_F(IkFixture, KdlNrJl)(benchmark::State& state) {
 BENCHMARK_REGISTER_F(IkFixture, OursDampedLeastSquares)
     ->DenseRange(0, 2)
     ->Unit(benchmark::kMicrosecond);
+BENCHMARK_REGISTER_F(IkFixture, OursChainApi)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK_REGISTER_F(IkFixture, KdlLma)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK_REGISTER_F(IkFixture, KdlNrJl)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 
