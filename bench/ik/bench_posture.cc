@@ -207,6 +207,7 @@ void Print(const Problem& p, const Run& run, const Run& ours, const Run& ours_po
       .Add("cpu_mean_all_us", Mean(run.cpu_us), 1)
       .Add("cpu_max_us", Max(run.cpu_us), 0)
       .Add("mean_all_us", Mean(run.wall_us), 1)
+      .Add("wall_max_us", Max(run.wall_us), 0)
       .Add("mean_restarts", n ? run.restarts / n : 0.0, 3)
       .Add("mean_objective_iterations", n ? run.objective_iterations / n : 0.0, 1);
   if (&run == &ours_posture) {

@@ -295,6 +295,7 @@ void RunVariant(const Humanoid& h, const std::vector<kin::Pose>& hands, const Va
       .Add("cpu_median_us", Median(cpu), 1)
       .Add("cpu_max_us", Max(cpu), 0)
       .Add("mean_all_us", Mean(wall), 1)
+      .Add("wall_max_us", Max(wall), 0)
       .Add("mean_iterations", iterations / n, 1)
       .Add("mean_restarts", restarts / n, 2)
       .Add("mean_objective_iterations", objective_iterations / n, 1)

@@ -13,15 +13,20 @@
 //   radius0.5              + continuity_radius 0.5 (stop at the first answer within 0.5 rad)
 //   radius0.5+step0.5      + max_joint_step 0.5 (refuse answers farther than 0.5 rad)
 //   first_solution         continuity FIRST_SOLUTION, default restarts (a plain solve)
+//   ...+centering          radius0.5 (and radius0.5+step0.5) with
+//                          objectives.limit_centering_weight 1: does keeping the arm away from
+//                          its limits (where the tracked branch ends) avoid the jumps?
 // Per variant: steps converged (verified by FK within 1e-5 and the limits), joint jumps (the
 // largest per-joint change between consecutive answers) above 0.5 rad per 1000 steps, the
 // largest jump, steps whose answer is more than 0.5 rad from the path (drift along the arm's
 // self-motion, not a jump), the longest run of consecutive steps not converged and their mean
-// position error, time per step.
+// position error, time per step, and max_joint_step_violations: answers farther from their seed
+// than the request's max_joint_step (the library promises none).
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -42,6 +47,7 @@ struct Variant {
   int max_restarts = 4;
   double continuity_radius = 0.0;
   double max_joint_step = 0.0;
+  double limit_centering_weight = 0.0;  // IkObjectives::limit_centering_weight
 };
 
 // The path's configurations and the tip's pose at each, in the base frame.
@@ -80,11 +86,13 @@ void RunVariant(const Problem& p, const std::vector<Eigen::VectorXd>& path,
   request.max_restarts = v.max_restarts;
   request.continuity_radius = v.continuity_radius;
   request.max_joint_step = v.max_joint_step;
+  request.objectives.limit_centering_weight = v.limit_centering_weight;
   request.targets.resize(1);
   request.targets[0].frame = p.spec.tip;
   Eigen::VectorXd previous = path[0];
   std::vector<double> cpu, wall;
   int converged = 0, jumps = 0, off_path = 0, exceeded = 0, run = 0, longest_run = 0;
+  int bound_violations = 0;  // answers farther from their seed than max_joint_step
   double largest_jump = 0.0, restarts = 0.0, iterations = 0.0;
   std::vector<double> missed_error;  // position error (m) of the steps not converged
   const int steps = static_cast<int>(path.size());
@@ -119,7 +127,33 @@ void RunVariant(const Problem& p, const std::vector<Eigen::VectorXd>& path,
     longest_run = std::max(longest_run, run);
     exceeded += r->joint_step_exceeded;
     const double jump = ChainMaxDifference(p, r->q, previous);
+    if (!ok && std::getenv("KIN_IKBENCH_VERBOSE") != nullptr) {
+      std::fprintf(stderr,
+                   "miss %s %s step %d: stop %s pos %.3g rot %.3g step %.3g exceeded %d it %d "
+                   "rs %d\n",
+                   p.spec.name.c_str(), v.name.c_str(), k, kin::StopReasonName(r->stop_reason),
+                   r->position_error, r->orientation_error, jump, r->joint_step_exceeded,
+                   r->iterations, r->restarts);
+    }
     largest_jump = std::max(largest_jump, jump);
+    if (v.max_joint_step > 0.0 && jump > v.max_joint_step + 1e-9) {
+      ++bound_violations;
+      if (std::getenv("KIN_IKBENCH_VERBOSE") != nullptr) {
+        std::fprintf(stderr,
+                     "max_joint_step violated %s %s step %d: jump %.6g converged %d reported "
+                     "max_joint_step %.6g objective_iterations %d\n",
+                     p.spec.name.c_str(), v.name.c_str(), k, jump, r->converged, r->max_joint_step,
+                     r->objective_iterations);
+        const Eigen::Quaterniond o = *request.targets[0].orientation;
+        std::fprintf(stderr, "  seed");
+        for (int i = 0; i < previous.size(); ++i) std::fprintf(stderr, " %.17g", previous[i]);
+        std::fprintf(
+            stderr,
+            "\n  target position %.17g %.17g %.17g orientation wxyz %.17g %.17g %.17g %.17g\n",
+            goal.translation.x(), goal.translation.y(), goal.translation.z(), o.w(), o.x(), o.y(),
+            o.z());
+      }
+    }
     jumps += k > 0 && jump > kJump;
     off_path += ChainMaxDifference(p, r->q, path[k]) > kJump;
     restarts += r->restarts;
@@ -144,12 +178,14 @@ void RunVariant(const Problem& p, const std::vector<Eigen::VectorXd>& path,
       .Add("max_jump_rad", largest_jump, 3)
       .Add("off_path_rate", 100.0 * off_path / steps, 2)
       .Add("step_exceeded", exceeded)
+      .Add("max_joint_step_violations", bound_violations)
       .Add("longest_failure_run", longest_run)
       .Add("missed_pos_err_mean_m", Mean(missed_error), 4)
       .Add("cpu_mean_us", Mean(cpu), 1)
       .Add("cpu_median_us", Median(cpu), 1)
       .Add("cpu_max_us", Max(cpu), 0)
       .Add("wall_mean_us", Mean(wall), 1)
+      .Add("wall_max_us", Max(wall), 0)
       .Add("mean_restarts", restarts / steps, 3)
       .Add("mean_iterations", iterations / steps, 1)
       .Add("path_step_max_rad", path_step, 4)
@@ -175,6 +211,8 @@ int RunSessions(const Options& opt) {
       {"radius0.5", kin::Continuity::kNearestToSeed, 4, 0.5, 0.0},
       {"radius0.5+step0.5", kin::Continuity::kNearestToSeed, 4, 0.5, 0.5},
       {"first_solution", kin::Continuity::kFirstSolution, kin::IkRequest().max_restarts, 0.0, 0.0},
+      {"radius0.5+centering", kin::Continuity::kNearestToSeed, 4, 0.5, 0.0, 1.0},
+      {"radius0.5+step0.5+centering", kin::Continuity::kNearestToSeed, 4, 0.5, 0.5, 1.0},
   };
   int failures = 0;
   for (const ChainSpec& spec : chains) {

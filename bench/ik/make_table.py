@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Markdown tables from `kin-ikbench --json` output (one JSON object per line) on stdin.
 
-Protocol rows (the default mode) give the TRAC-IK tables of docs/ik.md; the rows of the other
+Protocol rows (the default mode) give the TRAC-IK tables of docs/ik.md, preceded by the chain API
+next to the world + hand-locked protocol and the free-axis runs next to the full pose when the
+rows hold them; the rows of the other
 modes (posture, priorities, sessions) and the protocol's error rows (a method that does not take
 the request) give one table per mode with every field of its rows."""
 import json
@@ -64,6 +66,73 @@ def generic_table(sel, title):
         print("| " + " | ".join(cell(r.get(k)) for k in keys) + " |")
 
 
+def find(chain, method, protocol, mode):
+    for r in protocol_rows_by_key.get((chain, method, protocol, mode), []):
+        return r
+    return None
+
+
+protocol_rows_by_key = {}
+for r in protocol:
+    protocol_rows_by_key.setdefault((r["chain"], r["method"], r.get("protocol"), r["mode"]),
+                                    []).append(r)
+
+
+def side_by_side():
+    """Chain API next to the world + hand-locked protocol, same method, mode and samples."""
+    lines = []
+    for (chain, method, proto, mode), found in protocol_rows_by_key.items():
+        if proto != "chain":
+            continue
+        w = find(chain, method, "world", mode)
+        if w is None:
+            continue
+        c = found[0]
+        ratio = c["cpu_mean_all_us"] / w["cpu_mean_all_us"] if w["cpu_mean_all_us"] else 0.0
+        lines.append(f"| {chain} | {c['dof']} | {method} | {mode} | {c['samples']} "
+                     f"| {c['success_rate']:.2f} | {w['success_rate']:.2f} "
+                     f"| {c['cpu_mean_all_us']:.1f} | {w['cpu_mean_all_us']:.1f} | {ratio:.2f} "
+                     f"| {c['mean_iterations']:.1f} / {w['mean_iterations']:.1f} "
+                     f"| {c.get('off_chain_moved', 0)} |")
+    if not lines:
+        return
+    print("\nChain API (targets in the base frame, no locks) next to the world + hand-locked "
+          "protocol:\n")
+    print("| chain | DOF | method | mode | samples | success % chain API | success % world+locks "
+          "| CPU µs chain API | CPU µs world+locks | CPU ratio chain/world "
+          "| iterations chain / world | off-chain joints moved |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n".join(lines))
+
+
+def free_axis():
+    """Free-axis (5-DOF) targets next to the full pose of the same chain and protocol."""
+    lines = []
+    for (chain, method, proto, mode), found in protocol_rows_by_key.items():
+        if not mode.startswith("pose_free_") or proto != "chain":
+            continue
+        f = found[0]
+        p = find(chain, method, proto, "pose")
+        if p is None:
+            continue
+        ratio = f["cpu_mean_all_us"] / p["cpu_mean_all_us"] if p["cpu_mean_all_us"] else 0.0
+        lines.append(f"| {chain} | {f['dof']} | {method} | {mode} | {f['samples']} "
+                     f"| {p['success_rate']:.2f} | {f['success_rate']:.2f} "
+                     f"| {p['cpu_mean_all_us']:.1f} | {f['cpu_mean_all_us']:.1f} | {ratio:.2f} "
+                     f"| {p['mean_iterations']:.1f} / {f['mean_iterations']:.1f} "
+                     f"| {p['cpu_max_us']:.0f} / {f['cpu_max_us']:.0f} |")
+    if not lines:
+        return
+    print("\nFree axis next to the full pose (chain API, same samples):\n")
+    print("| chain | DOF | method | free-axis mode | samples | success % pose | success % free axis "
+          "| CPU µs pose | CPU µs free axis | CPU ratio free/pose | iterations pose / free "
+          "| max CPU µs pose / free |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n".join(lines))
+
+
+side_by_side()
+free_axis()
 jac = ("damped_least_squares", "pseudoinverse")
 protocol_table(lambda r: (r["method"] in jac or r["method"].startswith("kdl") or
                           r["method"] == "analytic_2link"),
