@@ -379,6 +379,10 @@ int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& requ
     ik_internal::RandomColumns(ws, rng, ws.q);
     const AttemptStop stop = RunMethod(request.method, model, ws, settings, budget);
     if (stop != AttemptStop::kConverged) continue;
+    if (request.max_joint_step > 0.0 &&
+        ik_internal::MaxJointStep(ws, ws.q, ws.q_seed) > request.max_joint_step) {
+      continue;
+    }
     ws.q_found = ws.q;
     iterations += ik_internal::RefineInNullSpace(model, ws, settings, request, budget);
     const double cost = ik_internal::LowerLevelsCost(model, ws, settings, ws.q_found, &converged);
