@@ -358,7 +358,7 @@ StopReason ReasonOf(const Restarts& run, bool unreachable) {
 }
 
 // The null-space phase from ws.q_found; while a lower level is not reached and restarts are
-// left (at most 8 more starts), further converged starts are refined too and the one with the
+// left (at most 32 more starts), further converged starts are refined too and the one with the
 // lowest lower-level cost kept (a lower level may need another branch of the first level's
 // solutions). Returns the phase's iterations.
 int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& request,
@@ -372,7 +372,7 @@ int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& requ
   Rng rng(request.random_seed ^ 0x9e3779b97f4a7c15ULL);
   // Conflicting levels are common and each start costs a whole null-space phase: a few more
   // starts, not the whole restart budget.
-  constexpr int kLowerLevelStarts = 8;
+  constexpr int kLowerLevelStarts = 32;
   const int limit = std::min(max_restarts, run->restarts + kLowerLevelStarts);
   while (!converged && run->restarts < limit && ws.cols > 0 && !budget.Expired()) {
     ++run->restarts;

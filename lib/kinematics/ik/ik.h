@@ -163,7 +163,7 @@ struct IkTarget {
   double orientation_weight = 1.0;
   // Priority level (>= 0, 0 the highest). Level 0 is solved first (restarts, convergence);
   // each lower level is then solved in the null space of the levels above it and can never
-  // degrade them. When a lower level is not reached, up to 8 more starts (within max_restarts)
+  // degrade them. When a lower level is not reached, up to 32 more starts (within max_restarts)
   // are tried and the best kept; `converged` then needs every level. Levels need not be contiguous;
   // at most kMaxPriorityLevels distinct ones.
   int priority = 0;

@@ -278,10 +278,11 @@ int RefineInNullSpace(const Model& model, IkWorkspace& ws, const Settings& setti
   };
   bool objectives = !has_objectives ? false : all_levels(current);
   // Stall rule: the total lower-level cost plus objective must fall by 1e-6 (relative) every
-  // kWindow iterations.
+  // kWindow iterations
   constexpr int kWindow = 10;
-  const auto total = [](const Merit& m) {
-    double t = m.objective;
+  // (the levels' cost alone in the first stage: the objectives may rise meanwhile).
+  const auto total = [&objectives](const Merit& m) {
+    double t = objectives ? m.objective : 0.0;
     for (double c : m.costs) t += c;
     return t;
   };
@@ -318,6 +319,7 @@ int RefineInNullSpace(const Model& model, IkWorkspace& ws, const Settings& setti
       window_start = total(current);
     } else if (!objectives && has_objectives && all_levels(current)) {
       objectives = true;
+      window_start = total(current);
     }
   }
   ws.q_found = q;
