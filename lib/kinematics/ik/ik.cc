@@ -295,6 +295,22 @@ void StartFromSeed(const Model& model, IkWorkspace& ws, const IkRequest& request
   ws.q_found = ws.q_seed;
 }
 
+// max_joint_step as limits: every scalar column is kept within `bound` of its seed value
+// (intersected with its own limits), so iterations, column removal and restarts all stay inside
+// and the best configuration within the bound is found, not only filtered. Ball rotations are
+// not boxed; MaxJointStep's test still applies to them.
+void BoundStepsFromSeed(IkWorkspace& ws, double bound) {
+  for (ik_internal::Column& col : ws.columns) {
+    const bool scalar = col.type == JointType::kRevolute || col.type == JointType::kPrismatic ||
+                        (col.type == JointType::kFree && col.sub < 3);
+    if (!scalar) continue;
+    const double seed = ws.q_seed[col.q + col.sub];
+    col.lower = std::max(col.lower, seed - bound);
+    col.upper = std::min(col.upper, seed + bound);
+    col.bounded = true;
+  }
+}
+
 // How the restart loop ended.
 struct Restarts {
   bool found = false;  // ws.q_found holds a converged configuration
@@ -492,6 +508,7 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
   if (absl::Status s = ik_internal::SetUp(model, ws, request); !s.ok()) return s;
   const Settings settings = MakeSettings(request);
   StartFromSeed(model, ws, request, settings);
+  if (request.max_joint_step > 0.0) BoundStepsFromSeed(ws, request.max_joint_step);
   ik_internal::FoldFixedReferences(model, ws);
   if (absl::Status s = CheckMethodSupports(ws, request); !s.ok()) return s;
   ws.max_joint_step = request.max_joint_step;
