@@ -283,9 +283,16 @@ absl::StatusOr<CartesianPathRequest> CartesianPathFromProto(
 }
 
 // The IK options of every step into `*ik` and the budget of the whole path into `*budget`:
-// timeout_ms bounds the whole path here; 0 means the server's largest IK budget.
+// timeout_ms bounds the whole path here; 0 means the server's largest IK budget. No `base`: it
+// would make the steps' targets relative to it, and the waypoints are world poses.
 absl::Status PathIkOptionsFromProto(const v1::IkOptions& o, const IkLimits& limits, IkRequest* ik,
                                     absl::Duration* budget) {
+  if (!o.base().empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "ik_options.base: ", Echo(o.base()),
+        " is not supported by a Cartesian path (its waypoints are world poses); choose the "
+        "moving joints with tips, active_joints or locked_joints"));
+  }
   if (absl::Status s = IkOptionsFromProto(o, /*session=*/false, limits, "ik_options", ik, budget);
       !s.ok())
     return s;

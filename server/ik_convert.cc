@@ -3,6 +3,8 @@
 #include "server/ik_convert.h"
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "kinematics/forward_kinematics.h"
@@ -22,6 +24,71 @@ bool Finite3(const v1::Vector3& v) {
 std::string Show(const v1::Vector3& v) {
   return absl::StrCat("(", FormatDouble(v.x()), ", ", FormatDouble(v.y()), ", ",
                       FormatDouble(v.z()), ")");
+}
+
+std::string Show(const v1::Quaternion& q) {
+  return absl::StrCat("(", FormatDouble(q.w()), ", ", FormatDouble(q.x()), ", ",
+                      FormatDouble(q.y()), ", ", FormatDouble(q.z()), ")");
+}
+
+Eigen::Vector3d ToEigen(const v1::Vector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+
+// The helpers below name their field `where` + "." + `name` in messages, built only on error
+// (a request that converts allocates no message).
+
+absl::Status NonFinite(absl::string_view where, absl::string_view name, const v1::Vector3& v) {
+  return absl::InvalidArgumentError(absl::StrCat(
+      where, ".", name, ": non-finite or out-of-range value ", Show(v),
+      " (each coordinate must be finite and within +-", FormatDouble(kMaxConfigurationValue), ")"));
+}
+
+// A finite vector; unset: zero.
+absl::StatusOr<Eigen::Vector3d> PointFromProto(bool has, const v1::Vector3& v,
+                                               absl::string_view where, absl::string_view name) {
+  if (!has) return Eigen::Vector3d::Zero();
+  if (!Finite3(v)) return NonFinite(where, name, v);
+  return ToEigen(v);
+}
+
+// A unit quaternion.
+absl::StatusOr<Eigen::Quaterniond> UnitQuaternionFromProto(const v1::Quaternion& q,
+                                                           absl::string_view where,
+                                                           absl::string_view name) {
+  const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
+  if (!IsUnitQuaternion(quat)) {
+    return absl::InvalidArgumentError(absl::StrCat(where, ".", name, ": ", Show(q),
+                                                   " is not a unit quaternion (norm ",
+                                                   FormatDouble(quat.norm()), ")"));
+  }
+  return quat;
+}
+
+// An axis of any non-zero finite length, normalized; unset: +z.
+absl::StatusOr<Eigen::Vector3d> AxisFromProto(bool has, const v1::Vector3& v,
+                                              absl::string_view where, absl::string_view name) {
+  if (!has) return Eigen::Vector3d::UnitZ();
+  if (!Finite3(v)) return NonFinite(where, name, v);
+  const Eigen::Vector3d axis = ToEigen(v);
+  if (!(axis.norm() > 0.0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        where, ".", name, ": ", Show(v), " has zero length; give a direction (unset: +z)"));
+  }
+  return axis.normalized();
+}
+
+// Bounds: no NaN (+-Infinity allowed: a free component); their order is the library's check.
+absl::StatusOr<AxisBounds> BoundsFromProto(const v1::AxisBounds& b, absl::string_view where,
+                                           absl::string_view name) {
+  for (const auto& [v, end] : {std::pair{&b.lower(), "lower"}, std::pair{&b.upper(), "upper"}}) {
+    if (std::isnan(v->x()) || std::isnan(v->y()) || std::isnan(v->z())) {
+      return absl::InvalidArgumentError(absl::StrCat(where, ".", name, ".", end, ": ", Show(*v),
+                                                     " has a NaN (+-Infinity: a free axis)"));
+    }
+  }
+  AxisBounds out;
+  out.lower = ToEigen(b.lower());
+  out.upper = ToEigen(b.upper());
+  return out;
 }
 
 }  // namespace
@@ -165,6 +232,63 @@ absl::Status StepFromProto(const v1::IkOptions& o, const IkRequest& defaults,
   return absl::OkStatus();
 }
 
+// base, tips, active_joints: names resolved by the library (kNotFound / kInvalidArgument naming
+// the field there).
+void ChainFromProto(const v1::IkOptions& o, IkRequest* r) {
+  r->base = o.base();
+  r->tips.assign(o.tips().begin(), o.tips().end());
+  r->active_joints.assign(o.active_joints().begin(), o.active_joints().end());
+}
+
+// joint_weights: each weight finite and > 0; the proto default 0 is no weight, never "unset".
+absl::Status JointWeightsFromProto(const v1::IkOptions& o, absl::string_view field, IkRequest* r) {
+  r->joint_weights.resize(o.joint_weights_size());
+  for (int i = 0; i < o.joint_weights_size(); ++i) {
+    const v1::JointWeight& w = o.joint_weights(i);
+    if (!std::isfinite(w.weight()) || !(w.weight() > 0)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          field, ".joint_weights[", i, "].weight: ", FormatDouble(w.weight()), " for joint ",
+          Echo(w.joint()), " must be finite and > 0 (there is no default weight)"));
+    }
+    r->joint_weights[i].joint = w.joint();
+    r->joint_weights[i].weight = w.weight();
+  }
+  return absl::OkStatus();
+}
+
+// objectives: weights as given (the library checks them); posture only with its weight;
+// max_iterations 0 means the library's default.
+absl::Status ObjectivesFromProto(const v1::IkOptions& o, absl::string_view field, IkRequest* r) {
+  const v1::IkObjectives& p = o.objectives();
+  const IkObjectives defaults;
+  IkObjectives& out = r->objectives;
+  if (!p.posture().empty() && p.posture_weight() == 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".objectives.posture: ", p.posture_size(),
+                     " values given with posture_weight 0 (no effect); set a posture_weight > 0"));
+  }
+  if (p.max_iterations() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        field, ".objectives.max_iterations: ", p.max_iterations(), " is negative (0: default)"));
+  }
+  out.posture_weight = p.posture_weight();
+  out.posture = Eigen::Map<const Eigen::VectorXd>(p.posture().data(), p.posture_size());
+  out.limit_centering_weight = p.limit_centering_weight();
+  out.manipulability_weight = p.manipulability_weight();
+  out.max_iterations = p.max_iterations() == 0 ? defaults.max_iterations : p.max_iterations();
+  return absl::OkStatus();
+}
+
+// continuity_radius (0 in a session: the session default) and max_joint_step, as given (the
+// library checks them).
+void JointStepsFromProto(const v1::IkOptions& o, bool session, const IkLimits& limits,
+                         IkRequest* r) {
+  r->continuity_radius = o.continuity_radius() == 0 && session
+                             ? limits.session_default_continuity_radius
+                             : o.continuity_radius();
+  r->max_joint_step = o.max_joint_step();
+}
+
 }  // namespace
 
 absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLimits& limits,
@@ -176,8 +300,110 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   if (absl::Status s = RestartsAndJointsFromProto(o, session, limits, defaults, field, r); !s.ok())
     return s;
   if (absl::Status s = ContinuityFromProto(o, session, field, r); !s.ok()) return s;
-  return StepFromProto(o, defaults, field, r);
+  if (absl::Status s = StepFromProto(o, defaults, field, r); !s.ok()) return s;
+  ChainFromProto(o, r);
+  if (absl::Status s = JointWeightsFromProto(o, field, r); !s.ok()) return s;
+  if (absl::Status s = ObjectivesFromProto(o, field, r); !s.ok()) return s;
+  JointStepsFromProto(o, session, limits, r);
+  return absl::OkStatus();
 }
+
+namespace {
+
+// A target's weights: finite and >= 0, 0 means 1.
+absl::Status WeightFromProto(double w, const std::string& where, const char* name, double* out) {
+  if (!std::isfinite(w) || w < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ".", name, ": ", FormatDouble(w), " must be finite and >= 0 (0: 1)"));
+  }
+  *out = w == 0 ? 1.0 : w;
+  return absl::OkStatus();
+}
+
+// frame, point, tool_orientation, reference_frame, position, orientation and their weights.
+absl::Status PoseGoalFromProto(const v1::IkTarget& t, const std::string& where, IkTarget* out) {
+  out->frame = t.frame();
+  absl::StatusOr<Eigen::Vector3d> point = PointFromProto(t.has_point(), t.point(), where, "point");
+  if (!point.ok()) return point.status();
+  out->point_in_frame = *point;
+  out->tool_orientation = Eigen::Quaterniond::Identity();
+  if (t.has_tool_orientation()) {
+    absl::StatusOr<Eigen::Quaterniond> tool =
+        UnitQuaternionFromProto(t.tool_orientation(), where, "tool_orientation");
+    if (!tool.ok()) return tool.status();
+    out->tool_orientation = *tool;
+  }
+  out->reference_frame = t.reference_frame();
+  out->position.reset();
+  if (t.has_position()) {
+    if (!Finite3(t.position())) return NonFinite(where, "position", t.position());
+    out->position = ToEigen(t.position());
+  }
+  out->orientation.reset();
+  if (t.has_orientation()) {
+    absl::StatusOr<Eigen::Quaterniond> q =
+        UnitQuaternionFromProto(t.orientation(), where, "orientation");
+    if (!q.ok()) return q.status();
+    out->orientation = *q;
+  }
+  if (absl::Status s =
+          WeightFromProto(t.position_weight(), where, "position_weight", &out->position_weight);
+      !s.ok())
+    return s;
+  return WeightFromProto(t.orientation_weight(), where, "orientation_weight",
+                         &out->orientation_weight);
+}
+
+// position_bounds, orientation_bounds (each needs its goal), cone, look_at, priority.
+absl::Status ShapedGoalsFromProto(const v1::IkTarget& t, const std::string& where, IkTarget* out) {
+  out->position_bounds.reset();
+  if (t.has_position_bounds()) {
+    if (!t.has_position()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ".position_bounds: set without a position to bound"));
+    }
+    absl::StatusOr<AxisBounds> b = BoundsFromProto(t.position_bounds(), where, "position_bounds");
+    if (!b.ok()) return b.status();
+    out->position_bounds = *b;
+  }
+  out->orientation_bounds.reset();
+  if (t.has_orientation_bounds()) {
+    if (!t.has_orientation()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ".orientation_bounds: set without an orientation to bound"));
+    }
+    absl::StatusOr<AxisBounds> b =
+        BoundsFromProto(t.orientation_bounds(), where, "orientation_bounds");
+    if (!b.ok()) return b.status();
+    out->orientation_bounds = *b;
+  }
+  out->cone.reset();
+  if (t.has_cone()) {
+    const v1::IkCone& c = t.cone();
+    absl::StatusOr<Eigen::Vector3d> axis =
+        AxisFromProto(c.has_axis(), c.axis(), where, "cone.axis");
+    if (!axis.ok()) return axis.status();
+    absl::StatusOr<Eigen::Vector3d> direction =
+        AxisFromProto(c.has_direction(), c.direction(), where, "cone.direction");
+    if (!direction.ok()) return direction.status();
+    out->cone = IkCone{*axis, *direction, c.max_angle()};
+  }
+  out->look_at.reset();
+  if (t.has_look_at()) {
+    const v1::IkLookAt& l = t.look_at();
+    absl::StatusOr<Eigen::Vector3d> axis =
+        AxisFromProto(l.has_axis(), l.axis(), where, "look_at.axis");
+    if (!axis.ok()) return axis.status();
+    absl::StatusOr<Eigen::Vector3d> point =
+        PointFromProto(l.has_point(), l.point(), where, "look_at.point");
+    if (!point.ok()) return point.status();
+    out->look_at = IkLookAt{*axis, *point};
+  }
+  out->priority = t.priority();
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkTarget>& targets,
                                 absl::string_view field, IkRequest* r) {
@@ -187,65 +413,20 @@ absl::Status IkTargetsFromProto(const google::protobuf::RepeatedPtrField<v1::IkT
   r->targets.resize(targets.size());
   for (int i = 0; i < targets.size(); ++i) {
     const v1::IkTarget& t = targets[i];
-    IkTarget& out = r->targets[i];
     const std::string where = absl::StrCat(field, "[", i, "]");
     if (t.frame().empty()) {
       return absl::InvalidArgumentError(
           absl::StrCat(where, ".frame: empty, name the frame to move"));
     }
-    if (!t.has_position() && !t.has_orientation()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          where, ": neither position nor orientation is set (frame ", Echo(t.frame()), ")"));
-    }
-    out.frame = t.frame();
-    if (t.has_point() && !Finite3(t.point())) {
+    if (!t.has_position() && !t.has_orientation() && !t.has_cone() && !t.has_look_at()) {
       return absl::InvalidArgumentError(
-          absl::StrCat(where, ".point: non-finite or out-of-range value ", Show(t.point()),
-                       " (each coordinate must be finite and within +-",
-                       FormatDouble(kMaxConfigurationValue), ")"));
+          absl::StrCat(where,
+                       ": neither position nor orientation (nor cone, nor look_at) is set "
+                       "(frame ",
+                       Echo(t.frame()), ")"));
     }
-    out.point_in_frame = t.has_point()
-                             ? Eigen::Vector3d(t.point().x(), t.point().y(), t.point().z())
-                             : Eigen::Vector3d::Zero();
-    if (t.has_position()) {
-      if (!Finite3(t.position())) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(where, ".position: non-finite or out-of-range value ", Show(t.position()),
-                         " (each coordinate must be finite and within +-",
-                         FormatDouble(kMaxConfigurationValue), ")"));
-      }
-      out.position = Eigen::Vector3d(t.position().x(), t.position().y(), t.position().z());
-    } else {
-      out.position.reset();
-    }
-    if (t.has_orientation()) {
-      const v1::Quaternion& q = t.orientation();
-      const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
-      if (!IsUnitQuaternion(quat)) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(where, ".orientation: (", FormatDouble(q.w()), ", ", FormatDouble(q.x()),
-                         ", ", FormatDouble(q.y()), ", ", FormatDouble(q.z()),
-                         ") is not a unit quaternion (norm ", FormatDouble(quat.norm()), ")"));
-      }
-      out.orientation = quat;
-    } else {
-      out.orientation.reset();
-    }
-    auto weight = [&](double w, const char* name, double* dst) -> absl::Status {
-      if (!std::isfinite(w) || w < 0) {
-        return absl::InvalidArgumentError(absl::StrCat(where, ".", name, ": ", FormatDouble(w),
-                                                       " must be finite and >= 0 (0: 1)"));
-      }
-      *dst = w == 0 ? 1.0 : w;
-      return absl::OkStatus();
-    };
-    if (absl::Status s = weight(t.position_weight(), "position_weight", &out.position_weight);
-        !s.ok())
-      return s;
-    if (absl::Status s =
-            weight(t.orientation_weight(), "orientation_weight", &out.orientation_weight);
-        !s.ok())
-      return s;
+    if (absl::Status s = PoseGoalFromProto(t, where, &r->targets[i]); !s.ok()) return s;
+    if (absl::Status s = ShapedGoalsFromProto(t, where, &r->targets[i]); !s.ok()) return s;
   }
   return absl::OkStatus();
 }
@@ -292,6 +473,35 @@ void IkResultToProto(const IkResult& result, v1::IkResult* proto) {
   for (const Eigen::VectorXd& b : result.branches) {
     proto->add_branches()->mutable_values()->Assign(b.data(), b.data() + b.size());
   }
+  proto->clear_levels();
+  for (const IkLevelResidual& level : result.levels) {
+    v1::IkLevelResidual* l = proto->add_levels();
+    l->set_priority(level.priority);
+    l->set_position_error(level.position_error);
+    l->set_orientation_error(level.orientation_error);
+    l->set_converged(level.converged);
+  }
+  proto->set_max_joint_step(result.max_joint_step);
+  proto->set_joint_step_exceeded(result.joint_step_exceeded);
+  proto->set_objective(result.objective);
+  proto->set_objective_iterations(result.objective_iterations);
+}
+
+absl::Status IkErrorToProto(const absl::Status& s, absl::string_view problem,
+                            absl::string_view options) {
+  if (s.ok()) return s;
+  const absl::string_view m = s.message();
+  const size_t end = m.find_first_not_of("abcdefghijklmnopqrstuvwxyz_");
+  const std::string head(m.substr(0, end));
+  const bool more = end == absl::string_view::npos || m[end] == '[' || m[end] == '.' ||
+                    m[end] == ':' || m[end] == ' ';
+  if (more && (head == "targets" || head == "seed")) {
+    return absl::Status(s.code(), absl::StrCat(problem, ".", m));
+  }
+  if (more && !head.empty() && v1::IkOptions::descriptor()->FindFieldByName(head) != nullptr) {
+    return absl::Status(s.code(), absl::StrCat(options, ".", m));
+  }
+  return absl::Status(s.code(), absl::StrCat(problem, ": ", m));
 }
 
 }  // namespace kin::server

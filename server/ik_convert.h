@@ -39,21 +39,28 @@ struct IkLimits {
   // Restarts of a session step when the caller leaves max_restarts at 0 (the session's
   // nearest-to-seed continuity keeps restarting until this or the budget).
   int session_default_max_restarts = 4;
+  // Continuity radius of a session step when the caller leaves continuity_radius at 0
+  // (radians / metres): a step stops at the first solution this near the previous one.
+  double session_default_continuity_radius = 0.5;
 };
 
 // IkOptionsFromProto
 //
 // Fills every option of `request` (not seed, targets or deadline) from `options`; `session`
-// selects the session defaults (continuity NEAREST_TO_SEED). `*budget` receives the time
-// budget per solve. `field` prefixes messages.
+// selects the session defaults (continuity NEAREST_TO_SEED, IkLimits' max_restarts and
+// continuity radius). `*budget` receives the time budget per solve. `field` prefixes messages.
+// Names (base, tips, joints) and value ranges the library checks are left to SolveIk (see
+// IkErrorToProto).
 [[nodiscard]] absl::Status IkOptionsFromProto(const v1::IkOptions& options, bool session,
                                               const IkLimits& limits, absl::string_view field,
                                               IkRequest* request, absl::Duration* budget);
 
 // IkTargetsFromProto
 //
-// Replaces request->targets with `targets`. kInvalidArgument when empty, when a target has
-// neither position nor orientation, or for a non-finite value.
+// Replaces request->targets with `targets`. kInvalidArgument when empty, when a target has no
+// goal (position, orientation, cone or look_at), for bounds without the goal they bound, a
+// non-finite value, a non-unit quaternion or a zero axis. Frame names, bound order, cone angle
+// and priority are left to SolveIk.
 [[nodiscard]] absl::Status IkTargetsFromProto(
     const google::protobuf::RepeatedPtrField<v1::IkTarget>& targets, absl::string_view field,
     IkRequest* request);
@@ -71,6 +78,16 @@ void IkResultToProto(const IkResult& result, v1::IkResult* proto);
 
 // IkMethodToProto
 v1::IkMethod IkMethodToProto(IkMethod method);
+
+// IkErrorToProto
+//
+// A SolveIk error, whose message starts with the IkRequest field it is about, with the proto
+// path of that field: target and seed fields get `problem` ("targets[0].cone.max_angle ..." ->
+// "problems[2].targets[0].cone.max_angle ..."), IkOptions fields get `options`
+// ("joint_weights[1]: ..." -> "options.joint_weights[1]: ..."), anything else "<problem>: ".
+// The code is kept; OK stays OK.
+absl::Status IkErrorToProto(const absl::Status& s, absl::string_view problem,
+                            absl::string_view options);
 
 }  // namespace kin::server
 

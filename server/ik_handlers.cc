@@ -108,7 +108,7 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
     // late the answer leaves.
     if (absl::Now() > ik.deadline) cc.ik_stop = ik.deadline;
     if (cc.Cancelled()) return absl::CancelledError(absl::StrCat(field, ": call cancelled"));
-    if (!result.ok()) return Prefixed(result.status(), field);
+    if (!result.ok()) return IkErrorToProto(result.status(), field, "options");
     IkResultToProto(*result, resp->add_results());
   }
   if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
@@ -168,7 +168,7 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
   ik.cancelled = [&cc] { return cc.Cancelled(); };
   absl::StatusOr<IkResult> result = kin::SolveIk(model, (*lease_)->ik.ws, ik);
   ik.cancelled = nullptr;
-  if (!result.ok()) return Prefixed(result.status(), "targets");
+  if (!result.ok()) return IkErrorToProto(result.status(), "targets", "open.options");
   if (absl::Now() > ik.deadline) cc.ik_stop = ik.deadline;
   // Continuity across 2 pi: the solver compares unbounded revolute joints modulo 2 pi, so a
   // solution may come back wound by whole turns; bring each to the turn nearest the previous
