@@ -16,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "client/cli_flags.h"
+#include "client/cli_ik_flags.h"
 #include "client/cli_input.h"
 #include "client/cli_output.h"
 #include "kinematics/file.h"
@@ -139,9 +140,20 @@ absl::Status BuildIk(v1::SolveIkRequest* request) {
   return NumbersFlag(FLAGS_seed, "--seed", problem->mutable_seed());
 }
 
+// The chain, weight, objective, joint-step and per-target flags (cli_ik_flags.h) into the options
+// and the first problem's targets: a value they cannot read is a usage error.
+absl::Status IkFlags(v1::SolveIkRequest* request) {
+  if (absl::Status s = IkOptionFlags(request->mutable_options()); !s.ok()) return s;
+  if (!IkTargetFlagsGiven()) return absl::OkStatus();
+  google::protobuf::RepeatedPtrField<v1::IkTarget> none;
+  return IkTargetFlags(
+      request->problems().empty() ? &none : request->mutable_problems(0)->mutable_targets());
+}
+
 int RunIk(CommandContext& c) {
   v1::SolveIkRequest request;
   if (absl::Status s = BuildIk(&request); !s.ok()) return Fail(s);
+  if (absl::Status s = IkFlags(&request); !s.ok()) return FailUsage(s);
   absl::StatusOr<v1::SolveIkResponse> r = c.client.SolveIk(request);
   if (!r.ok()) return Fail(r.status());
   if (!Table()) return PrintJson(*r);
@@ -160,6 +172,7 @@ int RunSession(CommandContext& c) {
   v1::IkSessionOpen open;
   if (absl::Status s = SetSkeletonRef(&open); !s.ok()) return Fail(s);
   if (absl::Status s = ParseOptions(open.mutable_options()); !s.ok()) return Fail(s);
+  if (absl::Status s = IkOptionFlags(open.mutable_options()); !s.ok()) return FailUsage(s);
   if (absl::Status s = NumbersFlag(FLAGS_seed, "--seed", open.mutable_seed()); !s.ok()) {
     return Fail(s);
   }
@@ -171,6 +184,9 @@ int RunSession(CommandContext& c) {
     if (absl::StripAsciiWhitespace(line).empty()) continue;
     v1::IkSessionTargets targets;
     if (absl::Status s = ParseSessionLine(line, &targets); !s.ok()) return Fail(s);
+    if (IkTargetFlagsGiven()) {
+      if (absl::Status s = IkTargetFlags(targets.mutable_targets()); !s.ok()) return FailUsage(s);
+    }
     if (targets.sequence() == 0) targets.set_sequence(++sequence);
     absl::StatusOr<v1::IkResult> result = (*session)->Solve(targets);
     if (!result.ok()) return Fail(result.status());
@@ -331,6 +347,18 @@ void AddServerAndSkeletonCommands(std::vector<Command>* commands) {
       });
 }
 
+// `flags` and the flags of cli_ik_flags.h (ik and session read both).
+std::vector<const char*> WithIkFlags(std::vector<const char*> flags) {
+  for (const char* f :
+       {"base", "tips", "active_joints", "joint_weights", "posture_weight", "posture",
+        "limit_centering_weight", "manipulability_weight", "continuity_radius", "max_joint_step",
+        "reference", "tool_orientation", "position_bounds", "orientation_bounds", "free_axis",
+        "cone", "look_at", "priority"}) {
+    flags.push_back(f);
+  }
+  return flags;
+}
+
 // FK and Jacobian (fk_handlers.cc), IK (ik_handlers.cc).
 void AddKinematicsCommands(std::vector<Command>* commands) {
   commands->insert(
@@ -354,24 +382,24 @@ void AddKinematicsCommands(std::vector<Command>* commands) {
            "--output=table",
            true,
            RunJacobian},
-          {"ik",
-           "inverse kinematics: a configuration that puts frames at targets",
+          {"ik", "inverse kinematics: a configuration that puts frames at targets",
            "ik (--skeleton_id=ID | --skeleton=FILE) --target='{IkTarget JSON}'[;'{..}'] "
-           "[--seed='[..]'] [--method=M] [--options='{IkOptions JSON}']",
-           {"skeleton_id", "skeleton", "target", "seed", "method", "options", "request"},
+           "[--seed='[..]'] [--method=M] [--options='{IkOptions JSON}'] [chain, weight, objective "
+           "and joint-step flags] [per-target flags: one value, or 'a;b', one per --target]",
+           WithIkFlags(
+               {"skeleton_id", "skeleton", "target", "seed", "method", "options", "request"}),
            "kinematics-cli ik --skeleton=samples/planar_2link.urdf --seed='[0.3,0.3]' "
            "--target='{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' --output=table",
-           true,
-           RunIk},
+           true, RunIk},
           {"session",
            "an IK session: one JSON target per stdin line, one JSON answer per stdout line",
            "session (--skeleton_id=ID | --skeleton=FILE) [--seed='[..]'] [--method=M] "
-           "[--options='{..}']   then stdin lines: an IkSessionTargets or an IkTarget",
-           {"skeleton_id", "skeleton", "seed", "method", "options"},
+           "[--options='{..}'] [the chain, weight, objective, joint-step and per-target flags of "
+           "ik]   then stdin lines: an IkSessionTargets or an IkTarget",
+           WithIkFlags({"skeleton_id", "skeleton", "seed", "method", "options"}),
            "echo '{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' | kinematics-cli session "
            "--skeleton=samples/planar_2link.urdf --seed='[0.3,0.8]'",
-           false,
-           RunSession},
+           false, RunSession},
       });
 }
 

@@ -35,7 +35,11 @@ ABSL_FLAG(std::string, skeleton, "", "Skeleton file sent inline (.urdf, .bvh, .j
 ABSL_FLAG(std::string, q, "", "Configuration(s) as JSON: [..] or [[..], ..].");
 ABSL_FLAG(std::string, seed, "", "IK seed configuration as JSON [..].");
 ABSL_FLAG(std::vector<std::string>, frames, {}, "Frames wanted, comma-separated (default all).");
-ABSL_FLAG(std::string, reference, "", "Reference frame of the poses (default world).");
+ABSL_FLAG(std::string, reference, "",
+          "fk, motion: frame the poses are expressed in (default world). ik: frame the targets' "
+          "position, orientation, cone direction and look-at point are given in (default: "
+          "--base when given, else world; \"world\" is always the root). Per target: one "
+          "value, or one per --target separated by ';'.");
 ABSL_FLAG(std::string, layout, "",
           "Pose layout of the JSON answer: quaternion (x y z qw qx qy qz; the default) or "
           "matrix (4x4 row-major).");
@@ -45,6 +49,52 @@ ABSL_FLAG(std::string, expressed_in, "", "Frame whose axes express the result (d
 ABSL_FLAG(std::string, target, "", "IK target(s) as IkTarget JSON; several separated by ';'.");
 ABSL_FLAG(std::string, method, "", "IK method (default: the server's choice).");
 ABSL_FLAG(std::string, options, "", "IkOptions as JSON.");
+// IK chains, weights, objectives and joint steps (IkOptions fields; ik and session).
+ABSL_FLAG(std::string, base, "",
+          "Chain base frame: only the joints between it and the tips move; targets are then "
+          "given in it unless --reference says otherwise.");
+ABSL_FLAG(std::vector<std::string>, tips, {},
+          "Chain tip frames, comma-separated (default: the targets' frames).");
+ABSL_FLAG(std::vector<std::string>, active_joints, {},
+          "Only these joints may move, comma-separated (with the chain, minus locked joints).");
+ABSL_FLAG(std::string, joint_weights, "",
+          "Step-metric weights NAME:W,NAME:W (W > 0; a joint of weight W is W times costlier to "
+          "move; unlisted joints weigh 1).");
+ABSL_FLAG(std::string, posture_weight, "",
+          "Weight of the attraction to --posture (default: the seed) in the null space.");
+ABSL_FLAG(std::string, posture, "", "Posture for --posture_weight as JSON [..] (nq values).");
+ABSL_FLAG(std::string, limit_centering_weight, "",
+          "Weight of joint-limit avoidance (centering) in the null space.");
+ABSL_FLAG(std::string, manipulability_weight, "",
+          "Weight of manipulability (away from singularities) in the null space.");
+ABSL_FLAG(std::string, continuity_radius, "",
+          "Restarts stop at the first solution within this largest joint change of the seed "
+          "(rad or m; with continuity nearest-to-seed; session default 0.5).");
+ABSL_FLAG(std::string, max_joint_step, "",
+          "Refuse solutions that change a joint more than this from the seed (rad or m); the "
+          "answer is then the best within it, joint_step_exceeded.");
+// Per-target goal shapes (ik; each applies to every --target, or one per target with ';').
+ABSL_FLAG(std::string, tool_orientation, "",
+          "Tool orientation in the target's frame as [w,x,y,z]. Per target: one value, or one "
+          "per --target separated by ';'.");
+ABSL_FLAG(std::string, position_bounds, "",
+          "Allowed position offset per axis of the target frame, m: x=LO:HI,y=LO:HI,z=LO:HI "
+          "(inf / -inf allowed; an axis not named is held exactly). Per target as --reference.");
+ABSL_FLAG(std::string, orientation_bounds, "",
+          "Allowed rotation-vector offset per axis of the target frame, rad, in the form of "
+          "--position_bounds. Per target as --reference.");
+ABSL_FLAG(std::string, free_axis, "",
+          "Rotation free about these axes of the target frame (e.g. z: a 5-DOF target), the others "
+          "exact: --orientation_bounds with -inf:inf on them. Per target as --reference.");
+ABSL_FLAG(std::string, cone, "",
+          "Orientation cone [dx,dy,dz,ANGLE] or [ax,ay,az,dx,dy,dz,ANGLE]: the tool axis a "
+          "(default z) within ANGLE rad of direction d. Per target as --reference.");
+ABSL_FLAG(std::string, look_at, "",
+          "Aim [px,py,pz] or [ax,ay,az,px,py,pz]: the tool axis a (default z) points at p (m, in "
+          "the target's reference frame). Per target as --reference.");
+ABSL_FLAG(std::string, priority, "",
+          "Priority level (0 highest; lower levels in the null space of higher ones). Per target "
+          "as --reference.");
 ABSL_FLAG(std::string, keys, "",
           "Keyframes as a JSON array of {\"time\": s, \"configuration\": [..]}.");
 ABSL_FLAG(std::string, times, "", "Sample times as JSON [..] (s).");

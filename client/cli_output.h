@@ -57,7 +57,8 @@ int PrintPoseTable(absl::string_view set_label, const std::vector<int>& set_ids,
 // PrintJacobianTable: rows vx vy vz wx wy wz, one column per degree of freedom.
 int PrintJacobianTable(const v1::ComputeJacobianResponse& r, const std::vector<std::string>& dofs);
 // PrintIkTable: per problem a summary, one row per target (position and orientation errors, within
-// the tolerances or not) and the configuration reached.
+// the tolerances or not), the largest joint step from the seed (and the objective when one is
+// set), one row per priority level when there are several, and the configuration reached.
 int PrintIkTable(const v1::SolveIkRequest& request, const v1::SolveIkResponse& response,
                  const std::vector<std::string>& names);
 // PrintSkeletonTable: id, name, sizes, frames, and one row per joint with its limits.

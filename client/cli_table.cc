@@ -168,6 +168,22 @@ void PrintIkResult(int index, const v1::IkProblem* problem, const v1::IkOptions&
                  absl::StrFormat("%.3g", e.orientation_error() * kDegrees), ok ? "yes" : "no"});
   }
   targets.Print(std::cout);
+  std::string steps = absl::StrFormat("max_joint_step=%.6f", result.max_joint_step());
+  if (result.joint_step_exceeded()) absl::StrAppend(&steps, " joint_step_exceeded=yes");
+  if (result.objective_iterations() > 0 || result.objective() != 0) {
+    absl::StrAppend(&steps, absl::StrFormat(" objective=%.6g objective_iterations=%d",
+                                            result.objective(), result.objective_iterations()));
+  }
+  std::cout << steps << "\n";
+  if (result.levels_size() > 1) {
+    Table levels({"priority", "position_error_m", "orientation_error_deg", "converged"});
+    for (const v1::IkLevelResidual& l : result.levels()) {
+      levels.Add({absl::StrCat(l.priority()), absl::StrFormat("%.3g", l.position_error()),
+                  absl::StrFormat("%.3g", l.orientation_error() * kDegrees),
+                  l.converged() ? "yes" : "no"});
+    }
+    levels.Print(std::cout);
+  }
   Table configuration({"joint", "q"});
   for (int i = 0; i < result.configuration_size(); ++i) {
     configuration.Add({i < static_cast<int>(names.size()) ? names[i] : absl::StrCat("q[", i, "]"),
