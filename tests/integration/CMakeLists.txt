@@ -5,7 +5,9 @@ find_package(Threads REQUIRED)
 
 add_executable(kin-test-integration
   animation_test.cc
+  cli_ik_test.cc
   cli_test.cc
+  ik_goals_test.cc
   service_test.cc
   skeleton_proto.cc
 )

@@ -161,6 +161,28 @@ class KinematicsPythonTest(unittest.TestCase):
             d1 = math.remainder(t1 - (math.atan2(y, x) - beta), 2 * math.pi)
             self.assertAlmostEqual(d1, 0.0, places=5)
 
+    def test_ik_goal_fields(self):
+        # Issue 13's fields from another language: a position free along x (an infinite bound
+        # crosses the wire as a double), given in "world" on a URDF whose root link is "base";
+        # and a second, lower-priority target. Checked with the service's FK.
+        inf = float("inf")
+        line = self.pb.IkTarget(
+            frame="tip", reference_frame="world", position=self.pb.Vector3(x=5.0, y=0.6),
+            position_bounds=self.pb.AxisBounds(lower=self.pb.Vector3(x=-inf),
+                                               upper=self.pb.Vector3(x=inf)))
+        aim = self.pb.IkTarget(frame="tip", priority=1,
+                               look_at=self.pb.IkLookAt(axis=self.pb.Vector3(x=1.0),
+                                                        point=self.pb.Vector3(x=2.0, y=0.6)))
+        r = self.stub.SolveIk(self.pb.SolveIkRequest(
+            skeleton_id=self.two_link, options=self.pb.IkOptions(timeout_ms=500),
+            problems=[self.pb.IkProblem(seed=[0.2, 0.5], targets=[line, aim])]), timeout=10)
+        res = r.results[0]
+        self.assertTrue(res.converged)
+        self.assertEqual([l.priority for l in res.levels], [0, 1])
+        self.assertGreaterEqual(res.max_joint_step, 0.0)
+        pose = self.fk_tip(list(res.configuration))
+        self.assertAlmostEqual(pose[1], 0.6, places=4)
+
     def test_health_and_reflection_raw(self):
         # Neither grpc.health.v1 nor the reflection protos ship with Debian's Python packages:
         # call both with hand-encoded protobuf bytes.
