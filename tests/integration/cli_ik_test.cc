@@ -23,6 +23,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "client/kinematics_client.h"
 #include "tests/support/files.h"
@@ -252,7 +253,11 @@ TEST_F(CliIkTest, JointStepFlagsAndTheirOutput) {
   auto [rc, table] =
       RunCli(Ik("--max_joint_step=0.05 --options='{\"timeout_ms\":300}' --output=table" + target));
   ASSERT_EQ(rc, 0) << table;
-  EXPECT_TRUE(absl::StrContains(table, "max_joint_step=0.05")) << table;
+  // The same request gives the same answer (fixed random seed): its step, as the JSON said.
+  EXPECT_TRUE(absl::StrContains(
+      table,
+      absl::StrFormat("max_joint_step=%.6f joint_step_exceeded=yes", bounded.max_joint_step())))
+      << table;
   EXPECT_TRUE(absl::StrContains(table, "joint_step_exceeded=yes")) << table;
   // The table of a two-level problem lists the levels.
   auto [levels_rc, levels] =

@@ -469,16 +469,32 @@ TEST_F(IkRedundantTest, AHeavyJointMovesLess) {
   EXPECT_LT(moved_heavy, 0.2 * moved_plain) << heavy.DebugString();
 }
 
-TEST_F(IkRedundantTest, PostureObjectiveMovesTowardThePostureWithoutLosingTheTarget) {
-  const std::vector<double> posture = {1.2, -0.3, -0.3};
+// The configurations of the planar 3-link arm (links 1, 0.8, 0.5) that put the tip at (x, y)
+// form a curve parameterized by the tip's angle phi; this is its closed form on the elbow branch
+// theta2 > 0 (the lecture's Al-Kashi for the wrist point).
+std::vector<double> ThreeLinkOnCurve(double x, double y, double phi) {
+  const double wx = x - 0.5 * std::cos(phi), wy = y - 0.5 * std::sin(phi);
+  const double t2 = std::acos((wx * wx + wy * wy - 1.0 - 0.64) / (2 * 0.8));
+  const double t1 = std::atan2(wy, wx) - std::atan2(0.8 * std::sin(t2), 1.0 + 0.8 * std::cos(t2));
+  return {t1, t2, phi - t1 - t2};
+}
+
+TEST_F(IkRedundantTest, PostureObjectiveReachesTheClosedFormOptimum) {
+  // The posture is another solution on the same curve of solutions (its tip angle 0.6 rad
+  // below the plain answer's): the objective's optimum is the posture itself, reached by
+  // moving along the curve, with the target kept.
+  const v1::IkResult plain = Solve(Reach());
+  ASSERT_TRUE(plain.converged());
+  ASSERT_GT(plain.configuration(1), 0.0) << "the answer is on the other elbow branch";
+  EXPECT_EQ(plain.objective_iterations(), 0);
+  const double phi = plain.configuration(0) + plain.configuration(1) + plain.configuration(2);
+  const std::vector<double> posture = ThreeLinkOnCurve(1.2, 1.0, phi - 0.6);
   const auto distance = [&](const v1::IkResult& r) {
     double d = 0;
     for (int i = 0; i < 3; ++i) d += std::pow(r.configuration(i) - posture[i], 2);
     return std::sqrt(d);
   };
-  const v1::IkResult plain = Solve(Reach());
-  ASSERT_TRUE(plain.converged());
-  EXPECT_EQ(plain.objective_iterations(), 0);
+  ASSERT_GT(distance(plain), 0.5);
   v1::SolveIkRequest req = Reach();
   v1::IkObjectives* o = req.mutable_options()->mutable_objectives();
   o->set_posture_weight(1.0);
@@ -487,9 +503,9 @@ TEST_F(IkRedundantTest, PostureObjectiveMovesTowardThePostureWithoutLosingTheTar
   ASSERT_TRUE(r.converged()) << r.DebugString();
   EXPECT_LT((Tip(r) - Eigen::Vector3d(1.2, 1.0, 0)).norm(), kTol);
   EXPECT_GT(r.objective_iterations(), 0);
-  EXPECT_LT(distance(r), distance(plain) - 0.05) << r.DebugString();
+  EXPECT_LT(distance(r), 1e-4) << r.DebugString();
   // The objective is 0.5 * w * |q - posture|^2 at the answer.
-  EXPECT_NEAR(r.objective(), 0.5 * std::pow(distance(r), 2), 1e-6);
+  EXPECT_NEAR(r.objective(), 0.5 * std::pow(distance(r), 2), 1e-9);
 }
 
 TEST_F(IkGoalsTest, LimitCenteringAndManipulabilityKeepTheTarget) {
@@ -539,6 +555,35 @@ TEST_F(IkGoalsTest, MaxJointStepIsReportedAndBoundsTheAnswer) {
   for (int i = 0; i < info_.nq(); ++i) {
     EXPECT_LE(std::abs(bounded.configuration(i) - seed[i]), 0.05 + 1e-12) << i;
   }
+}
+
+TEST_F(IkGoalsTest, MaxJointStepAnswerIsTheBestWithinTheBound) {
+  // A bound of 0.2 rad per joint where the target needs 0.5: no converged answer, but the
+  // configurations within the bound include better ones than the seed (e.g. 0.2 / 0.5 of the
+  // way to the free answer, checked here by FK), so "the best configuration within the bound"
+  // is nearer the target than the seed is.
+  const std::vector<double> seed = Config(0.1);
+  const Eigen::Vector3d target(0.5, 0.3, 0.9);
+  v1::SolveIkRequest req = Request(seed);
+  v1::IkTarget* t = req.mutable_problems(0)->add_targets();
+  t->set_frame("l_hand");
+  SetVector(target, t->mutable_position());
+  const v1::IkResult free = Solve(req);
+  ASSERT_TRUE(free.converged());
+  ASSERT_GT(free.max_joint_step(), 0.2);
+  const double ratio = 0.2 / free.max_joint_step();
+  std::vector<double> partway = seed;
+  for (int i = 0; i < info_.nq(); ++i) partway[i] += ratio * (free.configuration(i) - seed[i]);
+  const double seed_error = (Fk(seed, "l_hand").translation() - target).norm();
+  const double partway_error = (Fk(partway, "l_hand").translation() - target).norm();
+  ASSERT_LT(partway_error, seed_error);
+  req.mutable_options()->set_max_joint_step(0.2);
+  req.mutable_options()->set_timeout_ms(300);
+  const v1::IkResult bounded = Solve(req);
+  EXPECT_TRUE(bounded.joint_step_exceeded());
+  EXPECT_LE(bounded.max_joint_step(), 0.2 + 1e-12);
+  EXPECT_LE(bounded.position_error(), partway_error) << "seed error " << seed_error << "\n"
+                                                     << bounded.DebugString();
 }
 
 TEST_F(IkGoalsTest, ContinuityRadiusStopsTheRestartsAtTheFirstNearSolution) {
@@ -683,8 +728,15 @@ TEST_F(IkGoalsTest, BadInputNamesTheProtoField) {
        "options.tips[0]"},
       {"unknown active joint", [&](auto* r) { options(r)->add_active_joints("ghost"); },
        C::kNotFound, "options.active_joints[0]"},
+      // The library names the tip (here the target's frame) and the base.
       {"base not an ancestor of the tip", [&](auto* r) { options(r)->set_base("r_link2"); },
-       C::kInvalidArgument, "options.base"},
+       C::kInvalidArgument, "problems[0].targets[0].frame (a tip of the chain"},
+      {"base not an ancestor of a listed tip",
+       [&](auto* r) {
+         options(r)->set_base("r_link2");
+         options(r)->add_tips("l_hand");
+       },
+       C::kInvalidArgument, "options.tips[0]"},
       {"negative posture weight",
        [&](auto* r) { options(r)->mutable_objectives()->set_posture_weight(-1); },
        C::kInvalidArgument, "options.objectives.posture_weight"},
