@@ -115,8 +115,9 @@ TEST_F(CoreCacheTest, CachedRequestsNeitherCompileNorGrowScratch) {
   // The answer's fields only: FK = the poses array + the frame name; Jacobian = the matrix.
   EXPECT_LE(fk_allocs, 3);
   EXPECT_LE(jac_allocs, 2);
-  // IK: the result message and the library's IkResult (q, target errors, per-level residuals).
-  EXPECT_LE(ik_allocs, 13);
+  // IK: the result message and the library's IkResult (q, target errors, per-level residuals);
+  // the answer's levels field costs 2 (its array and its one element).
+  EXPECT_LE(ik_allocs, 15);
 }
 
 TEST_F(CoreCacheTest, CanonicalBytesIgnoreSignOfZeroAndQuaternion) {

@@ -703,6 +703,15 @@ TEST_F(IkGoalsTest, BadInputNamesTheProtoField) {
        "problems[0].targets[0].tool_orientation"},
       {"negative priority", [&](auto* r) { target(r)->set_priority(-1); }, C::kInvalidArgument,
        "problems[0].targets[0].priority"},
+      {"17 priority levels",
+       [&](auto* r) {
+         for (int level = 1; level <= 16; ++level) {
+           v1::IkTarget* t = r->mutable_problems(0)->add_targets();
+           *t = r->problems(0).targets(0);
+           t->set_priority(level);
+         }
+       },
+       C::kInvalidArgument, "problems[0].targets[16].priority"},
       {"unknown reference frame", [&](auto* r) { target(r)->set_reference_frame("ghost"); },
        C::kNotFound, "problems[0].targets[0].reference_frame"},
       {"joint weight 0 (the proto default)",
