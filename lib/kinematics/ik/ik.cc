@@ -163,7 +163,7 @@ absl::Status CheckMethodSupports(const IkWorkspace& ws, const IkRequest& r) {
     if (task.general) {
       return absl::InvalidArgumentError(absl::StrCat(
           "targets[", task.index, "]: method ", method,
-          " supports position / orientation targets in the world only (no reference_frame, "
+          " supports position / orientation targets in the world only (no moving reference_frame, "
           "tool_orientation, bounds, cone or look_at); use damped_least_squares"));
     }
   }
@@ -358,7 +358,7 @@ StopReason ReasonOf(const Restarts& run, bool unreachable) {
 }
 
 // The null-space phase from ws.q_found; while a lower level is not reached and restarts are
-// left (at most 8 more starts), further converged starts are refined too and the one with the
+// left (at most 32 more starts), further converged starts are refined too and the one with the
 // lowest lower-level cost kept (a lower level may need another branch of the first level's
 // solutions). Returns the phase's iterations.
 int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& request,
@@ -372,13 +372,17 @@ int RefineLowerLevels(const Model& model, IkWorkspace& ws, const IkRequest& requ
   Rng rng(request.random_seed ^ 0x9e3779b97f4a7c15ULL);
   // Conflicting levels are common and each start costs a whole null-space phase: a few more
   // starts, not the whole restart budget.
-  constexpr int kLowerLevelStarts = 8;
+  constexpr int kLowerLevelStarts = 32;
   const int limit = std::min(max_restarts, run->restarts + kLowerLevelStarts);
   while (!converged && run->restarts < limit && ws.cols > 0 && !budget.Expired()) {
     ++run->restarts;
     ik_internal::RandomColumns(ws, rng, ws.q);
     const AttemptStop stop = RunMethod(request.method, model, ws, settings, budget);
     if (stop != AttemptStop::kConverged) continue;
+    if (request.max_joint_step > 0.0 &&
+        ik_internal::MaxJointStep(ws, ws.q, ws.q_seed) > request.max_joint_step) {
+      continue;
+    }
     ws.q_found = ws.q;
     iterations += ik_internal::RefineInNullSpace(model, ws, settings, request, budget);
     const double cost = ik_internal::LowerLevelsCost(model, ws, settings, ws.q_found, &converged);
@@ -486,9 +490,10 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
   }
   if (absl::Status s = ValidateObjectives(model, request.objectives); !s.ok()) return s;
   if (absl::Status s = ik_internal::SetUp(model, ws, request); !s.ok()) return s;
-  if (absl::Status s = CheckMethodSupports(ws, request); !s.ok()) return s;
   const Settings settings = MakeSettings(request);
   StartFromSeed(model, ws, request, settings);
+  ik_internal::FoldFixedReferences(model, ws);
+  if (absl::Status s = CheckMethodSupports(ws, request); !s.ok()) return s;
   ws.max_joint_step = request.max_joint_step;
 
   IkResult result;
