@@ -444,6 +444,10 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
   result->q = run.found ? ws.q_found : ws.q_best;
   result->stop_reason = ReasonOf(run, unreachable);
   result->joint_step_exceeded = run.step_exceeded && !run.found;
+  if (request.max_joint_step > 0.0 && !run.found &&
+      ik_internal::MaxJointStep(ws, result->q, ws.q_seed) >= request.max_joint_step * (1 - 1e-9)) {
+    result->joint_step_exceeded = true;  // stopped at the bound: the target needs more
+  }
 }
 
 // Errors at result->q (per target, per level and the largest), convergence, the joint step

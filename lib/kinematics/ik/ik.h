@@ -251,9 +251,11 @@ struct IkRequest {
   // stops at the first converged configuration within this distance of the seed (largest
   // per-joint difference, as max_joint_step measures it).
   double continuity_radius = 0.0;
-  // Largest accepted per-joint change from the seed (> 0; 0: off). A converged configuration
-  // farther than this is not returned: the result is the best configuration within the bound
-  // (converged false, IkResult::joint_step_exceeded true) unless one converges within it.
+  // Largest accepted per-joint change from the seed (>= 0; 0: off). Scalar joints are kept
+  // within this distance of their seed value like extra joint limits (when
+  // respect_joint_limits), and no configuration farther from the seed is returned: the result
+  // is the best configuration within the bound (converged false and
+  // IkResult::joint_step_exceeded true when the target needs more) unless one converges within.
   double max_joint_step = 0.0;
   Continuity continuity = Continuity::kFirstSolution;
   // The lecture's step length gamma for pseudoinverse and jacobian_transpose, in (0, 2].
@@ -298,7 +300,8 @@ struct IkResult {
   // Largest per-joint change from the seed (radians or metres; ball / free rotations by angle;
   // unbounded revolute joints modulo 2 pi, as returned: wrapped to the value nearest the seed).
   double max_joint_step = 0.0;
-  // The request's max_joint_step refused every converged configuration it found.
+  // Not converged and held back by the request's max_joint_step: the answer is at the bound
+  // (or a converged configuration beyond it was refused).
   bool joint_step_exceeded = false;
   // Value of the secondary objectives (IkObjectives) at q; 0 when none is set.
   double objective = 0.0;
