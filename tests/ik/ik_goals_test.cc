@@ -424,21 +424,28 @@ TEST(Goals, ALowerLevelWithManyRowsStaysCheap) {
   EXPECT_TRUE(r.q.allFinite());
 }
 
+// Both hands at positions one random configuration reaches: the left hand at level 0, the
+// right at level 1; a random seed.
+IkRequest TwoHandsInTwoLevels(const Model& model, Rng& rng) {
+  const Eigen::VectorXd goal_q = RandomConfiguration(model, rng);
+  IkTarget left;
+  left.frame = "l_hand";
+  left.position = FramePose(model, goal_q, "l_hand").translation;
+  IkTarget right = left;
+  right.frame = "r_hand";
+  right.position = FramePose(model, goal_q, "r_hand").translation;
+  right.priority = 1;
+  IkRequest request;
+  request.seed = RandomConfiguration(model, rng);
+  request.targets = {left, right};
+  return request;
+}
+
 TEST(Goals, ReachableLowerLevelConverges) {
   const std::shared_ptr<const Model> model = Compile(TwoArms());
   Rng rng(14);
   for (int trial = 0; trial < 20; ++trial) {
-    const Eigen::VectorXd goal_q = RandomConfiguration(*model, rng);
-    IkTarget left;
-    left.frame = "l_hand";
-    left.position = FramePose(*model, goal_q, "l_hand").translation;
-    IkTarget right = left;
-    right.frame = "r_hand";
-    right.position = FramePose(*model, goal_q, "r_hand").translation;
-    right.priority = 1;
-    IkRequest request;
-    request.seed = RandomConfiguration(*model, rng);
-    request.targets = {left, right};
+    IkRequest request = TwoHandsInTwoLevels(*model, rng);
     const IkResult r = Solve(*model, request);
     ASSERT_EQ(r.levels.size(), 2u);
     EXPECT_TRUE(r.levels[0].converged);
@@ -546,17 +553,7 @@ TEST(Goals, ObjectivesNeverStopALowerLevelFromConverging) {
   Rng rng(19);
   int plain_converged = 0, with_converged = 0;
   for (int trial = 0; trial < 30; ++trial) {
-    const Eigen::VectorXd goal_q = RandomConfiguration(*model, rng);
-    IkTarget left;
-    left.frame = "l_hand";
-    left.position = FramePose(*model, goal_q, "l_hand").translation;
-    IkTarget right = left;
-    right.frame = "r_hand";
-    right.position = FramePose(*model, goal_q, "r_hand").translation;
-    right.priority = 1;
-    IkRequest request;
-    request.seed = RandomConfiguration(*model, rng);
-    request.targets = {left, right};
+    IkRequest request = TwoHandsInTwoLevels(*model, rng);
     plain_converged += Solve(*model, request).converged ? 1 : 0;
     request.objectives.posture_weight = 1.0;
     const IkResult with = Solve(*model, request);

@@ -177,8 +177,13 @@ void RandomColumns(const IkWorkspace& ws, Rng& rng, Eigen::VectorXd& q) {
   }
 }
 
-double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed) {
-  double sum = 0.0;
+namespace {
+
+// Calls visit(d) with each moving joint's difference between q and the seed: the absolute
+// scalar difference (unbounded revolute modulo 2 pi) or a ball / free rotation's angle.
+template <typename Visit>
+void ForEachJointDifference(const IkWorkspace& ws, const Eigen::VectorXd& q,
+                            const Eigen::VectorXd& seed, Visit&& visit) {
   for (int c = 0; c < ws.cols; ++c) {
     const Column& col = ws.columns[c];
     const bool scalar = col.type == JointType::kRevolute || col.type == JointType::kPrismatic ||
@@ -186,36 +191,28 @@ double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen
     if (scalar) {
       double d = q[col.q + col.sub] - seed[col.q + col.sub];
       if (col.type == JointType::kRevolute && !col.bounded) d = WrapAngle(d);
-      sum += d * d;
+      visit(std::abs(d));
     } else if ((col.type == JointType::kBall && col.sub == 0) ||
                (col.type == JointType::kFree && col.sub == 3)) {
       const int off = col.type == JointType::kFree ? 3 : 0;
       const Eigen::Quaterniond a = LoadQuaternion(q.data() + col.q + off).normalized();
       const Eigen::Quaterniond b = LoadQuaternion(seed.data() + col.q + off).normalized();
-      sum += QuatLog(b.conjugate() * a).squaredNorm();
+      visit(QuatLog(b.conjugate() * a).norm());
     }
   }
+}
+
+}  // namespace
+
+double SeedDistance(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed) {
+  double sum = 0.0;
+  ForEachJointDifference(ws, q, seed, [&sum](double d) { sum += d * d; });
   return sum;
 }
 
 double MaxJointStep(const IkWorkspace& ws, const Eigen::VectorXd& q, const Eigen::VectorXd& seed) {
   double largest = 0.0;
-  for (int c = 0; c < ws.cols; ++c) {
-    const Column& col = ws.columns[c];
-    const bool scalar = col.type == JointType::kRevolute || col.type == JointType::kPrismatic ||
-                        (col.type == JointType::kFree && col.sub < 3);
-    if (scalar) {
-      double d = q[col.q + col.sub] - seed[col.q + col.sub];
-      if (col.type == JointType::kRevolute && !col.bounded) d = WrapAngle(d);
-      largest = std::max(largest, std::abs(d));
-    } else if ((col.type == JointType::kBall && col.sub == 0) ||
-               (col.type == JointType::kFree && col.sub == 3)) {
-      const int off = col.type == JointType::kFree ? 3 : 0;
-      const Eigen::Quaterniond a = LoadQuaternion(q.data() + col.q + off).normalized();
-      const Eigen::Quaterniond b = LoadQuaternion(seed.data() + col.q + off).normalized();
-      largest = std::max(largest, QuatLog(b.conjugate() * a).norm());
-    }
-  }
+  ForEachJointDifference(ws, q, seed, [&largest](double d) { largest = std::max(largest, d); });
   return largest;
 }
 

@@ -316,7 +316,6 @@ struct Restarts {
   bool found = false;  // ws.q_found holds a converged configuration
   AttemptStop stop = AttemptStop::kStalled;
   int restarts = 0;
-  bool step_exceeded = false;  // a converged configuration beyond max_joint_step was refused
 };
 
 // Runs the method from ws.q, then from random configurations, until a solution is found
@@ -331,7 +330,7 @@ Restarts RestartLoop(const Model& model, IkWorkspace& ws, const IkRequest& reque
     out.stop = RunMethod(request.method, model, ws, settings, budget);
     if (out.stop == AttemptStop::kConverged && request.max_joint_step > 0.0 &&
         ik_internal::MaxJointStep(ws, ws.q, ws.q_seed) > request.max_joint_step) {
-      out.step_exceeded = true;  // a solution, but too far from the seed: keep looking
+      // A solution, but too far from the seed (a ball rotation: scalars are boxed): go on.
       out.stop = AttemptStop::kStalled;
     }
     if (out.stop == AttemptStop::kConverged) {
@@ -443,11 +442,9 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
   result->restarts = run.restarts;
   result->q = run.found ? ws.q_found : ws.q_best;
   result->stop_reason = ReasonOf(run, unreachable);
-  result->joint_step_exceeded = run.step_exceeded && !run.found;
-  if (request.max_joint_step > 0.0 && !run.found &&
-      ik_internal::MaxJointStep(ws, result->q, ws.q_seed) >= request.max_joint_step * (1 - 1e-9)) {
-    result->joint_step_exceeded = true;  // stopped at the bound: the target needs more
-  }
+  // The bound confined a search that did not converge (the target may need a larger step or
+  // be out of reach: telling them apart would need a second, unbounded solve).
+  result->joint_step_exceeded = request.max_joint_step > 0.0 && !run.found;
 }
 
 // Errors at result->q (per target, per level and the largest), convergence, the joint step

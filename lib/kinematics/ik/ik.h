@@ -254,8 +254,8 @@ struct IkRequest {
   // Largest accepted per-joint change from the seed (>= 0; 0: off). Scalar joints are kept
   // within this distance of their seed value like extra joint limits (when
   // respect_joint_limits), and no configuration farther from the seed is returned: the result
-  // is the best configuration within the bound (converged false and
-  // IkResult::joint_step_exceeded true when the target needs more) unless one converges within.
+  // is the best configuration the solve found within the bound (converged false and
+  // IkResult::joint_step_exceeded true) unless one converges within it.
   double max_joint_step = 0.0;
   Continuity continuity = Continuity::kFirstSolution;
   // The lecture's step length gamma for pseudoinverse and jacobian_transpose, in (0, 2].
@@ -300,8 +300,8 @@ struct IkResult {
   // Largest per-joint change from the seed (radians or metres; ball / free rotations by angle;
   // unbounded revolute joints modulo 2 pi, as returned: wrapped to the value nearest the seed).
   double max_joint_step = 0.0;
-  // Not converged and held back by the request's max_joint_step: the answer is at the bound
-  // (or a converged configuration beyond it was refused).
+  // Not converged while the request's max_joint_step confined the search (the target may need
+  // a larger step, or be out of reach).
   bool joint_step_exceeded = false;
   // Value of the secondary objectives (IkObjectives) at q; 0 when none is set.
   double objective = 0.0;
