@@ -120,7 +120,10 @@ TEST(Faults, SigtermWithCallsInFlightLosesNone) {
     threads.emplace_back(
         [&, i] { results[i] = client.SolveIk(ik, CallOptions{absl::Seconds(60)}).status(); });
   }
-  absl::SleepFor(absl::Milliseconds(300));  // let the calls reach the server
+  // Let the calls reach the server: under a sanitizer on a loaded machine 300 ms was not always
+  // enough (a call still on its way is refused UNAVAILABLE by the drain). After 1 s the first
+  // two may have ended (OK), the others are running or queued.
+  absl::SleepFor(absl::Milliseconds(1000));
   server->Signal(SIGTERM);
   absl::SleepFor(absl::Milliseconds(200));
   // New calls are refused while the old ones drain.

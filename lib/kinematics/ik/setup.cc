@@ -341,8 +341,12 @@ absl::Status ResolveTargets(const Model& model, IkWorkspace& ws, const IkRequest
     if (absl::Status s = ResolveTarget(model, request, i, base, task); !s.ok()) return s;
     ws.tasks.push_back(task);
   }
-  std::stable_sort(ws.tasks.begin(), ws.tasks.end(),
-                   [](const Task& a, const Task& b) { return a.priority < b.priority; });
+  const auto by_priority = [](const Task& a, const Task& b) { return a.priority < b.priority; };
+  // stable_sort takes a temporary buffer: only when the levels are not already in order (one
+  // level, the common case, never is out of order), so plain solves do not allocate here.
+  if (!std::is_sorted(ws.tasks.begin(), ws.tasks.end(), by_priority)) {
+    std::stable_sort(ws.tasks.begin(), ws.tasks.end(), by_priority);
+  }
   ws.levels.clear();
   for (int t = 0; t < static_cast<int>(ws.tasks.size()); ++t) {
     Task& task = ws.tasks[t];
