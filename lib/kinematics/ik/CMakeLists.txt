@@ -1,5 +1,6 @@
 # IK methods (one file each) and their shared parts, compiled into kin_lib.
 target_sources(kin_lib PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR}/analytic.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/analytic_2link.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/ccd.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/common.cc

@@ -28,6 +28,7 @@ const char* IkMethodName(IkMethod method) {
     case IkMethod::kJacobianTranspose: return "jacobian_transpose";
     case IkMethod::kCcd: return "ccd";
     case IkMethod::kFabrik: return "fabrik";
+    case IkMethod::kAnalytic: return "analytic";
   }
   return "unknown";
 }
@@ -35,13 +36,13 @@ const char* IkMethodName(IkMethod method) {
 absl::StatusOr<IkMethod> IkMethodFromName(std::string_view name) {
   for (IkMethod m :
        {IkMethod::kAnalytic2Link, IkMethod::kPseudoinverse, IkMethod::kDampedLeastSquares,
-        IkMethod::kJacobianTranspose, IkMethod::kCcd, IkMethod::kFabrik}) {
+        IkMethod::kJacobianTranspose, IkMethod::kCcd, IkMethod::kFabrik, IkMethod::kAnalytic}) {
     if (name == IkMethodName(m)) return m;
   }
   return absl::InvalidArgumentError(absl::StrCat(
       "method: unknown IK method '", std::string(name),
       "' (expected analytic_2link, pseudoinverse, damped_least_squares, jacobian_transpose, "
-      "ccd or fabrik)"));
+      "ccd, fabrik or analytic)"));
 }
 
 const char* StopReasonName(StopReason reason) {
@@ -517,6 +518,9 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
   IkResult result;
   result.method = request.method;
   ws.limit_holds = 0;
+  if (request.method == IkMethod::kAnalytic) {
+    return absl::UnimplementedError("method analytic: not yet");
+  }
   if (request.method == IkMethod::kAnalytic2Link) {
     if (absl::Status s = ik_internal::Analytic2Link(model, ws, settings, &result); !s.ok()) {
       return s;

@@ -39,6 +39,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
+#include "kinematics/ik/analytic.h"
 #include "kinematics/ik/ik_workspace.h"
 #include "kinematics/model.h"
 
@@ -61,10 +62,15 @@ enum class IkMethod {
   kCcd,
   // Forward and backward reaching on joint positions, then joint values recovered.
   kFabrik,
+  // Closed form by geometric subproblems (analytic.h) for a chain of 6 revolute joints whose
+  // geometry DescribeChain recognizes, one full-pose target: every solution
+  // (IkResult::solutions), nearest to the seed first. 7 revolute joints: one joint's value is
+  // sampled (IkRequest::redundancy_samples) and the other six solved in closed form.
+  kAnalytic,
 };
 
 // "analytic_2link", "pseudoinverse", "damped_least_squares", "jacobian_transpose", "ccd",
-// "fabrik".
+// "fabrik", "analytic".
 const char* IkMethodName(IkMethod method);
 // Inverse of IkMethodName; kInvalidArgument naming the value for an unknown name.
 [[nodiscard]] absl::StatusOr<IkMethod> IkMethodFromName(std::string_view name);
@@ -262,6 +268,21 @@ struct IkRequest {
   double step_length = 1.0;
   // Initial Levenberg-Marquardt damping (>= 0; 0 = automatic, 1e-2 * max diag of J^T W J).
   double initial_damping = 0.0;
+  // damped_least_squares (the default) only: when the problem is one full-pose target (position
+  // and orientation, no bounds, cone or look-at; a reference frame that does not move) on a
+  // chain of 6 revolute joints with a closed form (DescribeChain), and no priorities or
+  // objectives, the closed form answers: the solution within the limits (and max_joint_step)
+  // nearest to the seed, IkResult::method = kAnalytic and every solution in
+  // IkResult::solutions. Otherwise, or when no solution qualifies, the iterative method runs as
+  // usual. false: always iterate.
+  bool closed_form = true;
+  // analytic on 7 moving revolute joints: how many values of the redundancy joint are solved
+  // (evenly spaced over its range, the seed's value first), in [1, 4096].
+  int redundancy_samples = 32;
+  // analytic on 7 moving revolute joints: the joint whose value parameterizes the self-motion
+  // (names as locked_joints). Empty: the first joint, base to tip, whose locking leaves a
+  // closed-form chain of 6.
+  std::string redundancy_joint;
 };
 
 // IkTargetError
@@ -295,6 +316,23 @@ struct IkResult {
   StopReason stop_reason = StopReason::kIterationLimit;
   // analytic_2link only: both elbow branches (the returned one first), each a full configuration.
   std::vector<Eigen::VectorXd> branches;
+  // analytic and analytic_2link (and the default method when the closed form answered): every
+  // solution, each verified by forward kinematics within the tolerances, within the joint
+  // limits when they are respected, unbounded revolute joints at the value nearest the seed,
+  // nearest to the seed first (q is solutions[0] when there is one). Solutions that differ by
+  // less than 1e-9 on every joint are one.
+  std::vector<Eigen::VectorXd> solutions;
+  // Solutions of the closed form dropped because a joint could not be brought within its limits
+  // (respect_joint_limits) or max_joint_step.
+  int solutions_outside_limits = 0;
+  // A returned solution lies on a continuum of solutions (a singular configuration: wrist axes
+  // aligned, shoulder over the base): one representative was returned, with the joints of the
+  // continuum at their seed values where possible.
+  bool solution_continuum = false;
+  // The closed form's view of the chain (kNone when no closed form ran).
+  ChainGeometry geometry = ChainGeometry::kNone;
+  bool geometry_reversed = false;  // solved from the tip to the base (ChainDescription)
+  std::string redundancy_joint;    // 7 joints: the joint that was sampled
   // One per priority level present, highest (0) first.
   std::vector<IkLevelResidual> levels;
   // Largest per-joint change from the seed (radians or metres; ball / free rotations by angle;
