@@ -346,6 +346,7 @@ absl::StatusOr<Preloaded> Preload(kin::server::KinematicsCore& core) {
     items.push_back({"sample planar_3link", kin::samples::PlanarThreeLink()});
     items.push_back({"sample ur5", kin::samples::Ur5Dh()});
     items.push_back({"sample iiwa14", kin::samples::Iiwa14Dh()});
+    items.push_back({"sample puma560", kin::samples::Puma560Dh()});
   }
   for (const std::string& path : absl::GetFlag(FLAGS_skeleton)) items.push_back({path, {}});
 

@@ -62,8 +62,8 @@ struct Dh {
 // A revolute chain from standard Denavit-Hartenberg rows: T_i = Rz(theta_i) Tz(d_i) Tx(a_i)
 // Rx(alpha_i). Joint i rotates about the z axis of frame i-1; the constant part of row i is the
 // rest placement of joint i+1 (or of the tip).
-Skeleton DhChain(std::string name, const std::vector<Dh>& rows, const std::vector<double>& limits,
-                 const std::string& tip) {
+Skeleton DhChain(std::string name, const std::vector<Dh>& rows, const std::vector<double>& lower,
+                 const std::vector<double>& upper, const std::string& tip) {
   Skeleton s;
   s.name = std::move(name);
   s.frames.push_back(Root("base_link"));
@@ -74,8 +74,8 @@ Skeleton DhChain(std::string name, const std::vector<Dh>& rows, const std::vecto
     std::string link = absl::StrCat("link", i + 1);
     FrameSpec f = Revolute(link, parent, absl::StrCat("joint", i + 1), position);
     f.orientation = orientation;
-    f.lower = {-limits[i]};
-    f.upper = {limits[i]};
+    f.lower = {lower[i]};
+    f.upper = {upper[i]};
     s.frames.push_back(std::move(f));
     parent = link;
     position = Eigen::Vector3d(rows[i].a, 0, rows[i].d);
@@ -83,6 +83,14 @@ Skeleton DhChain(std::string name, const std::vector<Dh>& rows, const std::vecto
   }
   s.frames.push_back(FixedTip(tip, parent, position, orientation));
   return s;
+}
+
+// Symmetric limits +-limits[i].
+Skeleton DhChain(std::string name, const std::vector<Dh>& rows, const std::vector<double>& limits,
+                 const std::string& tip) {
+  std::vector<double> lower(limits.size());
+  for (size_t i = 0; i < limits.size(); ++i) lower[i] = -limits[i];
+  return DhChain(std::move(name), rows, lower, limits, tip);
 }
 
 }  // namespace
@@ -107,6 +115,17 @@ Skeleton Iiwa14Dh() {
   const std::vector<double> limits = {170 * deg, 120 * deg, 170 * deg, 120 * deg,
                                       170 * deg, 120 * deg, 175 * deg};
   return DhChain("iiwa14_dh", rows, limits, "flange");
+}
+
+Skeleton Puma560Dh() {
+  const std::vector<Dh> rows = {{0, 0, kPi / 2},       {0.4318, 0, 0},  {0.0203, 0.15005, -kPi / 2},
+                                {0, 0.4318, kPi / 2}, {0, 0, -kPi / 2}, {0, 0, 0}};
+  const double deg = kPi / 180.0;
+  const std::vector<double> lower = {-160 * deg, -45 * deg,  -225 * deg,
+                                     -110 * deg, -100 * deg, -266 * deg};
+  const std::vector<double> upper = {160 * deg, 225 * deg, 45 * deg,
+                                     170 * deg, 100 * deg, 266 * deg};
+  return DhChain("puma560_dh", rows, lower, upper, "flange");
 }
 
 }  // namespace kin::samples

@@ -29,6 +29,13 @@ Skeleton Ur5Dh();
 // 170, 120, 175 degrees). Tip frame "flange".
 Skeleton Iiwa14Dh();
 
+// Unimation PUMA 560 as a standard-DH chain (a2 = 0.4318, a3 = 0.0203, d3 = 0.15005,
+// d4 = 0.4318, alpha = pi/2, 0, -pi/2, pi/2, -pi/2, 0; the classic parameters of Corke's Robotics
+// Toolbox model, after Armstrong, Khatib and Burdick 1986), limits in degrees (-160, 160),
+// (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266). A spherical wrist (axes 4, 5, 6
+// meet) with parallel shoulder and elbow axes: 8 closed-form solutions. Tip frame "flange".
+Skeleton Puma560Dh();
+
 }  // namespace kin::samples
 
 #endif  // KINEMATICS_SAMPLES_H_
