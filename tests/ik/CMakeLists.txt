@@ -2,7 +2,7 @@
 set(KIN_IK_TEST_DEFINITIONS KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
 
 add_executable(kin_ik_test ik_roundtrip_test.cc ik_behaviour_test.cc ik_clamp_test.cc
-  ik_goals_test.cc)
+  ik_goals_test.cc ik_analytic_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(kin_ik_test PRIVATE kin_lib GTest::gmock GTest::gtest_main absl::time Threads::Threads)
 target_compile_definitions(kin_ik_test PRIVATE ${KIN_IK_TEST_DEFINITIONS})

@@ -325,6 +325,7 @@ TEST(DeterminismTest, DifferentRandomSeedsExploreDifferently) {
   auto model = iktest::Compile(samples::Ur5Dh());
   IkWorkspace ws(*model);
   IkRequest request;
+  request.closed_form = false;  // restarts of the iterative method
   IkTarget t;
   t.frame = "tool0";
   t.position = Eigen::Vector3d(0.3, 0.2, 0.4);
@@ -611,6 +612,7 @@ TEST(ContinuityTest, NearestToSeedIsNearer) {
   for (int i = 0; i < 5; ++i) {
     const Eigen::VectorXd q = RandomConfiguration(*model, rng);
     IkRequest request;
+    request.closed_form = false;  // restarts of the iterative method
     request.targets = {TargetAt(*model, q, "tool0", true, true)};
     request.seed = RandomConfiguration(*model, rng);
     request.random_seed = i;

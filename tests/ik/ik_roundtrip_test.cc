@@ -62,6 +62,8 @@ TEST_P(RoundTripTest, FkIkFk) {
   IkWorkspace ws(*model);
   IkRequest request;
   request.method = c.method;
+  // The iterative method itself (the default's closed-form path has its own tests).
+  request.closed_form = false;
   request.locked_joints = OtherJoints(*model, chain);
   request.seed = MidRangeConfiguration(*model);
   request.position_tolerance = c.tolerance;

@@ -2,6 +2,7 @@
 target_sources(kin_lib PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/analytic.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/analytic_2link.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/analytic_geometry.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/ccd.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/common.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/damped_least_squares.cc
@@ -13,4 +14,5 @@ target_sources(kin_lib PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/null_space.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/pseudoinverse.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/setup.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/subproblems.cc
 )

@@ -344,6 +344,17 @@ void PrepareFabrik(const Model& model, IkWorkspace& ws);
 [[nodiscard]] absl::Status Analytic2Link(const Model& model, IkWorkspace& ws,
                                          const Settings& settings, IkResult* result);
 
+// SolveAnalytic (analytic.cc)
+//
+// Method analytic: every closed-form solution of the request's one full-pose target into
+// result (solutions, q, geometry, stop reason; errors are filled by the caller). `required`
+// (the method was asked for): kInvalidArgument saying why when the closed form does not apply
+// (kNotFound for an unknown redundancy_joint). Not required (the default method's attempt):
+// kCancelled when it does not apply (6 joints only), OK otherwise.
+[[nodiscard]] absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws,
+                                         const Settings& settings, const IkRequest& request,
+                                         bool required, IkResult* result);
+
 }  // namespace ik_internal
 }  // namespace kin
 

@@ -81,6 +81,10 @@ absl::Status ValidateScalars(const IkRequest& r) {
     return absl::InvalidArgumentError(
         absl::StrCat("max_attempt_iterations must be >= 0, got ", r.max_attempt_iterations));
   }
+  if (r.redundancy_samples < 1 || r.redundancy_samples > 4096) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "redundancy_samples must be in [1, 4096], got ", r.redundancy_samples));
+  }
   if (r.max_restarts < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("max_restarts must be >= 0, got ", r.max_restarts));
@@ -99,7 +103,8 @@ absl::Status ValidateScalars(const IkRequest& r) {
     case IkMethod::kDampedLeastSquares:
     case IkMethod::kJacobianTranspose:
     case IkMethod::kCcd:
-    case IkMethod::kFabrik: break;
+    case IkMethod::kFabrik:
+    case IkMethod::kAnalytic: break;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("method: unknown value ", static_cast<int>(r.method)));
@@ -155,13 +160,15 @@ absl::Status ValidateObjectives(const Model& model, const IkObjectives& o) {
 // What the closed form, ccd and fabrik cannot do (they work on world targets of one level).
 absl::Status CheckMethodSupports(const IkWorkspace& ws, const IkRequest& r) {
   const bool joint_at_a_time = r.method == IkMethod::kCcd || r.method == IkMethod::kFabrik;
-  const bool analytic = r.method == IkMethod::kAnalytic2Link;
+  const bool analytic = r.method == IkMethod::kAnalytic2Link || r.method == IkMethod::kAnalytic;
   if (!joint_at_a_time && !analytic) {
     return absl::OkStatus();
   }
   const char* method = IkMethodName(r.method);
+  // The closed form takes a tool orientation and a fixed reference frame (analytic.cc says
+  // what else it refuses).
   for (const Task& task : ws.tasks) {
-    if (task.general) {
+    if (task.general && r.method != IkMethod::kAnalytic) {
       return absl::InvalidArgumentError(absl::StrCat(
           "targets[", task.index, "]: method ", method,
           " supports position / orientation targets in the world only (no moving reference_frame, "
@@ -174,8 +181,8 @@ absl::Status CheckMethodSupports(const IkWorkspace& ws, const IkRequest& r) {
         " has no step metric; use damped_least_squares, pseudoinverse or jacobian_transpose"));
   }
   if (analytic && (ws.levels.size() > 1 || HasObjectives(r.objectives))) {
-    return absl::InvalidArgumentError(
-        "method analytic_2link: priorities and objectives need an iterative method");
+    return absl::InvalidArgumentError(absl::StrCat(
+        "method ", method, ": priorities and objectives need an iterative method"));
   }
   return absl::OkStatus();
 }
@@ -448,6 +455,24 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
   result->joint_step_exceeded = request.max_joint_step > 0.0 && !run.found;
 }
 
+// The default method's closed-form path (IkRequest::closed_form): true when the closed form
+// answered; false (result untouched) when it does not apply or no solution qualifies.
+bool TryClosedForm(const Model& model, IkWorkspace& ws, const IkRequest& request,
+                   const Settings& settings, absl::Time start, IkResult* result) {
+  if (request.method != IkMethod::kDampedLeastSquares || !request.closed_form ||
+      ws.cols != 6 || ws.tasks.size() != 1 || HasObjectives(request.objectives) ||
+      !request.joint_weights.empty() || request.max_iterations <= 0 || request.deadline <= start) {
+    return false;
+  }
+  IkResult closed;
+  if (!ik_internal::SolveAnalytic(model, ws, settings, request, false, &closed).ok() ||
+      closed.solutions.empty()) {
+    return false;
+  }
+  *result = std::move(closed);
+  return true;
+}
+
 // Errors at result->q (per target, per level and the largest), convergence, the joint step
 // and the objective. Continuous joints are first wrapped to the value nearest the seed.
 void ReportErrors(const Model& model, IkWorkspace& ws, const IkRequest& request,
@@ -519,13 +544,15 @@ absl::StatusOr<IkResult> SolveIk(const Model& model, IkWorkspace& ws, const IkRe
   result.method = request.method;
   ws.limit_holds = 0;
   if (request.method == IkMethod::kAnalytic) {
-    return absl::UnimplementedError("method analytic: not yet");
-  }
-  if (request.method == IkMethod::kAnalytic2Link) {
+    if (absl::Status s = ik_internal::SolveAnalytic(model, ws, settings, request, true, &result);
+        !s.ok()) {
+      return s;
+    }
+  } else if (request.method == IkMethod::kAnalytic2Link) {
     if (absl::Status s = ik_internal::Analytic2Link(model, ws, settings, &result); !s.ok()) {
       return s;
     }
-  } else {
+  } else if (!TryClosedForm(model, ws, request, settings, start, &result)) {
     SolveIterative(model, ws, request, settings, start, &result);
   }
   ReportErrors(model, ws, request, settings, &result);
