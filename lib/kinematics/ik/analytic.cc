@@ -116,7 +116,10 @@ class Collector {
  public:
   Collector(const Model& model, IkWorkspace& ws, const Settings& settings,
             const IkRequest& request)
-      : model_(model), ws_(ws), settings_(settings), request_(request) {}
+      : model_(model), ws_(ws), settings_(settings), request_(request) {
+    solutions_.reserve(16);
+    distances_.reserve(16);
+  }
 
   // Brings candidate q into the limits, polishes, verifies and keeps it unless it repeats one.
   void Accept(Eigen::VectorXd& q, bool continuum) {
@@ -131,15 +134,18 @@ class Collector {
       q[c.q] = v;
     }
     ws_.q = q;
-    Settings polish = settings_;
-    polish.attempt_iterations = kPolishIterations;
-    Budget budget(kPolishIterations, absl::InfiniteFuture(), 8);
-    ws_.best_cost = std::numeric_limits<double>::infinity();
-    const AttemptStop stop = RunDampedLeastSquares(model_, ws_, polish, budget);
-    iterations_ += budget.used();
-    if (stop != AttemptStop::kConverged) {
-      ++unverified_;
-      return;
+    // Verified by the model's forward kinematics; polished only when that fails.
+    if (!Evaluate(model_, ws_, settings_, ws_.q, ws_.error).converged) {
+      Settings polish = settings_;
+      polish.attempt_iterations = kPolishIterations;
+      Budget budget(kPolishIterations, absl::InfiniteFuture(), 8);
+      ws_.best_cost = std::numeric_limits<double>::infinity();
+      const AttemptStop stop = RunDampedLeastSquares(model_, ws_, polish, budget);
+      iterations_ += budget.used();
+      if (stop != AttemptStop::kConverged) {
+        ++unverified_;
+        return;
+      }
     }
     WrapContinuous(ws_, ws_.q_seed, ws_.q);
     if (request_.max_joint_step > 0.0 &&
