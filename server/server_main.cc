@@ -95,6 +95,9 @@ ABSL_FLAG(bool, log_errors, true, "Log one line per failed call.");
 ABSL_FLAG(int, testing_stall_register_ms, 0,
           "Tests only (fault injection): every registration sleeps this long before parsing, "
           "ignoring deadlines, cancellation and shutdown. Never set it in production.");
+ABSL_FLAG(bool, reuse_port, false,
+          "Let several servers listen on one port (SO_REUSEPORT; calls then land on any of "
+          "them). Off: a second server on a port in use fails to start.");
 ABSL_FLAG(int, keepalive_time_ms, 30000, "Server keepalive ping interval on idle connections.");
 ABSL_FLAG(int, max_connection_age_ms, 0,
           "Close each client connection (HTTP/2 GOAWAY) after this long, ms, so that clients "
@@ -309,9 +312,15 @@ absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(const Options& options
     builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_AGE_GRACE_MS,
                                options.max_connection_age_grace_ms);
   }
+  // gRPC sets SO_REUSEPORT by default: two servers started on one port would both listen and
+  // share its calls (intermittent NOT_FOUND for skeletons registered on the other one).
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, absl::GetFlag(FLAGS_reuse_port) ? 1 : 0);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || *port == 0) {
-    return absl::UnavailableError(absl::StrCat("cannot listen on ", listen));
+    return absl::UnavailableError(absl::StrCat(
+        "cannot listen on ", listen,
+        " (address already in use: another kinematics-server? --reuse_port=true lets servers "
+        "share a port; or the address is not local)"));
   }
   return server;
 }

@@ -90,6 +90,29 @@ TEST(Faults, KillDuringSessionThenReconnectReregisterAndCarryOn) {
   ASSERT_TRUE(fk.ok()) << fk.status();
 }
 
+// A second server on a port in use fails to start and says why (gRPC's default SO_REUSEPORT
+// would let both listen and split the calls between them).
+TEST(Faults, SecondServerOnAPortInUseRefusesToStart) {
+  ServerProcess first;
+  ASSERT_TRUE(first.ok()) << first.log();
+  ServerOptions options;
+  options.port = first.port();
+  options.start_timeout = absl::Seconds(20);
+  ServerProcess second(options);
+  EXPECT_FALSE(second.ok());
+  EXPECT_NE(second.Wait(absl::Seconds(20)), 0);
+  EXPECT_TRUE(absl::StrContains(second.log(), "address already in use")) << second.log();
+  EXPECT_TRUE(first.Alive());
+  // Both with --reuse_port: both listen (the documented opt-in).
+  ServerProcess shared_a(std::vector<std::string>{"--reuse_port=true"});
+  ASSERT_TRUE(shared_a.ok()) << shared_a.log();
+  ServerOptions shared;
+  shared.port = shared_a.port();
+  shared.flags = {"--reuse_port=true"};
+  ServerProcess shared_b(shared);
+  EXPECT_TRUE(shared_b.ok()) << shared_b.log();
+}
+
 TEST(Faults, SigtermWithCallsInFlightLosesNone) {
   auto server = std::make_unique<ServerProcess>(
       WithFlags({"--threads=2", "--grace_period_ms=20000", "--log_errors=false"}));
