@@ -216,7 +216,8 @@ absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose, absl::
     if (!IsUnitQuaternion(q)) {
       return absl::InvalidArgumentError(
           absl::StrCat(field, ".orientation: (", q.w(), ", ", q.x(), ", ", q.y(), ", ", q.z(),
-                       ") is not a unit quaternion (norm ", norm, ")"));
+                       ") is not a unit quaternion (norm ", norm, "; accepted within ",
+                       kUnitQuaternionTolerance, " of 1, then normalized)"));
     }
     q.normalize();
   }

@@ -55,8 +55,9 @@ absl::Status CheckRequest(const Model& model, const CartesianPathRequest& reques
     }
     if (!IsUnitQuaternion(w.orientation)) {
       return absl::InvalidArgumentError(
-          absl::StrFormat("waypoints[%d].orientation has norm %g: must be a unit quaternion", i,
-                          w.orientation.norm()));
+          absl::StrFormat("waypoints[%d].orientation has norm %g: must be a unit quaternion "
+                          "(within %g of 1; it is then normalized)",
+                          i, w.orientation.norm(), kUnitQuaternionTolerance));
     }
   }
   if (!request.point_in_frame.allFinite()) {
@@ -175,8 +176,10 @@ absl::StatusOr<bool> WalkSegment(const Model& model, IkWorkspace& ws,
                                  size_t s, IkRequest& ik, Walk* walk, CartesianPathResult* result) {
   const CartesianWaypoint& a = plan.poses[s];
   const CartesianWaypoint& b = plan.poses[s + 1];
-  Eigen::Quaterniond qb = b.orientation;
-  if (a.orientation.dot(qb) < 0) qb.coeffs() = -qb.coeffs();
+  // Waypoint quaternions are unit within kUnitQuaternionTolerance only.
+  const Eigen::Quaterniond qa = a.orientation.normalized();
+  Eigen::Quaterniond qb = b.orientation.normalized();
+  if (qa.dot(qb) < 0) qb.coeffs() = -qb.coeffs();
   IkTarget& target = ik.targets[0];
   for (int k = 1; k <= plan.steps[s]; ++k) {
     if (absl::Now() >= ik.deadline) {
@@ -188,7 +191,7 @@ absl::StatusOr<bool> WalkSegment(const Model& model, IkWorkspace& ws,
     const double u = static_cast<double>(k) / plan.steps[s];
     target.position = a.position + u * (b.position - a.position);
     if (request.constrain_orientation) {
-      target.orientation = a.orientation.slerp(u, qb).normalized();
+      target.orientation = qa.slerp(u, qb).normalized();
     } else {
       target.orientation.reset();
     }

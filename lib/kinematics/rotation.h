@@ -26,8 +26,10 @@ inline constexpr double kPi = 3.14159265358979323846;
 // kUnitQuaternionTolerance
 //
 // How far from 1 the norm of a quaternion given as a rotation (an IK target, a Cartesian
-// waypoint, a ball or free joint's coordinates) may be; it is normalized afterwards.
-inline constexpr double kUnitQuaternionTolerance = 1e-6;
+// waypoint, a ball or free joint's coordinates, a rest orientation) may be; it is normalized
+// afterwards. 1e-3 accepts a quaternion printed with 4 digits and copied back (its norm is then
+// off by up to ~1e-4); a quaternion farther from unit is refused, naming its norm.
+inline constexpr double kUnitQuaternionTolerance = 1e-3;
 
 // IsUnitQuaternion: finite coefficients and |norm - 1| <= `tolerance`.
 inline bool IsUnitQuaternion(const Eigen::Quaterniond& quat,

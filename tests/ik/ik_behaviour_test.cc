@@ -761,3 +761,45 @@ TEST(LockedJointsTest, LockedJointKeepsSeed) {
 
 }  // namespace
 }  // namespace kin
+
+namespace kin {
+namespace {
+
+// A quaternion printed with 4 digits and pasted back (norm off by ~1e-4) is accepted and
+// normalized; one farther from unit than kUnitQuaternionTolerance is refused with its norm.
+TEST(QuaternionTolerance, RoundedQuaternionsAreAcceptedAndNormalized) {
+  const auto model = iktest::Compile(samples::Ur5Dh());
+  ASSERT_NE(model, nullptr);
+  Eigen::VectorXd q(6);
+  q << 0.2, -1.0, 1.2, -0.8, 0.9, 0.3;
+  IkTarget exact = iktest::TargetAt(*model, q, "tool0", true, true);
+  IkTarget rounded = exact;
+  Eigen::Vector4d c = exact.orientation->coeffs();
+  for (int i = 0; i < 4; ++i) c[i] = std::round(c[i] * 1e4) / 1e4;
+  rounded.orientation = Eigen::Quaterniond(c[3], c[0], c[1], c[2]);
+  ASSERT_NE(rounded.orientation->norm(), 1.0);
+  IkWorkspace ws(*model);
+  IkRequest request;
+  request.targets = {rounded};
+  request.closed_form = false;
+  absl::StatusOr<IkResult> r = SolveIk(*model, ws, request);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r->converged);
+  // It reached the normalized rotation.
+  const Pose p = iktest::WorldPose(*model, r->q, "tool0");
+  EXPECT_LE(iktest::AngleBetween(p.rotation, rounded.orientation->normalized().toRotationMatrix()),
+            request.orientation_tolerance * (1 + 1e-9));
+  IkTarget far = exact;
+  far.orientation->coeffs() *= 1.002;
+  request.targets = {far};
+  r = SolveIk(*model, ws, request);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("targets[0].orientation"), std::string::npos)
+      << r.status();
+  EXPECT_NE(r.status().message().find("norm 1.002"), std::string::npos) << r.status();
+  EXPECT_NE(r.status().message().find("0.001"), std::string::npos) << r.status();
+}
+
+}  // namespace
+}  // namespace kin

@@ -202,10 +202,11 @@ absl::Status ValidateSeed(const Model& model, const Eigen::VectorXd& seed) {
     if ((t != JointType::kBall && t != JointType::kFree) || model.mimic_leader[f] >= 0) continue;
     const int at = model.idx_q[f] + (t == JointType::kFree ? 3 : 0);
     const double norm = seed.segment<4>(at).norm();
-    if (std::abs(norm - 1.0) > 1e-6) {
-      return absl::InvalidArgumentError(
-          absl::StrFormat("seed[%d..%d]: quaternion of joint '%s' has norm %.9g, expected 1", at,
-                          at + 3, model.joint_names[f], norm));
+    if (std::abs(norm - 1.0) > kUnitQuaternionTolerance) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "seed[%d..%d]: quaternion of joint '%s' has norm %.9g, expected 1 (within %g; it is "
+          "then normalized)",
+          at, at + 3, model.joint_names[f], norm, kUnitQuaternionTolerance));
     }
   }
   return absl::OkStatus();
@@ -287,6 +288,18 @@ Settings MakeSettings(const IkRequest& request) {
   return settings;
 }
 
+// Seed quaternions are unit within kUnitQuaternionTolerance (ValidateSeed): each is scaled to
+// unit norm, left bit for bit as given when already unit to rounding.
+void ScaleSeedQuaternions(const Model& model, Eigen::VectorXd& q) {
+  for (int f : model.actuated_frames) {
+    const JointType t = model.joint_type[f];
+    if (t != JointType::kBall && t != JointType::kFree) continue;
+    auto quat = q.segment<4>(model.idx_q[f] + (t == JointType::kFree ? 3 : 0));
+    const double norm = quat.norm();
+    if (std::abs(norm - 1.0) > 4 * std::numeric_limits<double>::epsilon()) quat /= norm;
+  }
+}
+
 // The seed (the request's, or mid-range), clamped when limits are respected, as the start of
 // every configuration of the solve.
 void StartFromSeed(const Model& model, IkWorkspace& ws, const IkRequest& request,
@@ -295,6 +308,7 @@ void StartFromSeed(const Model& model, IkWorkspace& ws, const IkRequest& request
     ws.q_seed = MidRangeConfiguration(model);
   } else {
     ws.q_seed = request.seed;
+    if (model.has_quaternions) ScaleSeedQuaternions(model, ws.q_seed);
   }
   if (settings.respect_limits) ik_internal::ClampColumns(ws, ws.q_seed);
   ws.q = ws.q_seed;

@@ -150,7 +150,8 @@ struct IkTarget {
   // request's chain base when one is set, else the root; "world" is always the root.
   std::string reference_frame;
   std::optional<Eigen::Vector3d> position;  // metres, in reference_frame
-  // Orientation of the tool in reference_frame; a unit quaternion (norm within 1e-6 of 1).
+  // Orientation of the tool in reference_frame; a unit quaternion (norm within
+  // kUnitQuaternionTolerance = 1e-3 of 1; normalized).
   std::optional<Eigen::Quaterniond> orientation;
   // Allowed offset of the tool's position from `position`, in the target frame's axes (metres).
   // Unset: exactly [0, 0] on every axis (a point target). Needs `position`.
