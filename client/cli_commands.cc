@@ -19,6 +19,7 @@
 #include "client/cli_ik_flags.h"
 #include "client/cli_input.h"
 #include "client/cli_output.h"
+#include "client/cli_solutions.h"
 #include "kinematics/file.h"
 
 namespace kin::cli {
@@ -156,10 +157,41 @@ int RunIk(CommandContext& c) {
   if (absl::Status s = IkFlags(&request); !s.ok()) return FailUsage(s);
   absl::StatusOr<v1::SolveIkResponse> r = c.client.SolveIk(request);
   if (!r.ok()) return Fail(r.status());
-  if (!Table()) return PrintJson(*r);
+  if (!Table()) return PrintJson(*r);  // the JSON answer holds every solution
   const std::string id = r->skeleton_id().empty() ? request.skeleton_id() : r->skeleton_id();
   const int nq = r->results().empty() ? 0 : r->results(0).configuration_size();
-  return PrintIkTable(request, *r, ConfigurationNames(InfoOf(c.client, id), nq));
+  const std::vector<std::string> names = ConfigurationNames(InfoOf(c.client, id), nq);
+  if (!absl::GetFlag(FLAGS_all_solutions)) return PrintIkTable(request, *r, names);
+  std::vector<std::vector<SolutionCheck>> checks;
+  for (int i = 0; i < r->results_size() && i < request.problems_size(); ++i) {
+    absl::StatusOr<std::vector<SolutionCheck>> check =
+        CheckSolutions(c.client, id, request.options(), request.problems(i), r->results(i));
+    if (!check.ok()) return Fail(check.status());
+    checks.push_back(*std::move(check));
+  }
+  return PrintIkTable(request, *r, names, &checks);
+}
+
+absl::Status BuildDescribeChain(v1::DescribeChainRequest* request) {
+  if (absl::Status s = ParseRequest(request); !s.ok()) return s;
+  if (absl::Status s = SetSkeletonRef(request); !s.ok()) return s;
+  if (!absl::GetFlag(FLAGS_base).empty()) request->set_base(absl::GetFlag(FLAGS_base));
+  if (!absl::GetFlag(FLAGS_tip).empty()) request->set_tip(absl::GetFlag(FLAGS_tip));
+  if (request->tip().empty()) {
+    return absl::InvalidArgumentError("--tip: missing; name the chain's tip frame");
+  }
+  if (const std::vector<std::string> locked = absl::GetFlag(FLAGS_locked_joints); !locked.empty()) {
+    request->mutable_locked_joints()->Assign(locked.begin(), locked.end());
+  }
+  return NumbersFlag(FLAGS_q, "--q", request->mutable_configuration());
+}
+
+int RunDescribeChain(CommandContext& c) {
+  v1::DescribeChainRequest request;
+  if (absl::Status s = BuildDescribeChain(&request); !s.ok()) return Fail(s);
+  absl::StatusOr<v1::DescribeChainResponse> r = c.client.DescribeChain(request);
+  if (!r.ok()) return Fail(r.status());
+  return Table() ? PrintChainTable(*r) : PrintJson(*r);
 }
 
 // One stdin line of `session`: an IkSessionTargets ({"targets": [..]}) or a single IkTarget.
@@ -356,6 +388,9 @@ std::vector<const char*> WithIkFlags(std::vector<const char*> flags) {
         "cone", "look_at", "priority"}) {
     flags.push_back(f);
   }
+  for (const char* f : {"numeric_only", "redundancy_samples", "redundancy_joint"}) {
+    flags.push_back(f);
+  }
   return flags;
 }
 
@@ -384,18 +419,28 @@ void AddKinematicsCommands(std::vector<Command>* commands) {
            RunJacobian},
           {"ik", "inverse kinematics: a configuration that puts frames at targets",
            "ik (--skeleton_id=ID | --skeleton=FILE) --target='{IkTarget JSON}'[;'{..}'] "
-           "[--seed='[..]'] [--method=M] [--options='{IkOptions JSON}'] [chain, weight, objective "
-           "and joint-step flags] [per-target flags: one value, or 'a;b', one per --target]",
-           WithIkFlags(
-               {"skeleton_id", "skeleton", "target", "seed", "method", "options", "request"}),
+           "[--seed='[..]'] [--method=M] [--options='{IkOptions JSON}'] [chain, weight, objective, "
+           "joint-step and closed-form flags] [per-target flags: one value, or 'a;b', one per "
+           "--target] [--all_solutions]",
+           WithIkFlags({"skeleton_id", "skeleton", "target", "seed", "method", "options", "request",
+                        "all_solutions"}),
            "kinematics-cli ik --skeleton=samples/planar_2link.urdf --seed='[0.3,0.3]' "
            "--target='{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' --output=table",
            true, RunIk},
+          {"describe-chain",
+           "the closed form `ik --method=analytic` would use for a chain (geometry, joints, "
+           "solutions per pose), or why there is none",
+           "describe-chain (--skeleton_id=ID | --skeleton=FILE) --tip=FRAME [--base=FRAME] "
+           "[--q='[..]'] [--locked_joints=a,b]",
+           {"skeleton_id", "skeleton", "tip", "base", "q", "locked_joints", "request"},
+           "kinematics-cli describe-chain --skeleton_id=ID --tip=tool0 --output=table",
+           true,
+           RunDescribeChain},
           {"session",
            "an IK session: one JSON target per stdin line, one JSON answer per stdout line",
            "session (--skeleton_id=ID | --skeleton=FILE) [--seed='[..]'] [--method=M] "
-           "[--options='{..}'] [the chain, weight, objective, joint-step and per-target flags of "
-           "ik]   then stdin lines: an IkSessionTargets or an IkTarget",
+           "[--options='{..}'] [the chain, weight, objective, joint-step, closed-form and "
+           "per-target flags of ik]   then stdin lines: an IkSessionTargets or an IkTarget",
            WithIkFlags({"skeleton_id", "skeleton", "seed", "method", "options"}),
            "echo '{\"frame\":\"tip\",\"position\":{\"x\":1.2,\"y\":0.5}}' | kinematics-cli session "
            "--skeleton=samples/planar_2link.urdf --seed='[0.3,0.8]'",

@@ -32,7 +32,9 @@ ABSL_FLAG(std::string, request, "",
 ABSL_FLAG(std::string, service, "", "The service asked about (\"\": the whole server).");
 ABSL_FLAG(std::string, skeleton_id, "", "Registered skeleton id (from `register`).");
 ABSL_FLAG(std::string, skeleton, "", "Skeleton file sent inline (.urdf, .bvh, .json).");
-ABSL_FLAG(std::string, q, "", "Configuration(s) as JSON: [..] or [[..], ..].");
+ABSL_FLAG(std::string, q, "",
+          "Configuration(s) as JSON: [..] or [[..], ..] (describe-chain: the values of the joints "
+          "off the chain; default zero).");
 ABSL_FLAG(std::string, seed, "", "IK seed configuration as JSON [..].");
 ABSL_FLAG(std::vector<std::string>, frames, {}, "Frames wanted, comma-separated (default all).");
 ABSL_FLAG(std::string, reference, "",
@@ -51,7 +53,8 @@ ABSL_FLAG(std::string, method, "", "IK method (default: the server's choice).");
 ABSL_FLAG(std::string, options, "", "IkOptions as JSON.");
 // IK chains, weights, objectives and joint steps (IkOptions fields; ik and session).
 ABSL_FLAG(std::string, base, "",
-          "Chain base frame: only the joints between it and the tips move; targets are then "
+          "Chain base frame (describe-chain: default the root). ik, session: only the joints "
+          "between it and the tips move; targets are then "
           "given in it unless --reference says otherwise.");
 ABSL_FLAG(std::vector<std::string>, tips, {},
           "Chain tip frames, comma-separated (default: the targets' frames).");
@@ -73,6 +76,24 @@ ABSL_FLAG(std::string, continuity_radius, "",
 ABSL_FLAG(std::string, max_joint_step, "",
           "Refuse solutions that change a joint more than this from the seed (rad or m); the "
           "answer is then the best within it, joint_step_exceeded.");
+// The closed form (IkOptions fields; ik and session) and its answers (ik).
+ABSL_FLAG(bool, numeric_only, false,
+          "Never answer in closed form: the default method iterates even where a closed form "
+          "applies (IkOptions.numeric_only).");
+ABSL_FLAG(std::string, redundancy_samples, "",
+          "--method=analytic on 7 joints: values of the redundancy joint solved, in [1, 4096] "
+          "(default 32).");
+ABSL_FLAG(std::string, redundancy_joint, "",
+          "--method=analytic on 7 joints: the joint whose value is sampled (default: the first "
+          "whose locking leaves a closed-form chain of 6).");
+ABSL_FLAG(bool, all_solutions, false,
+          "ik --output=table: also list every closed-form solution (IkResult.solutions), one row "
+          "each with its joint values and its pose error checked by ForwardKinematics (the "
+          "JSON answer always holds them).");
+// describe-chain.
+ABSL_FLAG(std::string, tip, "", "describe-chain: the chain's tip frame (required).");
+ABSL_FLAG(std::vector<std::string>, locked_joints, {},
+          "describe-chain: joints of the chain held at their --q value, comma-separated.");
 // Per-target goal shapes (ik; each applies to every --target, or one per target with ';').
 ABSL_FLAG(std::string, tool_orientation, "",
           "Tool orientation in the target's frame as [w,x,y,z]. Per target: one value, or one "

@@ -260,6 +260,21 @@ absl::Status ApplyTargetFlag(const TargetFlag& f,
   return absl::OkStatus();
 }
 
+// --numeric_only, --redundancy_samples (an integer; its range is the server's check),
+// --redundancy_joint.
+absl::Status ClosedFormFlags(v1::IkOptions* options) {
+  if (absl::GetFlag(FLAGS_numeric_only)) options->set_numeric_only(true);
+  if (const std::string text = absl::GetFlag(FLAGS_redundancy_samples); !text.empty()) {
+    int32_t n = 0;
+    if (!absl::SimpleAtoi(text, &n)) return Bad("redundancy_samples", text, "not an integer");
+    options->set_redundancy_samples(n);
+  }
+  if (const std::string joint = absl::GetFlag(FLAGS_redundancy_joint); !joint.empty()) {
+    options->set_redundancy_joint(joint);
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status IkOptionFlags(v1::IkOptions* options) {
@@ -297,8 +312,11 @@ absl::Status IkOptionFlags(v1::IkOptions* options) {
                                   [&](double v) { options->set_continuity_radius(v); });
       !s.ok())
     return s;
-  return NumberFlag(FLAGS_max_joint_step, "max_joint_step",
-                    [&](double v) { options->set_max_joint_step(v); });
+  if (absl::Status s = NumberFlag(FLAGS_max_joint_step, "max_joint_step",
+                                  [&](double v) { options->set_max_joint_step(v); });
+      !s.ok())
+    return s;
+  return ClosedFormFlags(options);
 }
 
 bool IkTargetFlagsGiven() {

@@ -1,8 +1,9 @@
 // File: client/cli_ik_flags.h
 //
 // The flags of `ik` and `session` beyond a target's JSON: the chain (--base, --tips,
-// --active_joints), joint weights, secondary objectives, the continuity radius and the largest
-// joint step (IkOptions fields), and the shape of each target (--reference, --tool_orientation,
+// --active_joints), joint weights, secondary objectives, the continuity radius, the largest
+// joint step and the closed form (--numeric_only, --redundancy_samples, --redundancy_joint;
+// IkOptions fields), and the shape of each target (--reference, --tool_orientation,
 // --position_bounds, --orientation_bounds, --free_axis, --cone, --look_at, --priority). A flag
 // not given changes nothing; a given flag wins over --request / --options / --target. Parsing is
 // strict: a value that cannot be read is kInvalidArgument naming the flag and the value (the
@@ -22,7 +23,8 @@ namespace v1 = ::kinematics::v1;
 //
 // The IkOptions flags that are given, into `options`: --base, --tips, --active_joints,
 // --joint_weights (NAME:W,NAME:W), --posture_weight, --posture, --limit_centering_weight,
-// --manipulability_weight, --continuity_radius, --max_joint_step.
+// --manipulability_weight, --continuity_radius, --max_joint_step, --numeric_only,
+// --redundancy_samples (an integer), --redundancy_joint.
 [[nodiscard]] absl::Status IkOptionFlags(v1::IkOptions* options);
 
 // IkTargetFlags

@@ -56,11 +56,25 @@ int PrintPoseTable(absl::string_view set_label, const std::vector<int>& set_ids,
                    const google::protobuf::RepeatedField<double>& poses);
 // PrintJacobianTable: rows vx vy vz wx wy wz, one column per degree of freedom.
 int PrintJacobianTable(const v1::ComputeJacobianResponse& r, const std::vector<std::string>& dofs);
+// SolutionCheck: one solution's pose error checked by ForwardKinematics (cli_solutions.h), the
+// worst over the targets that have a position / orientation goal; unset when none has one.
+struct SolutionCheck {
+  std::optional<double> position_error;     // metres
+  std::optional<double> orientation_error;  // radians
+};
+
 // PrintIkTable: per problem a summary, one row per target (position and orientation errors, within
 // the tolerances or not), the largest joint step from the seed (and the objective when one is
-// set), one row per priority level when there are several, and the configuration reached.
+// set), one row per priority level when there are several, the closed form's line (geometry,
+// solutions, dropped ones) when one ran, and the configuration reached. With `checks` (one list
+// per result, one entry per solution: ik --all_solutions), also one row per solution: its index,
+// its joint values and its checked errors.
 int PrintIkTable(const v1::SolveIkRequest& request, const v1::SolveIkResponse& response,
-                 const std::vector<std::string>& names);
+                 const std::vector<std::string>& names,
+                 const std::vector<std::vector<SolutionCheck>>* checks = nullptr);
+// PrintChainTable: a DescribeChain answer: geometry, reversed, joints, redundancy joint, solutions
+// per pose, or the reason there is no closed form.
+int PrintChainTable(const v1::DescribeChainResponse& chain);
 // PrintSkeletonTable: id, name, sizes, frames, and one row per joint with its limits.
 int PrintSkeletonTable(const v1::SkeletonInfo& info);
 

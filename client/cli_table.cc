@@ -6,6 +6,8 @@
 #include <array>
 #include <cmath>
 #include <iostream>
+#include <optional>
+#include <string>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
@@ -148,6 +150,19 @@ int PrintJacobianTable(const v1::ComputeJacobianResponse& r, const std::vector<s
 
 namespace {
 
+// names[i], or "q[i]" past them.
+std::string Name(const std::vector<std::string>& names, int i) {
+  return i < static_cast<int>(names.size()) ? names[i] : absl::StrCat("q[", i, "]");
+}
+
+// "three_parallel" for CHAIN_GEOMETRY_THREE_PARALLEL.
+std::string GeometryName(v1::ChainGeometry geometry) {
+  const std::string name = v1::ChainGeometry_Name(geometry);
+  const std::string prefix = "CHAIN_GEOMETRY_";
+  if (name.size() <= prefix.size()) return absl::StrCat(static_cast<int>(geometry));
+  return absl::AsciiStrToLower(name.substr(prefix.size()));
+}
+
 void PrintIkResult(int index, const v1::IkProblem* problem, const v1::IkOptions& options,
                    const v1::IkResult& result, const std::vector<std::string>& names) {
   const double pos_tol = options.position_tolerance() > 0 ? options.position_tolerance() : 1e-5;
@@ -186,20 +201,94 @@ void PrintIkResult(int index, const v1::IkProblem* problem, const v1::IkOptions&
   }
   Table configuration({"joint", "q"});
   for (int i = 0; i < result.configuration_size(); ++i) {
-    configuration.Add({i < static_cast<int>(names.size()) ? names[i] : absl::StrCat("q[", i, "]"),
-                       Num(result.configuration(i))});
+    configuration.Add({Name(names, i), Num(result.configuration(i))});
   }
   configuration.Print(std::cout);
+}
+
+// The closed form's line: geometry, solutions (and those dropped), when a closed form ran.
+void PrintClosedForm(const v1::IkResult& result, bool listed) {
+  if (result.geometry() == v1::CHAIN_GEOMETRY_UNSPECIFIED ||
+      (result.geometry() == v1::CHAIN_GEOMETRY_NONE && result.solutions().empty())) {
+    return;
+  }
+  std::string line =
+      absl::StrFormat("closed form: geometry=%s reversed=%s solutions=%d outside_limits=%d",
+                      GeometryName(result.geometry()), result.geometry_reversed() ? "yes" : "no",
+                      result.solutions_size(), result.solutions_outside_limits());
+  if (result.solution_continuum()) absl::StrAppend(&line, " continuum=yes");
+  if (!result.redundancy_joint().empty()) {
+    absl::StrAppend(&line, " redundancy_joint=", result.redundancy_joint());
+  }
+  if (!listed && result.solutions_size() > 1)
+    absl::StrAppend(&line, " (--all_solutions lists them)");
+  std::cout << line << "\n";
+}
+
+// A checked error times `scale`, or "-" when it was not checked.
+std::string CheckedError(const std::optional<double>& error, double scale) {
+  if (!error.has_value()) return "-";
+  return absl::StrFormat("%.3g", error.value() * scale);
+}
+
+// One row per solution: index, joint values, errors checked by FK ("-" when not checked).
+void PrintSolutions(const v1::IkResult& result, const std::vector<SolutionCheck>& checks,
+                    const std::vector<std::string>& names) {
+  if (result.solutions().empty()) return;
+  const int nq = result.solutions(0).values_size();
+  std::vector<std::string> header = {"solution"};
+  for (int i = 0; i < nq; ++i) header.push_back(Name(names, i));
+  header.push_back("position_error_m");
+  header.push_back("orientation_error_deg");
+  Table table(header);
+  for (int s = 0; s < result.solutions_size(); ++s) {
+    std::vector<std::string> row = {absl::StrCat(s)};
+    for (double v : result.solutions(s).values()) row.push_back(Num(v));
+    if (s < static_cast<int>(checks.size())) {
+      row.push_back(CheckedError(checks[s].position_error, 1.0));
+      row.push_back(CheckedError(checks[s].orientation_error, kDegrees));
+    } else {
+      row.insert(row.end(), {"-", "-"});
+    }
+    table.Add(std::move(row));
+  }
+  table.Print(std::cout);
+  std::cout << "(solutions nearest the seed first; errors: ForwardKinematics of each solution "
+               "against the targets)\n";
 }
 
 }  // namespace
 
 int PrintIkTable(const v1::SolveIkRequest& request, const v1::SolveIkResponse& response,
-                 const std::vector<std::string>& names) {
+                 const std::vector<std::string>& names,
+                 const std::vector<std::vector<SolutionCheck>>* checks) {
   for (int i = 0; i < response.results_size(); ++i) {
     if (i > 0) std::cout << "\n";
     const v1::IkProblem* problem = i < request.problems_size() ? &request.problems(i) : nullptr;
-    PrintIkResult(i, problem, request.options(), response.results(i), names);
+    const v1::IkResult& result = response.results(i);
+    PrintIkResult(i, problem, request.options(), result, names);
+    PrintClosedForm(result, checks != nullptr);
+    if (checks != nullptr) {
+      PrintSolutions(
+          result,
+          i < static_cast<int>(checks->size()) ? (*checks)[i] : std::vector<SolutionCheck>(),
+          names);
+    }
+  }
+  return 0;
+}
+
+int PrintChainTable(const v1::DescribeChainResponse& chain) {
+  std::cout << "geometry: " << GeometryName(chain.geometry()) << "\n";
+  if (chain.geometry() == v1::CHAIN_GEOMETRY_NONE) {
+    std::cout << "reason: " << chain.reason() << "\n";
+  } else {
+    std::cout << "reversed: " << (chain.reversed() ? "yes" : "no") << "\n";
+    std::cout << "max_solutions: " << chain.max_solutions() << "\n";
+  }
+  std::cout << "joints: " << absl::StrJoin(chain.joints(), ", ") << "\n";
+  if (!chain.redundancy_joint().empty()) {
+    std::cout << "redundancy_joint: " << chain.redundancy_joint() << "\n";
   }
   return 0;
 }

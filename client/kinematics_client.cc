@@ -246,6 +246,22 @@ absl::StatusOr<v1::SolveIkResponse> KinematicsClient::SolveIk(const v1::SolveIkR
       request, &v1::Kinematics::Stub::SolveIk, call);
 }
 
+absl::StatusOr<v1::DescribeChainResponse> KinematicsClient::DescribeChain(
+    const v1::DescribeChainRequest& request, const CallOptions& call) {
+  return CallWithSkeleton<v1::DescribeChainRequest, v1::DescribeChainResponse>(
+      request, &v1::Kinematics::Stub::DescribeChain, call);
+}
+
+absl::StatusOr<v1::DescribeChainResponse> KinematicsClient::DescribeChain(
+    const std::string& skeleton_id, const std::string& base, const std::string& tip,
+    const CallOptions& call) {
+  v1::DescribeChainRequest request;
+  request.set_skeleton_id(skeleton_id);
+  request.set_base(base);
+  request.set_tip(tip);
+  return DescribeChain(request, call);
+}
+
 absl::StatusOr<v1::InterpolateResponse> KinematicsClient::Interpolate(
     const v1::InterpolateRequest& request, const CallOptions& call) {
   return CallWithSkeleton<v1::InterpolateRequest, v1::InterpolateResponse>(

@@ -126,6 +126,16 @@ class KinematicsClient {
   [[nodiscard]] absl::StatusOr<v1::SolveIkResponse> SolveIk(const v1::SolveIkRequest& request,
                                                             const CallOptions& call = {});
 
+  // DescribeChain: the closed form IK_METHOD_ANALYTIC would use for a chain (geometry class,
+  // joints, redundancy joint, solutions per pose, or the reason there is none): the full
+  // request, or (id, base (empty: the root), tip) at the zero configuration. Re-registers
+  // remembered ids.
+  [[nodiscard]] absl::StatusOr<v1::DescribeChainResponse> DescribeChain(
+      const v1::DescribeChainRequest& request, const CallOptions& call = {});
+  [[nodiscard]] absl::StatusOr<v1::DescribeChainResponse> DescribeChain(
+      const std::string& skeleton_id, const std::string& base, const std::string& tip,
+      const CallOptions& call = {});
+
   // Interpolate: keyframes sampled at given times or a rate (re-registers remembered ids).
   [[nodiscard]] absl::StatusOr<v1::InterpolateResponse> Interpolate(
       const v1::InterpolateRequest& request, const CallOptions& call = {});

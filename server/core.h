@@ -126,6 +126,12 @@ class KinematicsCore {
                                v1::ComputeJacobianResponse* resp, const CallContext& cc);
   absl::Status SolveIk(const v1::SolveIkRequest& req, v1::SolveIkResponse* resp,
                        const CallContext& cc);
+  // DescribeChain: the closed form SolveIk's ANALYTIC method would use for base -> tip (the
+  // library's DescribeChain, kinematics/ik/analytic.h); a chain without one is an OK answer
+  // (geometry NONE and the reason). kNotFound for an unknown frame or joint, kInvalidArgument
+  // for an empty tip, a base that is not an ancestor of the tip or a bad configuration.
+  absl::Status DescribeChain(const v1::DescribeChainRequest& req, v1::DescribeChainResponse* resp,
+                             const CallContext& cc);
   // Animation (issue 7): keyframe interpolation, Cartesian paths, motion playback (FK of a
   // whole clip). --max_batch bounds samples / keys / played motion frames.
   absl::Status Interpolate(const v1::InterpolateRequest& req, v1::InterpolateResponse* resp,

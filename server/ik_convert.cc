@@ -101,8 +101,21 @@ v1::IkMethod IkMethodToProto(IkMethod method) {
     case IkMethod::kJacobianTranspose: return v1::IK_METHOD_JACOBIAN_TRANSPOSE;
     case IkMethod::kCcd: return v1::IK_METHOD_CCD;
     case IkMethod::kFabrik: return v1::IK_METHOD_FABRIK;
+    case IkMethod::kAnalytic: return v1::IK_METHOD_ANALYTIC;
   }
   return v1::IK_METHOD_UNSPECIFIED;
+}
+
+v1::ChainGeometry ChainGeometryToProto(ChainGeometry geometry) {
+  switch (geometry) {
+    case ChainGeometry::kNone: return v1::CHAIN_GEOMETRY_NONE;
+    case ChainGeometry::kTwoLinkPlanar: return v1::CHAIN_GEOMETRY_TWO_LINK_PLANAR;
+    case ChainGeometry::kSphericalWristParallel: return v1::CHAIN_GEOMETRY_SPHERICAL_WRIST_PARALLEL;
+    case ChainGeometry::kSphericalWristIntersecting:
+      return v1::CHAIN_GEOMETRY_SPHERICAL_WRIST_INTERSECTING;
+    case ChainGeometry::kThreeParallel: return v1::CHAIN_GEOMETRY_THREE_PARALLEL;
+  }
+  return v1::CHAIN_GEOMETRY_UNSPECIFIED;
 }
 
 namespace {
@@ -118,6 +131,7 @@ absl::Status MethodFromProto(const v1::IkOptions& o, absl::string_view field, Ik
     case v1::IK_METHOD_JACOBIAN_TRANSPOSE: r->method = IkMethod::kJacobianTranspose; break;
     case v1::IK_METHOD_CCD: r->method = IkMethod::kCcd; break;
     case v1::IK_METHOD_FABRIK: r->method = IkMethod::kFabrik; break;
+    case v1::IK_METHOD_ANALYTIC: r->method = IkMethod::kAnalytic; break;
     default:
       return absl::InvalidArgumentError(
           absl::StrCat(field, ".method: unknown IkMethod value ", static_cast<int>(o.method())));
@@ -289,6 +303,22 @@ void JointStepsFromProto(const v1::IkOptions& o, bool session, const IkLimits& l
   r->max_joint_step = o.max_joint_step();
 }
 
+// numeric_only (closed_form = !numeric_only), redundancy_samples in [1, kMaxRedundancySamples]
+// (0: the library's default) and redundancy_joint (a name the library resolves).
+absl::Status ClosedFormFromProto(const v1::IkOptions& o, const IkRequest& defaults,
+                                 absl::string_view field, IkRequest* r) {
+  r->closed_form = !o.numeric_only();
+  const int samples = o.redundancy_samples();
+  if (samples < 0 || samples > kMaxRedundancySamples) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".redundancy_samples: ", samples, " is outside [1, ",
+                     kMaxRedundancySamples, "] (0: default ", defaults.redundancy_samples, ")"));
+  }
+  r->redundancy_samples = samples == 0 ? defaults.redundancy_samples : samples;
+  r->redundancy_joint = o.redundancy_joint();
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLimits& limits,
@@ -305,7 +335,7 @@ absl::Status IkOptionsFromProto(const v1::IkOptions& o, bool session, const IkLi
   if (absl::Status s = JointWeightsFromProto(o, field, r); !s.ok()) return s;
   if (absl::Status s = ObjectivesFromProto(o, field, r); !s.ok()) return s;
   JointStepsFromProto(o, session, limits, r);
-  return absl::OkStatus();
+  return ClosedFormFromProto(o, defaults, field, r);
 }
 
 namespace {
@@ -485,6 +515,20 @@ void IkResultToProto(const IkResult& result, v1::IkResult* proto) {
   proto->set_joint_step_exceeded(result.joint_step_exceeded);
   proto->set_objective(result.objective);
   proto->set_objective_iterations(result.objective_iterations);
+  proto->clear_solutions();
+  for (const Eigen::VectorXd& q : result.solutions) {
+    proto->add_solutions()->mutable_values()->Assign(q.data(), q.data() + q.size());
+  }
+  proto->set_solutions_outside_limits(result.solutions_outside_limits);
+  proto->set_solution_continuum(result.solution_continuum);
+  proto->set_geometry(ChainGeometryToProto(result.geometry));
+  proto->set_geometry_reversed(result.geometry_reversed);
+  // Set only when there is one: an empty string field stays unallocated.
+  if (result.redundancy_joint.empty()) {
+    proto->clear_redundancy_joint();
+  } else {
+    proto->set_redundancy_joint(result.redundancy_joint);
+  }
 }
 
 absl::Status IkErrorToProto(const absl::Status& s, absl::string_view problem,

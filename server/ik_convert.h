@@ -49,8 +49,9 @@ struct IkLimits {
 // Fills every option of `request` (not seed, targets or deadline) from `options`; `session`
 // selects the session defaults (continuity NEAREST_TO_SEED, IkLimits' max_restarts and
 // continuity radius). `*budget` receives the time budget per solve. `field` prefixes messages.
-// Names (base, tips, joints) and value ranges the library checks are left to SolveIk (see
-// IkErrorToProto).
+// Names (base, tips, joints, redundancy_joint) and value ranges the library checks are left to
+// SolveIk (see IkErrorToProto); redundancy_samples outside [1, kMaxRedundancySamples] (0: the
+// default) is kInvalidArgument here.
 [[nodiscard]] absl::Status IkOptionsFromProto(const v1::IkOptions& options, bool session,
                                               const IkLimits& limits, absl::string_view field,
                                               IkRequest* request, absl::Duration* budget);
@@ -78,6 +79,12 @@ void IkResultToProto(const IkResult& result, v1::IkResult* proto);
 
 // IkMethodToProto
 v1::IkMethod IkMethodToProto(IkMethod method);
+
+// ChainGeometryToProto
+v1::ChainGeometry ChainGeometryToProto(ChainGeometry geometry);
+
+// Largest IkOptions.redundancy_samples accepted (the library's range is [1, 4096]).
+inline constexpr int kMaxRedundancySamples = 4096;
 
 // IkErrorToProto
 //

@@ -1,19 +1,22 @@
 // File: server/ik_handlers.cc
 //
 // Inverse kinematics: the SolveIk handler, one IkSession step (KinematicsCore::Session::Handle;
-// the stream itself is SessionReactor, session_reactor.cc) and the adaptive deadline margin
-// (IkDeadline, IkMargin and the DecayingPeak of scheduling delay and overshoot they use).
+// the stream itself is SessionReactor, session_reactor.cc), the DescribeChain handler (the closed
+// form a chain admits) and the adaptive deadline margin (IkDeadline, IkMargin and the
+// DecayingPeak of scheduling delay and overshoot they use).
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
+#include "kinematics/ik/analytic.h"
 #include "server/convert.h"
 #include "server/core.h"
 #include "server/ik_convert.h"
@@ -111,6 +114,61 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
     if (!result.ok()) return IkErrorToProto(result.status(), field, "options");
     IkResultToProto(*result, resp->add_results());
   }
+  if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
+  return absl::OkStatus();
+}
+
+namespace {
+
+// A DescribeChain error of the library with the request's field names: its configuration is
+// `q` there ("q: ..." -> "configuration: ..."); base, tip and locked_joints keep their names.
+absl::Status DescribeChainErrorToProto(const absl::Status& s) {
+  const absl::string_view m = s.message();
+  if (m.size() >= 2 && m[0] == 'q' && (m[1] == ':' || m[1] == '[' || m[1] == ' ')) {
+    return absl::Status(s.code(), absl::StrCat("configuration", m.substr(1)));
+  }
+  return s;
+}
+
+}  // namespace
+
+absl::Status KinematicsCore::DescribeChain(const v1::DescribeChainRequest& req,
+                                           v1::DescribeChainResponse* resp, const CallContext& cc) {
+  EntryPtr entry;
+  if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
+  const Model& model = entry->model();
+  if (req.tip().empty()) {
+    return absl::InvalidArgumentError("tip: empty, name the chain's tip frame");
+  }
+  // Names checked here so that messages echo them bounded (kin::Echo) and name the field.
+  if (absl::StatusOr<FrameIndex> tip = LookupFrame(model, req.tip(), "tip"); !tip.ok()) {
+    return tip.status();
+  }
+  if (!req.base().empty()) {
+    if (absl::StatusOr<FrameIndex> base = LookupFrame(model, req.base(), "base"); !base.ok()) {
+      return base.status();
+    }
+  }
+  Eigen::VectorXd q;
+  if (!req.configuration().empty()) {
+    if (absl::Status s = CheckConfigurationSize(model, req.configuration_size(), "configuration");
+        !s.ok())
+      return s;
+    q = Eigen::Map<const Eigen::VectorXd>(req.configuration().data(), model.nq);
+    if (absl::Status s = CheckConfiguration(model, q); !s.ok()) {
+      return Prefixed(s, "configuration");
+    }
+  }
+  const std::vector<std::string> locked(req.locked_joints().begin(), req.locked_joints().end());
+  absl::StatusOr<ChainDescription> chain =
+      kin::DescribeChain(model, req.base(), req.tip(), q, locked);
+  if (!chain.ok()) return DescribeChainErrorToProto(chain.status());
+  resp->set_geometry(ChainGeometryToProto(chain->geometry));
+  resp->set_reversed(chain->reversed);
+  resp->mutable_joints()->Assign(chain->joints.begin(), chain->joints.end());
+  resp->set_redundancy_joint(chain->redundancy_joint);
+  resp->set_max_solutions(chain->max_solutions);
+  resp->set_reason(chain->reason);
   if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
   return absl::OkStatus();
 }

@@ -179,6 +179,13 @@ grpc::ServerUnaryReactor* KinematicsService::SolveIk(grpc::CallbackServerContext
   return Dispatch(ctx, "SolveIk", req, resp, &KinematicsCore::SolveIk, AlwaysHeavy());
 }
 
+grpc::ServerUnaryReactor* KinematicsService::DescribeChain(grpc::CallbackServerContext* ctx,
+                                                           const Raw* req, Raw* resp) {
+  // Reading a chain's geometry costs microseconds: inline, unless the skeleton comes inline.
+  return Dispatch(ctx, "DescribeChain", req, resp, &KinematicsCore::DescribeChain,
+                  [](const v1::DescribeChainRequest& r) { return r.has_inline_skeleton(); });
+}
+
 grpc::ServerUnaryReactor* KinematicsService::Interpolate(grpc::CallbackServerContext* ctx,
                                                          const Raw* req, Raw* resp) {
   return Dispatch(ctx, "Interpolate", req, resp, &KinematicsCore::Interpolate, AlwaysHeavy());

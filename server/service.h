@@ -11,8 +11,8 @@
 //                                     CompileChecked: how every handler finds its skeleton)
 //   ForwardKinematics, ComputeJacobian  fk_handlers.cc (batch FK: CpuPool::ParallelFor,
 //                                     cpu_pool.cc; pose answers: pose_output.cc)
-//   SolveIk, IkSession                ik_handlers.cc (SolveIk, Session::Handle, IkDeadline,
-//                                     IkMargin); the stream: session_reactor.cc
+//   SolveIk, IkSession, DescribeChain  ik_handlers.cc (SolveIk, Session::Handle, DescribeChain,
+//                                     IkDeadline, IkMargin); the stream: session_reactor.cc
 //   Interpolate, ComputeCartesianPath, PlayMotion  animation_handlers.cc
 // The transport, shared by all: service.cc (Dispatch, UnaryCall, Run / Pooled, draining),
 // raw_codec.cc (ParseRaw / SerializeRaw), tsan_annotations.h (HandOff / TakeOver); proto <->
@@ -53,7 +53,9 @@ using RawKinematicsService = ::kinematics::v1::Kinematics::WithRawCallbackMethod
                             ::kinematics::v1::Kinematics::
                                 WithRawCallbackMethod_ComputeCartesianPath<
                                     ::kinematics::v1::Kinematics::WithRawCallbackMethod_PlayMotion<
-                                        ::kinematics::v1::Kinematics::Service>>>>>>>>>;
+                                        ::kinematics::v1::Kinematics::
+                                            WithRawCallbackMethod_DescribeChain<
+                                                ::kinematics::v1::Kinematics::Service>>>>>>>>>>;
 
 // KinematicsService
 //
@@ -99,6 +101,8 @@ class KinematicsService final : public RawKinematicsService {
                                                  Raw* resp) override;
   grpc::ServerUnaryReactor* PlayMotion(grpc::CallbackServerContext* ctx, const Raw* req,
                                        Raw* resp) override;
+  grpc::ServerUnaryReactor* DescribeChain(grpc::CallbackServerContext* ctx, const Raw* req,
+                                          Raw* resp) override;
 
  private:
   class SessionReactor;

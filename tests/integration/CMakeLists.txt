@@ -4,7 +4,9 @@
 find_package(Threads REQUIRED)
 
 add_executable(kin-test-integration
+  analytic_test.cc
   animation_test.cc
+  cli_analytic_test.cc
   cli_ik_test.cc
   cli_test.cc
   ik_goals_test.cc
