@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "kinematics/configuration.h"
@@ -120,10 +121,15 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
 
 namespace {
 
-// A DescribeChain error of the library with the request's field names: its configuration is
-// `q` there ("q: ..." -> "configuration: ..."); base, tip and locked_joints keep their names.
+// A DescribeChain error of the library with the request's field names: the library solves the
+// chain as an IkRequest whose `tips[0]` is the tip and `q` the configuration ("tips[0]: ..." ->
+// "tip: ...", "q has size ..." -> "configuration has size ..."); base and locked_joints[i] keep
+// their names.
 absl::Status DescribeChainErrorToProto(const absl::Status& s) {
   const absl::string_view m = s.message();
+  if (absl::StartsWith(m, "tips[0]")) {
+    return absl::Status(s.code(), absl::StrCat("tip", m.substr(7)));
+  }
   if (m.size() >= 2 && m[0] == 'q' && (m[1] == ':' || m[1] == '[' || m[1] == ' ')) {
     return absl::Status(s.code(), absl::StrCat("configuration", m.substr(1)));
   }

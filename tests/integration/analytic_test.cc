@@ -169,7 +169,9 @@ TEST_F(AnalyticTest, Ur5GivesEightSolutionsEachCheckedByFk) {
     EXPECT_TRUE(result.converged()) << result.DebugString();
     EXPECT_EQ(result.method(), v1::IK_METHOD_ANALYTIC);
     EXPECT_EQ(result.geometry(), v1::CHAIN_GEOMETRY_THREE_PARALLEL);
-    // Limits of +-2 pi hold every solution: none dropped.
+    // Limits of +-2 pi hold every solution: none dropped. (Not every pose has 8: where the
+    // elbow of a wrist branch is out of reach there are 4, see the session test; these seeds'
+    // poses have 8.)
     EXPECT_EQ(result.solutions_size(), 8) << result.DebugString();
     EXPECT_EQ(result.solutions_outside_limits(), 0);
     EXPECT_TRUE(result.redundancy_joint().empty());
@@ -252,9 +254,15 @@ TEST_F(AnalyticTest, Iiwa14SamplesItsRedundancyJoint) {
 }
 
 TEST_F(AnalyticTest, SessionAnswersCarryTheSolutions) {
+  // This pose has 4 solutions, not 8: the elbow of one wrist branch is out of reach (300 damped
+  // least-squares solves from random seeds find the same 4). The session must answer as SolveIk.
   Rng rng(99);
   const std::vector<double> q = Random(ur5_, rng);
   const Eigen::Isometry3d want = Fk(ur5_.skeleton_id(), q, "tool0");
+  auto unary = client_->SolveIk(
+      Request(ur5_.skeleton_id(), PoseTarget("tool0", want), v1::IK_METHOD_ANALYTIC));
+  ASSERT_TRUE(unary.ok()) << unary.status();
+  const v1::IkResult& expected = unary->results(0);
   v1::IkSessionOpen open;
   open.set_skeleton_id(ur5_.skeleton_id());
   open.mutable_options()->set_method(v1::IK_METHOD_ANALYTIC);
@@ -264,7 +272,12 @@ TEST_F(AnalyticTest, SessionAnswersCarryTheSolutions) {
   ASSERT_TRUE(result.ok()) << result.status();
   EXPECT_EQ(result->method(), v1::IK_METHOD_ANALYTIC);
   EXPECT_EQ(result->geometry(), v1::CHAIN_GEOMETRY_THREE_PARALLEL);
-  EXPECT_EQ(result->solutions_size(), 8);
+  ASSERT_GE(result->solutions_size(), 4) << result->DebugString();
+  ASSERT_EQ(result->solutions_size(), expected.solutions_size()) << result->DebugString();
+  for (int s = 0; s < result->solutions_size(); ++s) {
+    EXPECT_LT(JointDistance(Values(result->solutions(s)), Values(expected.solutions(s))), kSameTol)
+        << s;
+  }
   EXPECT_TRUE(CheckSolutions(ur5_.skeleton_id(), "tool0", want, *result, q));
   EXPECT_TRUE((*session)->Close().ok());
 }

@@ -22,6 +22,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "client/kinematics_client.h"
@@ -62,12 +63,15 @@ class CliAnalyticTest : public ::testing::Test {
     pose_.assign(fk->poses().begin(), fk->poses().end());
   }
 
-  // The IkTarget JSON of tool0 at pose_.
-  std::string Target() const {
-    return absl::StrCat("{\"frame\":\"tool0\",\"position\":{\"x\":", pose_[0], ",\"y\":", pose_[1],
-                        ",\"z\":", pose_[2], "},\"orientation\":{\"w\":", pose_[3],
-                        ",\"x\":", pose_[4], ",\"y\":", pose_[5], ",\"z\":", pose_[6], "}}");
+  // The IkTarget JSON of `frame` at the pose of 7 values `p`, every digit kept (absl::StrCat
+  // would round to 6 significant digits, 1e-7 m off).
+  static std::string Target(const std::string& frame, const double* p) {
+    return absl::StrFormat(
+        "{\"frame\":\"%s\",\"position\":{\"x\":%.17g,\"y\":%.17g,\"z\":%.17g},"
+        "\"orientation\":{\"w\":%.17g,\"x\":%.17g,\"y\":%.17g,\"z\":%.17g}}",
+        frame, p[0], p[1], p[2], p[3], p[4], p[5], p[6]);
   }
+  std::string Target() const { return Target("tool0", pose_.data()); }
 
   std::string Cli(const std::string& command) const {
     return absl::StrCat(kCli, " --server=", server_.address(), " ", command);
@@ -162,14 +166,11 @@ TEST_F(CliAnalyticTest, ClosedFormFlags) {
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(numeric_out, &numeric).ok());
   EXPECT_EQ(numeric.results(0).method(), v1::IK_METHOD_DAMPED_LEAST_SQUARES) << numeric_out;
 
-  // --redundancy_samples / --redundancy_joint on the iiwa14: its flange at the zero pose's FK.
+  // --redundancy_samples / --redundancy_joint on the iiwa14: its flange at a generic pose.
   auto fk = client_->ForwardKinematics(
       iiwa_, std::vector<double>{0.3, 0.5, -0.2, -1.0, 0.4, 0.8, 0.1}, {"flange"});
   ASSERT_TRUE(fk.ok()) << fk.status();
-  const std::string target = absl::StrCat(
-      "{\"frame\":\"flange\",\"position\":{\"x\":", fk->poses(0), ",\"y\":", fk->poses(1),
-      ",\"z\":", fk->poses(2), "},\"orientation\":{\"w\":", fk->poses(3), ",\"x\":", fk->poses(4),
-      ",\"y\":", fk->poses(5), ",\"z\":", fk->poses(6), "}}");
+  const std::string target = Target("flange", fk->poses().data());
   auto describe = client_->DescribeChain(iiwa_, "", "flange");
   ASSERT_TRUE(describe.ok()) << describe.status();
   const std::string iiwa_ik = Cli(absl::StrCat("ik --skeleton_id=", iiwa_, " --target='", target,
