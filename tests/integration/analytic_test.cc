@@ -8,12 +8,15 @@
 // server's ForwardKinematics of fixed-seed random configurations, and every returned solution is
 // checked by a ForwardKinematics call of its own, never by the solver's reported residuals.
 
+#include <grpcpp/generic/generic_stub.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -358,6 +361,22 @@ TEST_F(AnalyticTest, BadInputGetsItsCodeAndNamesTheField) {
         << r.status();
     EXPECT_TRUE(absl::StrContains(r.status().message(), absl::StrCat(samples))) << r.status();
   }
+
+  // Bytes that do not decode as a DescribeChainRequest: INVALID_ARGUMENT naming the method
+  // (the service parses raw payloads itself, as for every RPC).
+  grpc::GenericStub raw(client_->channel());
+  grpc::ClientContext ctx;
+  ctx.set_deadline(testing::DeadlineIn(absl::Seconds(10)));
+  grpc::Slice slice(std::string("\xff\xff\xff\xff"));
+  grpc::ByteBuffer bytes(&slice, 1), answer;
+  std::promise<grpc::Status> done;
+  raw.UnaryCall(&ctx, "/kinematics.v1.Kinematics/DescribeChain", grpc::StubOptions(), &bytes,
+                &answer, [&done](grpc::Status st) { done.set_value(std::move(st)); });
+  const grpc::Status undecodable = done.get_future().get();
+  EXPECT_EQ(undecodable.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+      << undecodable.error_message();
+  EXPECT_TRUE(absl::StrContains(undecodable.error_message(), "DescribeChain"))
+      << undecodable.error_message();
 
   // ANALYTIC on a chain without a closed form: the message carries the library's reason.
   auto described = client_->DescribeChain(planar3_.skeleton_id(), "", "tip");
