@@ -108,9 +108,9 @@ absl::StatusOr<std::vector<SolutionCheck>> CheckSolutions(client::KinematicsClie
     const double* poses = fk->poses().data() + s * per_solution;
     for (const TargetCheck& t : targets) {
       const Eigen::Isometry3d world_T_reference =
-          t.reference < 0 ? Eigen::Isometry3d::Identity() : PoseAt(poses + 7 * t.reference);
+          t.reference < 0 ? Eigen::Isometry3d::Identity() : PoseAt(poses + size_t{7} * t.reference);
       const Eigen::Isometry3d reference_T_tool =
-          world_T_reference.inverse() * PoseAt(poses + 7 * t.frame) * t.frame_T_tool;
+          world_T_reference.inverse() * PoseAt(poses + size_t{7} * t.frame) * t.frame_T_tool;
       if (t.position) {
         Worst(&out[s].position_error, (reference_T_tool.translation() - t.target_position).norm());
       }
