@@ -62,7 +62,8 @@ v1::JointType JointTypeToProto(JointType type);
 // WaypointFromProto
 //
 // A world pose of a Cartesian path: position required and finite, orientation (unset:
-// identity) a unit quaternion within kUnitQuaternionTolerance (1e-3), normalized. kInvalidArgument naming
+// identity) a unit quaternion within kUnitQuaternionTolerance (1e-3), normalized. kInvalidArgument
+// naming
 // "<field>.position" or "<field>.orientation" otherwise.
 [[nodiscard]] absl::StatusOr<CartesianWaypoint> WaypointFromProto(const v1::Pose& pose,
                                                                   absl::string_view field);

@@ -118,7 +118,7 @@ Skeleton Iiwa14Dh() {
 }
 
 Skeleton Puma560Dh() {
-  const std::vector<Dh> rows = {{0, 0, kPi / 2},       {0.4318, 0, 0},  {0.0203, 0.15005, -kPi / 2},
+  const std::vector<Dh> rows = {{0, 0, kPi / 2},      {0.4318, 0, 0},   {0.0203, 0.15005, -kPi / 2},
                                 {0, 0.4318, kPi / 2}, {0, 0, -kPi / 2}, {0, 0, 0}};
   const double deg = kPi / 180.0;
   const std::vector<double> lower = {-160 * deg, -45 * deg,  -225 * deg,

@@ -12,12 +12,12 @@
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "ik_test_util.h"
 #include "kinematics/ik/analytic.h"
 #include "kinematics/ik/ik.h"
 #include "kinematics/ik/subproblems.h"
 #include "kinematics/rotation.h"
 #include "kinematics/samples.h"
-#include "ik_test_util.h"
 
 namespace kin {
 namespace {
@@ -44,8 +44,7 @@ TEST(Subproblems, OneRecoversTheAngle) {
     const Eigen::Vector3d p1 = RandomVector(rng);
     const double theta = rng.Uniform(-kPi, kPi);
     bool degenerate = false;
-    const double t =
-        ik_internal::Subproblem1(k, p1, AxisRotation(k, theta) * p1, 0.0, &degenerate);
+    const double t = ik_internal::Subproblem1(k, p1, AxisRotation(k, theta) * p1, 0.0, &degenerate);
     EXPECT_FALSE(degenerate);
     EXPECT_LT(AngleGap(t, theta), 1e-9);
   }
@@ -84,9 +83,8 @@ TEST(Subproblems, ThreeAndFourFindTheAngleAndOnlySolutions) {
     }
     EXPECT_TRUE(found) << "subproblem 4 missed theta " << theta;
     // Beyond reach: no solution.
-    EXPECT_EQ(ik_internal::Subproblem3(k, p1, p2, p1.norm() + p2.norm() + 0.1, 0.0, out,
-                                       &degenerate),
-              0);
+    EXPECT_EQ(
+        ik_internal::Subproblem3(k, p1, p2, p1.norm() + p2.norm() + 0.1, 0.0, out, &degenerate), 0);
   }
 }
 
@@ -167,11 +165,10 @@ int CheckAllSolutions(const Model& model, const std::string& tip, const Eigen::V
     previous = distance;
     generating = generating || JointGap(model, frames, s, q) < 1e-6;
   }
-  EXPECT_TRUE(generating || !expect_generating) << "the generating configuration is not among the "
-                          << r->solutions.size() << " solutions";
+  EXPECT_TRUE(generating || !expect_generating)
+      << "the generating configuration is not among the " << r->solutions.size() << " solutions";
   if (expected_total > 0) {
-    EXPECT_EQ(static_cast<int>(r->solutions.size()) + r->solutions_outside_limits,
-              expected_total);
+    EXPECT_EQ(static_cast<int>(r->solutions.size()) + r->solutions_outside_limits, expected_total);
   }
   if (!r->solutions.empty()) {
     EXPECT_TRUE(r->converged);
@@ -320,9 +317,9 @@ TEST(Analytic, NearSingularPosesStillGiveVerifiedSolutions) {
   for (double q5 : {1e-4, 1e-6, 1e-8}) {
     Eigen::VectorXd q(6);
     q << -0.4, -1.3, 1.1, 0.2, q5, -0.6;
-    EXPECT_GE(CheckAllSolutions(*model, "tool0", q, NeutralConfiguration(*model), 0, nullptr,
-                                q5 >= 1e-4),
-              1);
+    EXPECT_GE(
+        CheckAllSolutions(*model, "tool0", q, NeutralConfiguration(*model), 0, nullptr, q5 >= 1e-4),
+        1);
   }
   // Shoulder: the wrist nearly over joint 1's axis is not reachable by the UR5 (its shoulder
   // offset d4), so elbow-stretched poses stand in: near the boundary of the workspace.
@@ -482,8 +479,7 @@ TEST(Analytic, SevenJointArmSampledByOneJoint) {
   int spread = 0;
   for (const char* joint : {"", "joint7"}) {
     for (int i = 0; i < 20; ++i) {
-      const Eigen::VectorXd q =
-          iktest::RandomOn(*model, frames, NeutralConfiguration(*model), rng);
+      const Eigen::VectorXd q = iktest::RandomOn(*model, frames, NeutralConfiguration(*model), rng);
       IkRequest request = PoseRequest(*model, q, "flange", NeutralConfiguration(*model));
       request.redundancy_samples = 16;
       request.redundancy_joint = joint;
@@ -542,8 +538,7 @@ TEST(Analytic, SharedSevenJointArms) {
     Rng rng(27);
     IkWorkspace ws(*model);
     for (int i = 0; i < 10; ++i) {
-      const Eigen::VectorXd q =
-          iktest::RandomOn(*model, frames, NeutralConfiguration(*model), rng);
+      const Eigen::VectorXd q = iktest::RandomOn(*model, frames, NeutralConfiguration(*model), rng);
       IkRequest request = PoseRequest(*model, q, arm.tip, q);
       request.tips = {arm.tip};
       request.redundancy_samples = 16;
@@ -588,8 +583,7 @@ TEST(DescribeChain, NamesTheClassOrTheMissingProperty) {
   ASSERT_TRUE(d.ok());
   EXPECT_EQ(d->geometry, ChainGeometry::kTwoLinkPlanar);
 
-  EXPECT_EQ(DescribeChain(*ur5, "", "no_such_frame").status().code(),
-            absl::StatusCode::kNotFound);
+  EXPECT_EQ(DescribeChain(*ur5, "", "no_such_frame").status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(DescribeChain(*ur5, "tool0", "link2").status().code(),
             absl::StatusCode::kInvalidArgument);
 }

@@ -795,8 +795,7 @@ TEST(QuaternionTolerance, RoundedQuaternionsAreAcceptedAndNormalized) {
   r = SolveIk(*model, ws, request);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_NE(r.status().message().find("targets[0].orientation"), std::string::npos)
-      << r.status();
+  EXPECT_NE(r.status().message().find("targets[0].orientation"), std::string::npos) << r.status();
   EXPECT_NE(r.status().message().find("norm 1.002"), std::string::npos) << r.status();
   EXPECT_NE(r.status().message().find("0.001"), std::string::npos) << r.status();
 }

@@ -88,11 +88,10 @@ bool FullPoseTarget(const IkWorkspace& ws, Pose* target, std::string* why) {
     return false;
   }
   if (t.general) {
-    const bool boxed = (t.position_lower.array() != 0.0).any() ||
-                       (t.position_upper.array() != 0.0).any() ||
-                       (t.orientation_lower.array() != 0.0).any() ||
-                       (t.orientation_upper.array() != 0.0).any() || t.position_axes != 7 ||
-                       t.orientation_axes != 7;
+    const bool boxed =
+        (t.position_lower.array() != 0.0).any() || (t.position_upper.array() != 0.0).any() ||
+        (t.orientation_lower.array() != 0.0).any() || (t.orientation_upper.array() != 0.0).any() ||
+        t.position_axes != 7 || t.orientation_axes != 7;
     if (t.has_cone || t.has_look_at || boxed) {
       *why = "targets[0] has bounds, a cone or a look-at (the closed form solves exact poses)";
       return false;
@@ -114,8 +113,7 @@ bool FullPoseTarget(const IkWorkspace& ws, Pose* target, std::string* why) {
 // Collects the verified solutions of a solve.
 class Collector {
  public:
-  Collector(const Model& model, IkWorkspace& ws, const Settings& settings,
-            const IkRequest& request)
+  Collector(const Model& model, IkWorkspace& ws, const Settings& settings, const IkRequest& request)
       : model_(model), ws_(ws), settings_(settings), request_(request) {
     solutions_.reserve(16);
     distances_.reserve(16);
@@ -198,8 +196,8 @@ class Collector {
 
 // Solves the six lines of `lines` (the chain with column `fixed_col` at `fixed_value`, or none)
 // for `target`; candidates go to `collector`. Returns the classification (kNone: not solved).
-Classified SolveSix(IkWorkspace& ws, const ChainLines& lines,
-                    const Pose& target, int fixed_col, double fixed_value, Collector& collector) {
+Classified SolveSix(IkWorkspace& ws, const ChainLines& lines, const Pose& target, int fixed_col,
+                    double fixed_value, Collector& collector) {
   const std::array<Line, 6> six = FirstSix(lines);
   const Classified c = Classify(six, nullptr);
   if (c.geometry == ChainGeometry::kNone) return c;
@@ -257,8 +255,7 @@ std::string JointNames(const Model& model, const ChainLines& lines) {
 // self-motion hardly moves, like an elbow between a spherical shoulder and wrist, would need its
 // exact value). -1 and `why` (or `status` for a bad request) when none.
 int ChooseRedundancyColumn(const Model& model, IkWorkspace& ws, const Settings& settings,
-                           const std::string& requested, std::string* why,
-                           absl::Status* status) {
+                           const std::string& requested, std::string* why, absl::Status* status) {
   ChainLines all;
   if (!ReadChainLines(model, ws, -1, 0.0, &all, why)) return -1;
   if (!requested.empty()) {
@@ -271,9 +268,9 @@ int ChooseRedundancyColumn(const Model& model, IkWorkspace& ws, const Settings& 
     for (int i = 0; i < all.n; ++i) {
       if (all.frame[i] == f->value) return all.col[i];
     }
-    *status = absl::InvalidArgumentError(absl::StrCat(
-        "redundancy_joint: '", requested, "' is not one of the chain's moving joints (",
-        JointNames(model, all), ")"));
+    *status = absl::InvalidArgumentError(absl::StrCat("redundancy_joint: '", requested,
+                                                      "' is not one of the chain's moving joints (",
+                                                      JointNames(model, all), ")"));
     return -1;
   }
   Evaluate(model, ws, settings, ws.q_seed, ws.error);
@@ -335,7 +332,8 @@ absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws, const Settings& 
   } else {
     if (!required) return absl::CancelledError();  // 7 joints: the iterative default is nearer
     absl::Status status;
-    const int column = ChooseRedundancyColumn(model, ws, settings, request.redundancy_joint, &why, &status);
+    const int column =
+        ChooseRedundancyColumn(model, ws, settings, request.redundancy_joint, &why, &status);
     if (!status.ok()) return status;
     if (column < 0) return refuse(why);
     result->redundancy_joint = model.joint_names[ws.columns[column].frame];
@@ -388,8 +386,8 @@ absl::StatusOr<ChainDescription> DescribeChain(const Model& model, std::string_v
     bool revolute = true;
     for (int32_t k = task.path_begin; k < task.path_end; ++k) {
       const int f = ws.path[k].frame;
-      revolute = revolute && model.joint_type[f] == JointType::kRevolute &&
-                 model.mimic_leader[f] < 0;
+      revolute =
+          revolute && model.joint_type[f] == JointType::kRevolute && model.mimic_leader[f] < 0;
     }
     if (revolute) {
       out.geometry = ChainGeometry::kTwoLinkPlanar;
@@ -419,7 +417,8 @@ absl::StatusOr<ChainDescription> DescribeChain(const Model& model, std::string_v
     return out;
   }
   absl::Status status;
-  const int column = ik_internal::ChooseRedundancyColumn(model, ws, ik_internal::Settings(), "", &why, &status);
+  const int column =
+      ik_internal::ChooseRedundancyColumn(model, ws, ik_internal::Settings(), "", &why, &status);
   if (column < 0) {
     out.reason = why;
     return out;

@@ -37,7 +37,7 @@ namespace kin {
 
 // ChainGeometry: the class of closed form a chain admits.
 enum class ChainGeometry {
-  kNone,  // no closed form (ChainDescription::reason says which property is missing)
+  kNone,           // no closed form (ChainDescription::reason says which property is missing)
   kTwoLinkPlanar,  // two parallel revolute joints, position only (IkMethod::kAnalytic2Link)
   kSphericalWristParallel,
   kSphericalWristIntersecting,

@@ -13,7 +13,8 @@
 //     R_14 = R_01^T R_06 R_56^T R_45^T = rot(h2, t2 + t3 + t4)   subproblem 1 -> the sum
 //     |p[2] + rot(h3, t3) p[3]| = |R_01^T w - p[1] - R_14 p[4]|   subproblem 3 -> t3 (2)
 //     rot(h2, t2) (p[2] + R_23 p[3]) = that vector                subproblem 1 -> t2
-//   spherical wrist (axes 4, 5, 6 meet: p[4] = p[5] = 0), wrist centre pw = p_0T - R_06 p[6] - p[0]:
+//   spherical wrist (axes 4, 5, 6 meet: p[4] = p[5] = 0), wrist centre pw = p_0T - R_06 p[6] -
+//   p[0]:
 //     parallel (h2 = h3):
 //       h2 . rot(h1, -t1) pw = h2 . (p[1] + p[2] + p[3])          subproblem 4 -> t1 (2)
 //       |p[2] + rot(h3, t3) p[3]| = |rot(h1, -t1) pw - p[1]|      subproblem 3 -> t3 (2)
@@ -234,8 +235,8 @@ struct Enumeration {
     const std::array<Vector3d, 7>& p = k.p;
     double s1[2];
     bool deg = false;
-    const int n1 = Subproblem4(k.h[1], k.h[0], pw, k.h[1].dot(p[1] + p[2] + p[3]), -fb[0], s1,
-                               &deg);
+    const int n1 =
+        Subproblem4(k.h[1], k.h[0], pw, k.h[1].dot(p[1] + p[2] + p[3]), -fb[0], s1, &deg);
     for (int i = 0; i < n1; ++i) {
       std::array<double, 6> t{};
       t[0] = -s1[i];

@@ -30,11 +30,11 @@ struct Line {
 
 // ChainLines: the moving joints of a one-target chain, base to tip.
 struct ChainLines {
-  int n = 0;                    // moving joints (6, or 7 for a redundant arm)
-  std::array<Line, 7> lines;    // base to tip
-  std::array<int32_t, 7> col;   // their columns in IkWorkspace::columns
-  std::array<int32_t, 7> frame; // the frames their joints move
-  Pose tool;                    // world pose of the tool at the zero configuration
+  int n = 0;                     // moving joints (6, or 7 for a redundant arm)
+  std::array<Line, 7> lines;     // base to tip
+  std::array<int32_t, 7> col;    // their columns in IkWorkspace::columns
+  std::array<int32_t, 7> frame;  // the frames their joints move
+  Pose tool;                     // world pose of the tool at the zero configuration
 };
 
 // Kin6: the kinematic parameters a 6R solver reads (IK-Geo's H and P): unit axes h[i] at the

@@ -82,8 +82,8 @@ absl::Status ValidateScalars(const IkRequest& r) {
         absl::StrCat("max_attempt_iterations must be >= 0, got ", r.max_attempt_iterations));
   }
   if (r.redundancy_samples < 1 || r.redundancy_samples > 4096) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "redundancy_samples must be in [1, 4096], got ", r.redundancy_samples));
+    return absl::InvalidArgumentError(
+        absl::StrCat("redundancy_samples must be in [1, 4096], got ", r.redundancy_samples));
   }
   if (r.max_restarts < 0) {
     return absl::InvalidArgumentError(
@@ -181,8 +181,8 @@ absl::Status CheckMethodSupports(const IkWorkspace& ws, const IkRequest& r) {
         " has no step metric; use damped_least_squares, pseudoinverse or jacobian_transpose"));
   }
   if (analytic && (ws.levels.size() > 1 || HasObjectives(r.objectives))) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "method ", method, ": priorities and objectives need an iterative method"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("method ", method, ": priorities and objectives need an iterative method"));
   }
   return absl::OkStatus();
 }
@@ -473,9 +473,9 @@ void SolveIterative(const Model& model, IkWorkspace& ws, const IkRequest& reques
 // answered; false (result untouched) when it does not apply or no solution qualifies.
 bool TryClosedForm(const Model& model, IkWorkspace& ws, const IkRequest& request,
                    const Settings& settings, absl::Time start, IkResult* result) {
-  if (request.method != IkMethod::kDampedLeastSquares || !request.closed_form ||
-      ws.cols != 6 || ws.tasks.size() != 1 || HasObjectives(request.objectives) ||
-      !request.joint_weights.empty() || request.max_iterations <= 0 || request.deadline <= start) {
+  if (request.method != IkMethod::kDampedLeastSquares || !request.closed_form || ws.cols != 6 ||
+      ws.tasks.size() != 1 || HasObjectives(request.objectives) || !request.joint_weights.empty() ||
+      request.max_iterations <= 0 || request.deadline <= start) {
     return false;
   }
   IkResult closed;

@@ -154,11 +154,10 @@ absl::Status ResolvePosition(const IkTarget& target, const std::string& field, T
 absl::Status CheckUnitQuaternion(const Eigen::Quaterniond& quat, const std::string& field) {
   const double norm = quat.coeffs().norm();
   if (!quat.coeffs().allFinite() || !IsUnitQuaternion(quat)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("%s = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g; "
-                        "accepted within %g of 1, then normalized)",
-                        field, quat.w(), quat.x(), quat.y(), quat.z(), norm,
-                        kUnitQuaternionTolerance));
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s = (w %g, x %g, y %g, z %g) is not a unit quaternion (norm %.9g; "
+        "accepted within %g of 1, then normalized)",
+        field, quat.w(), quat.x(), quat.y(), quat.z(), norm, kUnitQuaternionTolerance));
   }
   return absl::OkStatus();
 }
