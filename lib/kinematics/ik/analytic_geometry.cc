@@ -75,7 +75,7 @@ Vector3d NearestPoint(const Line* const* lines, int n, double* max_distance) {
     a += proj;
     b += proj * lines[i]->point;
   }
-  const Vector3d x = a.ldlt().solve(b);
+  Vector3d x = a.ldlt().solve(b);
   *max_distance = 0.0;
   for (int i = 0; i < n; ++i) {
     *max_distance = std::max(*max_distance, PointLineDistance(x, *lines[i]));
