@@ -53,28 +53,6 @@ std::array<Line, 6> FirstSix(const ChainLines& lines) {
   return six;
 }
 
-// Value equal to `value` modulo 2 pi within [lower, upper], nearest to `seed`; false when none.
-bool FitAngle(double value, double seed, double lower, double upper, double* out) {
-  double best = value + 2.0 * kPi * std::round((seed - value) / (2.0 * kPi));
-  if (best >= lower && best <= upper) {
-    *out = best;
-    return true;
-  }
-  // The nearest representative is outside: the next ones toward the range.
-  double chosen = std::numeric_limits<double>::quiet_NaN();
-  double distance = std::numeric_limits<double>::infinity();
-  for (int k = -2; k <= 2; ++k) {
-    const double v = best + 2.0 * kPi * k;
-    if (v >= lower && v <= upper && std::abs(v - seed) < distance) {
-      distance = std::abs(v - seed);
-      chosen = v;
-    }
-  }
-  if (std::isnan(chosen)) return false;
-  *out = chosen;
-  return true;
-}
-
 // The world pose the tool must reach, when the request's target is one the closed form takes
 // (ws.world_T_frame current for the reference frame); otherwise false and `why`.
 bool FullPoseTarget(const IkWorkspace& ws, Pose* target, std::string* why) {

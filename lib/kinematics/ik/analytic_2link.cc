@@ -25,32 +25,6 @@ namespace kin {
 namespace ik_internal {
 namespace {
 
-// Value equal to `value` modulo 2 pi that is within [lower, upper] and nearest to `seed`
-// (nearest to seed when unbounded). False when no such value exists.
-bool FitAngle(double value, double seed, double lower, double upper, double* out) {
-  // Nearest to the seed first.
-  double best = value + 2.0 * kPi * std::round((seed - value) / (2.0 * kPi));
-  if (best >= lower && best <= upper) {
-    *out = best;
-    return true;
-  }
-  double chosen = std::numeric_limits<double>::quiet_NaN();
-  double distance = std::numeric_limits<double>::infinity();
-  for (int k = -3; k <= 3; ++k) {
-    const double v = best + 2.0 * kPi * k;
-    if (v >= lower && v <= upper && std::abs(v - seed) < distance) {
-      distance = std::abs(v - seed);
-      chosen = v;
-    }
-  }
-  if (std::isnan(chosen)) {
-    *out = std::min(std::max(best, lower), upper);
-    return false;
-  }
-  *out = chosen;
-  return true;
-}
-
 absl::Status ShapeError(const std::string& why) {
   return absl::InvalidArgumentError(absl::StrCat(
       "method analytic_2link needs one position target moved by exactly two parallel revolute "

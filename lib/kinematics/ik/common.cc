@@ -510,5 +510,29 @@ void RotateBall(const Model& model, const IkWorkspace& ws, int c,
   if (respect_limits) internal::ClampBallRotation(model, col.v, p);
 }
 
+bool FitAngle(double value, double seed, double lower, double upper, double* out) {
+  // Nearest to the seed first.
+  double best = value + 2.0 * kPi * std::round((seed - value) / (2.0 * kPi));
+  if (best >= lower && best <= upper) {
+    *out = best;
+    return true;
+  }
+  double chosen = std::numeric_limits<double>::quiet_NaN();
+  double distance = std::numeric_limits<double>::infinity();
+  for (int k = -3; k <= 3; ++k) {
+    const double v = best + 2.0 * kPi * k;
+    if (v >= lower && v <= upper && std::abs(v - seed) < distance) {
+      distance = std::abs(v - seed);
+      chosen = v;
+    }
+  }
+  if (std::isnan(chosen)) {
+    *out = std::min(std::max(best, lower), upper);
+    return false;
+  }
+  *out = chosen;
+  return true;
+}
+
 }  // namespace ik_internal
 }  // namespace kin

@@ -344,6 +344,13 @@ void PrepareFabrik(const Model& model, IkWorkspace& ws);
 [[nodiscard]] absl::Status Analytic2Link(const Model& model, IkWorkspace& ws,
                                          const Settings& settings, IkResult* result);
 
+// FitAngle
+//
+// The value equal to `value` modulo 2 pi within [lower, upper] nearest to `seed` (nearest to
+// the seed when unbounded) into *out; false when none exists (*out is then `value`'s nearest
+// representative clamped into the range).
+bool FitAngle(double value, double seed, double lower, double upper, double* out);
+
 // SolveAnalytic (analytic.cc)
 //
 // Method analytic: every closed-form solution of the request's one full-pose target into
