@@ -58,14 +58,9 @@ std::vector<double> Values(const v1::Configuration& c) {
 class AnalyticTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    server_ = new testing::ServerProcess({"--max_ik_timeout_ms=5000", "--log_errors=false"});
-    ASSERT_TRUE(server_->ok()) << "kinematics-server did not start";
+    server_ = testing::StartSharedServer({"--max_ik_timeout_ms=5000", "--log_errors=false"});
   }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-    server_ = nullptr;
-  }
+  static void TearDownTestSuite() { testing::StopSharedServer(server_); }
   void SetUp() override {
     ASSERT_NE(server_, nullptr);
     client_ = std::make_unique<KinematicsClient>(server_->address());

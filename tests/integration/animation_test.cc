@@ -89,14 +89,9 @@ Eigen::Quaterniond RandomUnitQuaternion(std::mt19937& rng) {
 class AnimationTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    server_ = new ServerProcess({"--max_batch=5000", "--log_errors=false"});
-    ASSERT_TRUE(server_->ok()) << "kinematics-server did not start";
+    server_ = testing::StartSharedServer({"--max_batch=5000", "--log_errors=false"});
   }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-    server_ = nullptr;
-  }
+  static void TearDownTestSuite() { testing::StopSharedServer(server_); }
   void SetUp() override {
     ASSERT_NE(server_, nullptr);
     client_ = std::make_unique<KinematicsClient>(server_->address());

@@ -37,9 +37,8 @@ namespace v1 = ::kinematics::v1;
 const std::string kCli = testing::CliBinary();
 
 std::pair<int, std::string> RunCli(const std::string& command) {
-  std::string out;
-  const int status = testing::RunCommand(command, &out);
-  return {status, out};
+  testing::CommandResult r = testing::RunAll(command);
+  return {r.status, std::move(r.output)};
 }
 
 // Numbers as a JSON list.

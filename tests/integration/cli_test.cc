@@ -30,9 +30,8 @@ namespace v1 = ::kinematics::v1;
 
 // Runs `command` with a shell, stderr into stdout; returns {exit status, output}.
 std::pair<int, std::string> RunCli(const std::string& command) {
-  std::string out;
-  const int status = testing::RunCommand(command, &out);
-  return {status, out};
+  testing::CommandResult r = testing::RunAll(command);
+  return {r.status, std::move(r.output)};
 }
 
 // The commands and, for each, flags its help must list (written here, not read from the CLI).

@@ -70,15 +70,10 @@ void AddConflictingTargets(v1::IkProblem* problem) {
 class ServiceTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    server_ = new ServerProcess(
+    server_ = testing::StartSharedServer(
         {"--max_batch=5000", "--max_dof=100", "--max_ik_timeout_ms=5000", "--log_errors=false"});
-    ASSERT_TRUE(server_->ok()) << "kinematics-server did not start";
   }
-  static void TearDownTestSuite() {
-    EXPECT_EQ(server_->Stop(), 0);
-    delete server_;
-    server_ = nullptr;
-  }
+  static void TearDownTestSuite() { testing::StopSharedServer(server_); }
   void SetUp() override {
     ASSERT_NE(server_, nullptr);
     client_ = std::make_unique<KinematicsClient>(server_->address());

@@ -53,6 +53,12 @@ int RunCommand(const std::string& command, std::string* output, Capture capture)
   return -1;
 }
 
+CommandResult RunAll(const std::string& command) {
+  CommandResult r;
+  r.status = RunCommand(command, &r.output);
+  return r;
+}
+
 CommandResult RunStdout(const std::string& command) {
   CommandResult result;
   result.status = RunCommand(command, &result.output, Capture::kStdout);

@@ -43,6 +43,8 @@ struct CommandResult {
   std::string output;
 };
 CommandResult RunStdout(const std::string& command);
+// A command's exit status (as RunCommand's) and its stdout and stderr together.
+CommandResult RunAll(const std::string& command);
 
 // The shared models directory ($KIN_MODELS_DIR, else the one next to the checkout); "" when it
 // is absent (tests that need it skip, saying so).

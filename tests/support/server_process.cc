@@ -207,4 +207,21 @@ double ServerProcess::CpuSeconds() const {
   return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
+ServerProcess* StartSharedServer(std::vector<std::string> flags) {
+  auto* server = new ServerProcess(std::move(flags));
+  if (!server->ok()) {
+    ADD_FAILURE() << "kinematics-server did not start: " << server->log();
+    delete server;
+    return nullptr;
+  }
+  return server;
+}
+
+void StopSharedServer(ServerProcess*& server) {
+  if (server == nullptr) return;
+  EXPECT_EQ(server->Stop(), 0) << server->log();
+  delete server;
+  server = nullptr;
+}
+
 }  // namespace kin::testing

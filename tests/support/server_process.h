@@ -92,6 +92,12 @@ class ServerProcess {
   int status_ = 0;
 };
 
+// StartSharedServer / StopSharedServer: the server a whole test suite shares, for its
+// SetUpTestSuite / TearDownTestSuite. Start adds a test failure when the server does not start
+// (the suite's tests then fail on a null server); Stop expects a clean exit and resets it.
+ServerProcess* StartSharedServer(std::vector<std::string> flags);
+void StopSharedServer(ServerProcess*& server);
+
 }  // namespace kin::testing
 
 #endif  // KINEMATICS_TESTS_SUPPORT_SERVER_PROCESS_H_
