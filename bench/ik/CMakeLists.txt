@@ -1,12 +1,13 @@
 # kin-ikbench: the IK benchmarks, ours vs Orocos KDL (or ours under another setting) in the same
-# binary; one mode per source file (protocol, posture, priorities, sessions).
+# binary; one mode per source file (protocol, posture, priorities, sessions, analytic).
 add_executable(kin-ikbench
   ik_bench.cc
   bench_common.cc
   bench_protocol.cc
   bench_posture.cc
   bench_priorities.cc
-  bench_sessions.cc)
+  bench_sessions.cc
+  bench_analytic.cc)
 target_include_directories(kin-ikbench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(kin-ikbench PRIVATE kin_lib kin_kdl_peer absl::time absl::strings
                       absl::str_format absl::status absl::statusor)

@@ -45,7 +45,64 @@ std::vector<ChainSpec> SharedChains(const std::string& models) {
   };
 }
 
+std::vector<ChainSpec> SampleChains() {
+  return {
+      {"ur5_dh", "", "base_link", "tool0", "ur5_dh"},
+      {"puma560_dh", "", "base_link", "flange", "puma560_dh"},
+      {"iiwa14_dh", "", "base_link", "flange", "iiwa14_dh"},
+  };
+}
+
 namespace {
+
+absl::StatusOr<kin::Skeleton> SampleSkeleton(const std::string& name) {
+  if (name.empty()) return kin::samples::PlanarTwoLink();
+  if (name == "ur5_dh") return kin::samples::Ur5Dh();
+  if (name == "puma560_dh") return kin::samples::Puma560Dh();
+  if (name == "iiwa14_dh") return kin::samples::Iiwa14Dh();
+  return absl::InvalidArgumentError(absl::StrCat("unknown sample '", name, "'"));
+}
+
+// KDL's chain base -> tip from the skeleton's frames (a fixed segment for each rest placement,
+// then a segment for the joint about its axis), as kdl_parser builds one from a URDF. Revolute,
+// prismatic and fixed frames only; false otherwise.
+bool KdlChainFromSkeleton(const kin::Skeleton& skeleton, const std::string& base,
+                          const std::string& tip, KDL::Chain* chain) {
+  std::vector<const kin::FrameSpec*> path;
+  for (std::string name = tip; name != base;) {
+    const kin::FrameSpec* found = nullptr;
+    for (const kin::FrameSpec& f : skeleton.frames) {
+      if (f.name == name) found = &f;
+    }
+    if (found == nullptr || found->parent.empty() || found->mimic.has_value()) return false;
+    path.insert(path.begin(), found);
+    name = found->parent;
+  }
+  *chain = KDL::Chain();
+  for (const kin::FrameSpec* f : path) {
+    const Eigen::Matrix3d r = f->orientation.normalized().toRotationMatrix();
+    KDL::Frame rest;
+    for (int i = 0; i < 3; ++i) {
+      rest.p(i) = f->position[i];
+      for (int j = 0; j < 3; ++j) rest.M(i, j) = r(i, j);
+    }
+    chain->addSegment(KDL::Segment(f->name + "_rest", KDL::Joint(KDL::Joint::None), rest));
+    if (f->type == kin::JointType::kFixed) continue;
+    const Eigen::Vector3d a = f->axis.normalized();
+    const KDL::Vector axis(a.x(), a.y(), a.z());
+    KDL::Joint::JointType type;
+    if (f->type == kin::JointType::kRevolute) {
+      type = KDL::Joint::RotAxis;
+    } else if (f->type == kin::JointType::kPrismatic) {
+      type = KDL::Joint::TransAxis;
+    } else {
+      return false;
+    }
+    const std::string joint = f->joint_name.empty() ? f->name : f->joint_name;
+    chain->addSegment(KDL::Segment(f->name, KDL::Joint(joint, KDL::Vector::Zero(), axis, type)));
+  }
+  return true;
+}
 
 std::string Stem(const std::string& path) {
   const size_t slash = path.find_last_of('/');
@@ -103,7 +160,9 @@ absl::Status BuildProblem(const ChainSpec& spec, int samples, uint64_t seed, Pro
   p->spec = spec;
   kin::Skeleton skeleton;
   if (spec.urdf.empty()) {
-    skeleton = kin::samples::PlanarTwoLink();
+    absl::StatusOr<kin::Skeleton> s = SampleSkeleton(spec.sample);
+    if (!s.ok()) return s.status();
+    skeleton = *std::move(s);
   } else {
     absl::StatusOr<kin::Skeleton> s = kin::LoadUrdfFile(spec.urdf);
     if (!s.ok()) return s.status();
@@ -150,11 +209,18 @@ absl::Status BuildProblem(const ChainSpec& spec, int samples, uint64_t seed, Pro
     p->base_T_tip.push_back(*bt);
     p->world_T_tip.push_back(*wt);
   }
-  if (spec.urdf.empty()) return absl::OkStatus();
-  KDL::Tree tree;
-  if (!kdl_parser::treeFromFile(spec.urdf, tree) ||
-      !tree.getChain(spec.base, spec.tip, p->kdl_chain)) {
-    return absl::OkStatus();  // no KDL peer for this chain
+  if (spec.urdf.empty()) {
+    // The planar sample has no KDL peer (its protocol is position-only); the DH samples do.
+    if (spec.sample.empty() ||
+        !KdlChainFromSkeleton(skeleton, spec.base, spec.tip, &p->kdl_chain)) {
+      return absl::OkStatus();
+    }
+  } else {
+    KDL::Tree tree;
+    if (!kdl_parser::treeFromFile(spec.urdf, tree) ||
+        !tree.getChain(spec.base, spec.tip, p->kdl_chain)) {
+      return absl::OkStatus();  // no KDL peer for this chain
+    }
   }
   const unsigned nj = p->kdl_chain.getNrOfJoints();
   p->kdl_min.resize(nj);
@@ -255,10 +321,19 @@ KDL::Frame ToKdl(const kin::Pose& pose) {
   return frame;
 }
 
-bool KdlFrameMatches(const KDL::Frame& got, const KDL::Frame& want) {
+kin::Pose FromKdlFrame(const KDL::Frame& frame) {
+  kin::Pose pose;
+  for (int r = 0; r < 3; ++r) {
+    pose.translation[r] = frame.p(r);
+    for (int c = 0; c < 3; ++c) pose.rotation(r, c) = frame.M(r, c);
+  }
+  return pose;
+}
+
+bool KdlFrameMatches(const KDL::Frame& got, const KDL::Frame& want, double tolerance) {
   const KDL::Twist d = KDL::diff(want, got);
   for (int i = 0; i < 6; ++i) {
-    if (std::abs(d[i]) > kTolerance) return false;
+    if (!(std::abs(d[i]) <= tolerance)) return false;
   }
   return true;
 }
@@ -321,6 +396,14 @@ double Median(std::vector<double> v) {
 double Max(const std::vector<double>& v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   return *std::max_element(v.begin(), v.end());
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const size_t rank =
+      std::min(v.size() - 1, static_cast<size_t>(std::ceil(p * v.size())) - (p > 0.0 ? 1 : 0));
+  std::nth_element(v.begin(), v.begin() + rank, v.end());
+  return v[rank];
 }
 
 Row& Row::Add(const std::string& key, const std::string& value) {

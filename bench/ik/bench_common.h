@@ -39,7 +39,7 @@ inline constexpr double kTolerance = 1e-5;
 //
 // The command line (see ik_bench.cc for the flags).
 struct Options {
-  std::string mode = "protocol";  // protocol, posture, priorities, sessions
+  std::string mode = "protocol";  // protocol, posture, priorities, sessions, analytic
   int samples = 10000;
   int slow_samples = -1;  // resolved to min(samples, 1000)
   int steps = 10000;      // sessions: path length
@@ -52,19 +52,33 @@ struct Options {
   double budget_ms = 5.0;            // 0: no clock, at most 5000 iterations per solve
   double posture_weight = 1.0;
   uint64_t seed = 42;
+  // analytic: the success tolerance (m and rad, per component), the 7-DOF redundancy samples,
+  // the fixed budget of the numeric solver's distinct-solution count (CPU microseconds), and
+  // --verbose (every failing sample on stderr).
+  double tolerance = 1e-10;
+  int redundancy_samples = 32;
+  double numeric_budget_us = 1000.0;
+  bool verbose = false;
   // Chains given on the command line (--urdf / --base / --tip / --name, or --chains FILE);
   // when empty, the mode's shared chains.
   std::string urdf, base, tip, name, chains_file;
 };
 
-// ChainSpec: one chain to benchmark. `urdf` is a path; empty means the built-in planar 2-link
-// sample (samples::PlanarTwoLink, base "base", tip "tip").
+// ChainSpec: one chain to benchmark. `urdf` is a path; empty means the built-in sample named
+// `sample` (SampleSkeleton), by default the planar 2-link arm (samples::PlanarTwoLink, base
+// "base", tip "tip").
 struct ChainSpec {
   std::string name;
   std::string urdf;
   std::string base;
   std::string tip;
+  // With urdf empty: "" (planar 2-link), "ur5_dh", "puma560_dh" or "iiwa14_dh".
+  std::string sample = "";
 };
+
+// The built-in DH samples as chains: ur5_dh, puma560_dh (6 DOF), iiwa14_dh (7 DOF), each from
+// its root "base_link" to its tip.
+std::vector<ChainSpec> SampleChains();
 
 // The shared chains of docs/ik.md (models under `models`/urdf).
 std::vector<ChainSpec> SharedChains(const std::string& models);
@@ -89,7 +103,8 @@ struct Problem {
   std::vector<Eigen::VectorXd> samples;
   std::vector<kin::Pose> base_T_tip;
   std::vector<kin::Pose> world_T_tip;
-  // KDL's chain base -> tip (absent for the built-in sample or when kdl_parser fails).
+  // KDL's chain base -> tip: from kdl_parser for a URDF, built from the skeleton's frames for a
+  // DH sample; absent for the planar sample or when kdl_parser fails.
   bool has_kdl = false;
   KDL::Chain kdl_chain;
   KDL::JntArray kdl_min, kdl_max;  // unbounded joints: [-pi, pi]
@@ -124,7 +139,11 @@ double ChainDistance(const Problem& p, const Eigen::VectorXd& a, const Eigen::Ve
 
 // KDL helpers.
 KDL::Frame ToKdl(const kin::Pose& pose);
-bool KdlFrameMatches(const KDL::Frame& got, const KDL::Frame& want);
+// Every component of KDL::diff(want, got) within `tolerance` (m, rad). KDL::diff reports a zero
+// rotation below about 1e-8 rad (KDL 1.5): for tighter tolerances compare FromKdlFrame(got) with
+// RotationDeviation instead.
+bool KdlFrameMatches(const KDL::Frame& got, const KDL::Frame& want, double tolerance = kTolerance);
+kin::Pose FromKdlFrame(const KDL::Frame& frame);
 // KDL values into our q (the rest of `q` untouched) and back.
 void FromKdl(const Problem& p, const KDL::JntArray& kq, Eigen::VectorXd& q);
 void ToKdlJoints(const Problem& p, const Eigen::VectorXd& q, KDL::JntArray& kq);
@@ -145,6 +164,8 @@ int64_t BudgetUs(const Options& opt);
 double Mean(const std::vector<double>& v);
 double Median(std::vector<double> v);
 double Max(const std::vector<double>& v);
+// The p-quantile (p in [0, 1], nearest rank) of v; NaN when empty.
+double Percentile(std::vector<double> v, double p);
 
 // Row
 //
@@ -177,6 +198,7 @@ int RunProtocol(const Options& opt);    // bench_protocol.cc
 int RunPosture(const Options& opt);     // bench_posture.cc
 int RunPriorities(const Options& opt);  // bench_priorities.cc
 int RunSessions(const Options& opt);    // bench_sessions.cc
+int RunAnalytic(const Options& opt);    // bench_analytic.cc
 
 }  // namespace kin_bench
 

@@ -14,6 +14,9 @@
 // KDL peers (ChainIkSolverPos_NR_JL and _LMA, single shot and with random restarts "_rr" until
 // the budget) solve the same base_T_tip targets on KDL's base -> tip chain.
 //
+// --method analytic (only when named; not part of "all") runs the closed form through the same
+// protocol; --mode analytic (bench_analytic.cc) is its full benchmark at 1e-10.
+//
 // --free_axis=z adds, for our methods, 5-DOF targets: the same poses with the rotation about the
 // tip's z axis free (IkTarget.orientation_bounds z in (-inf, inf), x and y 0), verified by FK:
 // position components within 1e-5 m and the angle between the tip's z axis and the target's
@@ -258,7 +261,7 @@ void RunOursBoth(const Problem& p, kin::IkMethod method, TargetKind kind, int sa
 }
 
 void RunChain(const Problem& p, const Options& opt) {
-  if (p.spec.urdf.empty()) {
+  if (p.spec.urdf.empty() && p.spec.sample.empty()) {
     // The lecture's planar arm: position targets only.
     for (kin::IkMethod m : {kin::IkMethod::kAnalytic2Link, kin::IkMethod::kDampedLeastSquares}) {
       if (Wants(opt, kin::IkMethodName(m)))
@@ -270,6 +273,11 @@ void RunChain(const Problem& p, const Options& opt) {
     if (!Wants(opt, kin::IkMethodName(m))) continue;
     RunOursBoth(p, m, TargetKind::kPose, opt.samples, opt);
     if (opt.free_axis != 0) RunOursBoth(p, m, TargetKind::kPoseFreeAxis, opt.samples, opt);
+  }
+  // The closed form (every solution; q is the one nearest the seed) only when asked by name: a
+  // chain without one gives a row with the error. --mode analytic has its full benchmark.
+  if (std::find(opt.methods.begin(), opt.methods.end(), "analytic") != opt.methods.end()) {
+    RunOursBoth(p, kin::IkMethod::kAnalytic, TargetKind::kPose, opt.samples, opt);
   }
   for (kin::IkMethod m :
        {kin::IkMethod::kJacobianTranspose, kin::IkMethod::kCcd, kin::IkMethod::kFabrik}) {

@@ -9,11 +9,14 @@
 //               ChainIkSolverVel_pinv_nso as the peer.
 //   priorities  (bench_priorities.cc) TALOS: both soles at level 0, a hand at level 1, posture.
 //   sessions    (bench_sessions.cc) smooth paths solved step by step from the previous answer.
+//   analytic    (bench_analytic.cc) the closed form (IkMethod::kAnalytic, every solution) at
+//               1e-10, next to our iterative default and KDL in the same run.
 //
 // Usage: kin-ikbench [--mode NAME] [--samples N] [--slow_samples N] [--steps N] [--json]
 //                    [--models DIR] [--chain NAME] [--method NAME[,NAME...]|all] [--protocol P]
 //                    [--free_axis=x|y|z] [--budget_ms MS] [--posture_weight W] [--seed S]
 //                    [--urdf FILE --base LINK --tip LINK [--name NAME]] [--chains FILE]
+//                    [--tolerance T] [--redundancy_samples N] [--numeric_budget_us US] [--verbose]
 // Flags take their value as "--flag value" or "--flag=value"; a malformed value or an unknown
 // flag is an error (exit status 2), never a silent default.
 
@@ -38,13 +41,20 @@ namespace {
 using kin_bench::Options;
 
 constexpr char kUsage[] =
-    "kin-ikbench [--mode protocol|posture|priorities|sessions] [--samples N]\n"
+    "kin-ikbench [--mode protocol|posture|priorities|sessions|analytic] [--samples N]\n"
     "            [--slow_samples N] [--steps N] [--json] [--models DIR] [--chain NAME]\n"
     "            [--method NAME[,NAME...]|all] [--protocol chain|world|both]\n"
     "            [--free_axis=x|y|z] [--budget_ms MS] [--posture_weight W] [--seed S]\n"
     "            [--urdf FILE --base LINK --tip LINK [--name NAME]] [--chains FILE.tsv]\n"
+    "            [--tolerance T] [--redundancy_samples N] [--numeric_budget_us US] [--verbose]\n"
     "  --mode: protocol (default; --method, --protocol, --free_axis, --slow_samples apply),\n"
-    "          posture, priorities (TALOS; --urdf / --chains do not apply), sessions (--steps).\n"
+    "          posture, priorities (TALOS; --urdf / --chains do not apply), sessions (--steps),\n"
+    "          analytic (the closed form with every solution at --tolerance, default 1e-10, vs\n"
+    "          our iterative solver and KDL; --slow_samples: the KDL restart runs;\n"
+    "          --redundancy_samples: 7-DOF, default 32; --numeric_budget_us: the numeric\n"
+    "          solver's fixed budget per target for its distinct-solution count, default 1000;\n"
+    "          --verbose: every failing sample on stderr).\n"
+    "  --method analytic (protocol mode, only when named) runs the closed form in the protocol.\n"
     "  --budget_ms: per solve, default 5; 0: no clock (at most 5000 iterations per solve).\n"
     "  --chains: one chain a line, tab-separated name, urdf, base, tip ('#' comments; relative\n"
     "            urdf paths are relative to the TSV's directory).\n";
@@ -78,7 +88,8 @@ struct Flag {
 
 constexpr char kAll[] = "";
 constexpr char kProtocol[] = "protocol";
-constexpr char kChains[] = "protocol posture sessions";  // the modes that take any chain
+constexpr char kChains[] = "protocol posture sessions analytic";  // modes that take any chain
+constexpr char kAnalytic[] = "analytic";
 
 bool IntFlag(const std::string& v, long min, int* out) {
   long x = 0;
@@ -101,11 +112,11 @@ const std::vector<Flag>& Flags() {
   static const std::vector<Flag> flags = {
       {"mode", true, kAll,
        [](const std::string& v, Options& o) {
-         return OneOf(v, {"protocol", "posture", "priorities", "sessions"}, &o.mode);
+         return OneOf(v, {"protocol", "posture", "priorities", "sessions", "analytic"}, &o.mode);
        }},
-      {"samples", true, "protocol posture priorities",
+      {"samples", true, "protocol posture priorities analytic",
        [](const std::string& v, Options& o) { return IntFlag(v, 1, &o.samples); }},
-      {"slow_samples", true, kProtocol,
+      {"slow_samples", true, "protocol analytic",
        [](const std::string& v, Options& o) { return IntFlag(v, 0, &o.slow_samples); }},
       {"steps", true, "sessions",
        [](const std::string& v, Options& o) { return IntFlag(v, 2, &o.steps); }},
@@ -130,11 +141,11 @@ const std::vector<Flag>& Flags() {
          if (v == "all") return true;
          for (const std::string& m : std::vector<std::string>(absl::StrSplit(v, ','))) {
            std::string name;
-           if (!OneOf(
-                   m,
-                   {"damped_least_squares", "pseudoinverse", "jacobian_transpose", "ccd", "fabrik",
-                    "analytic_2link", "kdl_nr_jl", "kdl_nr_jl_rr", "kdl_lma", "kdl_lma_rr"},
-                   &name)) {
+           if (!OneOf(m,
+                      {"damped_least_squares", "pseudoinverse", "jacobian_transpose", "ccd",
+                       "fabrik", "analytic_2link", "analytic", "kdl_nr_jl", "kdl_nr_jl_rr",
+                       "kdl_lma", "kdl_lma_rr"},
+                      &name)) {
              return false;
            }
            o.methods.push_back(name);
@@ -162,6 +173,23 @@ const std::vector<Flag>& Flags() {
          long x = 0;
          if (!ParseInt(v, 0, &x)) return false;
          o.seed = static_cast<uint64_t>(x);
+         return true;
+       }},
+      {"tolerance", true, kAnalytic,
+       [](const std::string& v, Options& o) {
+         return ParseDouble(v, 0.0, &o.tolerance) && o.tolerance > 0.0;
+       }},
+      {"redundancy_samples", true, kAnalytic,
+       [](const std::string& v, Options& o) {
+         return IntFlag(v, 1, &o.redundancy_samples) && o.redundancy_samples <= 4096;
+       }},
+      {"numeric_budget_us", true, kAnalytic,
+       [](const std::string& v, Options& o) {
+         return ParseDouble(v, 0.0, &o.numeric_budget_us) && o.numeric_budget_us > 0.0;
+       }},
+      {"verbose", false, kAnalytic,
+       [](const std::string&, Options& o) {
+         o.verbose = true;
          return true;
        }},
       {"urdf", true, kChains,
@@ -276,7 +304,8 @@ int main(int argc, char** argv) {
   static const Mode kModes[] = {{"protocol", kin_bench::RunProtocol},
                                 {"posture", kin_bench::RunPosture},
                                 {"priorities", kin_bench::RunPriorities},
-                                {"sessions", kin_bench::RunSessions}};
+                                {"sessions", kin_bench::RunSessions},
+                                {"analytic", kin_bench::RunAnalytic}};
   for (const Mode& mode : kModes) {
     if (opt.mode == mode.name) return mode.run(opt);
   }

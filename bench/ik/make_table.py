@@ -5,7 +5,9 @@ Protocol rows (the default mode) give the TRAC-IK tables of docs/ik.md, preceded
 next to the world + hand-locked protocol and the free-axis runs next to the full pose when the
 rows hold them; the rows of the other
 modes (posture, priorities, sessions) and the protocol's error rows (a method that does not take
-the request) give one table per mode with every field of its rows."""
+the request) give one table per mode with every field of its rows. Rows of --mode analytic give
+the closed-form tables of docs/ik-analytic-bench.md (6 DOF, 7 DOF, KDL with restarts, the chains
+without a closed form, the failing samples)."""
 import json
 import sys
 
@@ -143,3 +145,116 @@ generic_table([r for r in rows if r.get("bench", "protocol") == "protocol" and "
               "Requests a method refused (no row of figures):")
 for mode in ("posture", "priorities", "sessions"):
     generic_table([r for r in rows if r.get("bench") == mode], f"Mode {mode}:")
+
+
+def num(r, key, fmt):
+    return "-" if r is None or r.get(key) is None else format(r[key], fmt)
+
+
+def pct(r, key="success_rate"):
+    return "-" if r is None or r.get(key) is None else f"{r[key]:.2f}"
+
+
+def us(r, key="cpu_mean_us"):
+    return "-" if r is None or r.get(key) is None else f"{r[key]:.1f}"
+
+
+def analytic_tables():
+    """--mode analytic: one line per chain and kind of chain."""
+    arows = [r for r in rows if r.get("bench") == "analytic"]
+    if not arows:
+        return
+    names = []
+    for r in arows:
+        if r["chain"] not in names:
+            names.append(r["chain"])
+
+    def get(chain, variant, **match):
+        for r in arows:
+            if r["chain"] == chain and r["variant"] == variant and all(
+                    r.get(k) == v for k, v in match.items()):
+                return r
+        return None
+
+    def geometry(r):
+        return f"{r['geometry']}{' (reversed)' if r.get('reversed') else ''}"
+
+    six, seven, kdl_rr, none = [], [], [], []
+    for c in names:
+        d = get(c, "describe")
+        a6, a7 = get(c, "analytic"), get(c, "analytic_7dof")
+        dflt, it = get(c, "default", closed_form=True), get(c, "default", closed_form=False)
+        lma, nr = get(c, "kdl_lma"), get(c, "kdl_nr_jl")
+        peers = (f"| {pct(dflt)} / {us(dflt)} / {pct(dflt, 'closed_form_share')} "
+                 f"| {pct(it)} / {us(it)} | {pct(lma)} / {us(lma)} | {pct(nr)} / {us(nr)} |")
+        if a6 is not None:
+            same = get(c, "numeric_count", budget="analytic_mean")
+            fixed = get(c, "numeric_count", budget="fixed")
+            goals = "met" if a6.get("goal_success") and a6.get("goal_cpu") in (True, None) \
+                else "**not met**"
+            six.append(
+                f"| {c} | {geometry(a6)} | {a6['samples']} | {pct(a6)} "
+                f"| {pct(a6, 'all_verified_rate')} | {pct(a6, 'kdl_verified_rate')} "
+                f"| {pct(a6, 'generating_found_rate')} "
+                f"| {num(a6, 'solutions_mean', '.2f')} ({num(a6, 'distinct_mean', '.2f')}) "
+                f"| {num(a6, 'cpu_mean_us', '.2f')} / {num(a6, 'cpu_median_us', '.2f')} / {num(a6, 'cpu_p99_us', '.2f')} "
+                f"| {num(same, 'distinct_mean', '.2f')} | {num(fixed, 'distinct_mean', '.2f')} "
+                f"({fixed['not_in_analytic']}) " + peers + f" {goals} |")
+        elif a7 is not None:
+            seven.append(
+                f"| {c} | {geometry(a7)} | {a7['redundancy_joint']} | {a7['redundancy_samples']} "
+                f"| {a7['samples']} | {pct(a7)} | {pct(a7, 'all_verified_rate')} "
+                f"| {num(a7, 'solutions_mean', '.1f')} | {num(a7, 'coverage_mean', '.3f')} "
+                f"| {num(a7, 'nearest_distance_median', '.3f')} ({num(a7, 'nearest_distance_p90', '.3f')}) "
+                f"| {num(a7, 'nearest_joint_median', '.3f')} | {pct(a7, 'near_rate')} "
+                f"| {num(a7, 'cpu_mean_us', '.1f')} / {num(a7, 'cpu_median_us', '.1f')} / {num(a7, 'cpu_p99_us', '.1f')} "
+                + peers)
+        elif d is not None:
+            none.append(f"| {c} | {d.get('dof', '-')} | {d.get('geometry', '-')} "
+                        f"| {d.get('reason') or d.get('error', '-')} "
+                        f"| {d.get('solve_status', '-')} |")
+        lrr, nrr = get(c, "kdl_lma_rr"), get(c, "kdl_nr_jl_rr")
+        if lrr is not None:
+            kdl_rr.append(f"| {c} | {lrr['samples']} | {pct(lma)} / {us(lma)} "
+                          f"| {num(lma, 'deviation_median', '.1e')} "
+                          f"| {pct(lrr)} / {us(lrr)} | {num(lrr, 'deviation_median', '.1e')} "
+                          f"| {pct(nr)} / {us(nr)} | {num(nr, 'deviation_median', '.1e')} "
+                          f"| {pct(nrr)} / {us(nrr)} | {num(nrr, 'deviation_median', '.1e')} |")
+    peer_head = ("| default (closed_form): success % / CPU µs / % closed form "
+                 "| closed_form = false: success % / CPU µs | KDL LMA: success % / CPU µs "
+                 "| KDL NR_JL: success % / CPU µs |")
+    if six:
+        print("\nClosed form on 6-DOF chains (success = at least one solution, every one verified"
+              " by FK, the generating configuration among them):\n")
+        print("| chain | geometry | samples | success % | all verified % (our FK) "
+              "| all verified % (KDL FK) | generating config found % | solutions mean (distinct) "
+              "| CPU µs mean / median / p99 | numeric distinct, same budget "
+              "| numeric distinct, fixed budget (not in analytic) " + peer_head + " goals |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(six))
+    if seven:
+        print("\nClosed form on 7-DOF chains (one joint sampled):\n")
+        print("| chain | geometry | redundancy joint | values sampled | samples | success % "
+              "| all verified % | solutions mean | self-motion coverage "
+              "| nearest solution to the generating config, median (p90) "
+              "| nearest, largest joint difference, median | within one sample spacing % "
+              "| CPU µs mean / median / p99 " + peer_head)
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(seven))
+    if kdl_rr:
+        print("\nKDL single shot and with random restarts (success %, CPU µs, median of the "
+              "best deviation reached):\n")
+        print("| chain | samples (restarts) | kdl_lma | deviation | kdl_lma_rr | deviation "
+              "| kdl_nr_jl | deviation | kdl_nr_jl_rr | deviation |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(kdl_rr))
+    if none:
+        print("\nChains without a closed form (DescribeChain's reason, what SolveIk answers):\n")
+        print("| chain | DOF | geometry | reason | SolveIk analytic |")
+        print("|---|---|---|---|---|")
+        print("\n".join(none))
+    generic_table([r for r in arows if r["variant"] in ("failure", "skipped")],
+                  "Failing samples (at most 5 per chain) and skipped chains:")
+
+
+analytic_tables()
