@@ -20,7 +20,8 @@ target_link_libraries(kin-ik-gbench PRIVATE kin_lib kin_kdl_peer benchmark::benc
 target_compile_definitions(kin-ik-gbench PRIVATE
   KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
 
-# Small runs of each mode as tests (the full tables: docs/ik.md and docs/ik-bench-goals.md).
+# Small runs of each mode as tests (the full tables: docs/ik.md, docs/ik-bench-goals.md and
+# docs/ik-analytic-bench.md).
 if(KIN_BUILD_TESTS)
   add_test(NAME kin_ikbench_smoke
            COMMAND kin-ikbench --samples 20 --slow_samples 4 --json)
@@ -36,12 +37,14 @@ if(KIN_BUILD_TESTS)
        "talos_right_arm\t${models}/urdf/talos_full_v2.urdf\ttorso_2_link\tarm_right_7_link\n")
   # kin_ikbench_smoke_test(NAME ROWS FIELD ALLOWED ARG...): at least ROWS rows, each with FIELD
   # or, for a method matching the regex ALLOWED, an "error" (a request the method refuses).
+  # KIN_SMOKE_NEEDS_MODELS (OFF for a run whose built-in chains need no model file).
+  set(KIN_SMOKE_NEEDS_MODELS ON)
   function(kin_ikbench_smoke_test name rows field allowed)
     list(JOIN ARGN "|" args)  # smoke.cmake splits them back
     add_test(NAME kin_ikbench_${name}_smoke
              COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:kin-ikbench> -DMODELS=${models}
                      -DROWS=${rows} -DFIELD=${field} "-DALLOWED=${allowed}"
-                     "-DARGS=${args}"
+                     "-DARGS=${args}" -DNEEDS_MODELS=${KIN_SMOKE_NEEDS_MODELS}
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/smoke.cmake)
     set_tests_properties(kin_ikbench_${name}_smoke PROPERTIES
                          LABELS "ik;bench" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "SKIPPED:")
@@ -58,4 +61,16 @@ if(KIN_BUILD_TESTS)
   kin_ikbench_smoke_test(posture 21 dist_mean NONE --mode posture --samples 10)
   kin_ikbench_smoke_test(priorities 12 l0_pos_max_m NONE --mode priorities --samples 4)
   kin_ikbench_smoke_test(sessions 18 jumps_per_1000 NONE --mode sessions --steps 40)
+  # The closed form: --mode analytic (every row has a "variant"; a chain without a closed form
+  # has a describe row with its reason, not an error) and --method analytic in the protocol.
+  kin_ikbench_smoke_test(analytic_chain 10 variant NONE --mode analytic --samples 20
+                         --slow_samples 2 --numeric_budget_us 200 --budget_ms 1
+                         --urdf ${models}/urdf/ur5.urdf --base base_link --tip tool0 --name ur5_cli)
+  kin_ikbench_smoke_test(analytic_protocol 2 success_rate NONE --method analytic --samples 20
+                         --urdf ${models}/urdf/ur5.urdf --base base_link --tip tool0)
+  # The default chains: the DH samples (ur5_dh, puma560_dh: 10 rows each; iiwa14_dh: 8) run
+  # without the shared models, which add their chains when present.
+  set(KIN_SMOKE_NEEDS_MODELS OFF)
+  kin_ikbench_smoke_test(analytic 28 variant NONE --mode analytic --samples 20 --slow_samples 2
+                         --numeric_budget_us 200 --budget_ms 1)
 endif()

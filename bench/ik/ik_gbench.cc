@@ -7,6 +7,13 @@
 // single shot (no restarts); ours use the default request (restarts within 5 ms), either with
 // the joints off the chain locked by hand and world targets (OursDampedLeastSquares) or through
 // the chain API, IkRequest.base / tips and the targets in the base frame (OursChainApi).
+//
+// The closed form (chain API, tolerances 1e-10, mid-range seed): OursAnalytic (IkMethod::kAnalytic,
+// every solution; counter "solutions" per target; ur5 and iiwa14, whose 7th joint is sampled 32
+// times), next to the default request at the same tolerance (OursDefaultTight, closed_form true:
+// counter "closed_form", the share answered by the closed form) and the same iterating
+// (OursIterativeTight, closed_form false), on ur5. Since the closed form landed, OursChainApi and
+// OursDampedLeastSquares (default request) on ur5 are answered by the closed form too.
 
 #include <algorithm>
 #include <cmath>
@@ -209,12 +216,70 @@ BENCHMARK_DEFINE_F(IkFixture, KdlNrJl)(benchmark::State& state) {
   state.counters["success"] = n ? static_cast<double>(ok) / n : 0.0;
 }
 
+// The chain request at tolerance 1e-10 with `method` and `closed_form`, over the 256 targets.
+void RunChainTight(benchmark::State& state, const kin::Model& model, kin::IkWorkspace& ws,
+                   kin::IkRequest request, const std::vector<kin::Pose>& goals) {
+  request.position_tolerance = 1e-10;
+  request.orientation_tolerance = 1e-10;
+  size_t i = 0;
+  int64_t ok = 0, n = 0, solutions = 0, closed_form = 0;
+  for (auto _ : state) {
+    const kin::Pose& goal = goals[i++ % goals.size()];
+    request.targets[0].position = goal.translation;
+    request.targets[0].orientation = Eigen::Quaterniond(goal.rotation).normalized();
+    request.deadline = absl::Now() + absl::Milliseconds(5);
+    absl::StatusOr<kin::IkResult> r = kin::SolveIk(model, ws, request);
+    if (!r.ok()) {
+      state.SkipWithError(std::string(r.status().message()).c_str());
+      return;
+    }
+    ok += r->converged;
+    solutions += static_cast<int64_t>(r->solutions.size());
+    closed_form += r->method == kin::IkMethod::kAnalytic;
+    ++n;
+  }
+  state.counters["success"] = n ? static_cast<double>(ok) / n : 0.0;
+  state.counters["solutions"] = n ? static_cast<double>(solutions) / n : 0.0;
+  state.counters["closed_form"] = n ? static_cast<double>(closed_form) / n : 0.0;
+}
+
+BENCHMARK_DEFINE_F(IkFixture, OursAnalytic)(benchmark::State& state) {
+  if (!model_) {
+    state.SkipWithError("shared models not found (KIN_MODELS_DIR)");
+    return;
+  }
+  kin::IkRequest request = chain_request_;
+  request.method = kin::IkMethod::kAnalytic;
+  RunChainTight(state, *model_, *ws_, request, base_);
+}
+
+BENCHMARK_DEFINE_F(IkFixture, OursDefaultTight)(benchmark::State& state) {
+  if (!model_) {
+    state.SkipWithError("shared models not found (KIN_MODELS_DIR)");
+    return;
+  }
+  RunChainTight(state, *model_, *ws_, chain_request_, base_);
+}
+
+BENCHMARK_DEFINE_F(IkFixture, OursIterativeTight)(benchmark::State& state) {
+  if (!model_) {
+    state.SkipWithError("shared models not found (KIN_MODELS_DIR)");
+    return;
+  }
+  kin::IkRequest request = chain_request_;
+  request.closed_form = false;
+  RunChainTight(state, *model_, *ws_, request, base_);
+}
+
 BENCHMARK_REGISTER_F(IkFixture, OursDampedLeastSquares)
     ->DenseRange(0, 2)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_REGISTER_F(IkFixture, OursChainApi)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK_REGISTER_F(IkFixture, KdlLma)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK_REGISTER_F(IkFixture, KdlNrJl)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
+BENCHMARK_REGISTER_F(IkFixture, OursAnalytic)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK_REGISTER_F(IkFixture, OursDefaultTight)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK_REGISTER_F(IkFixture, OursIterativeTight)->Arg(0)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

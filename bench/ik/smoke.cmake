@@ -2,8 +2,12 @@
 # least this many JSON rows), -DFIELD (a field every row must hold), -DALLOWED (a regex: rows of
 # a method matching it may hold an "error" instead; NONE for none), -DARGS ('|'-separated).
 # Checks semantics only: exit status 0, every stdout line a JSON object with a "bench" field,
-# FIELD present unless the row is an allowed error. Prints "SKIPPED: ..." (the test's skip pattern) without the shared models.
-if(NOT EXISTS "${MODELS}/urdf")
+# FIELD present unless the row is an allowed error. Prints "SKIPPED: ..." (the test's skip pattern) without the shared models,
+# unless -DNEEDS_MODELS=OFF (a run whose built-in chains need none; it reports the shared ones skipped).
+if(NOT DEFINED NEEDS_MODELS)
+  set(NEEDS_MODELS ON)
+endif()
+if(NEEDS_MODELS AND NOT EXISTS "${MODELS}/urdf")
   message("SKIPPED: ${MODELS}/urdf not found (the shared robot models)")
   return()
 endif()
