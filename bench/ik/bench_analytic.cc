@@ -19,7 +19,8 @@
 //                   = all three. Solutions per target (returned and distinct: differ by > 1e-6 on
 //                   some joint modulo 2 pi), whether the first is the nearest to the seed, CPU µs
 //                   per solve (mean of a separate timing pass without the checks, and the
-//                   per-solve median / p99 / max, which include the clock's own cost).
+//                   per-solve median / p99 / max, less the CPU clock's own cost, about 1 µs per
+//                   reading on this machine, measured once: "clock_overhead_us").
 //   analytic_7dof   7 DOF with redundancy_samples values of the redundancy joint: solutions per
 //                   target, coverage of the self-motion (the fraction of sampled values that gave
 //                   at least one verified solution, counted as distinct values of that joint
@@ -88,6 +89,23 @@ constexpr double kSameSolution = 1e-6;
 constexpr double kGoalCpuUs = 5.0;
 // Failure rows printed per chain.
 constexpr int kFailureRows = 5;
+
+// The cost of one reading of the thread's CPU clock (a system call, about 1 µs here), measured
+// once (the median of back-to-back readings) and taken off every per-solve figure.
+double ClockOverheadUs() {
+  static const double overhead = [] {
+    std::vector<double> d;
+    for (int i = 0; i < 1001; ++i) {
+      const double a = ThreadCpuUs();
+      d.push_back(ThreadCpuUs() - a);
+    }
+    return Median(d);
+  }();
+  return overhead;
+}
+
+// CPU µs since the reading c0, less the clock's own cost (never negative).
+double CpuSince(double c0) { return std::max(0.0, ThreadCpuUs() - c0 - ClockOverheadUs()); }
 
 // Largest per-joint |a - b| over the chain's joints, revolute joints modulo 2 pi.
 double ModDifference(const Problem& p, const VectorXd& a, const VectorXd& b) {
@@ -231,7 +249,8 @@ Row Head(const Problem& p, const std::string& variant, const std::string& method
 void AddCpu(const std::vector<double>& cpu_us, Row& row) {
   row.Add("cpu_median_us", Median(cpu_us), 2)
       .Add("cpu_p99_us", Percentile(cpu_us, 0.99), 2)
-      .Add("cpu_max_us", Max(cpu_us), 0);
+      .Add("cpu_max_us", Max(cpu_us), 0)
+      .Add("clock_overhead_us", ClockOverheadUs(), 2);
 }
 
 double Rate(int count, int n) { return n ? 100.0 * count / n : 0.0; }
@@ -330,7 +349,7 @@ AnalyticRun RunAnalytic6(const Problem& p, const kin::ChainDescription& descript
     request.random_seed = opt.seed + i;
     const double c0 = ThreadCpuUs();
     absl::StatusOr<kin::IkResult> r = kin::SolveIk(*p.model, ws, request);
-    cpu.push_back(ThreadCpuUs() - c0);
+    cpu.push_back(CpuSince(c0));
     if (!r.ok()) {
       ++errors;
       if (first_error.empty()) first_error = r.status().ToString();
@@ -444,7 +463,7 @@ void RunAnalytic7(const Problem& p, const kin::ChainDescription& description,
     request.random_seed = opt.seed + i;
     const double c0 = ThreadCpuUs();
     absl::StatusOr<kin::IkResult> r = kin::SolveIk(model, ws, request);
-    cpu.push_back(ThreadCpuUs() - c0);
+    cpu.push_back(CpuSince(c0));
     if (!r.ok()) {
       ++errors;
       if (first_error.empty()) first_error = r.status().ToString();
@@ -556,7 +575,7 @@ void RunNumericCount(const Problem& p, const AnalyticRun& analytic, double budge
           absl::Now() + absl::Nanoseconds(static_cast<int64_t>((budget_us - spent) * 1000.0));
       const double c0 = ThreadCpuUs();
       absl::StatusOr<kin::IkResult> r = kin::SolveIk(*p.model, ws, request);
-      spent += ThreadCpuUs() - c0;
+      spent += CpuSince(c0);
       if (spent > budget_us) break;  // ended past the budget: does not count
       solves += 1.0;
       if (!r.ok() || !r->converged) continue;
@@ -611,7 +630,7 @@ void RunDefault(const Problem& p, const std::vector<VectorXd>& seeds, bool close
     const double c0 = ThreadCpuUs();
     ApplyBudget(opt, request);
     absl::StatusOr<kin::IkResult> r = kin::SolveIk(*p.model, ws, request);
-    cpu.push_back(ThreadCpuUs() - c0);
+    cpu.push_back(CpuSince(c0));
     if (!r.ok()) {
       ++errors;
       if (first_error.empty()) first_error = r.status().ToString();
@@ -680,7 +699,7 @@ void RunKdlPeer(const Problem& p, const std::vector<VectorXd>& seeds, bool lma, 
       if (!restarts || std::chrono::steady_clock::now() - t0 >= budget) break;
       for (unsigned k = 0; k < nj; ++k) q_init(k) = rng.Uniform(p.kdl_min(k), p.kdl_max(k));
     }
-    cpu.push_back(ThreadCpuUs() - c0);
+    cpu.push_back(CpuSince(c0));
     attempts_total += attempts;
     final_deviation.push_back(best);
     if (ok) {
