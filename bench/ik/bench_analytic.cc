@@ -31,9 +31,13 @@
 //   numeric_count   6 DOF: the numeric solver (damped_least_squares, closed_form = false) solving
 //                   the same target again and again from random seeds within a CPU budget per
 //                   target: first the analytic method's mean time, then --numeric_budget_us
-//                   (default 1000); the distinct verified solutions it found, and how many of them
-//                   the closed form did not return (must be 0: a miss of the closed form). A solve
-//                   that ends past the budget does not count; the checks are not charged.
+//                   (default 1000); the distinct verified solutions it found, how many of them
+//                   the closed form did not return (farther than 1e-6 from all its solutions:
+//                   "not_in_analytic") and how many of those are farther than 1e-3 ("missed_by_
+//                   analytic", must be 0: a miss of the closed form; the others are the same
+//                   solution twice near a singularity, where configurations ~1e-6 apart reach the
+//                   pose within 1e-10). A solve that ends past the budget does not count; the
+//                   checks are not charged.
 //   default         our default request (damped_least_squares, closed_form = true) and the same
 //                   with closed_form = false: success at the tolerance (converged, verified by
 //                   FK, within the limits), the share answered by the closed form, CPU µs.
@@ -87,6 +91,10 @@ using ::kin::kPi;
 constexpr double kSameSolution = 1e-6;
 // The goal of the issue: all solutions within 5 µs CPU on UR5.
 constexpr double kGoalCpuUs = 5.0;
+// A numeric solution farther than this (rad, largest joint, modulo 2 pi) from every closed-form
+// solution is one the closed form missed; between kSameSolution and this, the two are the same
+// solution seen twice near a singularity (both within 1e-10 of the pose, up to ~1e-6 apart).
+constexpr double kMissed = 1e-3;
 // Failure rows printed per chain.
 constexpr int kFailureRows = 5;
 
@@ -118,6 +126,13 @@ double ModDifference(const Problem& p, const VectorXd& a, const VectorXd& b) {
     largest = std::max(largest, std::abs(d));
   }
   return largest;
+}
+
+// The smallest ModDifference between q and a member of `set` (infinity when empty).
+double Nearest(const Problem& p, const std::vector<VectorXd>& set, const VectorXd& q) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const VectorXd& s : set) best = std::min(best, ModDifference(p, s, q));
+  return best;
 }
 
 bool Contains(const Problem& p, const std::vector<VectorXd>& set, const VectorXd& q) {
@@ -260,8 +275,11 @@ class Failures {
  public:
   Failures(const Problem& p, const Options& opt) : p_(p), opt_(opt) {}
 
+  // `extra`: another configuration to show (the numeric solver's); `returned`: the closed
+  // form's solutions.
   void Add(const std::string& variant, int sample, const std::string& what, const VectorXd& seed,
-           int solutions, double position, double rotation, const VectorXd* extra = nullptr) {
+           int solutions, double position, double rotation, const VectorXd* extra = nullptr,
+           const std::vector<VectorXd>* returned = nullptr) {
     ++count_;
     const kin::Pose& goal = p_.base_T_tip[sample];
     Row row = Head(p_, "failure", variant);
@@ -275,6 +293,11 @@ class Failures {
         .Add("target_position", Vec(goal.translation))
         .Add("target_orientation_wxyz", Quat(goal.rotation));
     if (extra != nullptr) row.Add("q_other", Vec(*extra));
+    std::string all;
+    if (returned != nullptr) {
+      for (const VectorXd& q : *returned) absl::StrAppend(&all, all.empty() ? "" : "; ", Vec(q));
+      row.Add("solutions_returned", all);
+    }
     if (opt_.verbose) {
       std::fprintf(stderr,
                    "fail %s %s #%d: %s (%d solutions, worst %.3g m %.3g rad)\n  q_generating %s\n"
@@ -283,6 +306,7 @@ class Failures {
                    rotation, Vec(p_.samples[sample]).c_str(), Vec(seed).c_str(),
                    Vec(goal.translation).c_str(), Quat(goal.rotation).c_str());
       if (extra != nullptr) std::fprintf(stderr, "  q_other %s\n", Vec(*extra).c_str());
+      if (returned != nullptr) std::fprintf(stderr, "  returned %s\n", all.c_str());
     }
     if (static_cast<int>(rows_.size()) < kFailureRows) rows_.push_back(std::move(row));
   }
@@ -399,8 +423,11 @@ AnalyticRun RunAnalytic6(const Problem& p, const kin::ChainDescription& descript
       const std::string what = count == 0 ? "no solution"
                                : !all_ok  ? "a solution fails our FK check or the limits"
                                : !all_kdl ? "a solution fails KDL's FK check"
-                                          : "generating configuration not among them";
-      failures.Add("analytic", i, what, seeds[i], count, position, rotation);
+                                          : absl::StrFormat(
+                                                "generating configuration not among them (nearest "
+                                                "returned: %.3g rad on its largest joint)",
+                                                Nearest(p, sols, p.samples[i]));
+      failures.Add("analytic", i, what, seeds[i], count, position, rotation, nullptr, &sols);
     }
   }
   if (n == 0) min_solutions = 0;
@@ -561,7 +588,7 @@ void RunNumericCount(const Problem& p, const AnalyticRun& analytic, double budge
   request.closed_form = false;
   kin::Rng rng(opt.seed + 1000003);
   double distinct = 0.0, solves = 0.0, analytic_distinct = 0.0;
-  int max_distinct = 0, unverified = 0, not_in_analytic = 0, with_one = 0;
+  int max_distinct = 0, unverified = 0, not_in_analytic = 0, missed = 0, with_one = 0;
   uint64_t random_seed = opt.seed;
   for (int i = 0; i < n; ++i) {
     SetTarget(p.base_T_tip[i], request);
@@ -585,11 +612,17 @@ void RunNumericCount(const Problem& p, const AnalyticRun& analytic, double budge
       }
       if (Contains(p, found, r->q)) continue;
       found.push_back(r->q);
-      if (!Contains(p, analytic.solutions[i], r->q)) {
+      const double nearest = Nearest(p, analytic.solutions[i], r->q);
+      if (nearest > kSameSolution) {
         ++not_in_analytic;
+        missed += nearest > kMissed;
         failures.Add(absl::StrCat("numeric_count_", budget_name), i,
-                     "the numeric solver found a verified solution the closed form did not return",
-                     seed, static_cast<int>(analytic.solutions[i].size()), NAN, NAN, &r->q);
+                     absl::StrFormat("the numeric solver found a verified solution the closed form "
+                                     "did not return (nearest returned: %.3g rad on its largest "
+                                     "joint%s)",
+                                     nearest, nearest > kMissed ? "" : ": near a singularity"),
+                     seed, static_cast<int>(analytic.solutions[i].size()), NAN, NAN, &r->q,
+                     &analytic.solutions[i]);
       }
     }
     distinct += found.size();
@@ -608,6 +641,7 @@ void RunNumericCount(const Problem& p, const AnalyticRun& analytic, double budge
       .Add("solves_mean", n ? solves / n : 0.0, 2)
       .Add("converged_unverified", unverified)
       .Add("not_in_analytic", not_in_analytic)
+      .Add("missed_by_analytic", missed)
       .Add("analytic_distinct_mean", n ? analytic_distinct / n : 0.0, 3);
   row.Print(opt.json);
 }

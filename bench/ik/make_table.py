@@ -199,7 +199,8 @@ def analytic_tables():
                 f"| {num(a6, 'solutions_mean', '.2f')} ({num(a6, 'distinct_mean', '.2f')}) "
                 f"| {num(a6, 'cpu_mean_us', '.2f')} / {num(a6, 'cpu_median_us', '.2f')} / {num(a6, 'cpu_p99_us', '.2f')} "
                 f"| {num(same, 'distinct_mean', '.2f')} | {num(fixed, 'distinct_mean', '.2f')} "
-                f"({fixed['not_in_analytic']}) " + peers + f" {goals} |")
+                f"({num(fixed, 'not_in_analytic', 'd')} / {num(fixed, 'missed_by_analytic', 'd')}) "
+                + peers + f" {goals} |")
         elif a7 is not None:
             seven.append(
                 f"| {c} | {geometry(a7)} | {a7['redundancy_joint']} | {a7['redundancy_samples']} "
@@ -229,7 +230,7 @@ def analytic_tables():
         print("| chain | geometry | samples | success % | all verified % (our FK) "
               "| all verified % (KDL FK) | generating config found % | solutions mean (distinct) "
               "| CPU µs mean / median / p99 | numeric distinct, same budget "
-              "| numeric distinct, fixed budget (not in analytic) " + peer_head + " goals |")
+              "| numeric distinct, fixed budget (not in analytic: > 1e-6 / > 1e-3) " + peer_head + " goals |")
         print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         print("\n".join(six))
     if seven:
