@@ -21,7 +21,9 @@
 //                   per solve (mean of a separate timing pass without the checks, and the
 //                   per-solve median / p99 / max, less the CPU clock's own cost, about 1 µs per
 //                   reading on this machine, measured once: "clock_overhead_us").
-//   analytic_7dof   7 DOF with redundancy_samples values of the redundancy joint: solutions per
+//   analytic_7dof   7 DOF with redundancy_samples values of the redundancy joint (which joint, and
+//                   the class of the six left, depend on the seed: "redundancy_classes" counts
+//                   them over the samples): solutions per
 //                   target, coverage of the self-motion (the fraction of sampled values that gave
 //                   at least one verified solution, counted as distinct values of that joint
 //                   among the verified solutions), the distance from the generating
@@ -63,7 +65,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <kdl/chainfksolverpos_recursive.hpp>
@@ -155,6 +159,14 @@ VectorXd RandomChainConfiguration(const Problem& p, kin::Rng& rng) {
   VectorXd q = p.mid;
   for (int f : p.chain_frames) q[p.model->idx_q[f]] = SampleJoint(*p.model, f, rng.Uniform01());
   return q;
+}
+
+// The chain's joint values of q, base to tip (the other joints of a failure row's configurations
+// are at mid-range).
+VectorXd ChainJoints(const Problem& p, const VectorXd& q) {
+  VectorXd v(p.dof());
+  for (int k = 0; k < p.dof(); ++k) v[k] = q[p.model->idx_q[p.chain_frames[k]]];
+  return v;
 }
 
 std::string Vec(const VectorXd& v) {
@@ -288,14 +300,16 @@ class Failures {
         .Add("solutions", solutions)
         .Add("worst_position_m", position, 17)
         .Add("worst_rotation_rad", rotation, 17)
-        .Add("q_generating", Vec(p_.samples[sample]))
-        .Add("seed", Vec(seed))
+        .Add("q_generating", Vec(ChainJoints(p_, p_.samples[sample])))
+        .Add("seed", Vec(ChainJoints(p_, seed)))
         .Add("target_position", Vec(goal.translation))
         .Add("target_orientation_wxyz", Quat(goal.rotation));
-    if (extra != nullptr) row.Add("q_other", Vec(*extra));
+    if (extra != nullptr) row.Add("q_other", Vec(ChainJoints(p_, *extra)));
     std::string all;
     if (returned != nullptr) {
-      for (const VectorXd& q : *returned) absl::StrAppend(&all, all.empty() ? "" : "; ", Vec(q));
+      for (const VectorXd& q : *returned) {
+        absl::StrAppend(&all, all.empty() ? "" : "; ", Vec(ChainJoints(p_, q)));
+      }
       row.Add("solutions_returned", all);
     }
     if (opt_.verbose) {
@@ -303,9 +317,12 @@ class Failures {
                    "fail %s %s #%d: %s (%d solutions, worst %.3g m %.3g rad)\n  q_generating %s\n"
                    "  seed %s\n  target position %s orientation (w, x, y, z) %s\n",
                    p_.spec.name.c_str(), variant.c_str(), sample, what.c_str(), solutions, position,
-                   rotation, Vec(p_.samples[sample]).c_str(), Vec(seed).c_str(),
-                   Vec(goal.translation).c_str(), Quat(goal.rotation).c_str());
-      if (extra != nullptr) std::fprintf(stderr, "  q_other %s\n", Vec(*extra).c_str());
+                   rotation, Vec(ChainJoints(p_, p_.samples[sample])).c_str(),
+                   Vec(ChainJoints(p_, seed)).c_str(), Vec(goal.translation).c_str(),
+                   Quat(goal.rotation).c_str());
+      if (extra != nullptr) {
+        std::fprintf(stderr, "  q_other %s\n", Vec(ChainJoints(p_, *extra)).c_str());
+      }
       if (returned != nullptr) std::fprintf(stderr, "  returned %s\n", all.c_str());
     }
     if (static_cast<int>(rows_.size()) < kFailureRows) rows_.push_back(std::move(row));
@@ -482,8 +499,8 @@ void RunAnalytic7(const Problem& p, const kin::ChainDescription& description,
   double worst_position = 0.0, worst_rotation = 0.0;
   std::vector<double> cpu, nearest_distance, nearest_joint;
   std::string first_error, joint_name;
-  kin::ChainGeometry geometry = kin::ChainGeometry::kNone;
-  bool reversed = false;
+  // Per sample, the joint sampled and the class of the remaining six (both depend on the seed).
+  std::map<std::string, int> classes;
   for (int i = 0; i < n; ++i) {
     request.seed = seeds[i];
     SetTarget(p.base_T_tip[i], request);
@@ -497,9 +514,9 @@ void RunAnalytic7(const Problem& p, const kin::ChainDescription& description,
       failures.Add("analytic_7dof", i, "error: " + r.status().ToString(), seeds[i], 0, NAN, NAN);
       continue;
     }
-    geometry = r->geometry;
-    reversed = r->geometry_reversed;
     joint_name = r->redundancy_joint.empty() ? description.redundancy_joint : r->redundancy_joint;
+    ++classes[absl::StrCat(joint_name, " ", kin::ChainGeometryName(r->geometry),
+                           r->geometry_reversed ? " (reversed)" : "")];
     int joint_q = -1;
     double spacing = 2.0 * kPi / opt.redundancy_samples;
     if (absl::StatusOr<kin::FrameIndex> f = model.FindJoint(joint_name); f.ok()) {
@@ -551,10 +568,16 @@ void RunAnalytic7(const Problem& p, const kin::ChainDescription& description,
                    seeds[i], count, position, rotation);
     }
   }
+  // The classes, most frequent first: "joint geometry [(reversed)] count".
+  std::vector<std::pair<int, std::string>> by_count;
+  for (const auto& [name, count] : classes) by_count.push_back({-count, name});
+  std::sort(by_count.begin(), by_count.end());
+  std::string class_list;
+  for (const auto& [count, name] : by_count) {
+    absl::StrAppend(&class_list, class_list.empty() ? "" : ", ", name, " ", -count);
+  }
   Row row = Head(p, "analytic_7dof", "analytic");
-  row.Add("geometry", kin::ChainGeometryName(geometry))
-      .Add("reversed", reversed)
-      .Add("redundancy_joint", joint_name)
+  row.Add("redundancy_classes", class_list)
       .Add("redundancy_samples", opt.redundancy_samples)
       .Add("samples", n)
       .Add("tolerance", opt.tolerance, 12)
@@ -613,14 +636,20 @@ void RunNumericCount(const Problem& p, const AnalyticRun& analytic, double budge
       if (Contains(p, found, r->q)) continue;
       found.push_back(r->q);
       const double nearest = Nearest(p, analytic.solutions[i], r->q);
-      if (nearest > kSameSolution) {
-        ++not_in_analytic;
-        missed += nearest > kMissed;
+      if (nearest > kSameSolution && nearest <= kMissed && opt.verbose) {
+        std::fprintf(stderr,
+                     "note %s numeric_count_%s #%d: a numeric solution %.3g rad from a returned "
+                     "one (the same solution near a singularity)\n",
+                     p.spec.name.c_str(), budget_name.c_str(), i, nearest);
+      }
+      not_in_analytic += nearest > kSameSolution;
+      if (nearest > kMissed) {
+        ++missed;
         failures.Add(absl::StrCat("numeric_count_", budget_name), i,
                      absl::StrFormat("the numeric solver found a verified solution the closed form "
                                      "did not return (nearest returned: %.3g rad on its largest "
-                                     "joint%s)",
-                                     nearest, nearest > kMissed ? "" : ": near a singularity"),
+                                     "joint)",
+                                     nearest),
                      seed, static_cast<int>(analytic.solutions[i].size()), NAN, NAN, &r->q,
                      &analytic.solutions[i]);
       }

@@ -203,7 +203,7 @@ def analytic_tables():
                 + peers + f" {goals} |")
         elif a7 is not None:
             seven.append(
-                f"| {c} | {geometry(a7)} | {a7['redundancy_joint']} | {a7['redundancy_samples']} "
+                f"| {c} | {a7.get('redundancy_classes', '-')} | {a7['redundancy_samples']} "
                 f"| {a7['samples']} | {pct(a7)} | {pct(a7, 'all_verified_rate')} "
                 f"| {num(a7, 'solutions_mean', '.1f')} | {num(a7, 'coverage_mean', '.3f')} "
                 f"| {num(a7, 'nearest_distance_median', '.3f')} ({num(a7, 'nearest_distance_p90', '.3f')}) "
@@ -235,12 +235,13 @@ def analytic_tables():
         print("\n".join(six))
     if seven:
         print("\nClosed form on 7-DOF chains (one joint sampled):\n")
-        print("| chain | geometry | redundancy joint | values sampled | samples | success % "
+        print("| chain | joint sampled, class of the other six: targets | values sampled "
+              "| samples | success % "
               "| all verified % | solutions mean | self-motion coverage "
               "| nearest solution to the generating config, median (p90) "
               "| nearest, largest joint difference, median | within one sample spacing % "
               "| CPU µs mean / median / p99 " + peer_head)
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         print("\n".join(seven))
     if kdl_rr:
         print("\nKDL single shot and with random restarts (success %, CPU µs, median of the "
