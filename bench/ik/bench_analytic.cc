@@ -565,7 +565,7 @@ void RunAnalytic7(const Problem& p, const kin::ChainDescription& description,
     if (!(count > 0 && all_ok)) {
       failures.Add("analytic_7dof", i,
                    count == 0 ? "no solution" : "a solution fails an FK check or the limits",
-                   seeds[i], count, position, rotation);
+                   seeds[i], count, count ? position : NAN, count ? rotation : NAN);
     }
   }
   // The classes, most frequent first: "joint geometry [(reversed)] count".

@@ -160,7 +160,8 @@ def us(r, key="cpu_mean_us"):
 
 
 def analytic_tables():
-    """--mode analytic: one line per chain and kind of chain."""
+    """--mode analytic: the closed form on 6-DOF chains, every solver of the same run side by
+    side, the 7-DOF chains, KDL with restarts, the chains without a closed form, the failures."""
     arows = [r for r in rows if r.get("bench") == "analytic"]
     if not arows:
         return
@@ -176,77 +177,98 @@ def analytic_tables():
                 return r
         return None
 
-    def geometry(r):
-        return f"{r['geometry']}{' (reversed)' if r.get('reversed') else ''}"
+    def cpu3(r, digits):
+        f = f".{digits}f"
+        return (f"{num(r, 'cpu_mean_us', f)} / {num(r, 'cpu_median_us', f)} "
+                f"/ {num(r, 'cpu_p99_us', f)}")
 
-    six, seven, kdl_rr, none = [], [], [], []
+    six, peers, seven, kdl_rr, none = [], [], [], [], []
     for c in names:
         d = get(c, "describe")
         a6, a7 = get(c, "analytic"), get(c, "analytic_7dof")
         dflt, it = get(c, "default", closed_form=True), get(c, "default", closed_form=False)
         lma, nr = get(c, "kdl_lma"), get(c, "kdl_nr_jl")
-        peers = (f"| {pct(dflt)} / {us(dflt)} / {pct(dflt, 'closed_form_share')} "
-                 f"| {pct(it)} / {us(it)} | {pct(lma)} / {us(lma)} | {pct(nr)} / {us(nr)} |")
+        a = a6 or a7
         if a6 is not None:
-            same = get(c, "numeric_count", budget="analytic_mean")
-            fixed = get(c, "numeric_count", budget="fixed")
-            goals = "met" if a6.get("goal_success") and a6.get("goal_cpu") in (True, None) \
-                else "**not met**"
+            geometry = a6["geometry"] + (" (reversed)" if a6.get("reversed") else "")
+            goal_cpu = a6.get("goal_cpu")
+            goals = ("success " + ("met" if a6.get("goal_success") else "**not met**") +
+                     ("" if goal_cpu is None else
+                      ", ≤ 5 µs " + ("met" if goal_cpu else "**not met**")))
             six.append(
-                f"| {c} | {geometry(a6)} | {a6['samples']} | {pct(a6)} "
-                f"| {pct(a6, 'all_verified_rate')} | {pct(a6, 'kdl_verified_rate')} "
+                f"| {c} | {geometry} | {a6['samples']} | {pct(a6)} "
+                f"| {pct(a6, 'all_verified_rate')} / {pct(a6, 'kdl_verified_rate')} "
                 f"| {pct(a6, 'generating_found_rate')} "
                 f"| {num(a6, 'solutions_mean', '.2f')} ({num(a6, 'distinct_mean', '.2f')}) "
-                f"| {num(a6, 'cpu_mean_us', '.2f')} / {num(a6, 'cpu_median_us', '.2f')} / {num(a6, 'cpu_p99_us', '.2f')} "
-                f"| {num(same, 'distinct_mean', '.2f')} | {num(fixed, 'distinct_mean', '.2f')} "
-                f"({num(fixed, 'not_in_analytic', 'd')} / {num(fixed, 'missed_by_analytic', 'd')}) "
-                + peers + f" {goals} |")
-        elif a7 is not None:
+                f"| {num(a6, 'solutions_min', 'd')}–{num(a6, 'solutions_max', 'd')} "
+                f"| {num(a6, 'continuum', 'd')} | {cpu3(a6, 2)} | {goals} |")
+        if a is not None:
+            same = get(c, "numeric_count", budget="analytic_mean")
+            fixed = get(c, "numeric_count", budget="fixed")
+            if same is None or fixed is None:
+                counts = "| not counted (7 DOF: a continuum) | not counted "
+            else:
+                counts = (
+                    f"| {num(same, 'distinct_mean', '.2f')} in {num(same, 'budget_us', '.1f')} µs "
+                    f"| {num(fixed, 'distinct_mean', '.2f')} in {num(fixed, 'budget_us', '.0f')} "
+                    f"µs ({num(fixed, 'not_in_analytic', 'd')} / "
+                    f"{num(fixed, 'missed_by_analytic', 'd')}) ")
+            peers.append(
+                f"| {c} | {a['dof']} | {num(a, 'cpu_mean_us', '.1f')} "
+                f"/ {num(a, 'distinct_mean' if a6 else 'solutions_mean', '.2f')} " + counts +
+                f"| {pct(dflt)} / {us(dflt)} / {pct(dflt, 'closed_form_share')} "
+                f"| {pct(it)} / {us(it)} | {pct(lma)} / {us(lma)} | {pct(nr)} / {us(nr)} |")
+        if a7 is not None:
             seven.append(
                 f"| {c} | {a7.get('redundancy_classes', '-')} | {a7['redundancy_samples']} "
                 f"| {a7['samples']} | {pct(a7)} | {pct(a7, 'all_verified_rate')} "
                 f"| {num(a7, 'solutions_mean', '.1f')} | {num(a7, 'coverage_mean', '.3f')} "
-                f"| {num(a7, 'nearest_distance_median', '.3f')} ({num(a7, 'nearest_distance_p90', '.3f')}) "
+                f"| {num(a7, 'nearest_distance_median', '.3f')} "
+                f"({num(a7, 'nearest_distance_p90', '.3f')}) "
                 f"| {num(a7, 'nearest_joint_median', '.3f')} | {pct(a7, 'near_rate')} "
-                f"| {num(a7, 'cpu_mean_us', '.1f')} / {num(a7, 'cpu_median_us', '.1f')} / {num(a7, 'cpu_p99_us', '.1f')} "
-                + peers)
-        elif d is not None:
+                f"| {cpu3(a7, 1)} |")
+        if a is None and d is not None:
             none.append(f"| {c} | {d.get('dof', '-')} | {d.get('geometry', '-')} "
                         f"| {d.get('reason') or d.get('error', '-')} "
                         f"| {d.get('solve_status', '-')} |")
         lrr, nrr = get(c, "kdl_lma_rr"), get(c, "kdl_nr_jl_rr")
         if lrr is not None:
-            kdl_rr.append(f"| {c} | {lrr['samples']} | {pct(lma)} / {us(lma)} "
+            kdl_rr.append(f"| {c} | {lma['samples']} / {lrr['samples']} | {pct(lma)} / {us(lma)} "
                           f"| {num(lma, 'deviation_median', '.1e')} "
                           f"| {pct(lrr)} / {us(lrr)} | {num(lrr, 'deviation_median', '.1e')} "
                           f"| {pct(nr)} / {us(nr)} | {num(nr, 'deviation_median', '.1e')} "
                           f"| {pct(nrr)} / {us(nrr)} | {num(nrr, 'deviation_median', '.1e')} |")
-    peer_head = ("| default (closed_form): success % / CPU µs / % closed form "
-                 "| closed_form = false: success % / CPU µs | KDL LMA: success % / CPU µs "
-                 "| KDL NR_JL: success % / CPU µs |")
     if six:
-        print("\nClosed form on 6-DOF chains (success = at least one solution, every one verified"
-              " by FK, the generating configuration among them):\n")
-        print("| chain | geometry | samples | success % | all verified % (our FK) "
-              "| all verified % (KDL FK) | generating config found % | solutions mean (distinct) "
-              "| CPU µs mean / median / p99 | numeric distinct, same budget "
-              "| numeric distinct, fixed budget (not in analytic: > 1e-6 / > 1e-3) " + peer_head + " goals |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("\nClosed form, 6-DOF chains (success: at least one solution, every one verified by"
+              " FK and within the limits, the generating configuration among them):\n")
+        print("| chain | geometry | samples | success % | all verified % (our FK / KDL FK) "
+              "| generating config found % | solutions mean (distinct) | solutions min–max "
+              "| continuum | CPU µs mean / median / p99 | goals |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         print("\n".join(six))
+    if peers:
+        print("\nThe same targets and seeds, every solver of the run (success % at the tolerance "
+              "/ CPU µs per solve):\n")
+        print("| chain | DOF | analytic: CPU µs / solutions "
+              "| numeric, distinct solutions in the analytic's time "
+              "| numeric, distinct in the fixed budget (not in analytic: > 1e-6 / > 1e-3) "
+              "| default (closed_form): success % / CPU µs / % closed form "
+              "| closed_form = false | KDL LMA | KDL NR_JL |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(peers))
     if seven:
-        print("\nClosed form on 7-DOF chains (one joint sampled):\n")
+        print("\nClosed form, 7-DOF chains (one joint sampled):\n")
         print("| chain | joint sampled, class of the other six: targets | values sampled "
-              "| samples | success % "
-              "| all verified % | solutions mean | self-motion coverage "
+              "| samples | success % | all verified % | solutions mean | self-motion coverage "
               "| nearest solution to the generating config, median (p90) "
               "| nearest, largest joint difference, median | within one sample spacing % "
-              "| CPU µs mean / median / p99 " + peer_head)
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+              "| CPU µs mean / median / p99 |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         print("\n".join(seven))
     if kdl_rr:
         print("\nKDL single shot and with random restarts (success %, CPU µs, median of the "
-              "best deviation reached):\n")
-        print("| chain | samples (restarts) | kdl_lma | deviation | kdl_lma_rr | deviation "
+              "best deviation reached, m or rad):\n")
+        print("| chain | samples (single / restarts) | kdl_lma | deviation | kdl_lma_rr | deviation "
               "| kdl_nr_jl | deviation | kdl_nr_jl_rr | deviation |")
         print("|---|---|---|---|---|---|---|---|---|---|")
         print("\n".join(kdl_rr))
