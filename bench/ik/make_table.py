@@ -137,7 +137,7 @@ side_by_side()
 free_axis()
 jac = ("damped_least_squares", "pseudoinverse")
 protocol_table(lambda r: (r["method"] in jac or r["method"].startswith("kdl") or
-                          r["method"] == "analytic_2link"),
+                          r["method"] in ("analytic_2link", "analytic")),
                "Full pose (position + orientation, 1e-5 m / 1e-5 rad), free-axis and position:")
 protocol_table(lambda r: r["method"] in ("jacobian_transpose", "ccd", "fabrik"),
                "jacobian_transpose, ccd, fabrik (pose and position-only):")
