@@ -5,7 +5,9 @@ Protocol rows (the default mode) give the TRAC-IK tables of docs/ik.md, preceded
 next to the world + hand-locked protocol and the free-axis runs next to the full pose when the
 rows hold them; the rows of the other
 modes (posture, priorities, sessions) and the protocol's error rows (a method that does not take
-the request) give one table per mode with every field of its rows."""
+the request) give one table per mode with every field of its rows. Rows of --mode analytic give
+the closed-form tables of docs/ik-analytic-bench.md (6 DOF, 7 DOF, KDL with restarts, the chains
+without a closed form, the failing samples)."""
 import json
 import sys
 
@@ -135,7 +137,7 @@ side_by_side()
 free_axis()
 jac = ("damped_least_squares", "pseudoinverse")
 protocol_table(lambda r: (r["method"] in jac or r["method"].startswith("kdl") or
-                          r["method"] == "analytic_2link"),
+                          r["method"] in ("analytic_2link", "analytic")),
                "Full pose (position + orientation, 1e-5 m / 1e-5 rad), free-axis and position:")
 protocol_table(lambda r: r["method"] in ("jacobian_transpose", "ccd", "fabrik"),
                "jacobian_transpose, ccd, fabrik (pose and position-only):")
@@ -143,3 +145,140 @@ generic_table([r for r in rows if r.get("bench", "protocol") == "protocol" and "
               "Requests a method refused (no row of figures):")
 for mode in ("posture", "priorities", "sessions"):
     generic_table([r for r in rows if r.get("bench") == mode], f"Mode {mode}:")
+
+
+def num(r, key, fmt):
+    return "-" if r is None or r.get(key) is None else format(r[key], fmt)
+
+
+def pct(r, key="success_rate"):
+    return "-" if r is None or r.get(key) is None else f"{r[key]:.2f}"
+
+
+def us(r, key="cpu_mean_us"):
+    return "-" if r is None or r.get(key) is None else f"{r[key]:.1f}"
+
+
+def analytic_tables():
+    """--mode analytic: the closed form on 6-DOF chains, every solver of the same run side by
+    side, the 7-DOF chains, KDL with restarts, the chains without a closed form, the failures."""
+    arows = [r for r in rows if r.get("bench") == "analytic"]
+    if not arows:
+        return
+    names = []
+    for r in arows:
+        if r["chain"] not in names:
+            names.append(r["chain"])
+
+    def get(chain, variant, **match):
+        for r in arows:
+            if r["chain"] == chain and r["variant"] == variant and all(
+                    r.get(k) == v for k, v in match.items()):
+                return r
+        return None
+
+    def cpu3(r, digits):
+        f = f".{digits}f"
+        return (f"{num(r, 'cpu_mean_us', f)} / {num(r, 'cpu_median_us', f)} "
+                f"/ {num(r, 'cpu_p99_us', f)}")
+
+    six, peers, seven, kdl_rr, none = [], [], [], [], []
+    for c in names:
+        d = get(c, "describe")
+        a6, a7 = get(c, "analytic"), get(c, "analytic_7dof")
+        dflt, it = get(c, "default", closed_form=True), get(c, "default", closed_form=False)
+        lma, nr = get(c, "kdl_lma"), get(c, "kdl_nr_jl")
+        a = a6 or a7
+        if a6 is not None:
+            geometry = a6["geometry"] + (" (reversed)" if a6.get("reversed") else "")
+            goal_cpu = a6.get("goal_cpu")
+            goals = ("success " + ("met" if a6.get("goal_success") else "**not met**") +
+                     ("" if goal_cpu is None else
+                      ", ≤ 5 µs " + ("met" if goal_cpu else "**not met**")))
+            six.append(
+                f"| {c} | {geometry} | {a6['samples']} | {pct(a6)} "
+                f"| {pct(a6, 'all_verified_rate')} / {pct(a6, 'kdl_verified_rate')} "
+                f"| {pct(a6, 'generating_found_rate')} "
+                f"| {num(a6, 'solutions_mean', '.2f')} ({num(a6, 'distinct_mean', '.2f')}) "
+                f"| {num(a6, 'solutions_min', 'd')}–{num(a6, 'solutions_max', 'd')} "
+                f"| {num(a6, 'continuum', 'd')} | {cpu3(a6, 2)} | {goals} |")
+        if a is not None:
+            same = get(c, "numeric_count", budget="analytic_mean")
+            fixed = get(c, "numeric_count", budget="fixed")
+            if same is None or fixed is None:
+                counts = "| not counted (7 DOF: a continuum) | not counted "
+            else:
+                counts = (
+                    f"| {num(same, 'distinct_mean', '.2f')} in {num(same, 'budget_us', '.1f')} µs "
+                    f"| {num(fixed, 'distinct_mean', '.2f')} in {num(fixed, 'budget_us', '.0f')} "
+                    f"µs ({num(fixed, 'not_in_analytic', 'd')} / "
+                    f"{num(fixed, 'missed_by_analytic', 'd')}) ")
+            peers.append(
+                f"| {c} | {a['dof']} | {num(a, 'cpu_mean_us', '.1f')} "
+                f"/ {num(a, 'distinct_mean' if a6 else 'solutions_mean', '.2f')} " + counts +
+                f"| {pct(dflt)} / {us(dflt)} / {pct(dflt, 'closed_form_share')} "
+                f"| {pct(it)} / {us(it)} | {pct(lma)} / {us(lma)} | {pct(nr)} / {us(nr)} |")
+        if a7 is not None:
+            seven.append(
+                f"| {c} | {a7.get('redundancy_classes', '-')} | {a7['redundancy_samples']} "
+                f"| {a7['samples']} | {pct(a7)} | {pct(a7, 'all_verified_rate')} "
+                f"| {num(a7, 'solutions_mean', '.1f')} | {num(a7, 'coverage_mean', '.3f')} "
+                f"| {num(a7, 'nearest_distance_median', '.3f')} "
+                f"({num(a7, 'nearest_distance_p90', '.3f')}) "
+                f"| {num(a7, 'nearest_joint_median', '.3f')} | {pct(a7, 'near_rate')} "
+                f"| {cpu3(a7, 1)} |")
+        if a is None and d is not None:
+            none.append(f"| {c} | {d.get('dof', '-')} | {d.get('geometry', '-')} "
+                        f"| {d.get('reason') or d.get('error', '-')} "
+                        f"| {d.get('solve_status', '-')} |")
+        lrr, nrr = get(c, "kdl_lma_rr"), get(c, "kdl_nr_jl_rr")
+        if lrr is not None:
+            kdl_rr.append(f"| {c} | {lma['samples']} / {lrr['samples']} | {pct(lma)} / {us(lma)} "
+                          f"| {num(lma, 'deviation_median', '.1e')} "
+                          f"| {pct(lrr)} / {us(lrr)} | {num(lrr, 'deviation_median', '.1e')} "
+                          f"| {pct(nr)} / {us(nr)} | {num(nr, 'deviation_median', '.1e')} "
+                          f"| {pct(nrr)} / {us(nrr)} | {num(nrr, 'deviation_median', '.1e')} |")
+    if six:
+        print("\nClosed form, 6-DOF chains (success: at least one solution, every one verified by"
+              " FK and within the limits, the generating configuration among them):\n")
+        print("| chain | geometry | samples | success % | all verified % (our FK / KDL FK) "
+              "| generating config found % | solutions mean (distinct) | solutions min–max "
+              "| continuum | CPU µs mean / median / p99 | goals |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(six))
+    if peers:
+        print("\nThe same targets and seeds, every solver of the run (success % at the tolerance "
+              "/ CPU µs per solve):\n")
+        print("| chain | DOF | analytic: CPU µs / solutions "
+              "| numeric, distinct solutions in the analytic's time "
+              "| numeric, distinct in the fixed budget (not in analytic: > 1e-6 / > 1e-3) "
+              "| default (closed_form): success % / CPU µs / % closed form "
+              "| closed_form = false | KDL LMA | KDL NR_JL |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(peers))
+    if seven:
+        print("\nClosed form, 7-DOF chains (one joint sampled):\n")
+        print("| chain | joint sampled, class of the other six: targets | values sampled "
+              "| samples | success % | all verified % | solutions mean | self-motion coverage "
+              "| nearest solution to the generating config, median (p90) "
+              "| nearest, largest joint difference, median | within one sample spacing % "
+              "| CPU µs mean / median / p99 |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(seven))
+    if kdl_rr:
+        print("\nKDL single shot and with random restarts (success %, CPU µs, median of the "
+              "best deviation reached, m or rad):\n")
+        print("| chain | samples (single / restarts) | kdl_lma | deviation | kdl_lma_rr | deviation "
+              "| kdl_nr_jl | deviation | kdl_nr_jl_rr | deviation |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        print("\n".join(kdl_rr))
+    if none:
+        print("\nChains without a closed form (DescribeChain's reason, what SolveIk answers):\n")
+        print("| chain | DOF | geometry | reason | SolveIk analytic |")
+        print("|---|---|---|---|---|")
+        print("\n".join(none))
+    generic_table([r for r in arows if r["variant"] in ("failure", "skipped")],
+                  "Failing samples (at most 5 per chain) and skipped chains:")
+
+
+analytic_tables()
