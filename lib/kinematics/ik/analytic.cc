@@ -46,6 +46,8 @@ namespace {
 constexpr int kPolishIterations = 8;
 // Candidates closer than this on every joint are one solution.
 constexpr double kSameSolution = 1e-6;
+// IkRequest::redundancy_samples' upper bound (also of the finer second pass).
+constexpr int kMaxRedundancySamples = 4096;
 
 std::array<Line, 6> FirstSix(const ChainLines& lines) {
   std::array<Line, 6> six;
@@ -129,7 +131,10 @@ class Collector {
       ++outside_;
       return;
     }
-    for (const Eigen::VectorXd& s : solutions_) {
+    // Solutions of different six-joint solves (7 joints: other values of the sampled joint)
+    // differ in that joint.
+    for (size_t i = group_; i < solutions_.size(); ++i) {
+      const Eigen::VectorXd& s = solutions_[i];
       double d = 0.0;
       for (const Column& c : ws_.columns) d = std::max(d, std::abs(s[c.q] - ws_.q[c.q]));
       if (d < kSameSolution) return;
@@ -158,6 +163,8 @@ class Collector {
   }
 
   bool empty() const { return solutions_.empty(); }
+  // The candidates that follow come from one six-joint solve.
+  void BeginGroup() { group_ = solutions_.size(); }
 
  private:
   const Model& model_;
@@ -169,6 +176,7 @@ class Collector {
   int outside_ = 0;
   int unverified_ = 0;
   int iterations_ = 0;
+  size_t group_ = 0;
   bool continuum_ = false;
 };
 
@@ -196,6 +204,7 @@ Classified SolveSix(IkWorkspace& ws, const ChainLines& lines, const Pose& target
   std::array<std::array<double, 6>, 16> candidates;
   std::array<bool, 16> continuum;
   const int n = Solve6(kin, rotation, position, fallback, candidates, continuum);
+  collector.BeginGroup();
   Eigen::VectorXd q;
   for (int k = 0; k < n; ++k) {
     q = ws.q_seed;
@@ -315,15 +324,22 @@ absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws, const Settings& 
     if (!status.ok()) return status;
     if (column < 0) return refuse(why);
     result->redundancy_joint = model.joint_names[ws.columns[column].frame];
-    const int samples = request.redundancy_samples;
-    for (int k = 0; k < samples; ++k) {
-      const double value = RedundancyValue(ws, column, k, samples, settings.respect_limits);
-      ChainLines six;
-      if (!ReadChainLines(model, ws, column, value, &six, &why)) return refuse(why);
-      const Classified c = SolveSix(ws, six, target, column, value, collector);
-      if (c.geometry != ChainGeometry::kNone && result->geometry == ChainGeometry::kNone) {
-        result->geometry = c.geometry;
-        result->geometry_reversed = c.reversed;
+    // When no sampled value reaches the pose (the self-motion may span a narrow range of the
+    // sampled joint), a second pass tries kFinerPass times as many values.
+    constexpr int kFinerPass = 8;
+    const int first = request.redundancy_samples;
+    const int second = std::min(kMaxRedundancySamples, first * kFinerPass);
+    for (int samples : {first, second}) {
+      if (samples == second && (!collector.empty() || first <= 1 || second <= first)) break;
+      for (int k = samples == first ? 0 : 1; k < samples; ++k) {
+        const double value = RedundancyValue(ws, column, k, samples, settings.respect_limits);
+        ChainLines six;
+        if (!ReadChainLines(model, ws, column, value, &six, &why)) return refuse(why);
+        const Classified c = SolveSix(ws, six, target, column, value, collector);
+        if (c.geometry != ChainGeometry::kNone && result->geometry == ChainGeometry::kNone) {
+          result->geometry = c.geometry;
+          result->geometry_reversed = c.reversed;
+        }
       }
     }
   }

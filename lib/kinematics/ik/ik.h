@@ -278,7 +278,8 @@ struct IkRequest {
   // usual. false: always iterate.
   bool closed_form = true;
   // analytic on 7 moving revolute joints: how many values of the redundancy joint are solved
-  // (evenly spaced over its range, the seed's value first), in [1, 4096].
+  // (evenly spaced over its range, the seed's value first), in [1, 4096]. When none reaches
+  // the pose, a second pass solves 8 times as many (at most 4096).
   int redundancy_samples = 32;
   // analytic on 7 moving revolute joints: the joint whose value parameterizes the self-motion
   // (names as locked_joints). Empty: the first joint, base to tip, whose locking leaves a
