@@ -590,3 +590,36 @@ TEST(DescribeChain, NamesTheClassOrTheMissingProperty) {
 
 }  // namespace
 }  // namespace kin
+
+namespace kin {
+namespace {
+
+// The lecture's 2-link arm through method analytic: both elbow branches, each reaching the
+// point (the lecture's closed form), the seed's branch first.
+TEST(Analytic, TwoLinkPlanarArmGivesBothElbowBranches) {
+  const auto model = iktest::Compile(samples::PlanarTwoLink(1.0, 0.7));
+  ASSERT_NE(model, nullptr);
+  IkWorkspace ws(*model);
+  IkRequest request;
+  request.method = IkMethod::kAnalytic;
+  IkTarget t;
+  t.frame = "tip";
+  t.position = Eigen::Vector3d(1.2, 0.5, 0.0);
+  request.targets = {t};
+  request.seed = Eigen::Vector2d(0.1, 0.8);
+  absl::StatusOr<IkResult> r = SolveIk(*model, ws, request);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->geometry, ChainGeometry::kTwoLinkPlanar);
+  EXPECT_EQ(r->method, IkMethod::kAnalytic);
+  ASSERT_EQ(r->solutions.size(), 2u);
+  for (const Eigen::VectorXd& s : r->solutions) {
+    const Pose p = iktest::WorldPose(*model, s, "tip");
+    EXPECT_LT((p.translation - *t.position).norm(), 1e-12);
+  }
+  // Elbow angles of opposite signs; the first is the seed's (positive) one.
+  EXPECT_GT(r->solutions[0][1], 0.0);
+  EXPECT_LT(r->solutions[1][1], 0.0);
+}
+
+}  // namespace
+}  // namespace kin

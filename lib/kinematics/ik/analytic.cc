@@ -288,6 +288,12 @@ absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws, const Settings& 
   const auto refuse = [&](const std::string& why) {
     return absl::InvalidArgumentError(absl::StrCat("method analytic: ", why));
   };
+  if (required && ws.cols == 2 && ws.tasks.size() == 1 && !ws.tasks[0].has_orientation) {
+    // The lecture's planar arm: the 2-link closed form, both elbow branches.
+    absl::Status s = Analytic2Link(model, ws, settings, result);
+    result->method = IkMethod::kAnalytic;
+    return s;
+  }
   if (ws.cols != 6 && ws.cols != 7) {
     if (!required) return absl::CancelledError();
     return refuse(absl::StrCat(ws.cols,

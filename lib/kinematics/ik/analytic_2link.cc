@@ -183,6 +183,18 @@ absl::Status Analytic2Link(const Model& model, IkWorkspace& ws, const Settings& 
   result->restarts = 0;
   result->stop_reason =
       reachable && branches[pick].feasible ? StopReason::kConverged : StopReason::kUnreachable;
+  // The solutions: the reachable branches within the limits (at most 2), the returned one first.
+  result->geometry = ChainGeometry::kTwoLinkPlanar;
+  result->solutions.clear();
+  if (reachable) {
+    for (int b : {pick, 1 - pick}) {
+      if (branches[b].feasible) result->solutions.push_back(branches[b].q);
+    }
+    if (result->solutions.size() == 2 &&
+        (result->solutions[0] - result->solutions[1]).cwiseAbs().maxCoeff() < 1e-12) {
+      result->solutions.pop_back();  // stretched or folded: one solution
+    }
+  }
   return absl::OkStatus();
 }
 

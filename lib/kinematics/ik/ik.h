@@ -65,7 +65,8 @@ enum class IkMethod {
   // Closed form by geometric subproblems (analytic.h) for a chain of 6 revolute joints whose
   // geometry DescribeChain recognizes, one full-pose target: every solution
   // (IkResult::solutions), nearest to the seed first. 7 revolute joints: one joint's value is
-  // sampled (IkRequest::redundancy_samples) and the other six solved in closed form.
+  // sampled (IkRequest::redundancy_samples) and the other six solved in closed form. Two
+  // parallel revolute joints and one position target: analytic_2link's closed form.
   kAnalytic,
 };
 
