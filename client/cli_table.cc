@@ -297,7 +297,7 @@ int PrintSkeletonTable(const v1::SkeletonInfo& info) {
   std::cout << "skeleton " << info.skeleton_id() << " '" << info.name() << "' nq=" << info.nq()
             << " nv=" << info.nv() << "\n";
   std::cout << "frames: " << absl::StrJoin(info.frame_names(), ", ") << "\n";
-  Table joints({"joint", "type", "q_index", "lower", "upper"});
+  Table joints({"joint", "type", "q_index", "v_index", "lower", "upper"});
   int dof = 0;
   for (int j = 0; j < info.joint_names_size(); ++j) {
     const v1::JointType type =
@@ -311,7 +311,8 @@ int PrintSkeletonTable(const v1::SkeletonInfo& info) {
     std::string type_name = v1::JointType_Name(type);
     type_name = absl::AsciiStrToLower(type_name.substr(std::string("JOINT_TYPE_").size()));
     joints.Add({info.joint_names(j), type_name,
-                j < info.joint_q_index_size() ? absl::StrCat(info.joint_q_index(j)) : "", lower,
+                j < info.joint_q_index_size() ? absl::StrCat(info.joint_q_index(j)) : "",
+                j < info.joint_v_index_size() ? absl::StrCat(info.joint_v_index(j)) : "", lower,
                 upper});
   }
   joints.Print(std::cout);

@@ -182,6 +182,7 @@ void FillSkeletonInfo(const Model& model, const std::string& skeleton_id, v1::Sk
   for (int32_t frame : model.actuated_frames) {
     info->add_joint_names(model.joint_names[frame]);
     info->add_joint_q_index(model.idx_q[frame]);
+    info->add_joint_v_index(model.idx_v[frame]);
     info->add_joint_types(JointTypeToProto(model.joint_type[frame]));
     info->add_joint_continuous(IsContinuousJoint(model, frame));
   }
