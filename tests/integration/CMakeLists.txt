@@ -46,3 +46,14 @@ gtest_discover_tests(kin-test-service-core
   TEST_PREFIX "integration."
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS integration TIMEOUT 60)
+
+# SkeletonInfo.joint_v_index against the Jacobian's column layout (a ball joint: nq != nv).
+add_executable(kin-test-joint-v-index joint_v_index_test.cc)
+target_include_directories(kin-test-joint-v-index PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(kin-test-joint-v-index PRIVATE kin_test_support kin_client
+                      GTest::gtest_main Threads::Threads)
+add_dependencies(kin-test-joint-v-index kinematics-server)
+gtest_discover_tests(kin-test-joint-v-index
+  TEST_PREFIX "integration."
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS integration TIMEOUT 120)
