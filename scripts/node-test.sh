@@ -3,7 +3,8 @@
 # installs the locked npm dependencies (npm ci: @grpc/grpc-js, @grpc/proto-loader) and runs
 # `node --test` (health, URDF + skeleton-message registration, FK / Jacobian vs closed forms, IK,
 # an IkSession of moving targets, Panda from ../shared/models when present, error codes,
-# re-registration after eviction). The tests start the server themselves on free loopback ports.
+# re-registration after eviction), then the Node.js examples of README.md and docs/*.md
+# (scripts/doc-examples.py --only=node). The tests start the server themselves on free loopback ports.
 # Env: KIN_SERVER_BIN (default build/bin/kinematics-server — the CI's test step builds it),
 #      KIN_MODELS_DIR (default ../shared/models).
 set -euo pipefail
@@ -25,3 +26,6 @@ echo "node-test: node $(node --version), npm $(npm --version)"
 cd clients/node
 timeout 600 npm ci --no-audit --no-fund --loglevel=error
 timeout 600 node --test test/
+# The Node.js examples of README.md and docs/*.md (the docs.examples ctest runs the others).
+cd "$REPO"
+timeout 300 /usr/bin/python3 scripts/doc-examples.py --build="$(dirname "$(dirname "$KIN_SERVER_BIN")")" --only=node

@@ -174,7 +174,8 @@ class KinematicsClient {
   // whichever replica serves the call, under the same id.
   async _withSkeleton(method, request, callOptions) {
     const checkId = (response) => {
-      if (response.skeleton_id !== request.skeleton_id) {
+      // Interpolate and ComputeCartesianPath answers carry no skeleton_id.
+      if (response.skeleton_id !== undefined && response.skeleton_id !== request.skeleton_id) {
         throw new Error(`skeleton_id '${request.skeleton_id}' sent inline was cached as ` +
           `'${response.skeleton_id}' (server version mismatch?)`);
       }
@@ -221,6 +222,30 @@ class KinematicsClient {
   // solveIk: { skeleton_id, options, problems: [{ seed, targets }] }.
   solveIk(request, callOptions) {
     return this._withSkeleton('SolveIk', request, callOptions);
+  }
+
+  // describeChain: { skeleton_id, base, tip, configuration, locked_joints } -> the closed form
+  // IK_METHOD_ANALYTIC would use (geometry, reversed, joints, max_solutions) or its reason.
+  describeChain(request, callOptions) {
+    return this._withSkeleton('DescribeChain', request, callOptions);
+  }
+
+  // interpolate: { skeleton_id, keyframes: [{ time, configuration }], sample_times | rate_hz,
+  // scalar, rotation, clamp_to_limits }.
+  interpolate(request, callOptions) {
+    return this._withSkeleton('Interpolate', request, callOptions);
+  }
+
+  // computeCartesianPath: { skeleton_id, frame, point, start, waypoints: [{ position,
+  // orientation }], max_step_m, max_step_rad, jump_threshold, ik_options }.
+  computeCartesianPath(request, callOptions) {
+    return this._withSkeleton('ComputeCartesianPath', request, callOptions);
+  }
+
+  // playMotion: { bvh (text) | skeleton_id + motion, frames, first_frame, frame_count, stride,
+  // bvh_scale, layout }.
+  playMotion(request, callOptions) {
+    return this._withSkeleton('PlayMotion', request, callOptions);
   }
 
   // health: the grpc.health.v1 status string ('SERVING', 'NOT_SERVING', ...) of `service`.
