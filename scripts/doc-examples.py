@@ -12,9 +12,11 @@ Which blocks are examples (decided by the fenced block's info string, its first 
   * python                    -> run with /usr/bin/python3;
   * js, node, javascript      -> run with node (skipped with a reason when node is absent, or
                                   with --only without node: scripts/node-test.sh runs them).
-  Every other block (no info string, text, json, proto, cpp, yaml, tables ...) is not an
-  example. A block tagged ```text right after an example (only blank lines between) is that
-  example's expected standard output.
+  Every other block (text, json, proto, cpp, yaml, diagrams ...) is not an example; a block
+  with NO info string whose first line looks like a command ($ , build/bin/, scripts/, cmake,
+  ninja, kinematics-cli, sudo, docker, kubectl, podman) is an error, so no example goes unrun
+  silently. A block tagged ```text right after an example (only blank lines or markers between)
+  is that example's expected standard output.
 
 Markers, an HTML comment on the line(s) just before a block's opening fence:
   <!-- doc: skip REASON -->   the example is not run here; the summary lists it with REASON.
@@ -22,8 +24,8 @@ Markers, an HTML comment on the line(s) just before a block's opening fence:
                               every later block of the same language in the same file.
 Expected output (```text [tolerance=X]): stdout is compared line by line after stripping
 trailing spaces and trailing blank lines. A token `<any>` matches any run of non-blank
-characters, `<...>` on a line of its own any number of lines. With tolerance=X, numbers
-compare equal when |a - b| <= X (other text exactly).
+characters (also inside a token: `elapsed_ms=<any>`), `<...>` on a line of its own any
+number of lines. With tolerance=X, numbers compare equal when |a - b| <= X (other text exactly).
 
 The examples see KIN_SERVER=127.0.0.1:PORT, a kinematics-server (build/bin) this script starts
 on a free loopback port with its default preloads, and PATH with build/bin first. Exit status:
@@ -45,6 +47,8 @@ SHELL = {"sh", "bash", "shell", "console"}
 PYTHON = {"python", "python3", "py"}
 NODE = {"js", "node", "javascript"}
 NUM = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+# A block without an info string whose first line looks like a command is an error: tag it.
+COMMANDISH = re.compile(r"^(\$ |build[-\w]*/bin/|scripts/|cmake |ninja |kinematics-cli |sudo |docker |kubectl |podman )")
 MARK = re.compile(r"<!--\s*doc:\s*(skip|prelude)\b\s*(.*?)\s*-->")
 
 
@@ -54,6 +58,7 @@ class Block:
         self.skip = next((r for m, r in marks if m == "skip"), None)
         self.prelude = any(m == "prelude" for m, _ in marks)
         self.expected = None  # (info, text)
+        self.untagged = False
 
     def where(self):
         return f"{os.path.relpath(self.path, REPO)}:{self.line}"
@@ -62,14 +67,14 @@ class Block:
 def parse(path):
     """Every fenced block of a Markdown file, with markers and the expected-output pairing."""
     lines = open(path, encoding="utf-8").read().split("\n")
-    blocks, marks, i = [], [], 0
+    blocks, marks, i, text_since = [], [], 0, False
     while i < len(lines):
         m = re.match(r"^(\s*)(```+|~~~+)\s*(.*)$", lines[i])
         if not m:
             for mk in MARK.finditer(lines[i]):
                 marks.append((mk.group(1), mk.group(2)))
             if lines[i].strip() and not MARK.search(lines[i]):
-                marks = []
+                marks, text_since = [], True
             i += 1
             continue
         indent, fence, info = m.group(1), m.group(2), m.group(3).strip()
@@ -78,11 +83,14 @@ def parse(path):
             body.append(lines[j][len(indent):] if lines[j].startswith(indent) else lines[j].lstrip())
             j += 1
         lang = info.split()[0].lower() if info else ""
-        blocks.append(Block(path, i + 1, lang, info, "\n".join(body) + "\n", marks))
-        marks, i = [], j + 1
+        blk = Block(path, i + 1, lang, info, "\n".join(body) + "\n", marks)
+        blk.after_text = text_since
+        blocks.append(blk)
+        marks, i, text_since = [], j + 1, False
     examples, prev_example, prev_end = [], None, -1
     for b in blocks:
-        if b.lang == "text" and prev_example is not None and prev_example.expected is None:
+        if (b.lang == "text" and not b.after_text and prev_example is not None
+                and prev_example.expected is None):
             prev_example.expected = (b.info, b.body)
             prev_example = None
             continue
@@ -91,6 +99,10 @@ def parse(path):
             prev_example = b
         else:
             prev_example = None
+            first = next((l.strip() for l in b.body.split("\n") if l.strip()), "")
+            if not b.lang and COMMANDISH.match(first):
+                b.untagged = True
+                examples.append(b)
     return examples
 
 
@@ -121,7 +133,9 @@ def line_match(exp, got, tol):
     if len(etoks) != len(gtoks):
         return False
     for e, g in zip(etoks, gtoks):
-        if e == "<any>" or e == g:
+        if e == g or (e == "<any>") or (
+                "<any>" in e and re.fullmatch(
+                    r"\S+".join(re.escape(x) for x in e.split("<any>")), g)):
             continue
         if tol is None:
             return False
@@ -195,6 +209,11 @@ def main():
                     continue
                 if b.skip is not None:
                     skipped.append((b, b.skip or "(no reason given)"))
+                    continue
+                if b.untagged:
+                    print(f"[FAIL] {b.where()}: a command block without an info string "
+                          "(tag it sh / console / python, or mark it <!-- doc: skip REASON -->)")
+                    failed.append(b)
                     continue
                 if kind not in only:
                     skipped.append((b, f"{kind}: not selected (--only={a.only})"
