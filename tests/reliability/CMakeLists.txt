@@ -28,7 +28,7 @@ gtest_discover_tests(kin-test-reliability
 
 # The soak tool: N concurrent client streams of mixed calls for a bounded time against a server
 # it starts itself (or --server=HOST:PORT). The full run (64 streams, 60 s) is by hand:
-#   build-rel/bin/kin-soak --streams=64 --duration_s=60
+#   build/bin/kin-soak --streams=64 --duration_s=60
 # CI runs a 10 s version.
 add_executable(kin-soak soak_main.cc)
 target_link_libraries(kin-soak PRIVATE kin_rel_support kin_client absl::flags absl::flags_parse
@@ -45,9 +45,15 @@ set_tests_properties(reliability.soak_short PROPERTIES
   LABELS "integration;concurrency;reliability" TIMEOUT 240)
 
 # Writes the seed corpora of the request-handler fuzzers (fuzz/service/):
-#   build-rel/bin/kin-fuzz-seeds fuzz/corpus
+#   build/bin/kin-fuzz-seeds fuzz/corpus
 add_executable(kin-fuzz-seeds make_fuzz_seeds.cc)
 target_link_libraries(kin-fuzz-seeds PRIVATE kin_rel_support kin_client absl::strings)
+# --help prints the usage (exit 0); a flag is not taken as the output folder (exit 2).
+add_test(NAME reliability.fuzz_seeds_help COMMAND kin-fuzz-seeds --help)
+add_test(NAME reliability.fuzz_seeds_unknown_flag COMMAND kin-fuzz-seeds --bogus)
+set_tests_properties(reliability.fuzz_seeds_help PROPERTIES
+  LABELS reliability PASS_REGULAR_EXPRESSION "usage: kin-fuzz-seeds DIR")
+set_tests_properties(reliability.fuzz_seeds_unknown_flag PROPERTIES LABELS reliability WILL_FAIL TRUE)
 
 # Regression inputs of the request-handler fuzzers, replayed in-process (links the server code).
 add_executable(kin-test-reliability-handlers handler_regression_test.cc)

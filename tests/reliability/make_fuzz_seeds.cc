@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -57,8 +58,18 @@ std::string Framed(const std::vector<v1::IkSessionRequest>& messages) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: kin-fuzz-seeds DIR (e.g. fuzz/corpus)\n");
+  constexpr const char* kUsage =
+      "usage: kin-fuzz-seeds DIR (e.g. fuzz/corpus): writes the seed inputs of the "
+      "request-handler\n"
+      "fuzzers (fuzz/service/) into DIR/<target>/\n";
+  if (argc == 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  if (argc != 2 || argv[1][0] == '-' || argv[1][0] == '\0') {
+    if (argc == 2)
+      std::fprintf(stderr, "kin-fuzz-seeds: unknown flag or empty DIR '%s'\n", argv[1]);
+    std::fputs(kUsage, stderr);
     return 2;
   }
   g_dir = argv[1];

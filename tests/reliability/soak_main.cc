@@ -16,7 +16,7 @@
 //
 // Prints QPS, latency percentiles overall and per call kind, errors, evictions seen through
 // re-registrations, and memory. The full run (docs/reliability.md):
-//   build-rel/bin/kin-soak --streams=64 --duration_s=60
+//   build/bin/kin-soak --streams=64 --duration_s=60
 
 #include <signal.h>
 #include <unistd.h>
