@@ -224,8 +224,14 @@ int RunSession(CommandContext& c) {
     if (!result.ok()) return Fail(result.status());
     v1::IkSessionResponse response;
     *response.mutable_result() = *std::move(result);
-    response.set_sequence(targets.sequence());
-    std::cout << ToJson(response, /*compact=*/true) << std::endl;
+    // protobuf's JSON mapping writes a uint64 as a string ("sequence":"1"); the CLI prints the
+    // sequence as a JSON number, so it is appended here instead of set in the message.
+    std::string json = ToJson(response, /*compact=*/true);
+    if (!json.empty() && json.back() == '}') {
+      json.pop_back();
+      absl::StrAppend(&json, ",\"sequence\":", targets.sequence(), "}");
+    }
+    std::cout << json << std::endl;
   }
   if (absl::Status s = (*session)->Close(); !s.ok()) return Fail(s);
   return 0;

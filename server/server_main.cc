@@ -397,10 +397,21 @@ void WritePortFile(int port) {
 
 // LogReady: the "serving ..." line, with a command to try (FK of the first preloaded skeleton,
 // or registering one when none is) and where the CLI lists its commands.
+// CliPath: kinematics-cli in the folder of argv[0] (as typed), so the ready line's command can
+// be pasted from where the server was started.
+std::string g_argv0;
+std::string CliPath() {
+  const size_t slash = g_argv0.rfind('/');
+  return slash == std::string::npos ? "kinematics-cli"
+                                    : absl::StrCat(g_argv0.substr(0, slash + 1), "kinematics-cli");
+}
+
 void LogReady(const Options& options, const std::string& listen, int port,
               const Credentials& credentials, const Preloaded& preloaded) {
   const std::string host = listen.substr(0, listen.rfind(':'));
-  std::string cli = absl::StrCat("kinematics-cli --server=", host, ":", port);
+  // The CLI beside this binary, named as this binary was (build/bin/kinematics-server run from
+  // the repository root suggests build/bin/kinematics-cli; one found on PATH, kinematics-cli).
+  std::string cli = absl::StrCat(CliPath(), " --server=", host, ":", port);
   if (std::string(credentials.kind) != "plaintext") absl::StrAppend(&cli, " --tls_ca=CA.pem");
   if (std::string(credentials.kind) == "mutual TLS") {
     absl::StrAppend(&cli, " --tls_cert=CLIENT.pem --tls_key=CLIENT.key");
@@ -476,6 +487,7 @@ int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "kinematics-server: FK, Jacobian and IK over gRPC (package kinematics.v1).");
   absl::ParseCommandLine(argc, argv);
+  g_argv0 = argc > 0 ? argv[0] : "";
   const sigset_t stop_signals = BlockStopSignals();
 
   absl::StatusOr<Options> options = ParseOptions();
