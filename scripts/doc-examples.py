@@ -236,12 +236,13 @@ def main():
                 with open(script, "w") as f:
                     f.write(("set -euo pipefail\n" if kind == "sh" else "") + code)
                 cmd = {"sh": ["bash", script], "python": ["/usr/bin/python3", script],
-                       "node": [node or "node", script]}[kind]
+                       "node": [node or "node", "-"]}[kind]  # stdin: require() from the root
                 ran += 1
                 t0 = time.time()
                 try:
                     r = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True,
-                                       timeout=a.timeout)
+                                       timeout=a.timeout,
+                                       input=code if kind == "node" else None)
                     rc, out, err = r.returncode, r.stdout, r.stderr
                 except subprocess.TimeoutExpired as e:
                     rc, out, err = "timeout", e.stdout or "", f"timed out after {a.timeout} s"
