@@ -120,6 +120,19 @@ TEST_F(CoreCacheTest, CachedRequestsNeitherCompileNorGrowScratch) {
   EXPECT_LE(ik_allocs, 15);
 }
 
+// The IK deadline margin, as docs/service.md (SolveIk) states it: min(max(20 ms default,
+// time left / 10, 2 x the recent scheduling-delay / overshoot peak), time left / 2).
+TEST_F(CoreCacheTest, IkDeadlineMarginFollowsTheDocumentedRule) {
+  EXPECT_EQ(core_.IkMargin(absl::Milliseconds(100)), absl::Milliseconds(20));  // the flag
+  EXPECT_EQ(core_.IkMargin(absl::Milliseconds(30)), absl::Milliseconds(15));   // half the time left
+  EXPECT_EQ(core_.IkMargin(absl::Seconds(1)), absl::Milliseconds(100));        // a tenth
+  core_.ObserveSchedulingDelay(absl::Milliseconds(40));  // 2 x the peak (decays slowly)
+  const absl::Duration loaded = core_.IkMargin(absl::Seconds(1));
+  EXPECT_GT(loaded, absl::Milliseconds(70));
+  EXPECT_LE(loaded, absl::Milliseconds(100));
+  EXPECT_GT(core_.IkMargin(absl::Milliseconds(500)), absl::Milliseconds(70));  // > a tenth (50)
+}
+
 TEST_F(CoreCacheTest, CanonicalBytesIgnoreSignOfZeroAndQuaternion) {
   Skeleton a = samples::PlanarTwoLink();
   Skeleton b = a;
