@@ -346,6 +346,37 @@ describe('kinematics service from Node.js', () => {
       grpc.status.NOT_FOUND, 'no_such_frame');
     await assertCode(client.registerUrdf('<robot name="broken">'), grpc.status.INVALID_ARGUMENT);
   });
+
+  test('describeChain, interpolate, computeCartesianPath and playMotion wrap their RPCs',
+    async (t) => {
+      // The preloaded UR5 sample (its id is a content hash, the same on every server).
+      const ur5 = '15b22eaf12419cd99bc173a019575eaa7abff4dd3cdc2e393f49a90f252b4714';
+      const chain = await client.describeChain({ skeleton_id: ur5, tip: 'tool0' });
+      assert.equal(chain.geometry, 'CHAIN_GEOMETRY_THREE_PARALLEL');
+      assert.equal(chain.max_solutions, 8);
+      const { info } = await client.registerUrdf(TWO_LINK_URDF);
+      const interp = await client.interpolate({ skeleton_id: info.skeleton_id,
+        sample_times: [0.5],
+        keyframes: [{ time: 0, configuration: [0, 0] }, { time: 1, configuration: [1, -1] }] });
+      assert.equal(interp.count, 1);
+      assertNear(interp.positions[0], 0.5, 1e-12, 'q0(0.5)');
+      assertNear(interp.positions[1], -0.5, 1e-12, 'q1(0.5)');
+      const [x, y] = tipOf(0.3, 0.8);
+      const cpath = await client.computeCartesianPath({ skeleton_id: info.skeleton_id,
+        frame: 'tip', start: [0.3, 0.8], constrain_orientation: { value: false },
+        waypoints: [{ position: { x: x - 0.05, y, z: 0 }, orientation: { w: 1 } }] });
+      assert.equal(cpath.stop, 'CARTESIAN_PATH_STOP_COMPLETED');
+      assert.equal(cpath.fraction, 1);
+      const bvh = path.join(modelsDir(), 'bvh', 'cmu_131_01.bvh');
+      if (!fs.existsSync(bvh)) {
+        t.skip(`${bvh} absent (set KIN_MODELS_DIR)`);
+        return;
+      }
+      const motion = await client.playMotion({ bvh: fs.readFileSync(bvh, 'utf8'), bvh_scale: 0.01,
+        frames: ['Hips'], frame_count: 3 });
+      assert.deepEqual(motion.motion_frames, [0, 1, 2]);
+      assert.equal(motion.poses.length, 3 * 7);
+    });
 });
 
 describe('transparent re-registration after an eviction', () => {
