@@ -224,12 +224,13 @@ int RunSession(CommandContext& c) {
     if (!result.ok()) return Fail(result.status());
     v1::IkSessionResponse response;
     *response.mutable_result() = *std::move(result);
+    response.set_sequence(targets.sequence());
     // protobuf's JSON mapping writes a uint64 as a string ("sequence":"1"); the CLI prints the
-    // sequence as a JSON number, so it is appended here instead of set in the message.
+    // sequence as a JSON number.
     std::string json = ToJson(response, /*compact=*/true);
-    if (!json.empty() && json.back() == '}') {
-      json.pop_back();
-      absl::StrAppend(&json, ",\"sequence\":", targets.sequence(), "}");
+    const std::string quoted = absl::StrCat("\"sequence\":\"", targets.sequence(), "\"");
+    if (const size_t at = json.rfind(quoted); at != std::string::npos) {
+      json.replace(at, quoted.size(), absl::StrCat("\"sequence\":", targets.sequence()));
     }
     std::cout << json << std::endl;
   }
