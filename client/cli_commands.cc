@@ -225,7 +225,14 @@ int RunSession(CommandContext& c) {
     v1::IkSessionResponse response;
     *response.mutable_result() = *std::move(result);
     response.set_sequence(targets.sequence());
-    std::cout << ToJson(response, /*compact=*/true) << std::endl;
+    // protobuf's JSON mapping writes a uint64 as a string ("sequence":"1"); the CLI prints the
+    // sequence as a JSON number.
+    std::string json = ToJson(response, /*compact=*/true);
+    const std::string quoted = absl::StrCat("\"sequence\":\"", targets.sequence(), "\"");
+    if (const size_t at = json.rfind(quoted); at != std::string::npos) {
+      json.replace(at, quoted.size(), absl::StrCat("\"sequence\":", targets.sequence()));
+    }
+    std::cout << json << std::endl;
   }
   if (absl::Status s = (*session)->Close(); !s.ok()) return Fail(s);
   return 0;
