@@ -623,3 +623,37 @@ TEST(Analytic, TwoLinkPlanarArmGivesBothElbowBranches) {
 
 }  // namespace
 }  // namespace kin
+
+namespace kin {
+namespace {
+
+// The 7-joint sampling stops at a cancellation (as at the deadline) with what it found; 4096
+// samples (the largest count, where the finer second pass has no room) are all solved.
+TEST(Analytic, SevenJointSamplingStopsWhenCancelled) {
+  const auto model = iktest::Compile(samples::Iiwa14Dh());
+  ASSERT_NE(model, nullptr);
+  Eigen::VectorXd q(7);
+  q << 0.3, 0.5, -0.2, 1.1, 0.4, -0.6, 0.2;
+  IkWorkspace ws(*model);
+  IkRequest request = PoseRequest(*model, q, "flange", q);
+  request.redundancy_samples = 4096;
+  int polls = 0;
+  request.cancelled = [&polls] { return ++polls >= 2; };
+  absl::StatusOr<IkResult> r = SolveIk(*model, ws, request);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(polls, 2) << "the sampling should poll every few samples and stop at the second";
+  // The seed's own value was solved first: the seed itself is among what was found.
+  ASSERT_FALSE(r->solutions.empty());
+  EXPECT_LT((r->solutions[0] - q).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT(r->solutions.size(), 8u * 32u);  // far fewer than 4096 samples' worth
+  request.cancelled = nullptr;
+  for (int samples : {64, 4096}) {
+    request.redundancy_samples = samples;
+    absl::StatusOr<IkResult> full = SolveIk(*model, ws, request);
+    ASSERT_TRUE(full.ok());
+    EXPECT_GT(full->solutions.size(), r->solutions.size()) << samples << " samples";
+  }
+}
+
+}  // namespace
+}  // namespace kin

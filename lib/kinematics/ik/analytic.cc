@@ -19,6 +19,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
 #include "kinematics/configuration.h"
 #include "kinematics/ik/analytic_geometry.h"
 #include "kinematics/ik/common.h"
@@ -310,6 +311,7 @@ absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws, const Settings& 
     return required ? refuse(why) : absl::CancelledError();
   }
   Collector collector(model, ws, settings, request);
+  bool stopped = false;  // 7 joints: the deadline or a cancellation ended the sampling
   if (ws.cols == 6) {
     const Classified c = SolveSix(ws, lines, target, -1, 0.0, collector);
     if (c.geometry == ChainGeometry::kNone) {
@@ -335,9 +337,18 @@ absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws, const Settings& 
     constexpr int kFinerPass = 8;
     const int first = request.redundancy_samples;
     const int second = std::min(kMaxRedundancySamples, first * kFinerPass);
-    for (int samples : {first, second}) {
-      if (samples == second && (!collector.empty() || first <= 1 || second <= first)) break;
-      for (int k = samples == first ? 0 : 1; k < samples; ++k) {
+    // The deadline and the caller's cancellation are checked every few samples (a sample costs
+    // a six-joint solve, ~5-10 us): the solutions found so far are returned.
+    constexpr int kClockPeriod = 8;
+    for (int pass = 0; pass < 2 && !stopped; ++pass) {
+      const int samples = pass == 0 ? first : second;
+      if (pass == 1 && (!collector.empty() || first <= 1 || second <= first)) break;
+      for (int k = pass == 0 ? 0 : 1; k < samples; ++k) {
+        if (k % kClockPeriod == 0 && k > 0 &&
+            (absl::Now() >= request.deadline || (request.cancelled && request.cancelled()))) {
+          stopped = true;
+          break;
+        }
         const double value = RedundancyValue(ws, column, k, samples, settings.respect_limits);
         ChainLines six;
         if (!ReadChainLines(model, ws, column, value, &six, &why)) return refuse(why);
@@ -350,6 +361,7 @@ absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws, const Settings& 
     }
   }
   collector.Finish(result);
+  if (stopped && result->solutions.empty()) result->stop_reason = StopReason::kDeadline;
   result->method = IkMethod::kAnalytic;
   return absl::OkStatus();
 }
