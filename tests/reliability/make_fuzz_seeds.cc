@@ -190,6 +190,21 @@ int main(int argc, char** argv) {
     *o.add_problems()->add_targets() = t;
     o.mutable_options()->set_continuity(v1::CONTINUITY_NEAREST_TO_SEED);
     Put("solve_ik", "orientation", o);
+    // The closed form: every solution on the UR5 (three parallel axes), the iiwa's 7 joints
+    // sampled, and the default method's closed-form path.
+    v1::SolveIkRequest a;
+    a.set_skeleton_id("2");  // ur5: frame tool0
+    v1::IkTarget u = Target(0.4, -0.2);
+    u.set_frame("tool0");
+    u.mutable_position()->set_z(0.3);
+    u.mutable_orientation()->set_x(1.0);
+    *a.add_problems()->add_targets() = u;
+    Put("solve_ik", "ur5_default_closed_form", a);
+    a.mutable_options()->set_method(v1::IK_METHOD_ANALYTIC);
+    Put("solve_ik", "ur5_analytic", a);
+    o.mutable_options()->set_method(v1::IK_METHOD_ANALYTIC);
+    o.mutable_options()->set_redundancy_samples(16);
+    Put("solve_ik", "iiwa_analytic", o);
   }
   // ik_session
   {
