@@ -206,6 +206,25 @@ int main(int argc, char** argv) {
     o.mutable_options()->set_redundancy_samples(16);
     Put("solve_ik", "iiwa_analytic", o);
   }
+  // describe_chain
+  {
+    v1::DescribeChainRequest r;
+    r.set_skeleton_id("2");  // ur5
+    r.set_tip("tool0");
+    Put("describe_chain", "ur5", r);
+    r.set_base("link1");
+    for (int i = 0; i < 6; ++i) r.add_configuration(0.1 * i);
+    r.add_locked_joints("joint6");
+    Put("describe_chain", "ur5_base_locked", r);
+    v1::DescribeChainRequest i;
+    i.set_skeleton_id("3");  // iiwa14: 7 joints
+    i.set_tip("flange");
+    Put("describe_chain", "iiwa", i);
+    v1::DescribeChainRequest p;
+    p.set_skeleton_id("1");  // planar 3-link: no closed form
+    p.set_tip("tip");
+    Put("describe_chain", "planar3_none", p);
+  }
   // ik_session
   {
     v1::IkSessionRequest open;
