@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -653,6 +654,37 @@ TEST(Analytic, SevenJointSamplingStopsWhenCancelled) {
     ASSERT_TRUE(full.ok());
     EXPECT_GT(full->solutions.size(), r->solutions.size()) << samples << " samples";
   }
+}
+
+}  // namespace
+}  // namespace kin
+
+namespace kin {
+namespace {
+
+// Unbounded (continuous) joints: every solution at the representative nearest the seed, that
+// is within pi of it on every joint.
+TEST(Analytic, ContinuousJointsAreWrappedNearestTheSeed) {
+  Skeleton s = samples::Ur5Dh();
+  for (FrameSpec& f : s.frames) {
+    if (f.type != JointType::kRevolute) continue;
+    f.lower = {-std::numeric_limits<double>::infinity()};
+    f.upper = {std::numeric_limits<double>::infinity()};
+  }
+  const auto model = iktest::Compile(s);
+  ASSERT_NE(model, nullptr);
+  Eigen::VectorXd q(6);
+  q << 0.3, -1.2, 1.5, -0.9, 1.1, 0.4;
+  Eigen::VectorXd seed(6);
+  seed << 7.0, -9.0, 12.0, 20.0, -6.5, 3.0;  // several turns away
+  IkWorkspace ws(*model);
+  absl::StatusOr<IkResult> r = SolveIk(*model, ws, PoseRequest(*model, q, "tool0", seed));
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->solutions.size(), 8u);
+  for (const Eigen::VectorXd& sol : r->solutions) {
+    for (int j = 0; j < 6; ++j) EXPECT_LE(std::abs(sol[j] - seed[j]), kPi + 1e-9) << j;
+  }
+  EXPECT_EQ(r->solutions_outside_limits, 0);
 }
 
 }  // namespace
