@@ -57,15 +57,17 @@ std::array<Line, 6> FirstSix(const ChainLines& lines) {
 }
 
 // The world pose the tool must reach, when the request's target is one the closed form takes
-// (ws.world_T_frame current for the reference frame); otherwise false and `why`.
+// (ws.world_T_frame current for the reference frame); otherwise false and `why` (when not null:
+// the default method's attempt passes none, so a target it does not take costs no allocation).
 bool FullPoseTarget(const IkWorkspace& ws, Pose* target, std::string* why) {
   if (ws.tasks.size() != 1) {
-    *why = absl::StrCat("the closed form takes one target, got ", ws.tasks.size());
+    if (why != nullptr)
+      *why = absl::StrCat("the closed form takes one target, got ", ws.tasks.size());
     return false;
   }
   const Task& t = ws.tasks[0];
   if (!t.has_position || !t.has_orientation) {
-    *why = "targets[0] needs both position and orientation (a full pose)";
+    if (why != nullptr) *why = "targets[0] needs both position and orientation (a full pose)";
     return false;
   }
   if (t.general) {
@@ -74,11 +76,12 @@ bool FullPoseTarget(const IkWorkspace& ws, Pose* target, std::string* why) {
         (t.orientation_lower.array() != 0.0).any() || (t.orientation_upper.array() != 0.0).any() ||
         t.position_axes != 7 || t.orientation_axes != 7;
     if (t.has_cone || t.has_look_at || boxed) {
-      *why = "targets[0] has bounds, a cone or a look-at (the closed form solves exact poses)";
+      if (why != nullptr)
+        *why = "targets[0] has bounds, a cone or a look-at (the closed form solves exact poses)";
       return false;
     }
     if (t.ref_path_end != t.ref_path_begin) {
-      *why = "targets[0].reference_frame moves with the chain";
+      if (why != nullptr) *why = "targets[0].reference_frame moves with the chain";
       return false;
     }
     const Pose& ref = ws.world_T_frame[t.ref];
@@ -303,11 +306,12 @@ absl::Status SolveAnalytic(const Model& model, IkWorkspace& ws, const Settings& 
   }
   std::string why;
   ChainLines lines;
-  if (!ReadChainLines(model, ws, -1, 0.0, &lines, &why)) {
+  std::string* explain = required ? &why : nullptr;
+  if (!ReadChainLines(model, ws, -1, 0.0, &lines, explain)) {
     return required ? refuse(why) : absl::CancelledError();
   }
   Pose target;
-  if (!FullPoseTarget(ws, &target, &why)) {
+  if (!FullPoseTarget(ws, &target, explain)) {
     return required ? refuse(why) : absl::CancelledError();
   }
   Collector collector(model, ws, settings, request);
