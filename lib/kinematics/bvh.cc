@@ -4,9 +4,12 @@
 #include <cmath>
 #include <cstdint>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "kinematics/file.h"
+#include "kinematics/rotation.h"
 #include "kinematics/text.h"
 
 namespace kin {
@@ -16,6 +19,23 @@ constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr size_t kMaxDepth = 256;  // joints nested in one another below ROOT
 // A joint name leaves room for the ":Xrotation" suffix within kMaxNameBytes.
 constexpr size_t kMaxJointNameBytes = kMaxNameBytes - 10;
+
+// One channel of a joint: axis 0 / 1 / 2 (X / Y / Z), position or rotation, its column in a
+// MOTION line.
+struct Channel {
+  int axis = 0;
+  bool position = false;
+  int column = 0;
+  std::string name;  // "Zrotation"
+};
+
+// How a joint's configuration rows are filled from its channels' columns: one row per channel
+// (kChannels, in the order of its frames), a quaternion (kBall), position + quaternion (kFree).
+struct JointRecord {
+  enum Kind { kChannels, kBall, kFree } kind = kChannels;
+  int first_row = 0;
+  std::vector<Channel> channels;  // in frame order for kChannels, file order otherwise
+};
 
 struct Token {
   absl::string_view text;
@@ -120,11 +140,9 @@ class Parser {
     std::string last;   // its last frame (the bone): children hang from it
   };
 
-  // The frames of a joint's `count` channels (read from the file), chained below `parent`;
-  // the first carries `offset`. Without channels, one fixed frame. Returns the last frame.
-  absl::StatusOr<std::string> ChannelFrames(const std::string& joint, const std::string& parent,
-                                            const Eigen::Vector3d& offset, int count) {
-    std::string last = parent;
+  // Reads a joint's `count` channel names.
+  absl::StatusOr<std::vector<Channel>> ReadChannels(const std::string& joint, int count) {
+    std::vector<Channel> channels;
     for (int c = 0; c < count; ++c) {
       Token ch;
       if (!tok_.Next(&ch)) return Error(ch.line, "unexpected end of file in CHANNELS");
@@ -137,25 +155,40 @@ class Parser {
                      absl::StrCat("joint ", Echo(joint), ": unknown channel ", Echo(channel),
                                   " (expected [XYZ]position or [XYZ]rotation)"));
       }
+      channels.push_back({channel[0] - 'X', channel.substr(1) == "position",
+                          static_cast<int>(columns_.size()), std::string(channel)});
+      columns_.push_back(channels.back().position ? options_.scale : kDegToRad);
+      column_names_.push_back(absl::StrCat(joint, ":", channel));
+    }
+    return channels;
+  }
+
+  // The frames of a joint's channels, chained below `parent`; the first carries `offset`.
+  // Without channels, one fixed frame. Returns the last frame (the bone).
+  std::string ChannelFrames(const std::string& joint, const std::string& parent,
+                            const Eigen::Vector3d& offset, std::vector<Channel> channels) {
+    if (options_.channel_order == BvhChannelOrder::kPositionsFirst) {
+      std::stable_partition(channels.begin(), channels.end(),
+                            [](const Channel& c) { return c.position; });
+    }
+    std::string last = parent;
+    const size_t count = channels.size();
+    JointRecord record{JointRecord::kChannels, static_cast<int>(clip_.channels.size()), {}};
+    for (size_t c = 0; c < count; ++c) {
+      const Channel& channel = channels[c];
       FrameSpec f;
       f.parent = last;
-      f.name = c + 1 == count ? joint : absl::StrCat(joint, ":", channel);
-      f.joint_name = absl::StrCat(joint, ":", channel);
-      if (channel.substr(1) == "position") {
-        f.type = JointType::kPrismatic;
-        scales_.push_back(options_.scale);
-      } else {
-        f.type = JointType::kRevolute;
-        scales_.push_back(kDegToRad);
-      }
-      f.axis = channel[0] == 'X'   ? Eigen::Vector3d::UnitX()
-               : channel[0] == 'Y' ? Eigen::Vector3d::UnitY()
-                                   : Eigen::Vector3d::UnitZ();
+      f.name = c + 1 == count ? joint : absl::StrCat(joint, ":", channel.name);
+      f.joint_name = absl::StrCat(joint, ":", channel.name);
+      f.type = channel.position ? JointType::kPrismatic : JointType::kRevolute;
+      f.axis = Eigen::Vector3d::Unit(channel.axis);
       if (c == 0) f.position = offset;
       clip_.channels.push_back(f.joint_name);
       last = f.name;
       clip_.skeleton.frames.push_back(std::move(f));
     }
+    record.channels = std::move(channels);
+    records_.push_back(std::move(record));
     if (count == 0) {
       FrameSpec f;
       f.name = joint;
@@ -165,6 +198,35 @@ class Parser {
       last = joint;
     }
     return last;
+  }
+
+  // The joint as one frame: free when it has position channels, ball when it has rotation
+  // channels only, fixed without channels.
+  std::string BallFrame(const std::string& joint, const std::string& parent,
+                        const Eigen::Vector3d& offset, std::vector<Channel> channels) {
+    FrameSpec f;
+    f.name = joint;
+    f.parent = parent;
+    f.position = offset;
+    const bool any_position =
+        std::any_of(channels.begin(), channels.end(), [](const Channel& c) { return c.position; });
+    JointRecord record{JointRecord::kBall, static_cast<int>(clip_.channels.size()), {}};
+    if (any_position) {
+      f.type = JointType::kFree;
+      for (const char* c : {"x", "y", "z"}) clip_.channels.push_back(absl::StrCat(joint, ":", c));
+      record.kind = JointRecord::kFree;
+    } else if (!channels.empty()) {
+      f.type = JointType::kBall;
+    }
+    if (f.type != JointType::kFixed) {
+      for (const char* c : {"qw", "qx", "qy", "qz"}) {
+        clip_.channels.push_back(absl::StrCat(joint, ":", c));
+      }
+    }
+    record.channels = std::move(channels);
+    if (f.type != JointType::kFixed) records_.push_back(std::move(record));
+    clip_.skeleton.frames.push_back(std::move(f));
+    return joint;
   }
 
   // After ROOT / JOINT: name { OFFSET CHANNELS ... ; reads up to the channels and opens the
@@ -196,9 +258,12 @@ class Parser {
       return Error(t.line, absl::StrCat("joint ", Echo(joint), " has ", FormatDouble(count_value),
                                         " channels: expected an integer in [0, 6]"));
     }
-    absl::StatusOr<std::string> last = ChannelFrames(joint, parent, offset, count);
-    if (!last.ok()) return last.status();
-    open->push_back({joint, *std::move(last)});
+    absl::StatusOr<std::vector<Channel>> channels = ReadChannels(joint, count);
+    if (!channels.ok()) return channels.status();
+    std::string last = options_.joints == BvhJoints::kBall
+                           ? BallFrame(joint, parent, offset, *std::move(channels))
+                           : ChannelFrames(joint, parent, offset, *std::move(channels));
+    open->push_back({joint, std::move(last)});
     return absl::OkStatus();
   }
 
@@ -238,8 +303,8 @@ class Parser {
     return absl::OkStatus();
   }
 
-  // The n x nq values of the MOTION section into clip_.frames, scaled, each within
-  // kMaxCoordinate.
+  // The n x nq values of the MOTION section into raw_ (one row per column of a MOTION line),
+  // scaled (positions) or in radians (rotations), each within kMaxCoordinate.
   absl::Status ReadFrameValues(int n, int nq) {
     for (int k = 0; k < n; ++k) {
       for (int c = 0; c < nq; ++c) {
@@ -250,17 +315,17 @@ class Parser {
         }
         double value;
         if (!absl::SimpleAtod(v.text, &value) || !std::isfinite(value)) {
-          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]), ": ",
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(column_names_[c]), ": ",
                                             Echo(v.text), " is not a finite number"));
         }
-        const double scaled = value * scales_[c];
+        const double scaled = value * columns_[c];
         if (!(std::abs(scaled) <= kMaxCoordinate)) {  // FK stays finite (skeleton.h)
-          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(clip_.channels[c]), ": ",
+          return Error(v.line, absl::StrCat("frame ", k, " channel ", Echo(column_names_[c]), ": ",
                                             Echo(v.text), " (", FormatDouble(scaled),
                                             " after scaling) is beyond the bound of ",
                                             FormatDouble(kMaxCoordinate), " (kMaxCoordinate)"));
         }
-        clip_.frames(c, k) = scaled;
+        raw_(c, k) = scaled;
       }
     }
     return absl::OkStatus();
@@ -286,7 +351,7 @@ class Parser {
                    absl::StrCat("frame time ", FormatDouble(frame_time), " must be > 0"));
     }
     const int n = static_cast<int>(frames);
-    const int nq = static_cast<int>(scales_.size());
+    const int nq = static_cast<int>(columns_.size());
     // Nothing is sized from the declared count before checking that the rest of the text can
     // hold that many values: each takes at least 2 bytes (a digit and a separator), so k values
     // need 2k - 1 bytes. The matrix is then at most 4 bytes per byte of input.
@@ -300,20 +365,120 @@ class Parser {
     }
     clip_.frame_count = n;
     clip_.frame_time = frame_time;
-    clip_.frames.resize(nq, n);
+    raw_.resize(nq, n);
     if (absl::Status s = ReadFrameValues(n, nq); !s.ok()) return s;
     Token extra;
     if (tok_.Next(&extra)) {
       return Error(extra.line, absl::StrCat("unexpected ", Echo(extra.text), " after the last of ",
                                             n, " frames (frame count and data disagree)"));
     }
+    BuildConfigurations();
     return absl::OkStatus();
+  }
+
+  // raw_ (MOTION columns) into clip_.frames (configuration rows), per joint record.
+  void BuildConfigurations() {
+    const int n = static_cast<int>(raw_.cols());
+    clip_.frames.resize(static_cast<Eigen::Index>(clip_.channels.size()), n);
+    for (const JointRecord& record : records_) {
+      if (record.kind == JointRecord::kChannels) {
+        for (size_t c = 0; c < record.channels.size(); ++c) {
+          clip_.frames.row(record.first_row + static_cast<int>(c)) =
+              raw_.row(record.channels[c].column);
+        }
+        if (options_.unwrap_euler) UnwrapEuler(record);
+        continue;
+      }
+      int row = record.first_row;
+      for (int k = 0; k < n; ++k) {
+        Eigen::Vector3d position = Eigen::Vector3d::Zero();
+        Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+        for (const Channel& c : record.channels) {
+          const double value = raw_(c.column, k);
+          if (c.position) {
+            position[c.axis] += value;
+          } else {
+            rotation = rotation *
+                       Eigen::Quaterniond(Eigen::AngleAxisd(value, Eigen::Vector3d::Unit(c.axis)));
+          }
+        }
+        rotation.normalize();
+        // Sign-continuous across frames (q and -q are one rotation; interpolation and
+        // velocities read the chain as given).
+        if (k > 0) {
+          const int iq = row + (record.kind == JointRecord::kFree ? 3 : 0);
+          const Eigen::Quaterniond previous = LoadQuaternion(&clip_.frames(iq, k - 1));
+          if (previous.dot(rotation) < 0) rotation.coeffs() = -rotation.coeffs();
+        } else if (rotation.w() < 0) {
+          rotation.coeffs() = -rotation.coeffs();
+        }
+        int iq = row;
+        if (record.kind == JointRecord::kFree) {
+          clip_.frames.col(k).segment<3>(row) = position;
+          iq += 3;
+        }
+        StoreQuaternion(rotation, &clip_.frames(iq, k));
+      }
+    }
+  }
+
+  // A joint's rotation channels (consecutive rows from its first rotation), frame by frame:
+  // each angle moved by a multiple of 2 pi, and for three distinct axes (a Tait-Bryan order)
+  // possibly replaced by the other triple of the same rotation (a + pi, pi - b, c + pi), to be
+  // nearest to the previous frame's triple. The rotation of every frame is unchanged.
+  void UnwrapEuler(const JointRecord& record) {
+    std::vector<int> rows;
+    std::vector<int> axes;
+    for (size_t c = 0; c < record.channels.size(); ++c) {
+      if (!record.channels[c].position) {
+        rows.push_back(record.first_row + static_cast<int>(c));
+        axes.push_back(record.channels[c].axis);
+      }
+    }
+    if (rows.empty()) return;
+    // The equivalent triple needs the three rotations adjacent in the chain (no translation
+    // between them: kFileOrder may interleave one).
+    const bool tait_bryan = rows.size() == 3 && axes[0] != axes[1] && axes[1] != axes[2] &&
+                            axes[0] != axes[2] && rows[1] == rows[0] + 1 && rows[2] == rows[1] + 1;
+    const int n = static_cast<int>(clip_.frames.cols());
+    const size_t m = rows.size();
+    std::vector<double> previous(m), value(m), best(m), other(m);
+    // Each candidate's angles moved by multiples of 2 pi next to `previous`; its distance.
+    auto nearest = [&](std::vector<double>& candidate) {
+      double distance = 0;
+      for (size_t i = 0; i < m; ++i) {
+        candidate[i] = previous[i] + WrapAngle(candidate[i] - previous[i]);
+        distance += (candidate[i] - previous[i]) * (candidate[i] - previous[i]);
+      }
+      return distance;
+    };
+    for (int k = 0; k < n; ++k) {
+      for (size_t i = 0; i < m; ++i) value[i] = clip_.frames(rows[i], k);
+      if (k == 0) {
+        previous = value;
+        continue;
+      }
+      best = value;
+      const double best_distance = nearest(best);
+      if (tait_bryan) {
+        other = {value[0] + kPi, kPi - value[1], value[2] + kPi};
+        if (nearest(other) < best_distance) best = other;
+      }
+      for (size_t i = 0; i < m; ++i) {
+        if (best[i] != value[i]) ++clip_.unwrapped_values;
+        clip_.frames(rows[i], k) = best[i];
+      }
+      previous = best;
+    }
   }
 
   Tokenizer tok_;
   BvhOptions options_;
   BvhClip clip_;
-  std::vector<double> scales_;
+  std::vector<double> columns_;            // per MOTION column: its scale factor
+  std::vector<std::string> column_names_;  // per MOTION column: "<joint>:<channel>"
+  std::vector<JointRecord> records_;       // per joint with configuration values, in order
+  Eigen::MatrixXd raw_;                    // MOTION values, one row per column
   int joints_ = 0;
 };
 
@@ -324,7 +489,72 @@ absl::StatusOr<BvhClip> ParseBvh(absl::string_view text, const BvhOptions& optio
     return absl::InvalidArgumentError(
         absl::StrCat("bvh scale ", FormatDouble(options.scale), " must be > 0"));
   }
-  return Parser(text, options).Parse();
+  absl::StatusOr<BvhClip> clip = Parser(text, options).Parse();
+  if (!clip.ok() || options.limits.empty()) return clip;
+  if (absl::Status s = ApplyJointLimits(options.limits, options.scale, &clip->skeleton); !s.ok()) {
+    return s;
+  }
+  return clip;
+}
+
+absl::Status ApplyJointLimits(absl::string_view text, double length_scale, Skeleton* skeleton) {
+  absl::flat_hash_map<std::string, size_t> joints;  // joint name -> frame index
+  for (size_t i = 0; i < skeleton->frames.size(); ++i) {
+    const FrameSpec& f = skeleton->frames[i];
+    if (!f.parent.empty()) joints.emplace(f.joint_name.empty() ? f.name : f.joint_name, i);
+  }
+  absl::flat_hash_map<std::string, int> seen;  // joint name -> line
+  int line_number = 0;
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    ++line_number;
+    const size_t hash = line.find('#');
+    if (hash != absl::string_view::npos) line = line.substr(0, hash);
+    std::vector<absl::string_view> words =
+        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
+    if (words.empty()) continue;
+    auto error = [&](absl::string_view what) {
+      return absl::InvalidArgumentError(absl::StrCat("limits line ", line_number, ": ", what));
+    };
+    const std::string name(words[0]);
+    const auto it = joints.find(name);
+    if (it == joints.end()) {
+      return error(absl::StrCat("joint ", Echo(name), " is not in the skeleton"));
+    }
+    FrameSpec& frame = skeleton->frames[it->second];
+    const int nv = JointNv(frame.type);
+    if (nv == 0) return error(absl::StrCat("joint ", Echo(name), " is fixed: it has no limits"));
+    if (const auto [prev, inserted] = seen.emplace(name, line_number); !inserted) {
+      return error(absl::StrCat("joint ", Echo(name), " was already given on line ", prev->second));
+    }
+    if (static_cast<int>(words.size()) != 1 + 2 * nv) {
+      return error(absl::StrCat("joint ", Echo(name), " (", JointTypeName(frame.type), ") needs ",
+                                2 * nv, " bounds (lower upper per degree of freedom), got ",
+                                words.size() - 1));
+    }
+    std::vector<double> lower(nv), upper(nv);
+    for (int d = 0; d < nv; ++d) {
+      double bound[2];
+      for (int side = 0; side < 2; ++side) {
+        const absl::string_view word = words[1 + 2 * d + side];
+        if (!absl::SimpleAtod(word, &bound[side]) || std::isnan(bound[side])) {
+          return error(absl::StrCat("joint ", Echo(name), " bound ", 2 * d + side + 1, ": ",
+                                    Echo(word), " is not a number"));
+        }
+      }
+      if (bound[0] > bound[1]) {
+        return error(absl::StrCat("joint ", Echo(name), " degree of freedom ", d + 1, ": lower ",
+                                  FormatDouble(bound[0]), " > upper ", FormatDouble(bound[1])));
+      }
+      const bool length =
+          frame.type == JointType::kPrismatic || (frame.type == JointType::kFree && d < 3);
+      const double factor = length ? length_scale : kDegToRad;
+      lower[d] = bound[0] * factor;
+      upper[d] = bound[1] * factor;
+    }
+    frame.lower = std::move(lower);
+    frame.upper = std::move(upper);
+  }
+  return absl::OkStatus();
 }
 
 absl::StatusOr<BvhClip> LoadBvhFile(const std::string& path, const BvhOptions& options) {

@@ -57,14 +57,27 @@ ScalarSample EvalScalar(const std::vector<double>& t, const std::vector<double>&
   return {value, velocity, acceleration};
 }
 
+// Slerp from q0 to q1 along the arc their signs give (Shoemake's slerp: no shortest-arc flip).
+// q0^-1 q1 = (cos(a/2), sin(a/2) n) with a in [0, 2 pi]: a > pi (a negative dot product) takes
+// the long way round. Choosing the shortest arc here instead is what made squad jump: squad's
+// inner and outer slerps must follow their operands continuously, whatever their dot product.
 Eigen::Quaterniond Slerp(const Eigen::Quaterniond& q0, const Eigen::Quaterniond& q1, double u) {
-  return q0 * QuatExp(u * QuatLog(q0.conjugate() * q1));
+  const Eigen::Quaterniond rel = q0.conjugate() * q1;
+  const double vn = rel.vec().norm();
+  if (vn < 1e-12) {
+    // q1 = +-q0 within 1e-12: the same rotation all along (for -q0 the arc has no defined
+    // axis; its two ends are one rotation, so only the sign is chosen).
+    return rel.w() >= 0 || u < 0.5 ? q0 : q1;
+  }
+  const double angle = 2.0 * std::atan2(vn, rel.w());  // in (0, 2 pi)
+  return q0 * QuatExp((u * angle / vn) * rel.vec());
 }
 
 // One rotational track: keys made sign-continuous, squad control points.
 struct RotationTrack {
-  std::vector<Eigen::Quaterniond> keys;
-  std::vector<Eigen::Quaterniond> controls;  // squad only
+  std::vector<Eigen::Quaterniond> keys;      // sign-chained: keys[k] . keys[k + 1] >= 0
+  std::vector<double> sign;                  // +1 or -1: keys[k] = sign[k] * (the key as given)
+  std::vector<Eigen::Quaterniond> controls;  // squad only, from the sign-chained keys
 };
 
 Eigen::Quaterniond EvalRotation(const RotationTrack& track, size_t seg, double u, bool squad) {
@@ -158,8 +171,13 @@ RotationTrack MakeRotationTrack(absl::Span<const Keyframe> keys, int iq, bool sq
     const double* p = keys[k].q.data() + iq;
     Eigen::Quaterniond quat(p[0], p[1], p[2], p[3]);
     quat.normalize();
-    if (k > 0 && track.keys.back().dot(quat) < 0) quat.coeffs() = -quat.coeffs();
+    double sign = 1.0;
+    if (k > 0 && track.keys.back().dot(quat) < 0) {
+      quat.coeffs() = -quat.coeffs();
+      sign = -1.0;
+    }
     track.keys.push_back(quat);
+    track.sign.push_back(sign);
   }
   if (squad) {
     for (size_t k = 0; k < n_keys; ++k) {
@@ -199,11 +217,16 @@ void InterpolateRotation(const Samples& in, bool squad, int iq, int v, Trajector
   const RotationTrack track = MakeRotationTrack(in.keys, iq, squad);
   for (size_t i = 0; i < in.times.size(); ++i) {
     Eigen::Quaterniond quat = track.keys[0];
+    double sign = track.sign[0];
     if (in.keys.size() > 1) {
       const size_t s = in.seg[i];
       const double h = in.kt[s + 1] - in.kt[s];
       const double u = (in.times[i] - in.kt[s]) / h;
       quat = EvalRotation(track, s, u, squad);
+      // The sign of the key the sample belongs to, as the caller gave it: a sample at a key
+      // time is that key exactly (not its negation), and a span is continuous in sign.
+      sign = track.sign[u >= 1.0 ? s + 1 : s];
+      if (u >= 1.0) quat = track.keys[s + 1];
       if (!squad) {
         out->velocities.col(i).segment<3>(v) =
             QuatLog(track.keys[s].conjugate() * track.keys[s + 1]) / h;
@@ -211,7 +234,7 @@ void InterpolateRotation(const Samples& in, bool squad, int iq, int v, Trajector
         SquadDerivatives(track, s, u, h, v, i, out);
       }
     }
-    if (quat.w() < 0) quat.coeffs() = -quat.coeffs();
+    quat.coeffs() *= sign;
     out->positions(iq, i) = quat.w();
     out->positions(iq + 1, i) = quat.x();
     out->positions(iq + 2, i) = quat.y();

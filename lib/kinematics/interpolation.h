@@ -3,7 +3,12 @@
 // Keyframe interpolation of configurations (the lecture's "interpolation positions / vitesses /
 // rotations"): scalar joints (revolute, prismatic, free-joint positions) linearly or by a
 // natural cubic spline through the keys (C2: continuous velocity and acceleration); ball and
-// free-joint rotations by slerp or squad along the shortest arc. Velocities are tangent vectors
+// free-joint rotations by slerp or squad. Rotation keys are first sign-chained (each key
+// negated when needed so that consecutive keys have a non-negative dot product: slerp then
+// takes the shortest arc key to key); squad is Shoemake's, on the chained keys and their
+// control points, its inner and outer slerps following their operands' signs (continuous on
+// any data). Output quaternions carry the sign of the key their span starts from as the
+// caller gave it: a sample at a key time is that key exactly. Velocities are tangent vectors
 // (configuration.h layout: angular velocities of ball / free joints in the moving joint frame).
 
 #ifndef KINEMATICS_INTERPOLATION_H_
