@@ -10,7 +10,7 @@ target_link_libraries(kin_client
 # cli_flags.cc: the flags and their strict enum readers; cli_ik_flags.cc: the IK chain, weight,
 # objective, closed-form and per-target flags; cli_input.cc: flags and files -> requests; cli_output.cc /
 # cli_table.cc: JSON, tables and errors with a hint; cli_solutions.cc: ik --all_solutions' FK check.
-add_executable(kinematics-cli cli_main.cc cli_commands.cc cli_flags.cc cli_ik_flags.cc cli_input.cc
+add_executable(kinematics-cli cli_main.cc cli_commands.cc cli_motion.cc cli_flags.cc cli_ik_flags.cc cli_input.cc
                               cli_output.cc cli_solutions.cc cli_table.cc)
 target_link_libraries(kinematics-cli PRIVATE kin_client kin_skeleton_file kin_base Eigen3::Eigen
                       absl::flags absl::flags_parse

@@ -507,6 +507,7 @@ const std::vector<Command>& Commands() {
     AddServerAndSkeletonCommands(table);
     AddKinematicsCommands(table);
     AddAnimationCommands(table);
+    AddMotionCommands(table);
     return table;
   }();
   return *commands;

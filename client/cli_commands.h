@@ -32,6 +32,9 @@ struct Command {
   int (*run)(CommandContext& context);  // returns the exit status
 };
 
+// AddMotionCommands: the motion tools' commands (cli_motion.cc).
+void AddMotionCommands(std::vector<Command>* commands);
+
 // Commands: every subcommand, in the order the help lists them.
 const std::vector<Command>& Commands();
 

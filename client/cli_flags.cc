@@ -137,6 +137,33 @@ ABSL_FLAG(double, max_step_m, 0.0, "Longest step, m (0: 0.01).");
 ABSL_FLAG(double, max_step_rad, 0.0, "Largest step rotation, rad (0: 0.05).");
 ABSL_FLAG(double, jump_threshold, 0.0, "Largest joint step (0: 0.5).");
 ABSL_FLAG(bool, free_orientation, false, "Only the position follows the path.");
+ABSL_FLAG(std::string, bvh_joints, "",
+          "BVH import: one joint per channel (default) or one ball joint per BVH joint.");
+ABSL_FLAG(std::string, bvh_limits, "", "BVH import: a joint limits file (docs/animation.md).");
+ABSL_FLAG(bool, keep_euler_flips, false, "BVH import: keep the file's Euler angles as given.");
+ABSL_FLAG(bool, file_channel_order, false,
+          "BVH import: chain channels in file order (positions listed late are rotated).");
+ABSL_FLAG(std::string, edit, "", "edit-motion: the edit to make.");
+ABSL_FLAG(int, blend, 0, "Frames blended (loop, crossfade).");
+ABSL_FLAG(std::string, next_bvh, "",
+          "crossfade: the second clip, a BVH file of the same skeleton.");
+ABSL_FLAG(std::string, axis, "", "mirror: normal of the mirror plane (default x).");
+ABSL_FLAG(std::string, up, "", "Up axis (default y, BVH's; z for URDF robots).");
+ABSL_FLAG(double, height, 0.0, "Contacts: height threshold above the ground (0: 0.05).");
+ABSL_FLAG(double, speed, 0.0, "Contacts: speed threshold, units/s (0: 0.5).");
+ABSL_FLAG(std::vector<std::string>, plant, {},
+          "Frames whose ground contacts are detected and planted, comma-separated.");
+ABSL_FLAG(std::string, goals, "", "MotionGoal list as JSON [{..}, ..].");
+ABSL_FLAG(int, threads, 0, "solve-motion: chunks solved in parallel (0: 1).");
+ABSL_FLAG(std::string, target_skeleton, "", "retarget: the target skeleton file (sent inline).");
+ABSL_FLAG(std::string, target_skeleton_id, "", "retarget: the target's registered id.");
+ABSL_FLAG(std::string, map, "",
+          "retarget: source->target frame map, comma-separated pairs a=b (default: by name).");
+ABSL_FLAG(std::vector<std::string>, end_effectors, {},
+          "retarget: source frames tracked on the target (default: the mapped leaves).");
+ABSL_FLAG(std::string, source_to_target, "",
+          "retarget: rotation from source to target world axes, JSON [w,x,y,z].");
+ABSL_FLAG(std::string, out, "", "Write the resulting clip to this BVH file.");
 
 namespace kin::cli {
 namespace {
@@ -180,6 +207,19 @@ const std::vector<EnumSpec>& Specs() {
        FromProto(v1::ScalarInterpolation_descriptor(), "SCALAR_INTERPOLATION_")},
       {"rotation", &FLAGS_rotation, "ROTATION_INTERPOLATION_",
        FromProto(v1::RotationInterpolation_descriptor(), "ROTATION_INTERPOLATION_")},
+      {"bvh_joints", &FLAGS_bvh_joints, "BVH_JOINTS_",
+       FromProto(v1::BvhJoints_descriptor(), "BVH_JOINTS_")},
+      {"edit",
+       &FLAGS_edit,
+       "",
+       {{"resample", 1},
+        {"cut", 2},
+        {"loop", 3},
+        {"crossfade", 4},
+        {"mirror", 5},
+        {"root-motion", 6}}},
+      {"axis", &FLAGS_axis, "AXIS_", FromProto(v1::Axis_descriptor(), "AXIS_")},
+      {"up", &FLAGS_up, "AXIS_", FromProto(v1::Axis_descriptor(), "AXIS_")},
   };
   return *specs;
 }
@@ -250,5 +290,9 @@ std::optional<v1::ScalarInterpolation> Scalar() {
 std::optional<v1::RotationInterpolation> Rotation() {
   return ReadAs<v1::RotationInterpolation>("rotation");
 }
+std::optional<v1::BvhJoints> BvhJointsFlag() { return ReadAs<v1::BvhJoints>("bvh_joints"); }
+std::optional<int> EditFlag() { return Read("edit"); }
+std::optional<v1::Axis> AxisFlag() { return ReadAs<v1::Axis>("axis"); }
+std::optional<v1::Axis> UpFlag() { return ReadAs<v1::Axis>("up"); }
 
 }  // namespace kin::cli

@@ -84,6 +84,27 @@ ABSL_DECLARE_FLAG(double, max_step_rad);
 ABSL_DECLARE_FLAG(double, jump_threshold);
 ABSL_DECLARE_FLAG(bool, free_orientation);
 
+ABSL_DECLARE_FLAG(std::string, bvh_joints);
+ABSL_DECLARE_FLAG(std::string, bvh_limits);
+ABSL_DECLARE_FLAG(bool, keep_euler_flips);
+ABSL_DECLARE_FLAG(bool, file_channel_order);
+ABSL_DECLARE_FLAG(std::string, edit);
+ABSL_DECLARE_FLAG(int, blend);
+ABSL_DECLARE_FLAG(std::string, next_bvh);
+ABSL_DECLARE_FLAG(std::string, axis);
+ABSL_DECLARE_FLAG(std::string, up);
+ABSL_DECLARE_FLAG(double, height);
+ABSL_DECLARE_FLAG(double, speed);
+ABSL_DECLARE_FLAG(std::vector<std::string>, plant);
+ABSL_DECLARE_FLAG(std::string, goals);
+ABSL_DECLARE_FLAG(int, threads);
+ABSL_DECLARE_FLAG(std::string, target_skeleton);
+ABSL_DECLARE_FLAG(std::string, target_skeleton_id);
+ABSL_DECLARE_FLAG(std::string, map);
+ABSL_DECLARE_FLAG(std::vector<std::string>, end_effectors);
+ABSL_DECLARE_FLAG(std::string, source_to_target);
+ABSL_DECLARE_FLAG(std::string, out);
+
 namespace kin::cli {
 
 namespace v1 = ::kinematics::v1;
@@ -110,6 +131,11 @@ std::optional<v1::PoseLayout> Layout();
 std::optional<v1::IkMethod> Method();
 std::optional<v1::ScalarInterpolation> Scalar();
 std::optional<v1::RotationInterpolation> Rotation();
+// --bvh_joints, --edit (1 resample .. 6 root-motion), --axis, --up; nullopt when not given.
+std::optional<v1::BvhJoints> BvhJointsFlag();
+std::optional<int> EditFlag();
+std::optional<v1::Axis> AxisFlag();
+std::optional<v1::Axis> UpFlag();
 
 }  // namespace kin::cli
 

@@ -200,6 +200,59 @@ absl::StatusOr<Response> KinematicsClient::CallWithSkeleton(const Request& reque
   }
 }
 
+template <typename Request, typename Response, typename Method>
+absl::StatusOr<Response> KinematicsClient::CallReregistering(const Request& request, Method method,
+                                                             const CallOptions& call,
+                                                             const std::vector<std::string>& ids) {
+  for (int attempt = 0;; ++attempt) {
+    grpc::ClientContext ctx;
+    SetDeadline(&ctx, call);
+    Response response;
+    grpc::Status s = ((*stub_).*method)(&ctx, request, &response);
+    if (s.ok()) return response;
+    if (attempt == 0 && options_.reregister && IsUnknownSkeleton(s)) {
+      bool again = false;
+      for (const std::string& id : ids) {
+        if (!id.empty() && Reregister(id).ok()) again = true;
+      }
+      if (again) continue;
+    }
+    return FromGrpcStatus(s);
+  }
+}
+
+absl::StatusOr<v1::EditMotionResponse> KinematicsClient::EditMotion(
+    const v1::EditMotionRequest& request, const CallOptions& call) {
+  return CallReregistering<v1::EditMotionRequest, v1::EditMotionResponse>(
+      request, &v1::Kinematics::Stub::EditMotion, call,
+      {request.motion().skeleton_id(), request.crossfade().next().skeleton_id()});
+}
+
+absl::StatusOr<v1::DetectContactsResponse> KinematicsClient::DetectContacts(
+    const v1::DetectContactsRequest& request, const CallOptions& call) {
+  return CallReregistering<v1::DetectContactsRequest, v1::DetectContactsResponse>(
+      request, &v1::Kinematics::Stub::DetectContacts, call, {request.motion().skeleton_id()});
+}
+
+absl::StatusOr<v1::SolveMotionResponse> KinematicsClient::SolveMotion(
+    const v1::SolveMotionRequest& request, const CallOptions& call) {
+  return CallReregistering<v1::SolveMotionRequest, v1::SolveMotionResponse>(
+      request, &v1::Kinematics::Stub::SolveMotion, call, {request.motion().skeleton_id()});
+}
+
+absl::StatusOr<v1::RetargetMotionResponse> KinematicsClient::RetargetMotion(
+    const v1::RetargetMotionRequest& request, const CallOptions& call) {
+  return CallReregistering<v1::RetargetMotionRequest, v1::RetargetMotionResponse>(
+      request, &v1::Kinematics::Stub::RetargetMotion, call,
+      {request.source().skeleton_id(), request.target_skeleton_id()});
+}
+
+absl::StatusOr<v1::ExportBvhResponse> KinematicsClient::ExportBvh(
+    const v1::ExportBvhRequest& request, const CallOptions& call) {
+  return CallReregistering<v1::ExportBvhRequest, v1::ExportBvhResponse>(
+      request, &v1::Kinematics::Stub::ExportBvh, call, {request.motion().skeleton_id()});
+}
+
 absl::StatusOr<v1::GetSkeletonResponse> KinematicsClient::GetSkeleton(
     const std::string& skeleton_id, const CallOptions& call) {
   v1::GetSkeletonRequest request;

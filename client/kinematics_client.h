@@ -154,6 +154,21 @@ class KinematicsClient {
       std::string bvh_text, const std::vector<std::string>& frames = {}, int stride = 1,
       double bvh_scale = 0.0, const CallOptions& call = {});
 
+  // The motion tools (issue 18): clip utilities, foot contacts, a clip re-solved with goals,
+  // retargeting onto another skeleton, BVH export. Each takes the full request; on NOT_FOUND
+  // for a skeleton id this client registered (the motion's, a crossfade's next clip's, a
+  // retarget's target), it registers it again and retries once.
+  [[nodiscard]] absl::StatusOr<v1::EditMotionResponse> EditMotion(
+      const v1::EditMotionRequest& request, const CallOptions& call = {});
+  [[nodiscard]] absl::StatusOr<v1::DetectContactsResponse> DetectContacts(
+      const v1::DetectContactsRequest& request, const CallOptions& call = {});
+  [[nodiscard]] absl::StatusOr<v1::SolveMotionResponse> SolveMotion(
+      const v1::SolveMotionRequest& request, const CallOptions& call = {});
+  [[nodiscard]] absl::StatusOr<v1::RetargetMotionResponse> RetargetMotion(
+      const v1::RetargetMotionRequest& request, const CallOptions& call = {});
+  [[nodiscard]] absl::StatusOr<v1::ExportBvhResponse> ExportBvh(const v1::ExportBvhRequest& request,
+                                                                const CallOptions& call = {});
+
   // Health
   //
   // The grpc.health.v1 status of `service` ("" for the whole server).
@@ -185,6 +200,12 @@ class KinematicsClient {
   // just seen; opens the window). False when not remembered or outside the window.
   static constexpr int kInlineWindow = 16;
   bool InlineSource(const std::string& skeleton_id, bool after_miss, v1::SkeletonSource* source);
+  // `method` with `request`; after a NOT_FOUND for one of `ids` (the skeleton ids the request
+  // names) that this client registered, re-registers those and retries once.
+  template <typename Request, typename Response, typename Method>
+  absl::StatusOr<Response> CallReregistering(const Request& request, Method method,
+                                             const CallOptions& call,
+                                             const std::vector<std::string>& ids);
   template <typename Request, typename Response, typename Method>
   absl::StatusOr<Response> CallWithSkeleton(const Request& request, Method method,
                                             const CallOptions& call);

@@ -4,6 +4,7 @@ find_package(OpenSSL REQUIRED GLOBAL)
 
 add_library(kin_server
   animation_handlers.cc
+  motion_handlers.cc
   convert.cc
   core.cc
   cpu_pool.cc

@@ -282,26 +282,6 @@ absl::StatusOr<CartesianPathRequest> CartesianPathFromProto(
   return path;
 }
 
-// The IK options of every step into `*ik` and the budget of the whole path into `*budget`:
-// timeout_ms bounds the whole path here; 0 means the server's largest IK budget. No `base`: it
-// would make the steps' targets relative to it, and the waypoints are world poses.
-absl::Status PathIkOptionsFromProto(const v1::IkOptions& o, const IkLimits& limits, IkRequest* ik,
-                                    absl::Duration* budget) {
-  if (!o.base().empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "ik_options.base: ", Echo(o.base()),
-        " is not supported by a Cartesian path (its waypoints are world poses); choose the "
-        "moving joints with tips, active_joints or locked_joints"));
-  }
-  if (absl::Status s = IkOptionsFromProto(o, /*session=*/false, limits, "ik_options", ik, budget);
-      !s.ok())
-    return s;
-  if (o.timeout_ms() == 0.0) {
-    *budget = absl::Milliseconds(limits.max_timeout_ms);
-  }
-  return absl::OkStatus();
-}
-
 // Runs the path; every step's solve polls the call's cancellation (the request does not keep
 // it after). kCancelled when the call was cancelled, whatever the path's outcome.
 absl::StatusOr<CartesianPathResult> RunCartesianPath(const Model& model, IkWorkspace& ws,
@@ -355,8 +335,8 @@ absl::Status KinematicsCore::ComputeCartesianPath(const v1::ComputeCartesianPath
   if (!path.ok()) return path.status();
   SkeletonEntry::Lease lease = entry->Acquire();
   absl::Duration budget;
-  if (absl::Status s =
-          PathIkOptionsFromProto(req.ik_options(), options_.ik, &lease->ik.request, &budget);
+  if (absl::Status s = WholeCallIkOptionsFromProto(req.ik_options(), options_.ik,
+                                                   "a Cartesian path", &lease->ik.request, &budget);
       !s.ok())
     return s;
   path->ik = lease->ik.request;
@@ -377,7 +357,7 @@ namespace {
 // PlayMotion's phases.
 
 // The motion PlayMotion plays: `frames` columns of nq values at `values`, contiguous.
-struct Motion {
+struct PlayedMotion {
   std::optional<BvhClip> clip;     // owns `values` when they come from the request's bvh
   const double* values = nullptr;  // the clip's frames or the request's motion
   int64_t frames = 0;
@@ -395,14 +375,10 @@ absl::StatusOr<BvhClip> BvhClipFromProto(const v1::PlayMotionRequest& req, int m
     return absl::InvalidArgumentError(absl::StrCat(
         "motion: ", req.motion_size(), " values given with bvh (the clip's MOTION is played)"));
   }
-  if (!std::isfinite(req.bvh_scale()) || req.bvh_scale() < 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("bvh_scale: ", req.bvh_scale(), " must be finite and >= 0 (0: 1)"));
-  }
-  BvhOptions bvh_options;
-  bvh_options.scale = req.bvh_scale() == 0 ? 1.0 : req.bvh_scale();
-  bvh_options.max_joints = max_joints;
-  absl::StatusOr<BvhClip> parsed = ParseBvh(req.bvh(), bvh_options);
+  absl::StatusOr<BvhOptions> bvh_options = BvhOptionsFromProto(
+      req.bvh_scale(), req.has_bvh_options(), req.bvh_options(), "", max_joints);
+  if (!bvh_options.ok()) return bvh_options.status();
+  absl::StatusOr<BvhClip> parsed = ParseBvh(req.bvh(), *bvh_options);
   if (!parsed.ok()) return Prefixed(parsed.status(), "bvh");
   return parsed;
 }
@@ -410,13 +386,14 @@ absl::StatusOr<BvhClip> BvhClipFromProto(const v1::PlayMotionRequest& req, int m
 // The request's bvh clip into `*motion` and its skeleton, registered (or found in the cache)
 // exactly as RegisterSkeleton would with this source, into `*entry`.
 absl::Status BvhMotionFromProto(const v1::PlayMotionRequest& req, KinematicsCore& core,
-                                const CallContext& cc, EntryPtr* entry, Motion* motion) {
+                                const CallContext& cc, EntryPtr* entry, PlayedMotion* motion) {
   absl::StatusOr<BvhClip> parsed = BvhClipFromProto(req, core.options().max_frames);
   if (!parsed.ok()) return parsed.status();
   motion->clip.emplace(*std::move(parsed));
   v1::SkeletonSource source;
   source.set_bvh(req.bvh());
   source.set_bvh_scale(req.bvh_scale());
+  if (req.has_bvh_options()) *source.mutable_bvh_options() = req.bvh_options();
   bool already = false;
   absl::StatusOr<EntryPtr> registered = core.Register(source, "bvh", &already, &cc);
   if (!registered.ok()) return registered.status();
@@ -445,7 +422,7 @@ absl::Status CheckSkeletonRef(const v1::PlayMotionRequest& req) {
 
 // The request's own motion (a positive multiple of nq values) and frame_time into `*motion`.
 absl::Status RequestMotionFromProto(const v1::PlayMotionRequest& req, const Model& model,
-                                    Motion* motion) {
+                                    PlayedMotion* motion) {
   const int nq = model.nq;
   if (nq == 0) {
     return absl::InvalidArgumentError(
@@ -516,7 +493,7 @@ absl::StatusOr<FrameRange> FrameRangeFromProto(const v1::PlayMotionRequest& req,
 
 // FK of each frame of `range`, the selected poses (`out_values` values in all) and the frame
 // numbers into `resp`; the deadline and cancellation checked every 256 frames.
-absl::Status PlayFrames(const Model& model, SkeletonEntry& entry, const Motion& motion,
+absl::Status PlayFrames(const Model& model, SkeletonEntry& entry, const PlayedMotion& motion,
                         const FrameRange& range, const PoseSelection& selection, int64_t out_values,
                         const CallContext& cc, v1::PlayMotionResponse* resp) {
   const int nq = model.nq;
@@ -544,7 +521,7 @@ absl::Status PlayFrames(const Model& model, SkeletonEntry& entry, const Motion& 
 absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
                                         v1::PlayMotionResponse* resp, const CallContext& cc) {
   EntryPtr entry;
-  Motion motion;
+  PlayedMotion motion;
   if (!req.bvh().empty()) {
     if (absl::Status s = BvhMotionFromProto(req, *this, cc, &entry, &motion); !s.ok()) return s;
   } else {

@@ -100,8 +100,47 @@ absl::StatusOr<Skeleton> SkeletonFromProto(const v1::Skeleton& proto, absl::stri
   return skeleton;
 }
 
+absl::StatusOr<BvhOptions> BvhOptionsFromProto(double bvh_scale, bool has_options,
+                                               const v1::BvhImportOptions& o,
+                                               absl::string_view field, int max_joints) {
+  const std::string at = field.empty() ? "" : absl::StrCat(field, ".");
+  if (!std::isfinite(bvh_scale) || bvh_scale < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(at, "bvh_scale: ", bvh_scale, " must be finite and >= 0 (0: 1)"));
+  }
+  BvhOptions options;
+  options.scale = bvh_scale == 0 ? 1.0 : bvh_scale;
+  options.max_joints = max_joints;
+  if (!has_options) return options;
+  switch (o.joints()) {
+    case v1::BVH_JOINTS_UNSPECIFIED:
+    case v1::BVH_JOINTS_CHANNELS: options.joints = BvhJoints::kChannels; break;
+    case v1::BVH_JOINTS_BALL: options.joints = BvhJoints::kBall; break;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat(at, "bvh_options.joints: ", o.joints(), " is not a BvhJoints value"));
+  }
+  switch (o.channel_order()) {
+    case v1::BVH_CHANNEL_ORDER_UNSPECIFIED:
+    case v1::BVH_CHANNEL_ORDER_POSITIONS_FIRST:
+      options.channel_order = BvhChannelOrder::kPositionsFirst;
+      break;
+    case v1::BVH_CHANNEL_ORDER_FILE: options.channel_order = BvhChannelOrder::kFileOrder; break;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          at, "bvh_options.channel_order: ", o.channel_order(), " is not a BvhChannelOrder value"));
+  }
+  options.unwrap_euler = !o.keep_euler_flips();
+  options.limits = o.limits();
+  return options;
+}
+
 absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
                                             absl::string_view field, int max_frames) {
+  if (source.has_bvh_options() && source.kind_case() != v1::SkeletonSource::kBvh) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".bvh_options: given for a source that is not bvh"));
+  }
   switch (source.kind_case()) {
     case v1::SkeletonSource::kSkeleton:
       // Refused before anything is converted (a limit checked late costs what it guards).
@@ -125,14 +164,10 @@ absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
       return skeleton;
     }
     case v1::SkeletonSource::kBvh: {
-      if (!std::isfinite(source.bvh_scale()) || source.bvh_scale() < 0) {
-        return absl::InvalidArgumentError(absl::StrCat(field, ".bvh_scale: ", source.bvh_scale(),
-                                                       " must be finite and >= 0 (0: 1)"));
-      }
-      BvhOptions options;
-      options.scale = source.bvh_scale() == 0 ? 1.0 : source.bvh_scale();
-      options.max_joints = max_frames;
-      absl::StatusOr<BvhClip> clip = ParseBvh(source.bvh(), options);
+      absl::StatusOr<BvhOptions> options = BvhOptionsFromProto(
+          source.bvh_scale(), source.has_bvh_options(), source.bvh_options(), field, max_frames);
+      if (!options.ok()) return options.status();
+      absl::StatusOr<BvhClip> clip = ParseBvh(source.bvh(), *options);
       if (!clip.ok()) {
         return absl::Status(clip.status().code(),
                             absl::StrCat(field, ".bvh: ", clip.status().message()));

@@ -13,6 +13,7 @@
 #include "absl/strings/string_view.h"
 
 #include "absl/status/statusor.h"
+#include "kinematics/bvh.h"
 #include "kinematics/cartesian_path.h"
 #include "kinematics/interpolation.h"
 #include "kinematics/model.h"
@@ -38,6 +39,17 @@ namespace v1 = ::kinematics::v1;
 [[nodiscard]] absl::StatusOr<Skeleton> SkeletonFromSource(const v1::SkeletonSource& source,
                                                           absl::string_view field,
                                                           int max_frames = 4096);
+
+// BvhOptionsFromProto
+//
+// The BVH import options of a source or a PlayMotion request: `bvh_scale` (0: 1) and, when
+// `has_options`, `options`; at most `max_joints` joints. kInvalidArgument naming
+// "<field>.bvh_scale" / "<field>.bvh_options.<name>" for a negative or non-finite scale or an
+// unknown enum value.
+[[nodiscard]] absl::StatusOr<BvhOptions> BvhOptionsFromProto(double bvh_scale, bool has_options,
+                                                             const v1::BvhImportOptions& options,
+                                                             absl::string_view field,
+                                                             int max_joints);
 
 // SkeletonToProto
 //

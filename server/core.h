@@ -24,6 +24,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/time/time.h"
 #include "kinematics/model.h"
+#include "kinematics/motion.h"
 #include "kinematics/skeleton.h"
 #include "kinematics/v1/kinematics.pb.h"
 #include "server/cpu_pool.h"
@@ -140,6 +141,20 @@ class KinematicsCore {
                                     v1::ComputeCartesianPathResponse* resp, const CallContext& cc);
   absl::Status PlayMotion(const v1::PlayMotionRequest& req, v1::PlayMotionResponse* resp,
                           const CallContext& cc);
+  // Motion tools (issue 18, motion_handlers.cc): clip utilities, contacts, solving a clip with
+  // goals, retargeting, BVH export. --max_batch bounds the frames of a clip (in and out),
+  // --max_message_mb the answer; IK work is bounded by ik_options.timeout_ms for the whole call
+  // (0: --max_ik_timeout_ms) and the call's deadline.
+  absl::Status EditMotion(const v1::EditMotionRequest& req, v1::EditMotionResponse* resp,
+                          const CallContext& cc);
+  absl::Status DetectContacts(const v1::DetectContactsRequest& req,
+                              v1::DetectContactsResponse* resp, const CallContext& cc);
+  absl::Status SolveMotion(const v1::SolveMotionRequest& req, v1::SolveMotionResponse* resp,
+                           const CallContext& cc);
+  absl::Status RetargetMotion(const v1::RetargetMotionRequest& req,
+                              v1::RetargetMotionResponse* resp, const CallContext& cc);
+  absl::Status ExportBvh(const v1::ExportBvhRequest& req, v1::ExportBvhResponse* resp,
+                         const CallContext& cc);
 
   // Session
   //
@@ -181,6 +196,24 @@ class KinematicsCore {
   // CompileSkeleton within --max_frames and --max_dof; errors prefixed with `field`.
   absl::StatusOr<std::shared_ptr<const Model>> CompileChecked(const Skeleton& skeleton,
                                                               absl::string_view field) const;
+  // A request's clip: its skeleton entry (resolved as every handler does; `same_as` when the
+  // message names none and may share another clip's) and its frames (the message's, or an
+  // inline BVH's own MOTION), checked (CheckMotion) within --max_batch frames. Errors are
+  // prefixed with `field`.
+  struct ResolvedMotion {
+    EntryPtr entry;
+    Motion motion;
+  };
+  absl::StatusOr<ResolvedMotion> ResolveMotion(const v1::Motion& m, absl::string_view field,
+                                               const CallContext& cc,
+                                               const EntryPtr* same_as = nullptr);
+  // A clip into an answer; kResourceExhausted beyond --max_message_mb.
+  absl::Status MotionToProto(const Motion& motion, const SkeletonEntry& entry,
+                             absl::string_view field, v1::MotionClip* out) const;
+  // The per-frame IK template of SolveMotion / RetargetMotion (WholeCallIkOptionsFromProto,
+  // the call's deadline and cancellation); `threads` checked within the machine's cores.
+  absl::Status MotionIkFromProto(const v1::IkOptions& ik_options, int threads,
+                                 const CallContext& cc, IkRequest* ik) const;
   // Deadline for an IK solve starting now with `budget`, inside the call's deadline.
   absl::StatusOr<absl::Time> IkDeadline(absl::Duration budget, const CallContext& cc) const;
 

@@ -50,19 +50,6 @@ absl::StatusOr<Eigen::Vector3d> PointFromProto(bool has, const v1::Vector3& v,
   return ToEigen(v);
 }
 
-// A unit quaternion.
-absl::StatusOr<Eigen::Quaterniond> UnitQuaternionFromProto(const v1::Quaternion& q,
-                                                           absl::string_view where,
-                                                           absl::string_view name) {
-  const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
-  if (!IsUnitQuaternion(quat)) {
-    return absl::InvalidArgumentError(absl::StrCat(where, ".", name, ": ", Show(q),
-                                                   " is not a unit quaternion (norm ",
-                                                   FormatDouble(quat.norm()), ")"));
-  }
-  return quat;
-}
-
 // An axis of any non-zero finite length, normalized; unset: +z.
 absl::StatusOr<Eigen::Vector3d> AxisFromProto(bool has, const v1::Vector3& v,
                                               absl::string_view where, absl::string_view name) {
@@ -92,6 +79,44 @@ absl::StatusOr<AxisBounds> BoundsFromProto(const v1::AxisBounds& b, absl::string
 }
 
 }  // namespace
+
+absl::StatusOr<Eigen::Quaterniond> UnitQuaternionFromProto(const v1::Quaternion& q,
+                                                           absl::string_view where,
+                                                           absl::string_view name) {
+  const Eigen::Quaterniond quat(q.w(), q.x(), q.y(), q.z());
+  if (!IsUnitQuaternion(quat)) {
+    return absl::InvalidArgumentError(absl::StrCat(where, ".", name, ": ", Show(q),
+                                                   " is not a unit quaternion (norm ",
+                                                   FormatDouble(quat.norm()), ")"));
+  }
+  return quat;
+}
+
+absl::StatusOr<IkLookAt> LookAtFromProto(const v1::IkLookAt& l, absl::string_view where) {
+  absl::StatusOr<Eigen::Vector3d> axis =
+      AxisFromProto(l.has_axis(), l.axis(), where, "look_at.axis");
+  if (!axis.ok()) return axis.status();
+  absl::StatusOr<Eigen::Vector3d> point =
+      PointFromProto(l.has_point(), l.point(), where, "look_at.point");
+  if (!point.ok()) return point.status();
+  return IkLookAt{*axis, *point};
+}
+
+absl::Status WholeCallIkOptionsFromProto(const v1::IkOptions& o, const IkLimits& limits,
+                                         absl::string_view what, IkRequest* ik,
+                                         absl::Duration* budget) {
+  if (!o.base().empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "ik_options.base: ", Echo(o.base()), " is not supported by ", what,
+        " (its goals are world poses); choose the moving joints with tips, active_joints or "
+        "locked_joints"));
+  }
+  if (absl::Status s = IkOptionsFromProto(o, /*session=*/false, limits, "ik_options", ik, budget);
+      !s.ok())
+    return s;
+  if (o.timeout_ms() == 0.0) *budget = absl::Milliseconds(limits.max_timeout_ms);
+  return absl::OkStatus();
+}
 
 v1::IkMethod IkMethodToProto(IkMethod method) {
   switch (method) {
@@ -420,14 +445,9 @@ absl::Status ShapedGoalsFromProto(const v1::IkTarget& t, const std::string& wher
   }
   out->look_at.reset();
   if (t.has_look_at()) {
-    const v1::IkLookAt& l = t.look_at();
-    absl::StatusOr<Eigen::Vector3d> axis =
-        AxisFromProto(l.has_axis(), l.axis(), where, "look_at.axis");
-    if (!axis.ok()) return axis.status();
-    absl::StatusOr<Eigen::Vector3d> point =
-        PointFromProto(l.has_point(), l.point(), where, "look_at.point");
-    if (!point.ok()) return point.status();
-    out->look_at = IkLookAt{*axis, *point};
+    absl::StatusOr<IkLookAt> look_at = LookAtFromProto(t.look_at(), where);
+    if (!look_at.ok()) return look_at.status();
+    out->look_at = *look_at;
   }
   out->priority = t.priority();
   return absl::OkStatus();

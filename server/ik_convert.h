@@ -56,6 +56,33 @@ struct IkLimits {
                                               const IkLimits& limits, absl::string_view field,
                                               IkRequest* request, absl::Duration* budget);
 
+// WholeCallIkOptionsFromProto
+//
+// IkOptionsFromProto for a tool that runs IK many times in one call (a Cartesian path, a
+// motion): `*budget` bounds the whole call (timeout_ms 0: IkLimits::max_timeout_ms). `base` is
+// kInvalidArgument ("... is not supported by <what> (its goals are world poses)"): it would make
+// the per-step targets relative to it.
+[[nodiscard]] absl::Status WholeCallIkOptionsFromProto(const v1::IkOptions& options,
+                                                       const IkLimits& limits,
+                                                       absl::string_view what, IkRequest* request,
+                                                       absl::Duration* budget);
+
+// LookAtFromProto
+//
+// An aiming goal: axis of any non-zero finite length (normalized; unset: +z), finite point
+// (unset: the origin). kInvalidArgument "<where>.look_at.axis ..." otherwise.
+[[nodiscard]] absl::StatusOr<IkLookAt> LookAtFromProto(const v1::IkLookAt& look_at,
+                                                       absl::string_view where);
+
+// UnitQuaternionFromProto
+//
+// A quaternion within kUnitQuaternionTolerance of unit norm (returned as given: callers
+// normalize). kInvalidArgument
+// "<where>.<name>: (w, x, y, z) is not a unit quaternion (norm n)" otherwise.
+[[nodiscard]] absl::StatusOr<Eigen::Quaterniond> UnitQuaternionFromProto(const v1::Quaternion& q,
+                                                                         absl::string_view where,
+                                                                         absl::string_view name);
+
 // IkTargetsFromProto
 //
 // Replaces request->targets with `targets`. kInvalidArgument when empty, when a target has no

@@ -202,4 +202,29 @@ grpc::ServerUnaryReactor* KinematicsService::PlayMotion(grpc::CallbackServerCont
   return Dispatch(ctx, "PlayMotion", req, resp, &KinematicsCore::PlayMotion, AlwaysHeavy());
 }
 
+grpc::ServerUnaryReactor* KinematicsService::EditMotion(grpc::CallbackServerContext* ctx,
+                                                        const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "EditMotion", req, resp, &KinematicsCore::EditMotion, AlwaysHeavy());
+}
+
+grpc::ServerUnaryReactor* KinematicsService::DetectContacts(grpc::CallbackServerContext* ctx,
+                                                            const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "DetectContacts", req, resp, &KinematicsCore::DetectContacts, AlwaysHeavy());
+}
+
+grpc::ServerUnaryReactor* KinematicsService::SolveMotion(grpc::CallbackServerContext* ctx,
+                                                         const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "SolveMotion", req, resp, &KinematicsCore::SolveMotion, AlwaysHeavy());
+}
+
+grpc::ServerUnaryReactor* KinematicsService::RetargetMotion(grpc::CallbackServerContext* ctx,
+                                                            const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "RetargetMotion", req, resp, &KinematicsCore::RetargetMotion, AlwaysHeavy());
+}
+
+grpc::ServerUnaryReactor* KinematicsService::ExportBvh(grpc::CallbackServerContext* ctx,
+                                                       const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "ExportBvh", req, resp, &KinematicsCore::ExportBvh, AlwaysHeavy());
+}
+
 }  // namespace kin::server

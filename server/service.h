@@ -14,6 +14,7 @@
 //   SolveIk, IkSession, DescribeChain  ik_handlers.cc (SolveIk, Session::Handle, DescribeChain,
 //                                     IkDeadline, IkMargin); the stream: session_reactor.cc
 //   Interpolate, ComputeCartesianPath, PlayMotion  animation_handlers.cc
+//   EditMotion, DetectContacts, SolveMotion, RetargetMotion, ExportBvh  motion_handlers.cc
 // The transport, shared by all: service.cc (Dispatch, UnaryCall, Run / Pooled, draining),
 // raw_codec.cc (ParseRaw / SerializeRaw), tsan_annotations.h (HandOff / TakeOver); proto <->
 // library conversions: convert.cc, ik_convert.cc; status codes: status_mapping.cc.
@@ -43,6 +44,12 @@ namespace kin::server {
 // ByteBuffer payloads. gRPC's typed callback handlers answer a request that does not parse with
 // UNIMPLEMENTED and an empty message, before any handler runs; with raw payloads the service
 // parses the bytes itself and answers INVALID_ARGUMENT naming the method and message type.
+using RawMotionMethods = ::kinematics::v1::Kinematics::WithRawCallbackMethod_EditMotion<
+    ::kinematics::v1::Kinematics::WithRawCallbackMethod_DetectContacts<
+        ::kinematics::v1::Kinematics::WithRawCallbackMethod_SolveMotion<
+            ::kinematics::v1::Kinematics::WithRawCallbackMethod_RetargetMotion<
+                ::kinematics::v1::Kinematics::WithRawCallbackMethod_ExportBvh<
+                    ::kinematics::v1::Kinematics::Service>>>>>;
 using RawKinematicsService = ::kinematics::v1::Kinematics::WithRawCallbackMethod_RegisterSkeleton<
     ::kinematics::v1::Kinematics::WithRawCallbackMethod_GetSkeleton<
         ::kinematics::v1::Kinematics::WithRawCallbackMethod_ForwardKinematics<
@@ -55,7 +62,7 @@ using RawKinematicsService = ::kinematics::v1::Kinematics::WithRawCallbackMethod
                                     ::kinematics::v1::Kinematics::WithRawCallbackMethod_PlayMotion<
                                         ::kinematics::v1::Kinematics::
                                             WithRawCallbackMethod_DescribeChain<
-                                                ::kinematics::v1::Kinematics::Service>>>>>>>>>>;
+                                                RawMotionMethods>>>>>>>>>>;
 
 // KinematicsService
 //
@@ -103,6 +110,16 @@ class KinematicsService final : public RawKinematicsService {
                                        Raw* resp) override;
   grpc::ServerUnaryReactor* DescribeChain(grpc::CallbackServerContext* ctx, const Raw* req,
                                           Raw* resp) override;
+  grpc::ServerUnaryReactor* EditMotion(grpc::CallbackServerContext* ctx, const Raw* req,
+                                       Raw* resp) override;
+  grpc::ServerUnaryReactor* DetectContacts(grpc::CallbackServerContext* ctx, const Raw* req,
+                                           Raw* resp) override;
+  grpc::ServerUnaryReactor* SolveMotion(grpc::CallbackServerContext* ctx, const Raw* req,
+                                        Raw* resp) override;
+  grpc::ServerUnaryReactor* RetargetMotion(grpc::CallbackServerContext* ctx, const Raw* req,
+                                           Raw* resp) override;
+  grpc::ServerUnaryReactor* ExportBvh(grpc::CallbackServerContext* ctx, const Raw* req,
+                                      Raw* resp) override;
 
  private:
   class SessionReactor;

@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 
 add_executable(kin-test-integration
   analytic_test.cc
+  motion_test.cc
   animation_test.cc
   cli_analytic_test.cc
   cli_ik_test.cc
