@@ -27,8 +27,10 @@ set(KIN_LIB_CORE_SOURCES ${KIN_LIB_CORE_SOURCES} PARENT_SCOPE)
 add_library(kin_lib
   ${KIN_LIB_CORE_SOURCES}
   kinematics/bvh.cc
+  kinematics/bvh_export.cc
   kinematics/cartesian_path.cc
   kinematics/interpolation.cc
+  kinematics/motion.cc
   kinematics/urdf.cc
   kinematics/urdf_scan.cc
 )
@@ -37,7 +39,7 @@ add_subdirectory(kinematics/ik)
 target_include_directories(kin_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kin_lib
   PUBLIC kin_base Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format
-         absl::span absl::flat_hash_map absl::time
+         absl::span absl::flat_hash_map absl::flat_hash_set absl::time
   PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge ${KIN_TINYXML_LIBRARY})
 if(KIN_NO_MALLOC_CHECK)
   target_compile_definitions(kin_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
