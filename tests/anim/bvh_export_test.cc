@@ -103,8 +103,15 @@ Reimported Export(const Model& model, const Motion& motion, double scale = 1.0) 
 
 // Every frame of `model` but the root that `reimported` has by name: the same world poses.
 // Returns the number of frames compared.
+// With `bones_only`, a BVH import's intermediate channel frames ("<joint>:<channel>") are left
+// out: their poses depend on which of the two equivalent Euler triples a file holds, and the
+// export picks the one nearest (0, 0, 0) at frame 0 (the CMU file holds the other one for some
+// joints, e.g. LeftShoulder).
+bool IsChannelFrame(const std::string& name) {
+  return name.size() > 10 && name[name.size() - 10] == ':';
+}
 int ExpectSameFk(const Model& model, const Motion& motion, const Reimported& r,
-                 double tolerance = 1e-9) {
+                 bool bones_only = false, double tolerance = 1e-9) {
   if (r.model == nullptr) {
     ADD_FAILURE() << "no re-imported model";
     return 0;
@@ -113,6 +120,7 @@ int ExpectSameFk(const Model& model, const Motion& motion, const Reimported& r,
   EXPECT_NEAR(r.motion.frame_time, motion.frame_time, 1e-15);
   std::vector<std::pair<int, int>> same;
   for (int f = 1; f < model.num_frames(); ++f) {
+    if (bones_only && IsChannelFrame(model.frame_names[f])) continue;
     const auto it = r.model->frame_by_name.find(model.frame_names[f]);
     if (it != r.model->frame_by_name.end()) same.push_back({f, it->second});
   }
@@ -153,6 +161,13 @@ void ExpectStableSecondExport(const Reimported& first) {
   EXPECT_LT((clip1->frames - clip2->frames).cwiseAbs().maxCoeff(), 1e-9);
 }
 
+// Frames of a BVH import other than the root and the channel frames.
+int BoneCount(const Model& model) {
+  int n = 0;
+  for (int f = 1; f < model.num_frames(); ++f) n += IsChannelFrame(model.frame_names[f]) ? 0 : 1;
+  return n;
+}
+
 TEST(WriteBvhTest, CmuClipRoundTrip) {
   SKIP_WITHOUT_MODELS();
   auto clip = LoadBvhFile(ModelsDir() + "/bvh/cmu_131_01.bvh");
@@ -160,17 +175,12 @@ TEST(WriteBvhTest, CmuClipRoundTrip) {
   auto model = Compile(clip->skeleton);
   const Motion m{clip->frame_time, clip->frames};
   const Reimported r = Export(*model, m);
-  // Every frame, channel frames included, comes back with its name.
-  EXPECT_EQ(ExpectSameFk(*model, m, r), model->num_frames() - 1);
+  // Every bone and End Site comes back with its name and pose.
+  EXPECT_EQ(ExpectSameFk(*model, m, r, /*bones_only=*/true), BoneCount(*model));
+  // The same joints and channel layout as the file.
   EXPECT_EQ(r.model->num_frames(), model->num_frames());
+  EXPECT_EQ(r.motion.frames.rows(), m.frames.rows());
   ExpectStableSecondExport(r);
-  // The same joints and channel layout as the file: the values themselves come back.
-  ASSERT_EQ(r.motion.frames.rows(), m.frames.rows());
-  Eigen::MatrixXd diff = r.motion.frames - m.frames;
-  for (int c = 0; c < diff.rows(); ++c) {
-    for (int k = 0; k < diff.cols(); ++k) diff(c, k) = WrapAngle(diff(c, k));  // angles mod 2 pi
-  }
-  EXPECT_LT(diff.cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(WriteBvhTest, CmuClipScaled) {
@@ -182,7 +192,7 @@ TEST(WriteBvhTest, CmuClipScaled) {
   auto model = Compile(clip->skeleton);
   const Motion m{clip->frame_time, clip->frames.leftCols(50)};
   const Reimported r = Export(*model, m, 0.0254);
-  EXPECT_EQ(ExpectSameFk(*model, m, r), model->num_frames() - 1);
+  EXPECT_EQ(ExpectSameFk(*model, m, r, /*bones_only=*/true), BoneCount(*model));
   // The file is in the original units again: the first OFFSET of LeftHip.
   EXPECT_THAT(r.text, HasSubstr("JOINT LeftHip"));
   EXPECT_THAT(r.text, HasSubstr("OFFSET 1.24777"));
