@@ -55,8 +55,10 @@ struct BvhExportOptions {
 // same world poses at every frame, within rounding.
 // kInvalidArgument for an invalid motion (CheckMotion), a scale not finite and > 0, a precision
 // outside [1, 17], a frame whose name is not a valid BVH token (whitespace or a brace, naming
-// it), and a name the re-import would create twice (e.g. a frame named "world", or "a_End"
-// besides a's End Site), naming it.
+// it) or longer than ParseBvh accepts (kMaxNameBytes - 10 bytes), a joint nested deeper than
+// 256 below the ROOT (ParseBvh's limit), and a name the re-import would create twice (e.g. a
+// frame named "world" below the root, or "a:Zrotation" that is not one of a's channel frames),
+// naming it.
 [[nodiscard]] absl::StatusOr<std::string> WriteBvh(const Model& model, const Motion& motion,
                                                    const BvhExportOptions& options = {});
 
