@@ -569,6 +569,36 @@ Frame Time: 0.0333333
   EXPECT_EQ(mirrored->frames(5, 3), m.frames(5, 3));   // Xrotation
 }
 
+// Mimic joints: fingers following the elbows (value = 2 * elbow + 0.1) mirror when their axes
+// map with the same sign as their leaders'; otherwise refused.
+TEST(MirrorMotionTest, MimicJoints) {
+  for (const bool consistent : {true, false}) {
+    SCOPED_TRACE(consistent);
+    Skeleton s = SymmetricSkeleton();
+    for (const std::string side : {"Left", "Right"}) {
+      FrameSpec f = Frame(side + "Finger", side + "Elbow", JointType::kRevolute,
+                          Eigen::Vector3d(side == "Left" ? 0.1 : -0.1, 0.2, 0),
+                          consistent ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY());
+      f.mimic = Mimic{side + "Elbow", 2.0, 0.1};
+      s.frames.push_back(f);
+    }
+    auto model = Compile(s);
+    const Motion m = RandomMotion(*model, 6, 18);
+    auto mirrored = MirrorMotion(*model, m, {});
+    if (consistent) {
+      ASSERT_TRUE(mirrored.ok()) << mirrored.status();
+      ExpectMirrored(*model, m, *mirrored, 0, [](const std::string& name) {
+        if (name == "LeftFinger") return std::string("RightFinger");
+        if (name == "RightFinger") return std::string("LeftFinger");
+        return SymmetricPartner(name);
+      });
+    } else {
+      EXPECT_EQ(mirrored.status().code(), absl::StatusCode::kInvalidArgument);
+      EXPECT_THAT(mirrored.status().message(), HasSubstr("mimic"));
+    }
+  }
+}
+
 TEST(MirrorMotionTest, RefusesAnAsymmetricSkeletonNamingThePair) {
   {
     Skeleton s = SymmetricSkeleton();
@@ -721,6 +751,41 @@ TEST(ExtractRootMotionTest, FreeRootClosedForm) {
   auto rz = ExtractRootMotion(*model, m, 2);
   ASSERT_TRUE(rz.ok()) << rz.status();
   ExpectRecomposes(*model, m, *rz, 1e-9);
+}
+
+// A BVH root with another rotation order (Y X Z) and the up axis y or z.
+TEST(ExtractRootMotionTest, BvhRootInAnotherChannelOrder) {
+  const std::string text = R"(HIERARCHY
+ROOT Hips
+{
+  OFFSET 1 10 -2
+  CHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation
+  JOINT Spine
+  {
+    OFFSET 0 3 0.5
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 2 0
+    }
+  }
+}
+MOTION
+Frames: 0
+Frame Time: 0.0333333
+)";
+  auto clip = ParseBvh(text);
+  ASSERT_TRUE(clip.ok()) << clip.status();
+  auto model = Compile(clip->skeleton);
+  Motion m = RandomMotion(*model, 30, 19);
+  for (int k = 0; k < 30; ++k) m.frames.col(k).head<3>() *= 100.0;
+  for (const int up : {1, 2}) {
+    SCOPED_TRACE(up);
+    auto r = ExtractRootMotion(*model, m, up);
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_EQ(r->root_frame, "Hips");
+    ExpectRecomposes(*model, m, *r, 1e-9);
+  }
 }
 
 TEST(ExtractRootMotionTest, Refusals) {
