@@ -29,6 +29,7 @@ add_library(kin_lib
   kinematics/bvh.cc
   kinematics/cartesian_path.cc
   kinematics/interpolation.cc
+  kinematics/motion_ik.cc
   kinematics/urdf.cc
   kinematics/urdf_scan.cc
 )

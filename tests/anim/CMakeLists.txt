@@ -1,4 +1,5 @@
-add_executable(kin_anim_test bvh_test.cc cartesian_path_test.cc interpolation_test.cc)
+add_executable(kin_anim_test bvh_test.cc cartesian_path_test.cc interpolation_test.cc
+               motion_ik_test.cc)
 target_link_libraries(kin_anim_test PRIVATE kin_lib GTest::gtest_main)
 target_compile_definitions(kin_anim_test PRIVATE
   KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")

@@ -1,0 +1,901 @@
+#include "kinematics/motion_ik.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/time/clock.h"
+#include "kinematics/configuration.h"
+#include "kinematics/forward_kinematics.h"
+#include "kinematics/rotation.h"
+#include "kinematics/workspace.h"
+
+namespace kin {
+
+const char* MotionGoalKindName(MotionGoalKind kind) {
+  switch (kind) {
+    case MotionGoalKind::kFollowClip: return "follow_clip";
+    case MotionGoalKind::kOffset: return "offset";
+    case MotionGoalKind::kFixedPosition: return "fixed_position";
+    case MotionGoalKind::kLookAt: return "look_at";
+  }
+  return "unknown";
+}
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Checks and look-ups shared by the three tools.
+
+// `motion` is a clip of `model`: rows, frame time, every column a configuration. `field` names
+// the clip in messages ("motion", "source_motion").
+absl::Status CheckMotion(const Model& model, const Motion& motion, const char* field) {
+  if (motion.frames.rows() != model.nq) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s.frames has %d rows: the model's configurations have nq = %d", field,
+                        motion.frames.rows(), model.nq));
+  }
+  if (!(motion.frame_time > 0) || !std::isfinite(motion.frame_time)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.frame_time = %g: must be finite and > 0 (seconds)", field, motion.frame_time));
+  }
+  for (int k = 0; k < motion.frame_count(); ++k) {
+    if (absl::Status s = CheckConfiguration(model, motion.frames.col(k)); !s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("%s.frames column %d: %s", field, k, s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckContactOptions(const ContactOptions& o, const char* field) {
+  if (o.up_axis < 0 || o.up_axis > 2) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s.up_axis = %d: must be 0 (x), 1 (y) or 2 (z)", field, o.up_axis));
+  }
+  if (!(o.height_threshold >= 0) || !std::isfinite(o.height_threshold)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.height_threshold = %g: must be finite and >= 0", field, o.height_threshold));
+  }
+  if (!(o.speed_threshold > 0) || !std::isfinite(o.speed_threshold)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.speed_threshold = %g: must be finite and > 0", field, o.speed_threshold));
+  }
+  if (o.ground_height.has_value() && !std::isfinite(*o.ground_height)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s.ground_height = %g: must be finite", field, *o.ground_height));
+  }
+  if (o.min_frames < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s.min_frames = %d: must be >= 1", field, o.min_frames));
+  }
+  return absl::OkStatus();
+}
+
+// The frame index of each name; kNotFound naming every unknown one.
+absl::StatusOr<std::vector<int>> ResolveFrames(const Model& model,
+                                               absl::Span<const std::string> names,
+                                               const char* field) {
+  std::vector<int> frames;
+  std::vector<std::string> unknown;
+  for (const std::string& name : names) {
+    absl::StatusOr<FrameIndex> f = model.FindFrame(name);
+    if (f.ok()) {
+      frames.push_back(f->value);
+    } else {
+      unknown.push_back(absl::StrCat("'", name, "'"));
+    }
+  }
+  if (!unknown.empty()) {
+    return absl::NotFoundError(absl::StrCat(
+        field, ": unknown frame", unknown.size() > 1 ? "s " : " ", absl::StrJoin(unknown, ", ")));
+  }
+  return frames;
+}
+
+// World positions of the origins of `frames` over the clip: one 3 x N matrix per frame. The
+// clip was checked (CheckMotion).
+std::vector<Eigen::Matrix3Xd> FramePositions(const Model& model, const Motion& motion,
+                                             const std::vector<int>& frames) {
+  const int n = motion.frame_count();
+  std::vector<Eigen::Matrix3Xd> positions(frames.size(), Eigen::Matrix3Xd(3, n));
+  Workspace ws(model);
+  for (int k = 0; k < n; ++k) {
+    internal::ForwardKinematicsUnchecked(model, ws, motion.frames.col(k).data());
+    for (size_t j = 0; j < frames.size(); ++j) {
+      positions[j].col(k) = ws.world_T_frame[frames[j]].translation;
+    }
+  }
+  return positions;
+}
+
+// Largest per-joint difference between q0 and q1: scalar joints by value (unbounded revolute
+// joints modulo 2 pi, as Difference wraps them), ball rotations by angle, free joints by the
+// larger of their position distance and rotation angle. `dq` is scratch of size nv.
+double MaxJointDifference(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q0,
+                          const Eigen::Ref<const Eigen::VectorXd>& q1, Eigen::VectorXd& dq) {
+  dq.resize(model.nv);
+  Difference(model, q0, q1, dq);
+  double largest = 0.0;
+  for (int32_t f : model.actuated_frames) {
+    const int v = model.idx_v[f];
+    double d = 0.0;
+    switch (model.joint_type[f]) {
+      case JointType::kRevolute:
+      case JointType::kPrismatic: d = std::abs(dq[v]); break;
+      case JointType::kBall: d = dq.segment<3>(v).norm(); break;
+      case JointType::kFree:
+        d = std::max(dq.segment<3>(v).norm(), dq.segment<3>(v + 3).norm());
+        break;
+      case JointType::kFixed: break;
+    }
+    largest = std::max(largest, d);
+  }
+  return largest;
+}
+
+// Frames of one contact run of one frame's heights and speeds.
+std::vector<Contact> ContactRuns(const std::string& name, const Eigen::Matrix3Xd& p,
+                                 double frame_time, double ground, const ContactOptions& o) {
+  const int n = static_cast<int>(p.cols());
+  std::vector<Contact> runs;
+  auto in_contact = [&](int k) {
+    if (p(o.up_axis, k) - ground > o.height_threshold) return false;
+    double speed = 0.0;
+    if (n > 1) {
+      const double back = k > 0 ? (p.col(k) - p.col(k - 1)).norm() : HUGE_VAL;
+      const double fwd = k + 1 < n ? (p.col(k + 1) - p.col(k)).norm() : HUGE_VAL;
+      speed = std::min(back, fwd) / frame_time;
+    }
+    return speed <= o.speed_threshold;
+  };
+  int k = 0;
+  while (k < n) {
+    if (!in_contact(k)) {
+      ++k;
+      continue;
+    }
+    int end = k + 1;
+    while (end < n && in_contact(end)) ++end;
+    if (end - k >= o.min_frames) {
+      Contact c;
+      c.frame = name;
+      c.first_frame = k;
+      c.frame_count = end - k;
+      c.position = p.middleCols(k, end - k).rowwise().mean();
+      runs.push_back(std::move(c));
+    }
+    k = end;
+  }
+  return runs;
+}
+
+// DetectContacts once the clip is known to be valid.
+absl::StatusOr<std::vector<Contact>> DetectContactsChecked(const Model& model, const Motion& motion,
+                                                           absl::Span<const std::string> frames,
+                                                           const ContactOptions& options,
+                                                           const char* field) {
+  if (absl::Status s = CheckContactOptions(options, field); !s.ok()) return s;
+  absl::StatusOr<std::vector<int>> ids = ResolveFrames(model, frames, "contact frames");
+  if (!ids.ok()) return ids.status();
+  std::vector<Contact> contacts;
+  if (ids->empty() || motion.frame_count() == 0) return contacts;
+  const std::vector<Eigen::Matrix3Xd> p = FramePositions(model, motion, *ids);
+  double ground = HUGE_VAL;
+  if (options.ground_height.has_value()) {
+    ground = *options.ground_height;
+  } else {
+    for (const Eigen::Matrix3Xd& m : p)
+      ground = std::min(ground, m.row(options.up_axis).minCoeff());
+  }
+  for (size_t j = 0; j < ids->size(); ++j) {
+    std::vector<Contact> runs = ContactRuns(frames[j], p[j], motion.frame_time, ground, options);
+    contacts.insert(contacts.end(), runs.begin(), runs.end());
+  }
+  return contacts;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The per-frame solve shared by SolveMotion and RetargetMotion.
+
+// One goal resolved into per-frame values over clip frames [begin, end).
+struct PlannedGoal {
+  std::string frame;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  int begin = 0;
+  int end = 0;
+  Eigen::Matrix3Xd position;                    // world, column k - begin; empty: no position goal
+  std::vector<Eigen::Quaterniond> orientation;  // world, index k - begin; empty: none
+  std::optional<IkLookAt> look_at;              // world point
+  double position_weight = 1.0;
+  double orientation_weight = 1.0;
+  int priority = 0;
+};
+
+// What the loop needs besides the goals.
+struct FrameLoop {
+  const Model* model = nullptr;
+  // The reference clip: seeds advance by its changes, the first frame of a chunk is its
+  // configuration, and clip_deviation is measured from it.
+  const Eigen::MatrixXd* reference = nullptr;
+  IkRequest ik;                       // template: restarts off, no seed, no targets
+  bool posture_to_reference = false;  // objectives.posture = reference column k
+  std::vector<PlannedGoal> goals;
+};
+
+// The solve of frames [begin, end) into columns of `out` and entries of `frames`.
+absl::Status SolveChunk(const FrameLoop& loop, int begin, int end, Eigen::MatrixXd* out,
+                        std::vector<MotionFrameResult>* frames) {
+  const Model& model = *loop.model;
+  const Eigen::MatrixXd& ref = *loop.reference;
+  IkWorkspace ws(model);
+  IkRequest ik = loop.ik;
+  Eigen::VectorXd seed(model.nq), prev(model.nq), dq(model.nv);
+  const std::string& world = model.frame_names[0];
+  for (int k = begin; k < end; ++k) {
+    if (k == begin) {
+      seed = ref.col(k);
+    } else {
+      Difference(model, ref.col(k - 1), ref.col(k), dq);
+      Integrate(model, prev, dq, seed);
+    }
+    size_t count = 0;
+    for (const PlannedGoal& g : loop.goals) {
+      if (k < g.begin || k >= g.end) continue;
+      if (ik.targets.size() <= count) ik.targets.emplace_back();
+      IkTarget& t = ik.targets[count++];
+      t.frame = g.frame;
+      t.point_in_frame = g.point;
+      t.reference_frame = world;
+      t.position.reset();
+      t.orientation.reset();
+      t.look_at.reset();
+      if (g.position.cols() > 0) t.position = g.position.col(k - g.begin);
+      if (!g.orientation.empty()) t.orientation = g.orientation[k - g.begin];
+      t.look_at = g.look_at;
+      t.position_weight = g.position_weight;
+      t.orientation_weight = g.orientation_weight;
+      t.priority = g.priority;
+    }
+    ik.targets.resize(count);
+    MotionFrameResult& fr = (*frames)[k];
+    if (count == 0) {
+      out->col(k) = seed;
+      fr = MotionFrameResult{};
+      fr.converged = true;
+    } else {
+      ik.seed = seed;
+      if (loop.posture_to_reference) ik.objectives.posture = ref.col(k);
+      absl::StatusOr<IkResult> r = SolveIk(model, ws, ik);
+      if (!r.ok()) {
+        return absl::Status(r.status().code(),
+                            absl::StrCat("ik: frame ", k, ": ", r.status().message()));
+      }
+      out->col(k) = r->q;
+      fr.converged = r->converged;
+      fr.position_error = r->position_error;
+      fr.orientation_error = r->orientation_error;
+      fr.iterations = r->iterations + r->objective_iterations;
+      fr.stop = r->stop_reason;
+    }
+    prev = out->col(k);
+  }
+  return absl::OkStatus();
+}
+
+// Summary of a solved clip.
+struct LoopOutcome {
+  Eigen::MatrixXd q;
+  std::vector<MotionFrameResult> frames;
+  std::vector<int> chunk_starts;
+};
+
+// Runs `loop` over all frames of its reference in `threads` contiguous chunks, then measures
+// joint steps (across seams too) and clip deviations.
+absl::StatusOr<LoopOutcome> RunFrames(const FrameLoop& loop, int threads) {
+  const Model& model = *loop.model;
+  const int n = static_cast<int>(loop.reference->cols());
+  LoopOutcome outcome;
+  outcome.q.resize(model.nq, n);
+  outcome.frames.resize(n);
+  const int chunks = std::max(1, std::min(threads, n));
+  for (int c = 0; c < chunks; ++c) outcome.chunk_starts.push_back(c * n / chunks);
+  if (n == 0) return outcome;
+  std::vector<absl::Status> status(chunks);
+  auto run = [&](int c) {
+    const int begin = outcome.chunk_starts[c];
+    const int end = c + 1 < chunks ? outcome.chunk_starts[c + 1] : n;
+    status[c] = SolveChunk(loop, begin, end, &outcome.q, &outcome.frames);
+  };
+  if (chunks == 1) {
+    run(0);
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(chunks - 1);
+    for (int c = 1; c < chunks; ++c) pool.emplace_back(run, c);
+    run(0);
+    for (std::thread& t : pool) t.join();
+  }
+  for (const absl::Status& s : status) {
+    if (!s.ok()) return s;
+  }
+  Eigen::VectorXd dq(model.nv);
+  for (int k = 0; k < n; ++k) {
+    MotionFrameResult& fr = outcome.frames[k];
+    fr.joint_step =
+        k == 0 ? 0.0 : MaxJointDifference(model, outcome.q.col(k - 1), outcome.q.col(k), dq);
+    fr.clip_deviation = MaxJointDifference(model, loop.reference->col(k), outcome.q.col(k), dq);
+  }
+  return outcome;
+}
+
+// The template checks shared by SolveMotion and RetargetMotion; returns the per-frame template.
+absl::StatusOr<IkRequest> FrameTemplate(const IkRequest& ik, double posture_weight) {
+  if (ik.seed.size() != 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "ik.seed has %d values: it must be empty (each frame is seeded by the motion tools)",
+        ik.seed.size()));
+  }
+  if (!ik.targets.empty()) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "ik.targets has %d targets: it must be empty (goals are MotionGoals)", ik.targets.size()));
+  }
+  if (!(posture_weight >= 0) || !std::isfinite(posture_weight)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("posture_weight = %g: must be finite and >= 0", posture_weight));
+  }
+  IkRequest t = ik;
+  t.restarts = false;
+  t.continuity = Continuity::kFirstSolution;
+  if (posture_weight > 0) {
+    t.objectives.posture_weight = posture_weight;
+    t.objectives.posture.resize(0);
+  }
+  return t;
+}
+
+// Largest joint change between consecutive columns of `frames`.
+double ClipMaxJointStep(const Model& model, const Eigen::MatrixXd& frames) {
+  Eigen::VectorXd dq(model.nv);
+  double largest = 0.0;
+  for (int k = 1; k < frames.cols(); ++k) {
+    largest = std::max(largest, MaxJointDifference(model, frames.col(k - 1), frames.col(k), dq));
+  }
+  return largest;
+}
+
+absl::Status CheckGoal(const MotionGoal& g, size_t i, int n) {
+  const std::string f = absl::StrCat("goals[", i, "]");
+  if (n > 0) {
+    if (g.first_frame < 0 || g.first_frame >= n) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "%s.first_frame = %d: must be in [0, %d) (the clip's frames)", f, g.first_frame, n));
+    }
+    if (g.frame_count < 0 || g.frame_count > n - g.first_frame) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("%s.frame_count = %d: must be in [0, %d] (0: to the end of the clip)", f,
+                          g.frame_count, n - g.first_frame));
+    }
+  }
+  if (!g.point_in_frame.allFinite() || !g.offset.allFinite() || !g.position.allFinite() ||
+      !g.look_at.axis.allFinite() || !g.look_at.point.allFinite()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(f, ": point_in_frame, offset, position and look_at must be finite (frame '",
+                     g.frame, "')"));
+  }
+  if (!(g.position_weight > 0) || !std::isfinite(g.position_weight)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s.position_weight = %g: must be finite and > 0", f, g.position_weight));
+  }
+  if (!(g.orientation_weight > 0) || !std::isfinite(g.orientation_weight)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "%s.orientation_weight = %g: must be finite and > 0", f, g.orientation_weight));
+  }
+  if (g.priority < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("%s.priority = %d: must be >= 0", f, g.priority));
+  }
+  return absl::OkStatus();
+}
+
+// A MotionGoal resolved against the clip (its frame index checked).
+PlannedGoal PlanGoal(const Model& model, const Motion& motion, const MotionGoal& g, int frame) {
+  const int n = motion.frame_count();
+  PlannedGoal p;
+  p.frame = g.frame;
+  p.point = g.point_in_frame;
+  p.begin = g.first_frame;
+  p.end = g.frame_count == 0 ? n : g.first_frame + g.frame_count;
+  p.position_weight = g.position_weight;
+  p.orientation_weight = g.orientation_weight;
+  p.priority = g.priority;
+  const int len = p.end - p.begin;
+  switch (g.kind) {
+    case MotionGoalKind::kFollowClip:
+    case MotionGoalKind::kOffset: {
+      Workspace ws(model);
+      p.position.resize(3, len);
+      if (g.orientation) p.orientation.resize(len);
+      const Eigen::Vector3d offset =
+          g.kind == MotionGoalKind::kOffset ? g.offset : Eigen::Vector3d::Zero();
+      for (int k = p.begin; k < p.end; ++k) {
+        internal::ForwardKinematicsToFrameUnchecked(model, ws, motion.frames.col(k).data(), frame);
+        const Pose& world_T_f = ws.world_T_frame[frame];
+        p.position.col(k - p.begin) = world_T_f.Act(g.point_in_frame) + offset;
+        if (g.orientation) p.orientation[k - p.begin] = Eigen::Quaterniond(world_T_f.rotation);
+      }
+      break;
+    }
+    case MotionGoalKind::kFixedPosition: p.position = g.position.replicate(1, len); break;
+    case MotionGoalKind::kLookAt: p.look_at = g.look_at; break;
+  }
+  return p;
+}
+
+// A planted contact as a goal on the frame's origin.
+PlannedGoal PlantGoal(const Contact& c, const Eigen::Matrix3Xd& positions) {
+  PlannedGoal p;
+  p.frame = c.frame;
+  p.begin = c.first_frame;
+  p.end = c.first_frame + c.frame_count;
+  p.position = positions;
+  return p;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<Contact>> DetectContacts(const Model& model, const Motion& motion,
+                                                    absl::Span<const std::string> frames,
+                                                    const ContactOptions& options) {
+  if (absl::Status s = CheckMotion(model, motion, "motion"); !s.ok()) return s;
+  return DetectContactsChecked(model, motion, frames, options, "options");
+}
+
+absl::StatusOr<SolveMotionResult> SolveMotion(const Model& model, const Motion& motion,
+                                              const SolveMotionOptions& options) {
+  if (absl::Status s = CheckMotion(model, motion, "motion"); !s.ok()) return s;
+  absl::StatusOr<IkRequest> ik = FrameTemplate(options.ik, options.posture_weight);
+  if (!ik.ok()) return ik.status();
+  if (options.threads < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("threads = %d: must be >= 1", options.threads));
+  }
+  const int n = motion.frame_count();
+  std::vector<std::string> goal_frames;
+  for (size_t i = 0; i < options.goals.size(); ++i) {
+    if (absl::Status s = CheckGoal(options.goals[i], i, n); !s.ok()) return s;
+    goal_frames.push_back(options.goals[i].frame);
+  }
+  absl::StatusOr<std::vector<int>> ids = ResolveFrames(model, goal_frames, "goals");
+  if (!ids.ok()) return ids.status();
+  absl::StatusOr<std::vector<Contact>> contacts =
+      DetectContactsChecked(model, motion, options.contact_frames, options.contacts, "contacts");
+  if (!contacts.ok()) return contacts.status();
+
+  FrameLoop loop;
+  loop.model = &model;
+  loop.reference = &motion.frames;
+  loop.ik = *std::move(ik);
+  loop.posture_to_reference = options.posture_weight > 0;
+  for (size_t i = 0; i < options.goals.size(); ++i) {
+    loop.goals.push_back(PlanGoal(model, motion, options.goals[i], (*ids)[i]));
+  }
+  for (const Contact& c : *contacts) {
+    loop.goals.push_back(PlantGoal(c, c.position.replicate(1, c.frame_count)));
+  }
+  absl::StatusOr<LoopOutcome> outcome = RunFrames(loop, options.threads);
+  if (!outcome.ok()) return outcome.status();
+
+  SolveMotionResult result;
+  result.motion.frame_time = motion.frame_time;
+  result.motion.frames = std::move(outcome->q);
+  result.frames = std::move(outcome->frames);
+  result.contacts = *std::move(contacts);
+  result.chunk_starts = std::move(outcome->chunk_starts);
+  result.clip_max_joint_step = ClipMaxJointStep(model, motion.frames);
+  for (int k = 0; k < n; ++k) {
+    const MotionFrameResult& fr = result.frames[k];
+    result.frames_converged += fr.converged ? 1 : 0;
+    if (fr.joint_step > result.max_joint_step) {
+      result.max_joint_step = fr.joint_step;
+      result.max_joint_step_frame = k;
+    }
+    result.max_position_error = std::max(result.max_position_error, fr.position_error);
+    result.max_orientation_error = std::max(result.max_orientation_error, fr.orientation_error);
+  }
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+// RetargetMotion.
+
+namespace {
+
+// Lower case letters and digits only: "Left_Foot" -> "leftfoot".
+std::string LooseName(const std::string& name) {
+  std::string s;
+  for (char c : name) {
+    if (std::isalnum(static_cast<unsigned char>(c))) {
+      s.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+    }
+  }
+  return s;
+}
+
+// Source frame -> target frame (indices), in source order.
+absl::StatusOr<std::vector<std::pair<int, int>>> ResolveFrameMap(const Model& source,
+                                                                 const Model& target,
+                                                                 const RetargetOptions& o) {
+  std::vector<std::pair<int, int>> map;
+  if (!o.frame_map.empty()) {
+    std::vector<std::string> src, dst;
+    for (const auto& [s, t] : o.frame_map) {
+      src.push_back(s);
+      dst.push_back(t);
+    }
+    absl::StatusOr<std::vector<int>> s = ResolveFrames(source, src, "frame_map (source)");
+    if (!s.ok()) return s.status();
+    absl::StatusOr<std::vector<int>> t = ResolveFrames(target, dst, "frame_map (target)");
+    if (!t.ok()) return t.status();
+    for (size_t i = 0; i < s->size(); ++i) {
+      if ((*s)[i] == 0 || (*t)[i] == 0) continue;  // root frames are never mapped
+      map.emplace_back((*s)[i], (*t)[i]);
+    }
+    return map;
+  }
+  absl::flat_hash_map<std::string, int> loose;
+  for (int i = target.num_frames() - 1; i >= 1; --i) loose[LooseName(target.frame_names[i])] = i;
+  for (int i = 1; i < source.num_frames(); ++i) {
+    const std::string& name = source.frame_names[i];
+    auto exact = target.frame_by_name.find(name);
+    if (exact != target.frame_by_name.end() && exact->second != 0) {
+      map.emplace_back(i, exact->second);
+      continue;
+    }
+    auto it = loose.find(LooseName(name));
+    if (it != loose.end()) map.emplace_back(i, it->second);
+  }
+  return map;
+}
+
+bool IsProperAncestor(const Model& model, int ancestor, int frame) {
+  for (int f = model.parent[frame]; f >= 0; f = model.parent[f]) {
+    if (f == ancestor) return true;
+  }
+  return false;
+}
+
+// The deepest frame that is a proper ancestor of every frame of `frames` (not empty).
+int CommonAncestor(const Model& model, const std::vector<int>& frames) {
+  int a = model.parent[frames[0]];
+  while (a > 0) {
+    bool all = true;
+    for (int f : frames) all = all && IsProperAncestor(model, a, f);
+    if (all) break;
+    a = model.parent[a];
+  }
+  return std::max(a, 0);
+}
+
+// Sum of the distances between consecutive frame origins from `root` down to `frame`, in the
+// neutral configuration.
+double ChainLength(const Model& model, const Workspace& rest, int root, int frame) {
+  double length = 0.0;
+  for (int f = frame; f != root && f > 0; f = model.parent[f]) {
+    length += (rest.world_T_frame[f].translation - rest.world_T_frame[model.parent[f]].translation)
+                  .norm();
+  }
+  return length;
+}
+
+// The joints that move `frame` relative to the world (its ancestors' and its own), as frame
+// names (mimics excluded: they follow their leaders).
+std::vector<std::string> RootJoints(const Model& model, int frame) {
+  std::vector<std::string> joints;
+  for (int f = frame; f > 0; f = model.parent[f]) {
+    if (model.joint_type[f] != JointType::kFixed && model.mimic_leader[f] < 0) {
+      joints.push_back(model.frame_names[f]);
+    }
+  }
+  return joints;
+}
+
+Pose PoseOf(const Eigen::Vector3d& p, const Eigen::Matrix3d& r) {
+  Pose pose;
+  pose.rotation = r;
+  pose.translation = p;
+  return pose;
+}
+
+}  // namespace
+
+absl::StatusOr<RetargetResult> RetargetMotion(const Model& source, const Motion& source_motion,
+                                              const Model& target, const RetargetOptions& o) {
+  if (absl::Status s = CheckMotion(source, source_motion, "source_motion"); !s.ok()) return s;
+  absl::StatusOr<IkRequest> ik = FrameTemplate(o.ik, o.posture_weight);
+  if (!ik.ok()) return ik.status();
+  if (!(o.scale >= 0) || !std::isfinite(o.scale)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("scale = %g: must be finite and >= 0 (0: automatic)", o.scale));
+  }
+  if (!IsUnitQuaternion(o.source_to_target)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "source_to_target has norm %g: must be a unit quaternion", o.source_to_target.norm()));
+  }
+  if (o.seed.size() != 0) {
+    if (o.seed.size() != target.nq) {
+      return absl::InvalidArgumentError(
+          absl::StrFormat("seed has %d values: the target's configurations have nq = %d",
+                          o.seed.size(), target.nq));
+    }
+    if (absl::Status s = CheckConfiguration(target, o.seed); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("seed: ", s.message()));
+    }
+  }
+  absl::StatusOr<std::vector<std::pair<int, int>>> map = ResolveFrameMap(source, target, o);
+  if (!map.ok()) return map.status();
+  absl::flat_hash_map<int, int> mapped(map->begin(), map->end());
+
+  // End effectors (source, target).
+  std::vector<std::pair<int, int>> ee;
+  if (!o.end_effectors.empty()) {
+    absl::StatusOr<std::vector<int>> ids = ResolveFrames(source, o.end_effectors, "end_effectors");
+    if (!ids.ok()) return ids.status();
+    for (size_t i = 0; i < ids->size(); ++i) {
+      auto it = mapped.find((*ids)[i]);
+      if (it == mapped.end()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "end_effectors[", i, "] = '", o.end_effectors[i], "' is not mapped to a target frame"));
+      }
+      ee.emplace_back(it->first, it->second);
+    }
+  } else {
+    std::vector<char> mapped_below(source.num_frames(), 0);
+    for (int f = source.num_frames() - 1; f >= 1; --f) {
+      if (mapped.contains(f) || mapped_below[f]) mapped_below[source.parent[f]] = 1;
+    }
+    for (const auto& [s, t] : *map) {
+      if (!mapped_below[s]) ee.emplace_back(s, t);
+    }
+  }
+  if (ee.empty()) {
+    return absl::InvalidArgumentError(
+        "no end effector: frame_map maps no frame (or end_effectors is empty)");
+  }
+  std::vector<int> src_ee, dst_ee;
+  for (const auto& [s, t] : ee) {
+    src_ee.push_back(s);
+    dst_ee.push_back(t);
+  }
+
+  // Roots.
+  int src_root = 0, dst_root = 0;
+  if (!o.source_root.empty()) {
+    absl::StatusOr<FrameIndex> f = source.FindFrame(o.source_root);
+    if (!f.ok()) return absl::NotFoundError(absl::StrCat("source_root: ", f.status().message()));
+    src_root = f->value;
+  } else {
+    src_root = CommonAncestor(source, src_ee);
+  }
+  if (!o.target_root.empty()) {
+    absl::StatusOr<FrameIndex> f = target.FindFrame(o.target_root);
+    if (!f.ok()) return absl::NotFoundError(absl::StrCat("target_root: ", f.status().message()));
+    dst_root = f->value;
+  } else if (auto it = mapped.find(src_root); it != mapped.end()) {
+    dst_root = it->second;
+  } else {
+    dst_root = CommonAncestor(target, dst_ee);
+  }
+  for (const auto& [s, t] : ee) {
+    if (!IsProperAncestor(source, src_root, s)) {
+      return absl::InvalidArgumentError(absl::StrCat("source_root '", source.frame_names[src_root],
+                                                     "' is not an ancestor of the end effector '",
+                                                     source.frame_names[s], "'"));
+    }
+    if (!IsProperAncestor(target, dst_root, t)) {
+      return absl::InvalidArgumentError(absl::StrCat("target_root '", target.frame_names[dst_root],
+                                                     "' is not an ancestor of the end effector '",
+                                                     target.frame_names[t], "'"));
+    }
+  }
+
+  // Contacts, on the source.
+  std::vector<int> contact_targets;
+  for (size_t i = 0; i < o.contact_frames.size(); ++i) {
+    absl::StatusOr<FrameIndex> f = source.FindFrame(o.contact_frames[i]);
+    if (!f.ok()) continue;  // DetectContacts names every unknown one
+    auto it = mapped.find(f->value);
+    if (it == mapped.end()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "contact_frames[", i, "] = '", o.contact_frames[i], "' is not mapped to a target frame"));
+    }
+    contact_targets.push_back(it->second);
+  }
+  absl::StatusOr<std::vector<Contact>> contacts =
+      DetectContactsChecked(source, source_motion, o.contact_frames, o.contacts, "contacts");
+  if (!contacts.ok()) return contacts.status();
+
+  // Rest poses and the scale.
+  Workspace src_rest(source), dst_rest(target);
+  internal::ForwardKinematicsUnchecked(source, src_rest, NeutralConfiguration(source).data());
+  internal::ForwardKinematicsUnchecked(target, dst_rest, NeutralConfiguration(target).data());
+  double scale = o.scale;
+  if (scale == 0.0) {
+    double src_len = 0.0, dst_len = 0.0;
+    for (const auto& [s, t] : ee) {
+      src_len += ChainLength(source, src_rest, src_root, s);
+      dst_len += ChainLength(target, dst_rest, dst_root, t);
+    }
+    if (!(src_len > 0)) {
+      return absl::InvalidArgumentError(
+          "scale = 0 (automatic) but the source's root -> end effector chains have length 0");
+    }
+    scale = dst_len / src_len;
+  }
+  const Eigen::Matrix3d c = o.source_to_target.normalized().toRotationMatrix();
+  const Eigen::Matrix3d src_r0 = src_rest.world_T_frame[src_root].rotation;
+  const Eigen::Matrix3d dst_r0 = dst_rest.world_T_frame[dst_root].rotation;
+
+  // The source's root poses and end-effector positions per frame.
+  const int n = source_motion.frame_count();
+  std::vector<int> src_frames = src_ee;
+  src_frames.push_back(src_root);
+  std::vector<Eigen::Matrix3Xd> p = FramePositions(source, source_motion, src_frames);
+  std::vector<Eigen::Matrix3d> src_root_r(n);
+  {
+    Workspace ws(source);
+    for (int k = 0; k < n; ++k) {
+      internal::ForwardKinematicsToFrameUnchecked(source, ws, source_motion.frames.col(k).data(),
+                                                  src_root);
+      src_root_r[k] = ws.world_T_frame[src_root].rotation;
+    }
+  }
+  const Eigen::Matrix3Xd& p_root = p.back();
+
+  RetargetResult result;
+  result.scale = scale;
+  result.source_root_used = source.frame_names[src_root];
+  result.target_root_used = target.frame_names[dst_root];
+  for (const auto& [s, t] : *map) {
+    result.frame_map_used.emplace_back(source.frame_names[s], target.frame_names[t]);
+  }
+  for (const auto& [s, t] : ee) {
+    result.end_effectors_used.emplace_back(source.frame_names[s], target.frame_names[t]);
+  }
+  // The mapped ("virtual") root trajectory.
+  result.root_positions.resize(3, n);
+  result.root_orientations.resize(n);
+  std::vector<Pose> virtual_root(n);
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Matrix3d r = c * src_root_r[k] * src_r0.transpose() * c.transpose() * dst_r0;
+    result.root_positions.col(k) = scale * c * p_root.col(k);
+    result.root_orientations[k] = Eigen::Quaterniond(r).normalized();
+    virtual_root[k] = PoseOf(result.root_positions.col(k), r);
+  }
+
+  // The reference sequence: the frame-0 seed with the root joints solved per frame.
+  const std::vector<std::string> root_joints = RootJoints(target, dst_root);
+  result.root_moving = !root_joints.empty();
+  const Eigen::VectorXd seed0 = o.seed.size() != 0 ? o.seed : MidRangeConfiguration(target);
+  Eigen::MatrixXd reference = seed0.replicate(1, n);
+  std::vector<Pose> actual_root(n, dst_rest.world_T_frame[dst_root]);
+  {
+    Workspace fk(target);
+    internal::ForwardKinematicsUnchecked(target, fk, seed0.data());
+    std::fill(actual_root.begin(), actual_root.end(), fk.world_T_frame[dst_root]);
+  }
+  if (result.root_moving) {
+    IkWorkspace ws(target);
+    IkRequest root_ik = *ik;
+    root_ik.objectives = IkObjectives{};
+    root_ik.active_joints = root_joints;
+    root_ik.locked_joints.clear();
+    root_ik.base.clear();
+    root_ik.tips.clear();
+    root_ik.max_joint_step = 0.0;
+    root_ik.targets.assign(1, IkTarget{});
+    IkTarget& t = root_ik.targets[0];
+    t.frame = target.frame_names[dst_root];
+    t.reference_frame = target.frame_names[0];
+    Workspace fk(target);
+    for (int k = 0; k < n; ++k) {
+      root_ik.seed = k == 0 ? seed0 : Eigen::VectorXd(reference.col(k - 1));
+      t.position = virtual_root[k].translation;
+      t.orientation = result.root_orientations[k];
+      absl::StatusOr<IkResult> r = SolveIk(target, ws, root_ik);
+      if (!r.ok()) {
+        return absl::Status(r.status().code(),
+                            absl::StrCat("ik: root at frame ", k, ": ", r.status().message()));
+      }
+      reference.col(k) = r->q;
+      internal::ForwardKinematicsToFrameUnchecked(target, fk, r->q.data(), dst_root);
+      actual_root[k] = fk.world_T_frame[dst_root];
+    }
+  }
+
+  // Goals: the retargeted positions, through the virtual root onto the actual one.
+  auto local = [&](int j, int k) -> Eigen::Vector3d {
+    return scale * dst_r0.transpose() * c * src_r0 * src_root_r[k].transpose() *
+           (p[j].col(k) - p_root.col(k));
+  };
+  FrameLoop loop;
+  loop.model = &target;
+  loop.reference = &reference;
+  loop.ik = *std::move(ik);
+  loop.posture_to_reference = false;
+  if (result.root_moving) {
+    loop.ik.locked_joints.insert(loop.ik.locked_joints.end(), root_joints.begin(),
+                                 root_joints.end());
+  }
+  for (size_t j = 0; j < ee.size(); ++j) {
+    PlannedGoal g;
+    g.frame = target.frame_names[ee[j].second];
+    g.begin = 0;
+    g.end = n;
+    g.position.resize(3, n);
+    for (int k = 0; k < n; ++k) g.position.col(k) = actual_root[k].Act(local(j, k));
+    loop.goals.push_back(std::move(g));
+  }
+  for (const Contact& contact : *contacts) {
+    const int s = source.FindFrame(contact.frame)->value;
+    const int t = mapped.at(s);
+    // The retargeted (virtual world) position of the frame over the run.
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Workspace ws(source);
+    for (int k = contact.first_frame; k < contact.first_frame + contact.frame_count; ++k) {
+      internal::ForwardKinematicsToFrameUnchecked(source, ws, source_motion.frames.col(k).data(),
+                                                  s);
+      const Eigen::Vector3d l = scale * dst_r0.transpose() * c * src_r0 *
+                                src_root_r[k].transpose() *
+                                (ws.world_T_frame[s].translation - p_root.col(k));
+      mean += virtual_root[k].Act(l);
+    }
+    mean /= contact.frame_count;
+    Contact planted = contact;
+    planted.position = mean;
+    result.contacts.push_back(planted);
+    PlannedGoal g;
+    g.frame = target.frame_names[t];
+    g.begin = contact.first_frame;
+    g.end = contact.first_frame + contact.frame_count;
+    g.position.resize(3, contact.frame_count);
+    for (int k = g.begin; k < g.end; ++k) {
+      g.position.col(k - g.begin) = actual_root[k].Act(virtual_root[k].Inverse().Act(mean));
+    }
+    // A planted end effector: the plant replaces its goal over the run.
+    for (size_t j = 0; j < ee.size(); ++j) {
+      if (ee[j].second != t) continue;
+      PlannedGoal& e = loop.goals[j];
+      e.position.middleCols(g.begin, contact.frame_count) = g.position;
+      g.frame.clear();
+    }
+    if (!g.frame.empty()) loop.goals.push_back(std::move(g));
+  }
+  absl::StatusOr<LoopOutcome> outcome = RunFrames(loop, 1);
+  if (!outcome.ok()) return outcome.status();
+
+  result.motion.frame_time = source_motion.frame_time;
+  result.motion.frames = std::move(outcome->q);
+  result.frames = std::move(outcome->frames);
+  result.tracking_error.resize(n);
+  for (int k = 0; k < n; ++k) {
+    const MotionFrameResult& fr = result.frames[k];
+    result.tracking_error[k] = fr.position_error;
+    result.frames_converged += fr.converged ? 1 : 0;
+    if (fr.joint_step > result.max_joint_step) {
+      result.max_joint_step = fr.joint_step;
+      result.max_joint_step_frame = k;
+    }
+  }
+  return result;
+}
+
+}  // namespace kin
