@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(ik)
+add_subdirectory(motion)
 if(KIN_BUILD_SERVICE)
   add_subdirectory(service)
 endif()

@@ -239,7 +239,9 @@ absl::Status SolveChunk(const FrameLoop& loop, int begin, int end, Eigen::Matrix
   IkWorkspace ws(model);
   IkRequest ik = loop.ik;
   Eigen::VectorXd seed(model.nq), prev(model.nq), dq(model.nv);
-  const std::string& world = model.frame_names[0];
+  // World goals: an empty reference frame is the root unless the template sets a chain base (a
+  // named reference makes SolveIk take its general, slower path for relative targets).
+  const std::string world = ik.base.empty() ? std::string() : model.frame_names[0];
   for (int k = begin; k < end; ++k) {
     if (k == begin) {
       seed = ref.col(k);
