@@ -152,6 +152,7 @@ BENCHMARK_DEFINE_F(MotionFixture, SolveMotion)(benchmark::State& state) {
   if (state.range(1) == 0) options.posture_weight = 0.0;
   int converged = 0;
   double max_step = 0.0, clip_step = 0.0, seam = 0.0;
+  long iterations = 0;
   Eigen::MatrixXd solved;
   for (auto _ : state) {
     absl::StatusOr<kin::SolveMotionResult> r = kin::SolveMotion(*model_, motion_, options);
@@ -161,6 +162,8 @@ BENCHMARK_DEFINE_F(MotionFixture, SolveMotion)(benchmark::State& state) {
     }
     converged = r->frames_converged;
     max_step = r->max_joint_step;
+    iterations = 0;
+    for (const kin::MotionFrameResult& f : r->frames) iterations += f.iterations;
     clip_step = r->clip_max_joint_step;
     seam = r->chunk_starts.size() > 1 ? r->frames[r->chunk_starts[1]].joint_step : 0.0;
     benchmark::DoNotOptimize(r->motion.frames.data());
@@ -169,6 +172,7 @@ BENCHMARK_DEFINE_F(MotionFixture, SolveMotion)(benchmark::State& state) {
   Report(state, converged, max_step);
   state.counters["clip_max_joint_step"] = clip_step;
   state.counters["seam_joint_step"] = seam;
+  state.counters["iterations_per_frame"] = static_cast<double>(iterations) / kFrames;
   state.counters["excess_step"] = ExcessStep(*model_, motion_.frames, solved);
 }
 BENCHMARK_REGISTER_F(MotionFixture, SolveMotion)
@@ -190,8 +194,10 @@ BENCHMARK_DEFINE_F(MotionFixture, PerFrameSolveIk)(benchmark::State& state) {
   int converged = 0;
   double max_step = 0.0;
   Eigen::MatrixXd solved(model_->nq, kFrames);
+  long iterations = 0;
   for (auto _ : state) {
     converged = 0;
+    iterations = 0;
     for (int k = 0; k < kFrames; ++k) {
       request.seed = motion_.frames.col(k);
       request.targets = peer_targets_[k];
@@ -201,6 +207,7 @@ BENCHMARK_DEFINE_F(MotionFixture, PerFrameSolveIk)(benchmark::State& state) {
         return;
       }
       converged += r->converged ? 1 : 0;
+      iterations += r->iterations + r->objective_iterations;
       solved.col(k) = r->q;
     }
     benchmark::DoNotOptimize(solved.data());
@@ -209,6 +216,7 @@ BENCHMARK_DEFINE_F(MotionFixture, PerFrameSolveIk)(benchmark::State& state) {
   for (int k = 1; k < kFrames; ++k) max_step = std::max(max_step, Step(*model_, solved, k, dq));
   Report(state, converged, max_step);
   state.counters["excess_step"] = ExcessStep(*model_, motion_.frames, solved);
+  state.counters["iterations_per_frame"] = static_cast<double>(iterations) / kFrames;
 }
 BENCHMARK_REGISTER_F(MotionFixture, PerFrameSolveIk)->Unit(benchmark::kMillisecond)->UseRealTime();
 

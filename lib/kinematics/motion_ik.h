@@ -137,7 +137,8 @@ struct SolveMotionOptions {
   // >= 1. Above 1, the clip is split into that many contiguous chunks (at most one per frame)
   // solved in parallel (std::thread, one IkWorkspace each), each chunk's first frame seeded with
   // the clip's own configuration as frame 0 is. Continuity across a seam is reported (the
-  // joint_step of the chunk's first frame), not guaranteed.
+  // joint_step of the chunk's first frame), not guaranteed. ik.cancelled is then called from
+  // every chunk's thread: it must be thread-safe.
   int threads = 1;
 };
 
@@ -233,7 +234,9 @@ struct RetargetOptions {
 // RetargetResult
 struct RetargetResult {
   Motion motion;  // target configurations, one per source frame, the source's frame_time
-  std::vector<MotionFrameResult> frames;  // per frame, as SolveMotion (clip_deviation: from seed)
+  // Per frame, as SolveMotion; clip_deviation is measured from the reference configuration
+  // (RetargetOptions::seed or the mid-range one, with the root joints at their frame values).
+  std::vector<MotionFrameResult> frames;
   // Per frame, the largest end-effector goal position error, target units.
   std::vector<double> tracking_error;
   double scale = 0.0;  // the scale used (given or automatic)
