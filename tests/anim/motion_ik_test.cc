@@ -351,6 +351,36 @@ TEST(RetargetMotionTest, OntoTheCmuSkeletonScaledBy13) {
   }
 }
 
+TEST(RetargetMotionTest, PlantedToesStayPutOnTheScaledSkeleton) {
+  KIN_REQUIRE_CMU(cmu);
+  Skeleton big = cmu->clip.skeleton;
+  for (FrameSpec& f : big.frames) f.position *= 1.3;
+  std::shared_ptr<const Model> target = *CompileSkeleton(big);
+  const Motion clip = Cut(*cmu, 0, 120);
+  RetargetOptions o;
+  o.ik.position_tolerance = 1e-4;
+  o.contact_frames = {"LeftToe_End", "RightToe_End"};
+  absl::StatusOr<RetargetResult> r = RetargetMotion(*cmu->model, clip, *target, o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_FALSE(r->contacts.empty());
+  EXPECT_EQ(r->frames_converged, clip.frame_count());
+  for (const Contact& c : r->contacts) {
+    // Planted at 1.3 times the source's mean toe position over the run (world, as the root
+    // moves), and held there by the target's toe on every frame of the run.
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int k = c.first_frame; k < c.first_frame + c.frame_count; ++k) {
+      mean += WorldPoint(*cmu->model, clip.frames.col(k), c.frame);
+    }
+    mean *= 1.3 / c.frame_count;
+    EXPECT_LT((c.position - mean).norm(), 1e-9) << c.frame << " at " << c.first_frame;
+    for (int k = c.first_frame; k < c.first_frame + c.frame_count; ++k) {
+      EXPECT_LT((WorldPoint(*target, r->motion.frames.col(k), c.frame) - c.position).norm(),
+                1.01e-4)
+          << c.frame << " frame " << k;
+    }
+  }
+}
+
 // TALOS' leg: the hip joints' common centre in base_link (leg_*_1_joint's origin; joints 2 and 3
 // share it) and the straight leg's reach to the ankle (thigh 0.38 m + shin 0.325 m), from the
 // URDF.
