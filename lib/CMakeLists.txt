@@ -31,6 +31,7 @@ add_library(kin_lib
   kinematics/cartesian_path.cc
   kinematics/interpolation.cc
   kinematics/motion.cc
+  kinematics/motion_ik.cc
   kinematics/urdf.cc
   kinematics/urdf_scan.cc
 )
