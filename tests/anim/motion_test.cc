@@ -247,6 +247,16 @@ TEST(ResampleMotionTest, LinearInTimeClipIsExact) {
   EXPECT_EQ(out->frame_count(), 7);
 }
 
+TEST(ResampleMotionTest, OneFrameStaysOneFrame) {
+  auto model = Compile(SymmetricSkeleton());
+  const Motion m = RandomMotion(*model, 1, 20);
+  auto out = ResampleMotion(*model, m, 120.0);
+  ASSERT_TRUE(out.ok()) << out.status();
+  ASSERT_EQ(out->frame_count(), 1);
+  EXPECT_LT((out->frames - m.frames).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_DOUBLE_EQ(out->frame_time, 1.0 / 120);
+}
+
 TEST(ResampleMotionTest, RefusesBadRates) {
   auto model = Compile(SymmetricSkeleton());
   const Motion m = RandomMotion(*model, 4, 3);
