@@ -40,7 +40,12 @@ inline bool IsUnitQuaternion(const Eigen::Quaterniond& quat,
 // WrapAngle
 //
 // `angle` (radians) minus the nearest multiple of 2 pi, in [-pi, pi] (std::remainder, exact).
-inline double WrapAngle(double angle) { return std::remainder(angle, 2.0 * kPi); }
+// An angle already in [-pi, pi] is returned as is without calling std::remainder (slow in glibc:
+// a third of SolveMotion's time on a BVH clip, whose joints are all unbounded): the same value,
+// since its quotient by 2 pi is within [-1/2, 1/2] and rounds (ties to even) to 0.
+inline double WrapAngle(double angle) {
+  return std::abs(angle) <= kPi ? angle : std::remainder(angle, 2.0 * kPi);
+}
 
 // LoadQuaternion / StoreQuaternion
 //
