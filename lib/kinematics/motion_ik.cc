@@ -108,9 +108,12 @@ std::vector<Eigen::Matrix3Xd> FramePositions(const Model& model, const Motion& m
   const int n = motion.frame_count();
   std::vector<Eigen::Matrix3Xd> positions(frames.size(), Eigen::Matrix3Xd(3, n));
   Workspace ws(model);
+  // Each frame's chain alone (a toe: its leg, not the whole body); its FK also brings the
+  // frames before it up to date, which the frames' order does not rely on.
   for (int k = 0; k < n; ++k) {
-    internal::ForwardKinematicsUnchecked(model, ws, motion.frames.col(k).data());
     for (size_t j = 0; j < frames.size(); ++j) {
+      internal::ForwardKinematicsToFrameUnchecked(model, ws, motion.frames.col(k).data(),
+                                                  frames[j]);
       positions[j].col(k) = ws.world_T_frame[frames[j]].translation;
     }
   }
