@@ -4,7 +4,8 @@
 // export-bvh. A clip comes from --bvh=FILE (its HIERARCHY and MOTION, imported with --scale,
 // --bvh_joints, --bvh_limits, --keep_euler_flips, --file_channel_order), or from
 // --skeleton_id / --skeleton with --motion frames and --frame_time. --out=FILE writes the
-// resulting clip as BVH (through ExportBvh), and the printed answer then omits its frames.
+// resulting clip as BVH (through ExportBvh) in the units the clip was read in (--scale), and the
+// printed answer then omits its frames.
 
 #include <fstream>
 #include <iostream>
@@ -85,6 +86,8 @@ absl::Status WriteOut(client::KinematicsClient& client, v1::MotionClip* clip) {
   const std::string path = absl::GetFlag(FLAGS_out);
   if (path.empty()) return absl::OkStatus();
   v1::ExportBvhRequest request;
+  // In the units the clip was read in (--scale): a centimetre file comes back in centimetres.
+  if (absl::GetFlag(FLAGS_scale) != 0.0) request.set_scale(absl::GetFlag(FLAGS_scale));
   request.mutable_motion()->set_skeleton_id(clip->skeleton_id());
   *request.mutable_motion()->mutable_frames() = clip->frames();
   request.mutable_motion()->set_frame_time(clip->frame_time());
@@ -208,6 +211,10 @@ absl::Status BuildRetarget(v1::RetargetMotionRequest* request) {
   } else if (const std::string file = absl::GetFlag(FLAGS_target_skeleton); !file.empty()) {
     absl::StatusOr<v1::SkeletonSource> source = SkeletonSourceFromFile(file);
     if (!source.ok()) return source.status();
+    // A BVH target is imported with the same flags as the source clip.
+    if (source->has_bvh()) {
+      if (absl::Status s = SetBvhImport(&*source); !s.ok()) return s;
+    }
     *request->mutable_target_inline_skeleton() = *std::move(source);
   } else if (request->target_ref_case() == v1::RetargetMotionRequest::TARGET_REF_NOT_SET) {
     return absl::InvalidArgumentError(
@@ -257,6 +264,8 @@ int RunRetarget(CommandContext& c) {
 int RunExportBvh(CommandContext& c) {
   v1::ExportBvhRequest request;
   if (absl::Status s = ParseRequest(&request); !s.ok()) return Fail(s);
+  // --scale: the units of the input BVH and of the output (a round trip keeps the file's units).
+  if (absl::GetFlag(FLAGS_scale) != 0.0) request.set_scale(absl::GetFlag(FLAGS_scale));
   if (absl::Status s = MotionFromFlags(absl::GetFlag(FLAGS_bvh), request.mutable_motion()); !s.ok())
     return Fail(s);
   absl::StatusOr<v1::ExportBvhResponse> r = c.client.ExportBvh(request);
@@ -317,8 +326,8 @@ void AddMotionCommands(std::vector<Command>* commands) {
            "contacts --bvh=FILE --frames=LeftToe_End,RightToe_End [--up=y] [--height=M] "
            "[--speed=M_PER_S]",
            {"bvh", "scale", "bvh_joints", "bvh_limits", "keep_euler_flips", "file_channel_order",
-            "skeleton_id", "skeleton", "motion", "frame_time", "frames", "up", "height", "speed",
-            "request"},
+            "skeleton_id", "skeleton", "motion", "frame_time", "frames", "plant", "up", "height",
+            "speed", "request"},
            "kinematics-cli contacts --bvh=walk.bvh --scale=0.05644 "
            "--frames=LeftToe_End,RightToe_End",
            false,

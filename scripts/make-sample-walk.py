@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """make-sample-walk.py — writes samples/walk_cycle.bvh, a small synthetic walk for examples.
 
-A 17-joint biped in centimetres (import with scale 0.01), 30 frames per second, 2 s: the hips
+A biped of 18 joints (the root and 17) in centimetres (import with scale 0.01), 30 frames per second, 2 s: the hips
 move forward along +z at 1.2 m/s with a small bob, the legs swing with a 1 Hz gait (hip, knee
 and ankle angles from sines), the arms counter-swing. Not motion capture: the examples and the
 docs use it because it is small, ours and deterministic.

@@ -525,6 +525,9 @@ absl::Status KinematicsCore::PlayMotion(const v1::PlayMotionRequest& req,
   if (!req.bvh().empty()) {
     if (absl::Status s = BvhMotionFromProto(req, *this, cc, &entry, &motion); !s.ok()) return s;
   } else {
+    if (req.has_bvh_options()) {
+      return absl::InvalidArgumentError("bvh_options: given without bvh (they import a BVH clip)");
+    }
     if (absl::Status s = CheckSkeletonRef(req); !s.ok()) return s;
     if (absl::Status s = Resolve(req, cc, &entry); !s.ok()) return s;
     if (absl::Status s = RequestMotionFromProto(req, entry->model(), &motion); !s.ok()) return s;

@@ -15,6 +15,7 @@
 #include "kinematics/bvh_export.h"
 #include "kinematics/motion.h"
 #include "kinematics/motion_ik.h"
+#include "kinematics/rotation.h"
 #include "kinematics/text.h"
 #include "server/convert.h"
 #include "server/core.h"
@@ -429,10 +430,14 @@ absl::Status KinematicsCore::RetargetMotion(const v1::RetargetMotionRequest& req
   options.source_root = req.source_root();
   options.target_root = req.target_root();
   if (req.has_source_to_target()) {
-    absl::StatusOr<Eigen::Quaterniond> q =
-        UnitQuaternionFromProto(req.source_to_target(), "request", "source_to_target");
-    if (!q.ok()) return q.status();
-    options.source_to_target = q->normalized();
+    const v1::Quaternion& q = req.source_to_target();
+    const Eigen::Quaterniond rotation(q.w(), q.x(), q.y(), q.z());
+    if (!IsUnitQuaternion(rotation)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("source_to_target: (", q.w(), ", ", q.x(), ", ", q.y(), ", ", q.z(),
+                       ") is not a unit quaternion (norm ", rotation.norm(), ")"));
+    }
+    options.source_to_target = rotation.normalized();
   }
   options.contact_frames.assign(req.contact_frames().begin(), req.contact_frames().end());
   absl::StatusOr<ContactOptions> contacts = ContactOptionsFromProto(req.contacts(), "contacts");

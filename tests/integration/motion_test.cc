@@ -111,7 +111,7 @@ TEST_F(MotionTest, BallImportPlaysTheSamePosesAsTheChannelImport) {
   auto b = client_->PlayMotion(ball);
   ASSERT_TRUE(a.ok() && b.ok()) << a.status() << " " << b.status();
   EXPECT_NE(a->skeleton_id(), b->skeleton_id());
-  EXPECT_EQ(b->nq(), 16 * 4 + 7);  // 16 ball joints and the free root
+  EXPECT_EQ(b->nq(), 17 * 4 + 7);  // 17 ball joints and the free root
   ASSERT_EQ(a->poses_size(), b->poses_size());
   for (int i = 0; i < a->poses_size(); ++i) {
     // Positions equal; quaternions equal up to sign (7 values per pose: 3 + 4).
@@ -238,7 +238,6 @@ TEST_F(MotionTest, SolveMotionPlantsFeetAndMovesTheHand) {
   hand->set_frame("LeftHand_End");
   hand->mutable_offset()->set_z(0.10);
   req.mutable_ik_options()->set_position_tolerance(1e-4);
-  req.mutable_ik_options()->set_timeout_ms(20000);
   auto r = client_->SolveMotion(req, {absl::Seconds(60)});
   ASSERT_TRUE(r.ok()) << r.status();
   const int n = local.motion.frame_count();
@@ -277,7 +276,6 @@ TEST_F(MotionTest, RetargetOntoAScaledCopyTracksItsEndEffectors) {
     req.add_end_effectors(f);
   }
   req.mutable_ik_options()->set_position_tolerance(1e-4);
-  req.mutable_ik_options()->set_timeout_ms(20000);
   auto r = client_->RetargetMotion(req, {absl::Seconds(60)});
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_NEAR(r->scale(), 1.5, 1e-9);
@@ -431,11 +429,23 @@ TEST_F(MotionTest, CliExportsAndSolves) {
       "0.1}}]' --deadline_ms=60000 --out=", out));
   ASSERT_EQ(solved.status, 0) << solved.output;
   EXPECT_TRUE(absl::StrContains(solved.output, "\"frames_converged\": 61")) << solved.output;
+  // Written in the units it was read in (centimetres): read back at 0.01, the hand is 10 cm
+  // ahead of the original clip's on every frame.
+  const LocalClip original = Local(WalkText(), kWalkScale, true);
   BvhOptions options;
-  options.scale = 1.0;
+  options.scale = kWalkScale;
   absl::StatusOr<BvhClip> clip = LoadBvhFile(out, options);
   ASSERT_TRUE(clip.ok()) << clip.status();
-  EXPECT_EQ(clip->frame_count, 61);
+  ASSERT_EQ(clip->frame_count, 61);
+  auto written = CompileSkeleton(clip->skeleton);
+  ASSERT_TRUE(written.ok()) << written.status();
+  Workspace a(*original.model), b(**written);
+  for (int k = 0; k < 61; k += 10) {
+    const Eigen::Vector3d before =
+        WorldPosition(*original.model, a, original.motion.frames.col(k), "LeftHand_End");
+    const Eigen::Vector3d after = WorldPosition(**written, b, clip->frames.col(k), "LeftHand_End");
+    EXPECT_LT((after - before - Eigen::Vector3d(0, 0, 0.1)).norm(), 2e-4) << "frame " << k;
+  }
 
   const testing::CommandResult bad = testing::RunAll(
       absl::StrCat(cli, " edit-motion --bvh=", KIN_SAMPLES_DIR, "/walk_cycle.bvh --edit=spin"));
