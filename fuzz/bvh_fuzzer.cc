@@ -91,6 +91,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   kin::BvhOptions options;
   options.max_frames = 10000;
   options.max_joints = 512;
+  // Both mappings and both channel orders (issue 18), picked by the input's size.
+  options.joints = size % 2 == 0 ? kin::BvhJoints::kChannels : kin::BvhJoints::kBall;
+  options.channel_order =
+      size % 3 == 0 ? kin::BvhChannelOrder::kFileOrder : kin::BvhChannelOrder::kPositionsFirst;
   const std::string text = Decode(data, size);
   auto clip = kin::ParseBvh(text, options);
   if (!clip.ok()) {
@@ -104,6 +108,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   }
   if (!clip->frames.allFinite()) __builtin_trap();
+  // The raw input as a limits file on the parsed skeleton: accepted or refused with
+  // kInvalidArgument and a bounded message, never anything else.
+  {
+    kin::Skeleton limited = clip->skeleton;
+    absl::Status s = kin::ApplyJointLimits(text, 1.0, &limited);
+    if (!s.ok() && s.code() != absl::StatusCode::kInvalidArgument) __builtin_trap();
+    if (s.message().size() > 1024) __builtin_trap();
+  }
   auto model = kin::CompileSkeleton(clip->skeleton);
   if (!model.ok()) return 0;  // e.g. duplicate joint names or an offset beyond the bound
   const kin::Model& m = **model;

@@ -23,6 +23,7 @@
 #include "kinematics/model.h"
 #include "kinematics/motion.h"
 #include "kinematics/motion_ik.h"
+#include "kinematics/urdf.h"
 #include "kinematics/workspace.h"
 #include "tests/support/files.h"
 #include "tests/support/server_process.h"
@@ -284,6 +285,94 @@ TEST_F(MotionTest, RetargetOntoAScaledCopyTracksItsEndEffectors) {
   ASSERT_EQ(r->tracking_error_size(), 61);
   for (int k = 0; k < 61; ++k) EXPECT_LT(r->tracking_error(k), 1.1e-4) << "frame " << k;
   EXPECT_EQ(r->end_effectors_used_size(), 4);
+}
+
+// A CMU walk retargeted onto the shared TALOS model through the service: the same clip as the
+// library computes in-process, every frame within TALOS' joint limits (SkeletonInfo), the
+// tracking error reported per frame. Skipped without the shared models.
+TEST_F(MotionTest, RetargetCmuWalkOntoTalosMatchesTheLibraryWithinLimits) {
+  const std::string clip_path = testing::ModelsDir() + "/bvh/cmu_131_01.bvh";
+  const std::string talos_path = testing::ModelsDir() + "/urdf/talos_full_v2.urdf";
+  if (!std::ifstream(clip_path).good() || !std::ifstream(talos_path).good()) {
+    GTEST_SKIP() << "shared models absent (" << clip_path << ", " << talos_path << ")";
+  }
+  constexpr double kCmuScale = 0.0254 / 0.45;  // CMU's unit: 0.45 inch
+  const std::string text = Slurp(clip_path);
+  v1::RetargetMotionRequest req;
+  *req.mutable_source() = BvhMotion(text, kCmuScale, false);
+  // 100 frames of the clip, sent as frames (the cut the library gets too).
+  const LocalClip local = Local(text, kCmuScale, false);
+  const int n = 100;
+  const Eigen::MatrixXd cut = local.motion.frames.leftCols(n);
+  req.mutable_source()->mutable_frames()->Assign(cut.data(), cut.data() + cut.size());
+  req.mutable_source()->set_frame_time(local.motion.frame_time);
+  req.mutable_target_inline_skeleton()->set_urdf(Slurp(talos_path));
+  for (const auto& [s, t] : {std::pair<const char*, const char*>{"Hips", "base_link"},
+                             {"LeftAnkle", "leg_left_6_link"},
+                             {"RightAnkle", "leg_right_6_link"}}) {
+    v1::FramePair* p = req.add_frame_map();
+    p->set_first(s);
+    p->set_second(t);
+  }
+  // CMU is Y-up facing +z; TALOS Z-up facing +x: Rz(90) Rx(90).
+  const Eigen::Quaterniond c(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));
+  req.mutable_source_to_target()->set_w(c.w());
+  req.mutable_source_to_target()->set_x(c.x());
+  req.mutable_source_to_target()->set_y(c.y());
+  req.mutable_source_to_target()->set_z(c.z());
+  req.mutable_ik_options()->set_position_tolerance(1e-4);
+  auto r = client_->RetargetMotion(req, {absl::Seconds(60)});
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->motion().frame_count(), n);
+  EXPECT_FALSE(r->root_moving());
+  ASSERT_EQ(r->tracking_error_size(), n);
+
+  // The library on the same inputs.
+  absl::StatusOr<Skeleton> talos_skeleton = kin::SkeletonFromUrdf(Slurp(talos_path));
+  ASSERT_TRUE(talos_skeleton.ok()) << talos_skeleton.status();
+  std::shared_ptr<const Model> talos = *CompileSkeleton(*talos_skeleton);
+  RetargetOptions o;
+  o.frame_map = {
+      {"Hips", "base_link"}, {"LeftAnkle", "leg_left_6_link"}, {"RightAnkle", "leg_right_6_link"}};
+  o.source_to_target = Eigen::Quaterniond(req.source_to_target().w(), req.source_to_target().x(),
+                                          req.source_to_target().y(), req.source_to_target().z())
+                           .normalized();
+  o.ik.position_tolerance = 1e-4;
+  Motion source;
+  source.frame_time = local.motion.frame_time;
+  source.frames = cut;
+  absl::StatusOr<RetargetResult> lib = RetargetMotion(*local.model, source, *talos, o);
+  ASSERT_TRUE(lib.ok()) << lib.status();
+  EXPECT_EQ(r->frames_converged(), lib->frames_converged);
+  EXPECT_LT((Frames(r->motion()) - lib->motion.frames).cwiseAbs().maxCoeff(), 1e-9);
+
+  // Within TALOS' limits as the service describes them.
+  auto info = client_->GetSkeleton(r->motion().skeleton_id());
+  ASSERT_TRUE(info.ok()) << info.status();
+  const v1::SkeletonInfo& si = info->info();
+  ASSERT_EQ(si.lower_size(), talos->nv);
+  const Eigen::MatrixXd solved = Frames(r->motion());
+  int checked = 0;
+  for (int j = 0; j < si.joint_names_size(); ++j) {
+    if (si.joint_types(j) != v1::JOINT_TYPE_REVOLUTE) continue;
+    const int iq = si.joint_q_index(j), iv = si.joint_v_index(j);
+    for (int k = 0; k < n; ++k) {
+      EXPECT_GE(solved(iq, k), si.lower(iv) - 1e-9) << si.joint_names(j) << " frame " << k;
+      EXPECT_LE(solved(iq, k), si.upper(iv) + 1e-9) << si.joint_names(j) << " frame " << k;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 10 * n);
+  int converged = 0;
+  for (int k = 0; k < n; ++k) {
+    if (r->frames(k).converged()) {
+      ++converged;
+      EXPECT_LT(r->tracking_error(k), 1.1e-4) << "frame " << k;
+    }
+  }
+  EXPECT_EQ(converged, r->frames_converged());
+  std::printf("CMU walk onto TALOS through the service: %d of %d frames converged\n", converged, n);
 }
 
 // ExportBvh: a URDF robot's clip and a BVH clip written as BVH replay the same poses
