@@ -284,54 +284,11 @@ int RunExportBvh(CommandContext& c) {
   return 0;
 }
 
-}  // namespace
-
-void AddMotionCommands(std::vector<Command>* commands) {
+// solve-motion, retarget and export-bvh (AddMotionCommands' second half).
+void AddMotionSolverCommands(std::vector<Command>* commands) {
   commands->insert(
       commands->end(),
       {
-          {"edit-motion",
-           "resample, cut, loop, crossfade, mirror a clip or extract its root motion",
-           "edit-motion --bvh=FILE --edit=resample|cut|loop|crossfade|mirror|root-motion "
-           "[--rate=HZ] [--first=K --count=N] [--blend=N] [--next_bvh=FILE] [--axis=x] [--up=y] "
-           "[--out=FILE.bvh]",
-           {"bvh",
-            "scale",
-            "bvh_joints",
-            "bvh_limits",
-            "keep_euler_flips",
-            "file_channel_order",
-            "skeleton_id",
-            "skeleton",
-            "motion",
-            "frame_time",
-            "edit",
-            "rate",
-            "scalar",
-            "rotation",
-            "first",
-            "count",
-            "blend",
-            "next_bvh",
-            "axis",
-            "up",
-            "out",
-            "request"},
-           "kinematics-cli edit-motion --bvh=walk.bvh --scale=0.05644 --edit=cut --first=0 "
-           "--count=120 --out=cut.bvh",
-           false,
-           RunEdit},
-          {"contacts",
-           "foot contacts of a clip (height and speed thresholds)",
-           "contacts --bvh=FILE --frames=LeftToe_End,RightToe_End [--up=y] [--height=M] "
-           "[--speed=M_PER_S]",
-           {"bvh", "scale", "bvh_joints", "bvh_limits", "keep_euler_flips", "file_channel_order",
-            "skeleton_id", "skeleton", "motion", "frame_time", "frames", "plant", "up", "height",
-            "speed", "request"},
-           "kinematics-cli contacts --bvh=walk.bvh --scale=0.05644 "
-           "--frames=LeftToe_End,RightToe_End",
-           false,
-           RunContacts},
           {"solve-motion",
            "re-solve a clip frame by frame with goals (planted feet, a moved hand, look-at)",
            "solve-motion --bvh=FILE [--plant=LeftToe_End,RightToe_End] "
@@ -405,6 +362,58 @@ void AddMotionCommands(std::vector<Command>* commands) {
            false,
            RunExportBvh},
       });
+}
+
+}  // namespace
+
+void AddMotionCommands(std::vector<Command>* commands) {
+  commands->insert(
+      commands->end(),
+      {
+          {"edit-motion",
+           "resample, cut, loop, crossfade, mirror a clip or extract its root motion",
+           "edit-motion --bvh=FILE --edit=resample|cut|loop|crossfade|mirror|root-motion "
+           "[--rate=HZ] [--first=K --count=N] [--blend=N] [--next_bvh=FILE] [--axis=x] [--up=y] "
+           "[--out=FILE.bvh]",
+           {"bvh",
+            "scale",
+            "bvh_joints",
+            "bvh_limits",
+            "keep_euler_flips",
+            "file_channel_order",
+            "skeleton_id",
+            "skeleton",
+            "motion",
+            "frame_time",
+            "edit",
+            "rate",
+            "scalar",
+            "rotation",
+            "first",
+            "count",
+            "blend",
+            "next_bvh",
+            "axis",
+            "up",
+            "out",
+            "request"},
+           "kinematics-cli edit-motion --bvh=walk.bvh --scale=0.05644 --edit=cut --first=0 "
+           "--count=120 --out=cut.bvh",
+           false,
+           RunEdit},
+          {"contacts",
+           "foot contacts of a clip (height and speed thresholds)",
+           "contacts --bvh=FILE --frames=LeftToe_End,RightToe_End [--up=y] [--height=M] "
+           "[--speed=M_PER_S]",
+           {"bvh", "scale", "bvh_joints", "bvh_limits", "keep_euler_flips", "file_channel_order",
+            "skeleton_id", "skeleton", "motion", "frame_time", "frames", "plant", "up", "height",
+            "speed", "request"},
+           "kinematics-cli contacts --bvh=walk.bvh --scale=0.05644 "
+           "--frames=LeftToe_End,RightToe_End",
+           false,
+           RunContacts},
+      });
+  AddMotionSolverCommands(commands);
 }
 
 }  // namespace kin::cli
