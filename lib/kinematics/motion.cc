@@ -396,74 +396,60 @@ absl::StatusOr<std::vector<int>> MirrorPartners(const Model& model, const Mirror
   return partner;
 }
 
-}  // namespace
-
-absl::StatusOr<Motion> MirrorMotion(const Model& model, const Motion& motion,
-                                    const MirrorOptions& options) {
-  if (absl::Status s = CheckMotion(model, motion); !s.ok()) return s;
-  const int axis = options.axis;
-  if (axis < 0 || axis > 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("options.axis = ", axis, " must be 0 (x), 1 (y) or 2 (z)"));
-  }
-  absl::StatusOr<std::vector<int>> partners = MirrorPartners(model, options);
-  if (!partners.ok()) return partners.status();
-  const std::vector<int>& partner = *partners;
+// Checks that frames f and g = partner[f] are mirror images across the plane normal to
+// `axis`; for scalar joints, returns the sign with which f's value maps to g's (else 1).
+absl::StatusOr<double> CheckMirrorPair(const Model& model, const std::vector<int>& partner, int f,
+                                       int axis) {
   const char* plane = axis == 0 ? "x = 0" : axis == 1 ? "y = 0" : "z = 0";
-  const int nf = model.num_frames();
-  if (partner[0] != 0) {
-    return absl::InvalidArgumentError(absl::StrCat("the root frame ", Echo(model.frame_names[0]),
-                                                   " cannot have a mirror partner"));
+  const int g = partner[f];
+  const std::string pair = absl::StrCat("mirror pair (", Echo(model.frame_names[f]), ", ",
+                                        Echo(model.frame_names[g]), ")");
+  const int pf = model.parent[f];
+  const int pg = model.parent[g];
+  if (partner[pf] != pg) {
+    return absl::InvalidArgumentError(absl::StrCat(pair, ": parents ", Echo(model.frame_names[pf]),
+                                                   " and ", Echo(model.frame_names[pg]),
+                                                   " are not mirror partners"));
   }
-  // value' of the partner = sign[f] * value of f, for scalar joints.
-  std::vector<double> sign(nf, 1.0);
-  for (int f = 1; f < nf; ++f) {
-    const int g = partner[f];
-    const std::string pair = absl::StrCat("mirror pair (", Echo(model.frame_names[f]), ", ",
-                                          Echo(model.frame_names[g]), ")");
-    const int pf = model.parent[f];
-    const int pg = model.parent[g];
-    if (partner[pf] != pg) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(pair, ": parents ", Echo(model.frame_names[pf]), " and ",
-                       Echo(model.frame_names[pg]), " are not mirror partners"));
-    }
-    if (model.joint_type[f] != model.joint_type[g]) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(pair, ": joint types ", JointTypeName(model.joint_type[f]), " and ",
-                       JointTypeName(model.joint_type[g]), " differ"));
-    }
-    const Eigen::Vector3d& p_f = model.parent_T_joint[f].translation;
-    const Eigen::Vector3d& p_g = model.parent_T_joint[g].translation;
-    const Eigen::Vector3d expected = Reflect(p_f, axis);
-    if ((p_g - expected).norm() > kSymmetryTolerance * std::max(1.0, p_f.norm())) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          pair, ": rest position of ", Echo(model.frame_names[g]), " ", Vec(p_g),
-          " is not the mirror image across the plane ", plane, " of ", Echo(model.frame_names[f]),
-          "'s ", Vec(p_f), " (expected ", Vec(expected), ")"));
-    }
-    const Eigen::Matrix3d r_expected = ReflectRotation(model.parent_T_joint[f].rotation, axis);
-    const double r_error = (model.parent_T_joint[g].rotation - r_expected).cwiseAbs().maxCoeff();
-    if (r_error > kSymmetryTolerance) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(pair, ": rest orientation of ", Echo(model.frame_names[g]),
-                       " is not the mirror image M R M of ", Echo(model.frame_names[f]),
-                       "'s (largest difference ", FormatDouble(r_error), ")"));
-    }
-    if (IsScalarJoint(model.joint_type[f])) {
-      const Eigen::Vector3d m_axis = Reflect(model.axis[f], axis);
-      const double s = model.axis[g].dot(m_axis) >= 0 ? 1.0 : -1.0;
-      if ((model.axis[g] - s * m_axis).norm() > kSymmetryTolerance) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(pair, ": axis of ", Echo(model.frame_names[g]), " ", Vec(model.axis[g]),
-                         " is not +- the mirror image of ", Echo(model.frame_names[f]), "'s ",
-                         Vec(model.axis[f]), " (expected +-", Vec(m_axis), ")"));
-      }
-      // M Rot(a, t) M = Rot(M a, -t); M Trans(d a) M = Trans(d M a).
-      sign[f] = model.joint_type[f] == JointType::kRevolute ? -s : s;
-    }
+  if (model.joint_type[f] != model.joint_type[g]) {
+    return absl::InvalidArgumentError(absl::StrCat(pair, ": joint types ",
+                                                   JointTypeName(model.joint_type[f]), " and ",
+                                                   JointTypeName(model.joint_type[g]), " differ"));
   }
-  for (int f = 1; f < nf; ++f) {
+  const Eigen::Vector3d& p_f = model.parent_T_joint[f].translation;
+  const Eigen::Vector3d& p_g = model.parent_T_joint[g].translation;
+  const Eigen::Vector3d expected = Reflect(p_f, axis);
+  if ((p_g - expected).norm() > kSymmetryTolerance * std::max(1.0, p_f.norm())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        pair, ": rest position of ", Echo(model.frame_names[g]), " ", Vec(p_g),
+        " is not the mirror image across the plane ", plane, " of ", Echo(model.frame_names[f]),
+        "'s ", Vec(p_f), " (expected ", Vec(expected), ")"));
+  }
+  const Eigen::Matrix3d r_expected = ReflectRotation(model.parent_T_joint[f].rotation, axis);
+  const double r_error = (model.parent_T_joint[g].rotation - r_expected).cwiseAbs().maxCoeff();
+  if (r_error > kSymmetryTolerance) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(pair, ": rest orientation of ", Echo(model.frame_names[g]),
+                     " is not the mirror image M R M of ", Echo(model.frame_names[f]),
+                     "'s (largest difference ", FormatDouble(r_error), ")"));
+  }
+  if (!IsScalarJoint(model.joint_type[f])) return 1.0;
+  const Eigen::Vector3d m_axis = Reflect(model.axis[f], axis);
+  const double s = model.axis[g].dot(m_axis) >= 0 ? 1.0 : -1.0;
+  if ((model.axis[g] - s * m_axis).norm() > kSymmetryTolerance) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(pair, ": axis of ", Echo(model.frame_names[g]), " ", Vec(model.axis[g]),
+                     " is not +- the mirror image of ", Echo(model.frame_names[f]), "'s ",
+                     Vec(model.axis[f]), " (expected +-", Vec(m_axis), ")"));
+  }
+  // M Rot(a, t) M = Rot(M a, -t); M Trans(d a) M = Trans(d M a).
+  return model.joint_type[f] == JointType::kRevolute ? -s : s;
+}
+
+// Checks that the mimic joints of every mirror pair correspond (given the pairs' signs).
+absl::Status CheckMirrorMimics(const Model& model, const std::vector<int>& partner,
+                               const std::vector<double>& sign) {
+  for (int f = 1; f < model.num_frames(); ++f) {
     const int g = partner[f];
     const int lf = model.mimic_leader[f];
     const int lg = model.mimic_leader[g];
@@ -483,7 +469,12 @@ absl::StatusOr<Motion> MirrorMotion(const Model& model, const Motion& motion,
           "signs must correspond)"));
     }
   }
+  return absl::OkStatus();
+}
 
+// The mirrored motion: each frame's joint values moved to the partners and reflected.
+Motion MirrorFrames(const Model& model, const Motion& motion, const std::vector<int>& partner,
+                    const std::vector<double>& sign, int axis) {
   Motion out;
   out.frame_time = motion.frame_time;
   out.frames.resize(model.nq, motion.frame_count());
@@ -515,13 +506,51 @@ absl::StatusOr<Motion> MirrorMotion(const Model& model, const Motion& motion,
   return out;
 }
 
-absl::StatusOr<RootMotionResult> ExtractRootMotion(const Model& model, const Motion& motion,
-                                                   int up_axis) {
+}  // namespace
+
+absl::StatusOr<Motion> MirrorMotion(const Model& model, const Motion& motion,
+                                    const MirrorOptions& options) {
   if (absl::Status s = CheckMotion(model, motion); !s.ok()) return s;
-  if (up_axis < 0 || up_axis > 2) {
+  const int axis = options.axis;
+  if (axis < 0 || axis > 2) {
     return absl::InvalidArgumentError(
-        absl::StrCat("up_axis = ", up_axis, " must be 0 (x), 1 (y) or 2 (z)"));
+        absl::StrCat("options.axis = ", axis, " must be 0 (x), 1 (y) or 2 (z)"));
   }
+  absl::StatusOr<std::vector<int>> partners = MirrorPartners(model, options);
+  if (!partners.ok()) return partners.status();
+  const std::vector<int>& partner = *partners;
+  const int nf = model.num_frames();
+  if (partner[0] != 0) {
+    return absl::InvalidArgumentError(absl::StrCat("the root frame ", Echo(model.frame_names[0]),
+                                                   " cannot have a mirror partner"));
+  }
+  // value' of the partner = sign[f] * value of f, for scalar joints.
+  std::vector<double> sign(nf, 1.0);
+  for (int f = 1; f < nf; ++f) {
+    absl::StatusOr<double> s = CheckMirrorPair(model, partner, f, axis);
+    if (!s.ok()) return s.status();
+    sign[f] = *s;
+  }
+  if (absl::Status s = CheckMirrorMimics(model, partner, sign); !s.ok()) return s;
+  return MirrorFrames(model, motion, partner, sign, axis);
+}
+
+namespace {
+
+// The joints between the root frame and the character's root: one free joint, or a BVH
+// channel chain of prismatic joints, then three coordinate-axis revolutes or one ball.
+struct RootChain {
+  std::vector<int> frames;  // parent first; frames[0]: the root frame's only child
+  bool is_free = false;
+  std::vector<int> prismatic;
+  std::vector<int> revolute;
+  int ball = -1;
+  int first() const { return frames.front(); }
+  int root() const { return frames.back(); }
+};
+
+// The frames of the root chain: the root frame's single child, down its channel chain.
+absl::StatusOr<std::vector<int>> RootChainFrames(const Model& model) {
   const std::vector<std::vector<int>> children = internal::ChildrenOf(model);
   if (children[0].size() != 1) {
     return absl::InvalidArgumentError(
@@ -530,72 +559,139 @@ absl::StatusOr<RootMotionResult> ExtractRootMotion(const Model& model, const Mot
   }
   const int c = children[0][0];
   std::vector<int> chain;
-  if (model.joint_type[c] == JointType::kFree) {
-    chain = {c};
+  if (model.joint_type[c] == JointType::kFree) return std::vector<int>{c};
+  const int end = internal::ChannelChainEnd(model, c, children);
+  if (end < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "frame ", Echo(model.frame_names[c]), " (", JointTypeName(model.joint_type[c]),
+        " joint) below the root is neither a free joint nor the start of a BVH channel chain "
+        "('<bone>:<channel>' frames ending at '<bone>')"));
+  }
+  for (int f = c;; f = children[f][0]) {
+    chain.push_back(f);
+    if (f == end) break;
+  }
+  return chain;
+}
+
+// Sorts a channel chain's joints into chain->prismatic, revolute and ball, checking its shape.
+absl::Status ClassifyRootChain(const Model& model, RootChain* chain) {
+  std::vector<int>& prismatic = chain->prismatic;
+  std::vector<int>& revolute = chain->revolute;
+  int& ball = chain->ball;
+  for (size_t n = 0; n < chain->frames.size(); ++n) {
+    const int f = chain->frames[n];
+    const std::string frame = Echo(model.frame_names[f]);
+    if (model.mimic_leader[f] >= 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("root chain frame ", frame, " is a mimic joint"));
+    }
+    if (n > 0 && (!model.parent_T_joint[f].translation.isZero(0.0) ||
+                  !model.parent_T_joint[f].rotation.isIdentity(0.0))) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("root chain frame ", frame, " has a rest placement (only the first may)"));
+    }
+    const JointType type = model.joint_type[f];
+    if (type == JointType::kPrismatic && revolute.empty() && ball < 0) {
+      prismatic.push_back(f);
+    } else if (type == JointType::kRevolute && ball < 0 && revolute.size() < 3 &&
+               model.axis_kind[f] != AxisKind::kGeneral) {
+      revolute.push_back(f);
+    } else if (type == JointType::kBall && revolute.empty() && ball < 0) {
+      ball = f;
+    } else {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "root chain frame ", frame, " (", JointTypeName(type),
+          "): the root chain must be prismatic joints followed by three revolute joints about "
+          "distinct coordinate axes (+x, +y, +z) or one ball joint"));
+    }
+  }
+  std::array<bool, 3> seen = {false, false, false};
+  for (const int f : revolute) seen[static_cast<int>(model.axis_kind[f])] = true;
+  if (ball < 0 && (revolute.size() != 3 || !seen[0] || !seen[1] || !seen[2])) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "root chain ending at ", Echo(model.frame_names[chain->root()]), " has ", revolute.size(),
+        " revolute joints: expected three about distinct coordinate axes (or a ball joint)"));
+  }
+  for (size_t a = 0; a < prismatic.size(); ++a) {
+    for (size_t b = a + 1; b < prismatic.size(); ++b) {
+      if (std::abs(model.axis[prismatic[a]].dot(model.axis[prismatic[b]])) > 1e-12) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("root chain prismatic axes of ", Echo(model.frame_names[prismatic[a]]),
+                         " and ", Echo(model.frame_names[prismatic[b]]), " are not orthogonal"));
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+// The root chain of `model`, checked and classified.
+absl::StatusOr<RootChain> FindRootChain(const Model& model) {
+  absl::StatusOr<std::vector<int>> frames = RootChainFrames(model);
+  if (!frames.ok()) return frames.status();
+  RootChain chain;
+  chain.frames = *std::move(frames);
+  chain.is_free = model.joint_type[chain.first()] == JointType::kFree;
+  if (!chain.is_free) {
+    if (absl::Status s = ClassifyRootChain(model, &chain); !s.ok()) return s;
+  }
+  return chain;
+}
+
+// Writes into q_out the chain's joint values that realize `joint` (the motion after the
+// chain's rest placement) at frame k, staying close to the original configuration q.
+absl::Status SolveRootChain(const Model& model, const RootChain& chain, const Pose& joint,
+                            const Eigen::VectorXd& q, int k, const std::string& root_frame,
+                            Eigen::Ref<Eigen::VectorXd> q_out) {
+  if (chain.is_free) {
+    const int i = model.idx_q[chain.first()];
+    q_out.segment<3>(i) = joint.translation;
+    Eigen::Quaterniond quat(joint.rotation);
+    if (quat.coeffs().dot(LoadQuaternion(&q[i + 3]).coeffs()) < 0) quat.coeffs() *= -1.0;
+    StoreQuaternion(quat, &q_out[i + 3]);
+    return absl::OkStatus();
+  }
+  Eigen::Vector3d residual = joint.translation;
+  for (const int f : chain.prismatic) {
+    const double d = model.axis[f].dot(joint.translation);
+    q_out[model.idx_q[f]] = d;
+    residual -= d * model.axis[f];
+  }
+  if (residual.norm() > 1e-9 * std::max(1.0, joint.translation.norm())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "frame ", k, ": the root chain's prismatic joints cannot place ", Echo(root_frame),
+        " at the in-place position (", FormatDouble(residual.norm()), " off)"));
+  }
+  if (chain.ball >= 0) {
+    const int i = model.idx_q[chain.ball];
+    Eigen::Quaterniond quat(joint.rotation);
+    if (quat.coeffs().dot(LoadQuaternion(&q[i]).coeffs()) < 0) quat.coeffs() *= -1.0;
+    StoreQuaternion(quat, &q_out[i]);
   } else {
-    const int end = internal::ChannelChainEnd(model, c, children);
-    if (end < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "frame ", Echo(model.frame_names[c]), " (", JointTypeName(model.joint_type[c]),
-          " joint) below the root is neither a free joint nor the start of a BVH channel chain "
-          "('<bone>:<channel>' frames ending at '<bone>')"));
+    std::array<int, 3> axes;
+    Eigen::Vector3d reference;
+    for (int r = 0; r < 3; ++r) {
+      axes[r] = static_cast<int>(model.axis_kind[chain.revolute[r]]);
+      reference[r] = q[model.idx_q[chain.revolute[r]]];
     }
-    for (int f = c;; f = children[f][0]) {
-      chain.push_back(f);
-      if (f == end) break;
-    }
+    const Eigen::Vector3d angles = internal::EulerAngles(joint.rotation, axes, reference);
+    for (int r = 0; r < 3; ++r) q_out[model.idx_q[chain.revolute[r]]] = angles[r];
   }
-  const int root = chain.back();
-  // The chain's shape: prismatic joints, then three coordinate-axis revolutes or one ball.
-  std::vector<int> prismatic;
-  std::vector<int> revolute;
-  int ball = -1;
-  const bool is_free = model.joint_type[c] == JointType::kFree;
-  if (!is_free) {
-    for (size_t n = 0; n < chain.size(); ++n) {
-      const int f = chain[n];
-      const std::string frame = Echo(model.frame_names[f]);
-      if (model.mimic_leader[f] >= 0) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("root chain frame ", frame, " is a mimic joint"));
-      }
-      if (n > 0 && (!model.parent_T_joint[f].translation.isZero(0.0) ||
-                    !model.parent_T_joint[f].rotation.isIdentity(0.0))) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("root chain frame ", frame, " has a rest placement (only the first may)"));
-      }
-      const JointType type = model.joint_type[f];
-      if (type == JointType::kPrismatic && revolute.empty() && ball < 0) {
-        prismatic.push_back(f);
-      } else if (type == JointType::kRevolute && ball < 0 && revolute.size() < 3 &&
-                 model.axis_kind[f] != AxisKind::kGeneral) {
-        revolute.push_back(f);
-      } else if (type == JointType::kBall && revolute.empty() && ball < 0) {
-        ball = f;
-      } else {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "root chain frame ", frame, " (", JointTypeName(type),
-            "): the root chain must be prismatic joints followed by three revolute joints about "
-            "distinct coordinate axes (+x, +y, +z) or one ball joint"));
-      }
-    }
-    std::array<bool, 3> seen = {false, false, false};
-    for (const int f : revolute) seen[static_cast<int>(model.axis_kind[f])] = true;
-    if (ball < 0 && (revolute.size() != 3 || !seen[0] || !seen[1] || !seen[2])) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "root chain ending at ", Echo(model.frame_names[root]), " has ", revolute.size(),
-          " revolute joints: expected three about distinct coordinate axes (or a ball joint)"));
-    }
-    for (size_t a = 0; a < prismatic.size(); ++a) {
-      for (size_t b = a + 1; b < prismatic.size(); ++b) {
-        if (std::abs(model.axis[prismatic[a]].dot(model.axis[prismatic[b]])) > 1e-12) {
-          return absl::InvalidArgumentError(
-              absl::StrCat("root chain prismatic axes of ", Echo(model.frame_names[prismatic[a]]),
-                           " and ", Echo(model.frame_names[prismatic[b]]), " are not orthogonal"));
-        }
-      }
-    }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<RootMotionResult> ExtractRootMotion(const Model& model, const Motion& motion,
+                                                   int up_axis) {
+  if (absl::Status s = CheckMotion(model, motion); !s.ok()) return s;
+  if (up_axis < 0 || up_axis > 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("up_axis = ", up_axis, " must be 0 (x), 1 (y) or 2 (z)"));
   }
+  absl::StatusOr<RootChain> chain = FindRootChain(model);
+  if (!chain.ok()) return chain.status();
+  const int root = chain->root();
 
   const int n = motion.frame_count();
   RootMotionResult result;
@@ -607,7 +703,7 @@ absl::StatusOr<RootMotionResult> ExtractRootMotion(const Model& model, const Mot
   Workspace ws(model);
   const Eigen::Vector3d up = Eigen::Vector3d::Unit(up_axis);
   // parent_T_joint of the chain's first frame (its parent is the root, at the identity).
-  const Pose& rest = model.parent_T_joint[c];
+  const Pose& rest = model.parent_T_joint[chain->first()];
   const Pose rest_inverse = rest.Inverse();
   for (int k = 0; k < n; ++k) {
     Eigen::VectorXd q = motion.frames.col(k);
@@ -628,40 +724,10 @@ absl::StatusOr<RootMotionResult> ExtractRootMotion(const Model& model, const Mot
     world_T_ground.translation = ground;
     // The chain's motion after its rest placement, that puts the root at ground^-1 * original.
     const Pose joint = rest_inverse * world_T_ground.Inverse() * world_T_root;
-    auto q_out = result.in_place.frames.col(k);
-    if (is_free) {
-      const int i = model.idx_q[c];
-      q_out.segment<3>(i) = joint.translation;
-      Eigen::Quaterniond quat(joint.rotation);
-      if (quat.coeffs().dot(LoadQuaternion(&q[i + 3]).coeffs()) < 0) quat.coeffs() *= -1.0;
-      StoreQuaternion(quat, &q_out[i + 3]);
-      continue;
-    }
-    Eigen::Vector3d residual = joint.translation;
-    for (const int f : prismatic) {
-      const double d = model.axis[f].dot(joint.translation);
-      q_out[model.idx_q[f]] = d;
-      residual -= d * model.axis[f];
-    }
-    if (residual.norm() > 1e-9 * std::max(1.0, joint.translation.norm())) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "frame ", k, ": the root chain's prismatic joints cannot place ", Echo(result.root_frame),
-          " at the in-place position (", FormatDouble(residual.norm()), " off)"));
-    }
-    if (ball >= 0) {
-      const int i = model.idx_q[ball];
-      Eigen::Quaterniond quat(joint.rotation);
-      if (quat.coeffs().dot(LoadQuaternion(&q[i]).coeffs()) < 0) quat.coeffs() *= -1.0;
-      StoreQuaternion(quat, &q_out[i]);
-    } else {
-      std::array<int, 3> axes;
-      Eigen::Vector3d reference;
-      for (int r = 0; r < 3; ++r) {
-        axes[r] = static_cast<int>(model.axis_kind[revolute[r]]);
-        reference[r] = q[model.idx_q[revolute[r]]];
-      }
-      const Eigen::Vector3d angles = internal::EulerAngles(joint.rotation, axes, reference);
-      for (int r = 0; r < 3; ++r) q_out[model.idx_q[revolute[r]]] = angles[r];
+    if (absl::Status s = SolveRootChain(model, *chain, joint, q, k, result.root_frame,
+                                        result.in_place.frames.col(k));
+        !s.ok()) {
+      return s;
     }
   }
   return result;
