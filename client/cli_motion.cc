@@ -81,6 +81,17 @@ absl::Status ContactsFromFlags(v1::ContactOptions* options) {
   return absl::OkStatus();
 }
 
+// `text` into the file at `path` (--out); kPermissionDenied naming it when that fails.
+absl::Status WriteTextFile(const std::string& path, const std::string& text) {
+  std::ofstream file(path, std::ios::binary);
+  file << text;
+  file.close();
+  if (!file) {
+    return absl::PermissionDeniedError(absl::StrCat("--out=", path, ": cannot write the file"));
+  }
+  return absl::OkStatus();
+}
+
 // With --out: `clip` written as a BVH file (ExportBvh) and its frames dropped from the answer.
 absl::Status WriteOut(client::KinematicsClient& client, v1::MotionClip* clip) {
   const std::string path = absl::GetFlag(FLAGS_out);
@@ -93,12 +104,7 @@ absl::Status WriteOut(client::KinematicsClient& client, v1::MotionClip* clip) {
   request.mutable_motion()->set_frame_time(clip->frame_time());
   absl::StatusOr<v1::ExportBvhResponse> r = client.ExportBvh(request);
   if (!r.ok()) return r.status();
-  std::ofstream file(path, std::ios::binary);
-  file << r->bvh();
-  file.close();
-  if (!file) {
-    return absl::PermissionDeniedError(absl::StrCat("--out=", path, ": cannot write the file"));
-  }
+  if (absl::Status s = WriteTextFile(path, r->bvh()); !s.ok()) return s;
   clip->clear_frames();
   return absl::OkStatus();
 }
@@ -158,13 +164,18 @@ absl::Status BuildEdit(v1::EditMotionRequest* request) {
   return absl::OkStatus();
 }
 
+// A clip answer: --out written (WriteOut), then printed as JSON; the exit status.
+template <typename Response>
+int PrintClipAnswer(client::KinematicsClient& client, absl::StatusOr<Response> r) {
+  if (!r.ok()) return Fail(r.status());
+  if (absl::Status s = WriteOut(client, r->mutable_motion()); !s.ok()) return Fail(s);
+  return PrintJson(*r);
+}
+
 int RunEdit(CommandContext& c) {
   v1::EditMotionRequest request;
   if (absl::Status s = BuildEdit(&request); !s.ok()) return Fail(s);
-  absl::StatusOr<v1::EditMotionResponse> r = c.client.EditMotion(request);
-  if (!r.ok()) return Fail(r.status());
-  if (absl::Status s = WriteOut(c.client, r->mutable_motion()); !s.ok()) return Fail(s);
-  return PrintJson(*r);
+  return PrintClipAnswer(c.client, c.client.EditMotion(request));
 }
 
 int RunContacts(CommandContext& c) {
@@ -195,10 +206,7 @@ int RunSolveMotion(CommandContext& c) {
   if (absl::Status s = ContactsFromFlags(request.mutable_contacts()); !s.ok()) return Fail(s);
   if (absl::Status s = ParseOptions(request.mutable_ik_options()); !s.ok()) return Fail(s);
   if (absl::GetFlag(FLAGS_threads) != 0) request.set_threads(absl::GetFlag(FLAGS_threads));
-  absl::StatusOr<v1::SolveMotionResponse> r = c.client.SolveMotion(request);
-  if (!r.ok()) return Fail(r.status());
-  if (absl::Status s = WriteOut(c.client, r->mutable_motion()); !s.ok()) return Fail(s);
-  return PrintJson(*r);
+  return PrintClipAnswer(c.client, c.client.SolveMotion(request));
 }
 
 absl::Status BuildRetarget(v1::RetargetMotionRequest* request) {
@@ -255,10 +263,7 @@ absl::Status BuildRetarget(v1::RetargetMotionRequest* request) {
 int RunRetarget(CommandContext& c) {
   v1::RetargetMotionRequest request;
   if (absl::Status s = BuildRetarget(&request); !s.ok()) return Fail(s);
-  absl::StatusOr<v1::RetargetMotionResponse> r = c.client.RetargetMotion(request);
-  if (!r.ok()) return Fail(r.status());
-  if (absl::Status s = WriteOut(c.client, r->mutable_motion()); !s.ok()) return Fail(s);
-  return PrintJson(*r);
+  return PrintClipAnswer(c.client, c.client.RetargetMotion(request));
 }
 
 int RunExportBvh(CommandContext& c) {
@@ -275,12 +280,7 @@ int RunExportBvh(CommandContext& c) {
     std::cout << r->bvh();
     return 0;
   }
-  std::ofstream file(path, std::ios::binary);
-  file << r->bvh();
-  file.close();
-  if (!file) {
-    return Fail(absl::PermissionDeniedError(absl::StrCat("--out=", path, ": cannot write")));
-  }
+  if (absl::Status s = WriteTextFile(path, r->bvh()); !s.ok()) return Fail(s);
   return 0;
 }
 
