@@ -373,6 +373,43 @@ TEST_F(MotionTest, RetargetCmuWalkOntoTalosMatchesTheLibraryWithinLimits) {
   }
   EXPECT_EQ(converged, r->frames_converged());
   std::printf("CMU walk onto TALOS through the service: %d of %d frames converged\n", converged, n);
+
+  // Feet planted: the ankles' contacts detected on the source and held on TALOS. TALOS' URDF
+  // has a fixed base, so a plant is a fixed point of the world the robot is placed in by
+  // root_positions / root_orientations: there, each converged frame's ankle stays at its
+  // contact's position over the run.
+  req.add_contact_frames("LeftAnkle");
+  req.add_contact_frames("RightAnkle");
+  req.mutable_contacts()->set_height_threshold(0.05);
+  req.mutable_contacts()->set_speed_threshold(0.5);
+  auto planted = client_->RetargetMotion(req, {absl::Seconds(60)});
+  ASSERT_TRUE(planted.ok()) << planted.status();
+  ASSERT_GT(planted->contacts_size(), 0) << "the walk's first 100 frames hold no ankle contact";
+  ASSERT_EQ(planted->root_positions_size(), 3 * n);
+  ASSERT_EQ(planted->root_orientations_size(), n);
+  const Eigen::MatrixXd feet = Frames(planted->motion());
+  Workspace tws(*talos);
+  int held = 0;
+  for (const v1::Contact& c : planted->contacts()) {
+    const std::string target_frame =
+        c.frame() == "LeftAnkle" ? "leg_left_6_link" : "leg_right_6_link";
+    const Eigen::Vector3d contact(c.position().x(), c.position().y(), c.position().z());
+    for (int k = c.first_frame(); k < c.first_frame() + c.frame_count(); ++k) {
+      if (!planted->frames(k).converged()) continue;
+      const v1::Quaternion& q = planted->root_orientations(k);
+      const Eigen::Quaterniond root_rotation(q.w(), q.x(), q.y(), q.z());
+      const Eigen::Vector3d root_position(planted->root_positions(3 * k),
+                                          planted->root_positions(3 * k + 1),
+                                          planted->root_positions(3 * k + 2));
+      const Eigen::Vector3d in_world =
+          root_rotation * WorldPosition(*talos, tws, feet.col(k), target_frame) + root_position;
+      EXPECT_LT((in_world - contact).norm(), 1.1e-4) << c.frame() << " frame " << k;
+      ++held;
+    }
+  }
+  EXPECT_GT(held, 0);
+  std::printf("  with planted ankles: %d contacts, %d planted frames checked, %d of %d converged\n",
+              planted->contacts_size(), held, planted->frames_converged(), n);
 }
 
 // ExportBvh: a URDF robot's clip and a BVH clip written as BVH replay the same poses
