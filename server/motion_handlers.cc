@@ -490,6 +490,18 @@ absl::Status KinematicsCore::ExportBvh(const v1::ExportBvhRequest& req, v1::Expo
   BvhExportOptions options;
   if (req.scale() != 0) options.scale = req.scale();
   if (req.precision() != 0) options.precision = req.precision();
+  // Each value takes at least precision + 2 characters (digits, sign or point, separator):
+  // refused before the text is built when that alone exceeds the answer's limit (a hostile clip
+  // would otherwise make a string many times its request's size first).
+  const int64_t at_least =
+      static_cast<int64_t>(in->motion.frames.size()) * (std::max(options.precision, 1) + 2);
+  if (at_least > static_cast<int64_t>(options_.max_message_bytes)) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "motion: ", in->motion.frame_count(), " frames x ", in->motion.frames.rows(),
+        " values at precision ", options.precision, " need at least ", at_least,
+        " bytes of BVH text, more than the server's message limit --max_message_mb = ",
+        options_.max_message_bytes >> 20, "; export fewer frames or a lower precision"));
+  }
   absl::StatusOr<std::string> text = WriteBvh(in->entry->model(), in->motion, options);
   if (!text.ok()) return text.status();
   if (text->size() > options_.max_message_bytes) {

@@ -476,6 +476,30 @@ TEST_F(MotionTest, ExportedBvhReplaysTheSamePoses) {
   EXPECT_GE(compared, 2);
 }
 
+// An export whose text cannot fit in the answer is refused before the text is built.
+TEST(MotionLimitsTest, ExportTooLargeForTheAnswerIsResourceExhausted) {
+  ServerProcess* server = testing::StartSharedServer({"--max_message_mb=1", "--log_errors=false"});
+  ASSERT_NE(server, nullptr);
+  KinematicsClient client(server->address());
+  const LocalClip local = Local(WalkText(), kWalkScale, true);
+  v1::ExportBvhRequest req;
+  *req.mutable_motion() = BvhMotion(WalkText(), kWalkScale, true);
+  // 1000 frames x 75 values (600 kB sent) need at least 1.4 MB of text at 17 digits.
+  for (int k = 0; k < 1000; ++k) {
+    const Eigen::VectorXd q = local.motion.frames.col(k % local.motion.frame_count());
+    req.mutable_motion()->mutable_frames()->Add(q.data(), q.data() + q.size());
+  }
+  req.mutable_motion()->set_frame_time(1.0 / 30);
+  auto r = client.ExportBvh(req);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kResourceExhausted) << r.status();
+  EXPECT_TRUE(absl::StrContains(r.status().message(), "--max_message_mb")) << r.status();
+  // At 3 digits the same clip fits.
+  req.set_precision(3);
+  auto small = client.ExportBvh(req);
+  EXPECT_TRUE(small.ok()) << small.status();
+  testing::StopSharedServer(server);
+}
+
 // Bad requests: the canonical code and a message naming the field.
 TEST_F(MotionTest, BadRequestsNameTheField) {
   v1::SolveMotionRequest req;
