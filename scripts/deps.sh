@@ -4,9 +4,11 @@
 #   test:  serve + the test oracles (Orocos KDL), GoogleTest, Google Benchmark, Python gRPC
 #   fuzz:  test + clang-14 with libFuzzer
 #   lint:  test + clang-format-14 and clang-tidy-14
+#   only PKG...: exactly the packages named (the language clients' scripts list their own)
 # Must run as root (or with sudo available) on Debian 12.
 set -euo pipefail
 profile=${1:-test}
+[ $# -gt 0 ] && shift
 
 serve_pkgs=(g++ cmake ninja-build pkg-config libeigen3-dev libabsl-dev liburdfdom-dev
             libconsole-bridge-dev libgrpc++-dev libprotobuf-dev protobuf-compiler
@@ -18,11 +20,12 @@ lint_pkgs=(clang-format-14 clang-tidy-14)
 
 pkgs=("${serve_pkgs[@]}")
 case "$profile" in
+  only) pkgs=("$@") ;;
   serve) ;;
   test) pkgs+=("${test_pkgs[@]}") ;;
   fuzz) pkgs+=("${test_pkgs[@]}" "${fuzz_pkgs[@]}") ;;
   lint) pkgs+=("${test_pkgs[@]}" "${lint_pkgs[@]}") ;;
-  *) echo "deps.sh: unknown profile '$profile' (serve, test, fuzz, lint)" >&2; exit 2 ;;
+  *) echo "deps.sh: unknown profile '$profile' (serve, test, fuzz, lint, only PKG...)" >&2; exit 2 ;;
 esac
 
 missing=()
