@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.25)
-project(kinematics_service LANGUAGES CXX C)
+# The version: semantic (MAJOR.MINOR.PATCH), tagged vMAJOR.MINOR.PATCH on main (README,
+# "Versions"); CHANGELOG.md lists each release. kinematics.v1 (the gRPC API) only grows
+# compatibly within a major version (buf breaking, in CI).
+project(kinematics VERSION 1.0.0 LANGUAGES CXX C
+        DESCRIPTION "Forward kinematics, Jacobians and inverse kinematics as a library and a gRPC service")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -15,6 +19,8 @@ option(KIN_BUILD_SERVICE "Build proto/, server/ and client/ (needs gRPC)" ON)
 set(KIN_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' (ASan+UBSan) or 'thread'")
 option(KIN_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 option(KIN_NO_MALLOC_CHECK "Compile hot paths with EIGEN_RUNTIME_NO_MALLOC checks" OFF)
+
+include(GNUInstallDirs)
 
 # Every executable lands in build/bin/.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -37,6 +43,17 @@ find_package(console_bridge REQUIRED)
 # TinyXML (1): urdfdom's own XML parser (liburdfdom-dev depends on libtinyxml-dev); the URDF
 # importer uses it to check the link tree before urdfdom builds it (lib/kinematics/urdf.cc).
 find_library(KIN_TINYXML_LIBRARY tinyxml REQUIRED)
+
+# Generated headers: kinematics/version.h (installed with the library), kin_build_info.h and
+# kin_git_revision.h (the server's GetServerInfo; not installed).
+set(KIN_GENERATED_DIR ${PROJECT_BINARY_DIR}/generated)
+configure_file(cmake/version.h.in ${KIN_GENERATED_DIR}/kinematics/version.h @ONLY)
+configure_file(cmake/build_info.h.in ${KIN_GENERATED_DIR}/kin_build_info.h @ONLY)
+add_custom_target(kin_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUT=${KIN_GENERATED_DIR}/kin_git_revision.h -P ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${KIN_GENERATED_DIR}/kin_git_revision.h
+  COMMENT "git describe" VERBATIM)
 
 add_subdirectory(lib)
 if(KIN_BUILD_SERVICE)
@@ -75,3 +92,6 @@ endif()
 if(KIN_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# cmake --install, the exported package (find_package(kinematics)), pkg-config, CPack .debs.
+include(cmake/install.cmake)

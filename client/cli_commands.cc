@@ -55,6 +55,12 @@ int RunHealth(CommandContext& c) {
   return *status == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 1;
 }
 
+int RunInfo(CommandContext& c) {
+  absl::StatusOr<v1::GetServerInfoResponse> r = c.client.GetServerInfo();
+  if (!r.ok()) return Fail(r.status());
+  return PrintJson(*r);
+}
+
 int RunRegister(CommandContext& c) {
   if (c.args.empty()) {
     return Fail(absl::InvalidArgumentError("register: give a FILE (.urdf, .bvh or .json)"));
@@ -369,6 +375,13 @@ void AddServerAndSkeletonCommands(std::vector<Command>* commands) {
            "kinematics-cli health --service=kinematics.v1.Kinematics",
            false,
            RunHealth},
+          {"info",
+           "the server's version, build (compiler, gRPC, Protobuf, Eigen) and limits",
+           "info",
+           {},
+           "kinematics-cli info",
+           false,
+           RunInfo},
           {"register",
            "register a skeleton file; prints its id (a content hash) and its frames",
            "register FILE   (.urdf, .bvh or .json holding a kinematics.v1.Skeleton)",

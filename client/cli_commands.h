@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "absl/strings/string_view.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 
 namespace kin::cli {
 

@@ -22,14 +22,16 @@
 #include "absl/flags/parse.h"
 #include "absl/flags/reflection.h"
 #include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "client/cli_commands.h"
 #include "client/cli_flags.h"
 #include "client/cli_output.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "kinematics/file.h"
+#include "kinematics/version.h"
 
 namespace {
 
@@ -170,6 +172,9 @@ int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "kinematics-cli [global flags] COMMAND [ARGS] [flags]; kinematics-cli --help lists the "
       "commands");
+  absl::FlagsUsageConfig usage;
+  usage.version_string = [] { return absl::StrCat("kinematics-cli ", kin::kVersion, "\n"); };
+  absl::SetFlagsUsageConfig(usage);
   std::vector<char*> argv_left(argv, argv + argc);
   const bool help = TakeHelpFlag(&argv_left);
   std::vector<char*> args =

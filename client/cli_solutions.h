@@ -12,7 +12,7 @@
 
 #include "absl/status/statusor.h"
 #include "client/cli_output.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 
 namespace kin::cli {
 

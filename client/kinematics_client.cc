@@ -1,6 +1,6 @@
 // File: client/kinematics_client.cc
 
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 
 #include <chrono>
 #include <type_traits>
@@ -366,6 +366,16 @@ absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> KinematicsC
   grpc::Status s = health_stub_->Check(&ctx, request, &response);
   if (!s.ok()) return FromGrpcStatus(s);
   return response.status();
+}
+
+absl::StatusOr<v1::GetServerInfoResponse> KinematicsClient::GetServerInfo(
+    const CallOptions& call) {
+  grpc::ClientContext ctx;
+  SetDeadline(&ctx, call);
+  v1::GetServerInfoResponse response;
+  grpc::Status s = stub_->GetServerInfo(&ctx, v1::GetServerInfoRequest(), &response);
+  if (!s.ok()) return FromGrpcStatus(s);
+  return response;
 }
 
 absl::StatusOr<std::unique_ptr<IkSessionClient>> KinematicsClient::OpenIkSession(

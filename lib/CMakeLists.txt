@@ -5,9 +5,13 @@ add_library(kin_base
   kinematics/file.cc
   kinematics/text.cc
 )
-target_include_directories(kin_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(kin_base PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                           $<BUILD_INTERFACE:${KIN_GENERATED_DIR}>
+                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(kin_base PUBLIC absl::status absl::statusor absl::strings absl::str_format)
-set_target_properties(kin_base PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(kin_base PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME base
+                                          OUTPUT_NAME kinematics_base)
+add_library(kinematics::base ALIAS kin_base)
 
 # kin_lib: the kinematics library. Eigen + Abseil (+ urdfdom for the importer); no protobuf, no gRPC.
 #
@@ -37,12 +41,17 @@ add_library(kin_lib
 )
 # The IK methods (one file each) add their sources to kin_lib from their own folder.
 add_subdirectory(kinematics/ik)
-target_include_directories(kin_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(kin_lib PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(kin_lib
   PUBLIC kin_base Eigen3::Eigen absl::status absl::statusor absl::strings absl::str_format
          absl::span absl::flat_hash_map absl::flat_hash_set absl::time
-  PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge ${KIN_TINYXML_LIBRARY})
+  PRIVATE urdfdom::urdfdom_model console_bridge::console_bridge
+          $<BUILD_INTERFACE:${KIN_TINYXML_LIBRARY}> $<INSTALL_INTERFACE:tinyxml>)
 if(KIN_NO_MALLOC_CHECK)
   target_compile_definitions(kin_lib PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 endif()
-set_target_properties(kin_lib PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Installed as libkinematics.a, exported as kinematics::kin (cmake/install.cmake).
+set_target_properties(kin_lib PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME kin
+                                         OUTPUT_NAME kinematics)
+add_library(kinematics::kin ALIAS kin_lib)

@@ -33,11 +33,17 @@ foreach(proto ${kin_proto_files})
 endforeach()
 
 add_library(kin_proto ${kin_proto_srcs} ${kin_proto_hdrs})
-target_include_directories(kin_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+# Installed under include/kinematics/proto/ (not include/grpc/, which is gRPC's own).
+target_include_directories(kin_proto PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/kinematics/proto>)
 target_link_libraries(kin_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to warn about.
 target_compile_options(kin_proto PRIVATE -Wno-unused-parameter)
-set_target_properties(kin_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(kin_proto PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME proto
+                                           OUTPUT_NAME kinematics_proto)
+set(KIN_PROTO_FILES ${kin_proto_files} CACHE INTERNAL "The .proto files, relative to proto/")
+set(KIN_PROTO_HEADERS ${kin_proto_hdrs} CACHE INTERNAL "The generated C++ headers")
+add_library(kinematics::proto ALIAS kin_proto)
 
 # kin_skeleton_file: a skeleton file (.urdf, .bvh, .json) as a SkeletonSource; for the server's
 # preloading and the CLI (hand-written, beside the generated code it needs).

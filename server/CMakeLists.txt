@@ -14,6 +14,7 @@ add_library(kin_server
   log.cc
   pose_output.cc
   raw_codec.cc
+  server_info.cc
   service.cc
   session_reactor.cc
   skeleton_cache.cc
@@ -26,7 +27,9 @@ target_link_libraries(kin_server
   PUBLIC kin_lib kin_proto gRPC::grpc++ protobuf::libprotobuf absl::status absl::statusor
          absl::strings absl::time absl::flat_hash_map absl::inlined_vector
   PRIVATE OpenSSL::Crypto)
+# server_info.cc reads kin_git_revision.h, rewritten at each build when the revision changed.
+add_dependencies(kin_server kin_git_revision)
 
 add_executable(kinematics-server server_main.cc)
 target_link_libraries(kinematics-server PRIVATE kin_server kin_skeleton_file gRPC::grpc++_reflection
-                      absl::flags absl::flags_parse absl::flags_usage)
+                      absl::flags absl::flags_parse absl::flags_usage absl::flags_config)

@@ -58,6 +58,15 @@ struct ServiceOptions {
   // of 7) run inline.
   int inline_max_values = 128;
   bool log_errors = true;  // one stderr line per failed call
+  // What GetServerInfo reports beyond the limits above (the server's main() fills them from
+  // its flags; the service itself does not use them).
+  struct Reported {
+    int max_skeletons = 0;
+    int64_t max_cache_bytes = 0;
+    int cpu_threads = 0;
+    int max_queue = 0;
+    bool tls = false;
+  } reported;
   // Fault injection, for tests only: every registration's parse first sleeps this long,
   // deaf to deadlines, cancellation and shutdown (to exercise the hard stop after
   // --grace_period_ms). Zero in production.
@@ -155,6 +164,9 @@ class KinematicsCore {
                               v1::RetargetMotionResponse* resp, const CallContext& cc);
   absl::Status ExportBvh(const v1::ExportBvhRequest& req, v1::ExportBvhResponse* resp,
                          const CallContext& cc);
+  // server_info.cc: the version, the build and the limits (ServiceOptions).
+  absl::Status GetServerInfo(const v1::GetServerInfoRequest& req, v1::GetServerInfoResponse* resp,
+                             const CallContext& cc);
 
   // Session
   //

@@ -29,6 +29,7 @@
 #include "absl/flags/flag.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
+#include "absl/flags/usage_config.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/match.h"
@@ -36,8 +37,10 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/strip.h"
 #include "absl/time/clock.h"
+#include "kin_build_info.h"
 #include "kinematics/file.h"
 #include "kinematics/samples.h"
+#include "kinematics/version.h"
 #include "proto/skeleton_file.h"
 #include "server/log.h"
 #include "server/service.h"
@@ -219,6 +222,11 @@ absl::StatusOr<Options> ParseOptions() {
   }
   o.pool.long_after = std::chrono::microseconds(static_cast<int64_t>(long_task_ms * 1000));
   o.pool.long_nice = long_task_nice;
+  // For GetServerInfo.
+  options.reported.max_skeletons = static_cast<int>(o.cache.max_entries);
+  options.reported.max_cache_bytes = static_cast<int64_t>(o.cache.max_bytes);
+  options.reported.cpu_threads = threads;
+  options.reported.max_queue = static_cast<int>(o.pool.max_queue);
   return o;
 }
 
@@ -423,7 +431,7 @@ void LogReady(const Options& options, const std::string& listen, int port,
                          absl::StrJoin(std::vector<std::string>(preloaded.demo_nq, "0.5"), ","),
                          "]' --output=table");
   LogLine(
-      absl::StrCat("serving kinematics.v1.Kinematics on ", host, ":", port, " (", credentials.kind,
+      absl::StrCat("kinematics-server ", kin::kVersion, " serving kinematics.v1.Kinematics on ", host, ":", port, " (", credentials.kind,
                    ", ", options.pool.threads, " CPU threads, offload=", options.offload, ", ",
                    options.cache.max_entries, " skeletons / ", options.cache.max_bytes >> 20,
                    " MiB cache); try: ", example, " (kinematics-cli --help lists the commands)"));
@@ -486,19 +494,26 @@ void Stop(int signal_number, const sigset_t& stop_signals, grpc::Server& server,
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "kinematics-server: FK, Jacobian and IK over gRPC (package kinematics.v1).");
+  absl::FlagsUsageConfig usage;
+  usage.version_string = [] {
+    return absl::StrCat("kinematics-server ", kin::kVersion, " (", KIN_BUILD_TYPE, ", ",
+                        KIN_BUILD_COMPILER, ", gRPC ", grpc::Version(), ")\n");
+  };
+  absl::SetFlagsUsageConfig(usage);
   absl::ParseCommandLine(argc, argv);
   g_argv0 = argc > 0 ? argv[0] : "";
   const sigset_t stop_signals = BlockStopSignals();
 
   absl::StatusOr<Options> options = ParseOptions();
   if (!options.ok()) return Fail(options.status());
-  kin::server::SkeletonCache cache(options->cache);
-  kin::server::CpuPool pool(options->pool);
-  kin::server::KinematicsService service(&cache, &pool, options->service);
-
   const std::string listen = absl::GetFlag(FLAGS_listen);
   absl::StatusOr<Credentials> credentials = MakeCredentials(listen);
   if (!credentials.ok()) return Fail(credentials.status());
+  options->service.reported.tls = std::string(credentials->kind) != "plaintext";
+
+  kin::server::SkeletonCache cache(options->cache);
+  kin::server::CpuPool pool(options->pool);
+  kin::server::KinematicsService service(&cache, &pool, options->service);
   int port = 0;
   absl::StatusOr<std::unique_ptr<grpc::Server>> server =
       BuildServer(*options, listen, *credentials, &service, &port);

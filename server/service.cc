@@ -227,4 +227,9 @@ grpc::ServerUnaryReactor* KinematicsService::ExportBvh(grpc::CallbackServerConte
   return Dispatch(ctx, "ExportBvh", req, resp, &KinematicsCore::ExportBvh, AlwaysHeavy());
 }
 
+grpc::ServerUnaryReactor* KinematicsService::GetServerInfo(grpc::CallbackServerContext* ctx,
+                                                           const Raw* req, Raw* resp) {
+  return Dispatch(ctx, "GetServerInfo", req, resp, &KinematicsCore::GetServerInfo, NeverHeavy());
+}
+
 }  // namespace kin::server

@@ -15,6 +15,7 @@
 //                                     IkDeadline, IkMargin); the stream: session_reactor.cc
 //   Interpolate, ComputeCartesianPath, PlayMotion  animation_handlers.cc
 //   EditMotion, DetectContacts, SolveMotion, RetargetMotion, ExportBvh  motion_handlers.cc
+//   GetServerInfo                     server_info.cc
 // The transport, shared by all: service.cc (Dispatch, UnaryCall, Run / Pooled, draining),
 // raw_codec.cc (ParseRaw / SerializeRaw), tsan_annotations.h (HandOff / TakeOver); proto <->
 // library conversions: convert.cc, ik_convert.cc; status codes: status_mapping.cc.
@@ -49,7 +50,8 @@ using RawMotionMethods = ::kinematics::v1::Kinematics::WithRawCallbackMethod_Edi
         ::kinematics::v1::Kinematics::WithRawCallbackMethod_SolveMotion<
             ::kinematics::v1::Kinematics::WithRawCallbackMethod_RetargetMotion<
                 ::kinematics::v1::Kinematics::WithRawCallbackMethod_ExportBvh<
-                    ::kinematics::v1::Kinematics::Service>>>>>;
+                    ::kinematics::v1::Kinematics::WithRawCallbackMethod_GetServerInfo<
+                        ::kinematics::v1::Kinematics::Service>>>>>>;
 using RawKinematicsService = ::kinematics::v1::Kinematics::WithRawCallbackMethod_RegisterSkeleton<
     ::kinematics::v1::Kinematics::WithRawCallbackMethod_GetSkeleton<
         ::kinematics::v1::Kinematics::WithRawCallbackMethod_ForwardKinematics<
@@ -120,6 +122,8 @@ class KinematicsService final : public RawKinematicsService {
                                            Raw* resp) override;
   grpc::ServerUnaryReactor* ExportBvh(grpc::CallbackServerContext* ctx, const Raw* req,
                                       Raw* resp) override;
+  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* ctx, const Raw* req,
+                                          Raw* resp) override;
 
  private:
   class SessionReactor;

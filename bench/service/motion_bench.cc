@@ -22,7 +22,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "kinematics/bvh.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/model.h"

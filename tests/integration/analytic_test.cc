@@ -25,7 +25,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "kinematics/configuration.h"
 #include "kinematics/samples.h"
 #include "tests/integration/skeleton_proto.h"

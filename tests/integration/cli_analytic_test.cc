@@ -25,7 +25,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "kinematics/samples.h"
 #include "tests/integration/skeleton_proto.h"
 #include "tests/support/files.h"

@@ -25,7 +25,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "tests/support/files.h"
 #include "tests/support/server_process.h"
 

@@ -28,7 +28,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "kinematics/samples.h"
 #include "tests/integration/skeleton_proto.h"
 #include "tests/support/files.h"

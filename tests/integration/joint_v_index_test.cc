@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "tests/support/server_process.h"
 
 namespace kin {

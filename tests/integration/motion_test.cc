@@ -17,7 +17,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "kinematics/bvh.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/model.h"

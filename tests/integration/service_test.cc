@@ -1,7 +1,7 @@
 // File: tests/integration/service_test.cc
 //
 // Integration tests of the kinematics service: the real kinematics-server binary on a loopback
-// port, driven through the client library (client/kinematics_client.h). Answers are checked
+// port, driven through the client library (kinematics/client.h). Answers are checked
 // against the lecture's closed forms for the 2-link arm and against the in-process library.
 
 #include <signal.h>
@@ -27,7 +27,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/time/clock.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "kinematics/configuration.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/ik/ik.h"

@@ -15,7 +15,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "tests/reliability/rel_support.h"
 
 namespace kin::reliability {

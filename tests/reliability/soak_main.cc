@@ -38,7 +38,7 @@
 #include "absl/flags/parse.h"
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "tests/reliability/rel_support.h"
 
 ABSL_FLAG(std::string, server, "", "Server HOST:PORT; empty: start kinematics-server here.");

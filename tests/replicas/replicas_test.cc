@@ -35,7 +35,7 @@
 #include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
-#include "client/kinematics_client.h"
+#include "kinematics/client.h"
 #include "gtest/gtest.h"
 #include "tests/support/server_process.h"
 

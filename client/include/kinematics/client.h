@@ -1,4 +1,4 @@
-// File: client/kinematics_client.h
+// File: kinematics/client.h (client/include/kinematics/client.h; installed as include/kinematics/client.h)
 //
 // KinematicsClient: the C++ client of the kinematics.v1.Kinematics service over one channel.
 // Typed methods return absl::StatusOr (gRPC codes mapped to absl codes one to one); every call
@@ -10,8 +10,8 @@
 //
 // Thread-safe: one client may be shared by many threads (an IkSessionClient may not).
 
-#ifndef KINEMATICS_CLIENT_KINEMATICS_CLIENT_H_
-#define KINEMATICS_CLIENT_KINEMATICS_CLIENT_H_
+#ifndef KINEMATICS_CLIENT_H_
+#define KINEMATICS_CLIENT_H_
 
 #include <atomic>
 #include <memory>
@@ -175,6 +175,12 @@ class KinematicsClient {
   [[nodiscard]] absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> Health(
       const std::string& service = "", const CallOptions& call = {});
 
+  // GetServerInfo
+  //
+  // The server's version, build and limits (kinematics.v1 GetServerInfo).
+  [[nodiscard]] absl::StatusOr<v1::GetServerInfoResponse> GetServerInfo(
+      const CallOptions& call = {});
+
   // OpenIkSession
   //
   // Opens an IkSession stream with `open` and waits for the server's answer. `deadline` bounds
@@ -260,4 +266,4 @@ class IkSessionClient {
 
 }  // namespace kin::client
 
-#endif  // KINEMATICS_CLIENT_KINEMATICS_CLIENT_H_
+#endif  // KINEMATICS_CLIENT_H_
