@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# examples/ruby/run.sh — generates the Ruby stubs with Debian 12's packages and runs the example
+# client against a real kinematics-server started here on a free loopback port. Exit status:
+# the client's (0 when every check passed), or 1 when a step before it fails.
+#   KIN_SERVER_BIN    server binary (default: $REPO/build/bin/kinematics-server)
+#   KIN_RUBY_KEEP=1   keep the temporary directory (printed) for inspection
+# Generated code goes to a temporary directory, never into the repository.
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+server_bin=${KIN_SERVER_BIN:-$repo/build/bin/kinematics-server}
+t0=$(date +%s)
+
+# Debian 12: Ruby 3.1, the grpc gem 1.51 (ruby-grpc, with the health stubs) and
+# grpc_tools_ruby_protoc (ruby-grpc-tools, which runs Debian's protoc and grpc_ruby_plugin).
+timeout 900 bash "$repo/scripts/deps.sh" only ruby ruby-grpc ruby-grpc-tools libprotobuf-dev
+
+[ -x "$server_bin" ] || { echo "run.sh: no server binary at $server_bin (set KIN_SERVER_BIN)" >&2; exit 1; }
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/kin-ruby-example.XXXXXX")
+server_pid=""
+cleanup() {
+  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then
+    kill -TERM "$server_pid" 2>/dev/null || true
+    for _ in $(seq 50); do kill -0 "$server_pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$server_pid" 2>/dev/null || true
+    wait "$server_pid" 2>/dev/null || true
+  fi
+  if [ "${KIN_RUBY_KEEP:-0}" = 1 ]; then echo "run.sh: kept $work"; else rm -rf "$work"; fi
+}
+trap cleanup EXIT
+
+# kinematics/v1/kinematics_pb.rb (messages) and kinematics_services_pb.rb (the stub) under
+# $gen; -I/usr/include finds google/protobuf/wrappers.proto (libprotobuf-dev). The health stubs
+# are not generated: the grpc gem ships grpc/health/v1/health_services_pb.
+gen="$work/gen"
+mkdir -p "$gen"
+timeout 60 grpc_tools_ruby_protoc -I"$repo/proto" -I/usr/include \
+  --ruby_out="$gen" --grpc_out="$gen" "$repo/proto/kinematics/v1/kinematics.proto"
+echo "run.sh: generated $(cd "$gen" && find . -name '*.rb' | sort | tr '\n' ' ')"
+
+port_file="$work/port"
+"$server_bin" --listen=127.0.0.1:0 --port_file="$port_file" --preload_samples=false \
+  >"$work/server.log" 2>&1 &
+server_pid=$!
+for _ in $(seq 300); do   # at most 30 s
+  [ -s "$port_file" ] && break
+  kill -0 "$server_pid" 2>/dev/null || { echo "run.sh: the server exited:" >&2; cat "$work/server.log" >&2; exit 1; }
+  sleep 0.1
+done
+[ -s "$port_file" ] || { echo "run.sh: no port file after 30 s" >&2; cat "$work/server.log" >&2; exit 1; }
+port=$(tr -d '[:space:]' <"$port_file")
+
+status=0
+timeout 60 ruby -I"$gen" "$here/kinematics_example.rb" --server="127.0.0.1:$port" || status=$?
+[ "$status" -eq 0 ] || { echo "run.sh: client exit status $status; server log:" >&2; tail -20 "$work/server.log" >&2; }
+echo "run.sh: ruby example finished with status $status in $(( $(date +%s) - t0 )) s"
+exit "$status"
