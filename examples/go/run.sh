@@ -21,6 +21,7 @@ timeout 900 bash "$repo/scripts/deps.sh" only golang-go golang-google-grpc-dev \
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/kin-go-example.XXXXXX")
 server_pid=""
+# shellcheck disable=SC2317  # invoked by the EXIT trap
 cleanup() {
   if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then
     kill -TERM "$server_pid" 2>/dev/null || true
@@ -35,7 +36,7 @@ trap cleanup EXIT
 # GOPATH mode: module mode would try to download google.golang.org/grpc; in GOPATH mode the
 # imports resolve from Debian's /usr/share/gocode, and the generated package lives in our own
 # GOPATH entry at its go_package import path (kinematics/gen/go/kinematics/v1).
-export GO111MODULE=off GOFLAGS= GOPROXY=off
+export GO111MODULE=off GOFLAGS='' GOPROXY=off
 export GOPATH="$work/gopath:/usr/share/gocode"
 # The build cache is kept between runs (Debian's grpc-go compiles once: ~1 min cold, seconds
 # warm); without a HOME it goes to the temporary directory.

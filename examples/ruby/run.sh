@@ -19,6 +19,7 @@ timeout 900 bash "$repo/scripts/deps.sh" only ruby ruby-grpc ruby-grpc-tools lib
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/kin-ruby-example.XXXXXX")
 server_pid=""
+# shellcheck disable=SC2317  # invoked by the EXIT trap
 cleanup() {
   if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then
     kill -TERM "$server_pid" 2>/dev/null || true
