@@ -19,8 +19,10 @@ t0=$(date +%s)
 
 # Debian 12 packages. libgrpc-java depends only on libopencensus-java: netty, perfmark, guava
 # and protobuf-java must be named. geronimo-annotation carries javax.annotation.Generated, which
-# the generated *Grpc.java files use and JDK 11+ no longer ships.
-PKGS=(openjdk-17-jdk-headless protobuf-compiler protobuf-compiler-grpc-java-plugin
+# the generated *Grpc.java files use and JDK 11+ no longer ships. libprotobuf-dev carries
+# google/protobuf/wrappers.proto (kinematics.proto imports it): protobuf-compiler alone has no
+# well-known .proto files, and Debian's protobuf.jar has none either.
+PKGS=(openjdk-17-jdk-headless protobuf-compiler libprotobuf-dev protobuf-compiler-grpc-java-plugin
       libgrpc-java libprotobuf-java libguava-java libnetty-java libperfmark-java
       libgeronimo-annotation-1.3-spec-java)
 if [ "${KIN_JAVA_SKIP_DEPS:-0}" != 1 ]; then
@@ -52,9 +54,10 @@ classpath() {
 CP_COMPILE=$(classpath "${COMPILE_JARS[@]}")
 CP_RUN=$(classpath "${RUN_JARS[@]}")
 
-# Generate and compile, unless the inputs (protos, source, plugin, jars) are those of last time.
+# Generate and compile, unless the inputs (protos, source, this script, plugin, jars, javac) are
+# those of last time.
 PROTOS=(kinematics/v1/kinematics.proto grpc/health/v1/health.proto)
-stamp=$(cd "$REPO/proto" && cat "${PROTOS[@]}" "$HERE/src/KinematicsExample.java" \
+stamp=$(cd "$REPO/proto" && cat "${PROTOS[@]}" "$HERE/src/KinematicsExample.java" "$HERE/run.sh" \
           /usr/bin/grpc_java_plugin | sha256sum | cut -c1-64)
 stamp="$stamp $(readlink -f $J/grpc-api.jar $J/protobuf.jar | tr '\n' ' ')$(javac -version 2>&1)"
 if [ -f "$OUT/stamp" ] && [ "$(cat "$OUT/stamp")" = "$stamp" ] && [ -d "$OUT/classes" ]; then
@@ -63,7 +66,7 @@ else
   rm -rf "$OUT/gen" "$OUT/classes" "$OUT/stamp"
   mkdir -p "$OUT/gen" "$OUT/classes"
   t1=$(date +%s)
-  (cd "$REPO/proto" && timeout 60 protoc -I. --java_out="$OUT/gen" \
+  (cd "$REPO/proto" && timeout 60 protoc -I. -I/usr/include --java_out="$OUT/gen" \
      --plugin=protoc-gen-grpc-java=/usr/bin/grpc_java_plugin --grpc-java_out="$OUT/gen" \
      "${PROTOS[@]}")
   find "$OUT/gen" -name '*.java' > "$OUT/sources.txt"
@@ -78,6 +81,7 @@ fi
 # The server, on a free loopback port.
 RUN_DIR=$(mktemp -d)
 SERVER_PID=""
+# shellcheck disable=SC2317  # called by the trap
 cleanup() {
   if [ -n "$SERVER_PID" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
     kill -TERM "$SERVER_PID" 2>/dev/null || true
