@@ -37,7 +37,8 @@ install(EXPORT kinematicsTargets NAMESPACE kinematics:: DESTINATION ${KIN_CMAKE_
         COMPONENT dev)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/kinematicsConfig.cmake.in
                               ${PROJECT_BINARY_DIR}/kinematicsConfig.cmake
-                              INSTALL_DESTINATION ${KIN_CMAKE_DIR})
+                              INSTALL_DESTINATION ${KIN_CMAKE_DIR}
+                              PATH_VARS CMAKE_INSTALL_DATADIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/kinematicsConfigVersion.cmake
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/kinematicsConfig.cmake
@@ -66,11 +67,15 @@ if(KIN_BUILD_SERVICE)
   install(TARGETS kinematics-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT cli)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/docker/skeletons/
           DESTINATION ${CMAKE_INSTALL_DATADIR}/kinematics/samples COMPONENT server)
-  # The unit names the installed binary; /lib/systemd/system on Debian whatever the prefix.
-  set(KIN_SERVER_BINARY ${CMAKE_INSTALL_FULL_BINDIR}/kinematics-server)
-  set(KIN_SAMPLES_DIR ${CMAKE_INSTALL_FULL_DATADIR}/kinematics/samples)
-  configure_file(${PROJECT_SOURCE_DIR}/packaging/kinematics-server.service.in
-                 ${PROJECT_BINARY_DIR}/kinematics-server.service @ONLY)
+  # The unit names the installed binary and samples under the prefix of the install itself
+  # (`cmake --install --prefix P`, or /usr when CPack builds the .deb), so it is written at
+  # install time; it goes to PREFIX/lib/systemd/system (/usr/lib/systemd/system on Debian).
+  install(CODE "
+    set(KIN_SERVER_BINARY \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/kinematics-server\")
+    set(KIN_SAMPLES_DIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/kinematics/samples\")
+    configure_file(\"${PROJECT_SOURCE_DIR}/packaging/kinematics-server.service.in\"
+                   \"${PROJECT_BINARY_DIR}/kinematics-server.service\" @ONLY)"
+    COMPONENT server)
   install(FILES ${PROJECT_BINARY_DIR}/kinematics-server.service
           DESTINATION lib/systemd/system COMPONENT server)
 endif()
