@@ -292,7 +292,7 @@ void AddMotionSolverCommands(std::vector<Command>* commands) {
           {"solve-motion",
            "re-solve a clip frame by frame with goals (planted feet, a moved hand, look-at)",
            "solve-motion --bvh=FILE [--plant=LeftToe_End,RightToe_End] "
-           "[--goals='[{\"kind\":\"MOTION_GOAL_OFFSET\",\"frame\":\"LeftHand\",\"offset\":{..}}]'] "
+           "[--goals='[{\"kind\":\"MOTION_GOAL_KIND_OFFSET\",\"frame\":\"LeftHand\",\"offset\":{..}}]'] "
            "[--options='{..}'] [--threads=N] [--out=FILE.bvh]",
            {"bvh",
             "scale",
@@ -315,7 +315,7 @@ void AddMotionSolverCommands(std::vector<Command>* commands) {
             "out",
             "request"},
            "kinematics-cli solve-motion --bvh=walk.bvh --scale=0.05644 --bvh_joints=ball "
-           "--plant=LeftToe_End,RightToe_End --goals='[{\"kind\":\"MOTION_GOAL_OFFSET\","
+           "--plant=LeftToe_End,RightToe_End --goals='[{\"kind\":\"MOTION_GOAL_KIND_OFFSET\","
            "\"frame\":\"LeftHand\",\"offset\":{\"z\":0.1}}]' --out=edited.bvh",
            false,
            RunSolveMotion},

@@ -116,10 +116,10 @@ absl::StatusOr<MotionGoal> GoalFromProto(const v1::MotionGoal& g, absl::string_v
   MotionGoal goal;
   switch (g.kind()) {
     case v1::MOTION_GOAL_KIND_UNSPECIFIED:
-    case v1::MOTION_GOAL_FOLLOW_CLIP: goal.kind = MotionGoalKind::kFollowClip; break;
-    case v1::MOTION_GOAL_OFFSET: goal.kind = MotionGoalKind::kOffset; break;
-    case v1::MOTION_GOAL_FIXED_POSITION: goal.kind = MotionGoalKind::kFixedPosition; break;
-    case v1::MOTION_GOAL_LOOK_AT: goal.kind = MotionGoalKind::kLookAt; break;
+    case v1::MOTION_GOAL_KIND_FOLLOW_CLIP: goal.kind = MotionGoalKind::kFollowClip; break;
+    case v1::MOTION_GOAL_KIND_OFFSET: goal.kind = MotionGoalKind::kOffset; break;
+    case v1::MOTION_GOAL_KIND_FIXED_POSITION: goal.kind = MotionGoalKind::kFixedPosition; break;
+    case v1::MOTION_GOAL_KIND_LOOK_AT: goal.kind = MotionGoalKind::kLookAt; break;
     default:
       return absl::InvalidArgumentError(absl::StrCat(where, ".kind: ", static_cast<int>(g.kind()),
                                                      " is not a MotionGoalKind value"));

@@ -235,7 +235,7 @@ TEST_F(MotionTest, SolveMotionPlantsFeetAndMovesTheHand) {
   req.mutable_contacts()->set_height_threshold(0.03);
   req.mutable_contacts()->set_speed_threshold(0.6);
   v1::MotionGoal* hand = req.add_goals();
-  hand->set_kind(v1::MOTION_GOAL_OFFSET);
+  hand->set_kind(v1::MOTION_GOAL_KIND_OFFSET);
   hand->set_frame("LeftHand_End");
   hand->mutable_offset()->set_z(0.10);
   req.mutable_ik_options()->set_position_tolerance(1e-4);
@@ -534,7 +534,7 @@ TEST_F(MotionTest, BadRequestsNameTheField) {
 
   req.set_threads(0);
   v1::MotionGoal* goal = req.add_goals();
-  goal->set_kind(v1::MOTION_GOAL_FIXED_POSITION);
+  goal->set_kind(v1::MOTION_GOAL_KIND_FIXED_POSITION);
   goal->set_frame("link2");
   auto no_position = client_->SolveMotion(req);
   EXPECT_EQ(no_position.status().code(), absl::StatusCode::kInvalidArgument);
@@ -575,7 +575,7 @@ TEST_F(MotionTest, CliExportsAndSolves) {
   const testing::CommandResult solved = testing::RunAll(absl::StrCat(
       cli, " solve-motion --bvh=", KIN_SAMPLES_DIR, "/walk_cycle.bvh --scale=0.01 ",
       "--bvh_joints=ball --plant=LeftToeBase_End,RightToeBase_End --height=0.03 --speed=0.6 ",
-      "--goals='[{\"kind\":\"MOTION_GOAL_OFFSET\",\"frame\":\"LeftHand_End\",\"offset\":{\"z\":",
+      "--goals='[{\"kind\":\"MOTION_GOAL_KIND_OFFSET\",\"frame\":\"LeftHand_End\",\"offset\":{\"z\":",
       "0.1}}]' --deadline_ms=60000 --out=", out));
   ASSERT_EQ(solved.status, 0) << solved.output;
   EXPECT_TRUE(absl::StrContains(solved.output, "\"frames_converged\": 61")) << solved.output;
