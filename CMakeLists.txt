@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 cmake_minimum_required(VERSION 3.25)
 # The version: semantic (MAJOR.MINOR.PATCH), tagged vMAJOR.MINOR.PATCH on main (README,
 # "Versions"); CHANGELOG.md lists each release. kinematics.v1 (the gRPC API) only grows

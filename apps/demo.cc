@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // kin-demo: compiles the built-in UR5 (from its DH parameters), prints the pose of every frame
 // and the tip Jacobian for one configuration. A smoke test of the library without the server.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kin_client: the C++ client library (typed calls, deadlines, TLS-ready credentials, transparent
 # re-registration, IkSession wrapper); kinematics-cli: the command-line client.
 add_library(kin_client kinematics_client.cc)

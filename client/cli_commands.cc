@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_commands.cc
 //
 // The handlers of kinematics-cli's subcommands and the command table. Each handler builds its

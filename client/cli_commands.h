@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_commands.h
 //
 // The command table of kinematics-cli: one entry per subcommand with its one-line summary, usage,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_flags.h
 //
 // The flags of kinematics-cli (defined in cli_flags.cc) and their strict readers. Every flag with a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_ik_flags.cc
 
 #include "client/cli_ik_flags.h"

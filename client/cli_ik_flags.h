@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_ik_flags.h
 //
 // The flags of `ik` and `session` beyond a target's JSON: the chain (--base, --tips,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_input.cc
 
 #include "client/cli_input.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_input.h
 //
 // How kinematics-cli turns its flags and files into request messages: JSON flags through protobuf's

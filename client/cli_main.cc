@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_main.cc
 //
 // kinematics-cli: command-line client of the kinematics service.

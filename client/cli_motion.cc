@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_motion.cc
 //
 // kinematics-cli's motion tools (issue 18): edit-motion, contacts, solve-motion, retarget and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_output.cc
 
 #include "client/cli_output.h"

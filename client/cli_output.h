@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_output.h
 //
 // How kinematics-cli prints: answers as JSON (protobuf's JSON mapping, snake_case field names; the

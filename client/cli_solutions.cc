@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_solutions.cc
 
 #include "client/cli_solutions.h"

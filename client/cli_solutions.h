@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_solutions.h
 //
 // `ik --all_solutions --output=table`: every solution of an answer (IkResult.solutions) checked

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/cli_table.cc
 //
 // The --output=table forms of kinematics-cli's answers (declared in cli_output.h).

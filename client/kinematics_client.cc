@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: client/kinematics_client.cc
 
 #include "kinematics/client.h"

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # git_revision.cmake — run at every build (cmake -P) by the kin_git_revision target: writes
 # OUT (kin_git_revision.h) with `git describe --always --dirty --tags` of SOURCE_DIR, only when
 # it changed (so nothing recompiles after an unchanged build). Outside a git checkout (a source

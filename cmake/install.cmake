@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # install.cmake — what `cmake --install` puts where, the exported CMake package, the pkg-config
 # file and the Debian packages (CPack). Included at the end of the top-level CMakeLists.txt.
 #

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # package.cmake — Debian packages with CPack (`cpack -G DEB` in the build directory, or
 # scripts/package.sh): one package per install component.
 #   kinematics-server   the server, its systemd unit, sample skeletons

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libFuzzer targets (clang-14 only: configure with CC=clang-14 CXX=clang++-14 -DKIN_BUILD_FUZZ=ON).
 # Each target links the code under test built with -fsanitize=fuzzer-no-link,address,undefined.
 set(KIN_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)

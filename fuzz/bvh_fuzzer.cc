@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: BVH text -> parse -> compile -> FK of the first and last frames of the motion
 // and of the extreme configurations. A parsed clip must always compile and its frames must be
 // valid configurations with finite FK.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: a skeleton built from fuzzed choices (parents, joint types, every number,
 // including NaN, infinities and overflow-prone magnitudes such as 1e300, 1e9 + eps, denormals;
 // names made of arbitrary bytes, so invalid UTF-8, NUL and controls; optionally a long chain of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: URDF text -> import -> compile -> FK and Jacobian at the neutral, a random and
 // the extreme (every bounded joint at a limit) configurations.
 //

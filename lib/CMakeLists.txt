@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kin_base: what every program of the project shares and that needs neither Eigen nor protobuf:
 # reading a file (kinematics/file.h) and text hygiene (kinematics/text.h). The client library and
 # the CLI link only this part of lib/.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kin_proto: C++ messages and gRPC stubs generated from proto/ with protoc + grpc_cpp_plugin.
 # Headers are included as "kinematics/v1/kinematics.pb.h", "kinematics/v1/kinematics.grpc.pb.h"
 # and "grpc/health/v1/health.grpc.pb.h".

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: proto/skeleton_file.cc
 
 #include "proto/skeleton_file.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: proto/skeleton_file.h
 //
 // A skeleton file as the SkeletonSource that registers it, chosen by the file's extension:

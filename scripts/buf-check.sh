@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # buf-check.sh — the .proto contract checked with buf (the @bufbuild/buf npm package, pinned in
 # tools/buf/package-lock.json; it runs offline once installed):
 #   1. `buf lint` with the rules and exceptions of buf.yaml (each exception says why);

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # deps.sh PROFILE — installs the Debian 12 packages the project needs, only when missing.
 #   serve: what building and running the server needs
 #   test:  serve + the test oracles (Orocos KDL), GoogleTest, Google Benchmark, Python gRPC

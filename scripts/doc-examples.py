@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """doc-examples.py — runs the examples of README.md and docs/*.md and checks their output.
 
 Run with Debian's /usr/bin/python3 (it has grpcio and protobuf for the Python examples), from

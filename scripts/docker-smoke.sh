@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # docker-smoke.sh — builds docker/Dockerfile with podman and smoke-tests the image:
 #   1. makes the local base images (../shared/tools/container-base-images.sh: podman, debian:bookworm,
 #      debian:bookworm-slim) and builds the image (--format docker keeps the HEALTHCHECK);

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # fuzz-campaign.sh [HOURS] [TARGET...] — a long fuzzing campaign (hours, any machine), beside
 # CI's 30 s smoke run. Splits HOURS (default 4) evenly over the targets (default: all of them),
 # in rounds of at most 20 minutes per target, so every target gets time even if the campaign

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # fuzz.sh [SECONDS] — builds the libFuzzer targets with clang-14 (ASan + UBSan) in build-fuzz/
 # and runs each for SECONDS (default 60) on a scratch copy of its corpus (fuzz/corpus/<target>,
 # plus ../shared/models when present). Prints executions per target; exits non-zero on a crash.

@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # lint.sh — the project's written habits, checked:
 #   1. formatting: clang-format-14 --dry-run -Werror (.clang-format) on every C++ file
 #      git tracks;
 #   2. clang-tidy-14 (.clang-tidy: bugprone-*, performance-* as errors; function size as a
 #      warning) on every source file of lib/, server/ and client/, with the compile commands of
-#      the Release build (build/, made by scripts/test.sh; configured here when absent).
+#      the Release build (build/, made by scripts/test.sh; configured here when absent);
+#   3. every source file git tracks (C++, proto, Python, shell, JavaScript, Go, Ruby, Java, CMake)
+#      names its license: an "SPDX-License-Identifier: Apache-2.0" line among its first three.
 # LINT_TIDY_FILES="a.cc b.cc" limits step 2 to those files. Exit status: non-zero on any finding.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -20,6 +23,17 @@ done < <(git ls-files '*.cc' '*.h')
 if [ ${#bad[@]} -gt 0 ]; then
   echo "lint: ${#bad[@]} file(s) not formatted; run: clang-format-14 -i ${bad[*]}"
   clang-format-14 --dry-run "${bad[0]}" 2>&1 | head -20
+  rc=1
+fi
+
+echo "lint: license lines"
+unlicensed=()
+while IFS= read -r f; do
+  head -3 "$f" | grep -q 'SPDX-License-Identifier: Apache-2.0' || unlicensed+=("$f")
+done < <(git ls-files '*.cc' '*.h' '*.proto' '*.py' '*.sh' '*.js' '*.mjs' '*.go' '*.rb' '*.java' \
+                       '*.cmake' '*CMakeLists.txt' | grep -v '^releases/')
+if [ ${#unlicensed[@]} -gt 0 ]; then
+  echo "lint: ${#unlicensed[@]} file(s) without an SPDX-License-Identifier line: ${unlicensed[*]}"
   rc=1
 fi
 

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """make-sample-walk.py — writes samples/walk_cycle.bvh, a small synthetic walk for examples.
 
 A biped of 18 joints (the root and 17) in centimetres (import with scale 0.01), 30 frames per second, 2 s: the hips

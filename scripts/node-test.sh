@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # node-test.sh — the Node.js client (clients/node) tested against the real kinematics-server:
 # installs the locked npm dependencies (npm ci: @grpc/grpc-js, @grpc/proto-loader) and runs
 # `node --test` (health, URDF + skeleton-message registration, FK / Jacobian vs closed forms, IK,

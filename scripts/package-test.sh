@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # package-test.sh — the project as others consume it, from the Release build in build/ (the CI's
 # test step builds it):
 #   1. `cmake --install build --prefix TMP` into a temporary prefix; the exported CMake files must

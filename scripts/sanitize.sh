@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # sanitize.sh address|thread [ctest args] — builds the tests with a sanitizer in
 # build-asan/ (AddressSanitizer + UndefinedBehaviorSanitizer) or build-tsan/ (ThreadSanitizer)
 # and runs them: the whole suite under ASan+UBSan; the concurrency and integration tests under
@@ -15,7 +16,14 @@ case "$kind" in
 esac
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKIN_SANITIZE="$kind" \
       -DKIN_BUILD_TESTS=ON -DKIN_BUILD_BENCH=OFF -DKIN_BUILD_SERVICE=${KIN_SANITIZE_SERVICE:-ON} >/dev/null
-ninja -C "$dir" -j"$(nproc)"
+if [ "$kind" = thread ]; then
+  # Only what the TSan suite runs (tests/CMakeLists.txt: kin-integration-suite, the executables
+  # of the 'integration' and 'concurrency' tests and the programs they start): the unit-test
+  # binaries would cost a third of the build for nothing here.
+  ninja -C "$dir" -j"$(nproc)" kin-integration-suite
+else
+  ninja -C "$dir" -j"$(nproc)"
+fi
 supp="$PWD/fuzz/lsan.supp"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export LSAN_OPTIONS="suppressions=$supp"

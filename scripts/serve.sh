@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # serve.sh [server flags] — installs what is missing, builds the server and the CLI (Release,
 # build/), and runs kinematics-server in the foreground on 127.0.0.1:50051 with the built-in
 # sample skeletons preloaded (the lecture's 2- and 3-link arms, UR5 and iiwa14 from their DH

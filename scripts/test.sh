@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # test.sh — installs what is missing, builds everything (Release, Ninja, build/) and runs the
 # whole test suite with CTest. Extra arguments go to ctest (e.g. -R Fk).
 set -euo pipefail

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kin_server: the service implementation (proto <-> lib conversion, skeleton cache, handlers,
 # the gRPC service; service.h says which file holds which RPC). kinematics-server: its main().
 find_package(OpenSSL REQUIRED GLOBAL)

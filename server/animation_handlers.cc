@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/animation_handlers.cc
 //
 // Animation (issue 7): the Interpolate (keyframe interpolation), ComputeCartesianPath (IK

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/convert.cc
 
 #include "server/convert.h"

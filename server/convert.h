@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/convert.h
 //
 // proto <-> library conversions: skeletons and skeleton descriptions, vectors, poses, the

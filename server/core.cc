@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/core.cc
 //
 // What every handler file shares: the call context and the small helpers of core.h.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/core.h
 //
 // KinematicsCore: the request handlers as plain functions from a request message to a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/cpu_pool.cc
 
 #include "server/cpu_pool.h"

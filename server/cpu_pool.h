@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/cpu_pool.h
 //
 // A pool of worker threads for the service's CPU work (IK, batch FK, skeleton compilation), so

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/fk_handlers.cc
 //
 // The ForwardKinematics handler (single and batch FK; a large batch is shared with idle CPU

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/ik_convert.cc
 
 #include "server/ik_convert.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/ik_convert.h
 //
 // The server's side of inverse kinematics: the per-request IK scratch kept in the skeleton

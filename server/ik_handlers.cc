@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/ik_handlers.cc
 //
 // Inverse kinematics: the SolveIk handler, one IkSession step (KinematicsCore::Session::Handle;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/log.h
 //
 // One-line logging to stderr ("2026-12-12T20:30:01.123Z kinematics-server: <message>"), written

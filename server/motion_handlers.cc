@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Motion tools (issue 18): EditMotion (resample, cut, loop, crossfade, mirror, root motion),
 // DetectContacts, SolveMotion, RetargetMotion and ExportBvh. Each converts its request to the
 // library's types (kinematics/motion.h, motion_ik.h, bvh_export.h), runs the library function

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/pose_output.cc
 
 #include "server/pose_output.h"

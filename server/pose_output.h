@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/pose_output.h
 //
 // The pose answers of ForwardKinematics and PlayMotion: which frames' poses an answer holds

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/raw_codec.cc
 
 #include "server/raw_codec.h"

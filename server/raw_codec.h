@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/raw_codec.h
 //
 // The raw codec: the service receives and sends gRPC ByteBuffers (service.h says why) and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/server_info.cc
 //
 // GetServerInfo: the server's version (kinematics/version.h), how it was built

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/server_main.cc
 //
 // kinematics-server: the Kinematics gRPC service with the standard health service and server

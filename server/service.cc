@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/service.cc
 //
 // KinematicsService, the transport: each unary RPC goes through Dispatch (draining, deadline,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/service.h
 //
 // The Kinematics gRPC service (callback API): KinematicsService. Each RPC runs its handler

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/session_reactor.cc
 //
 // The IkSession stream of KinematicsService: SessionReactor reads a message, runs one

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/skeleton_cache.cc
 
 #include "server/skeleton_cache.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/skeleton_cache.h
 //
 // The server's cache of compiled skeletons ("solver sessions cached per skeleton"). Each entry

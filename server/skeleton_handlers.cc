@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/skeleton_handlers.cc
 //
 // Skeletons: the RegisterSkeleton and GetSkeleton handlers, and what every other handler uses

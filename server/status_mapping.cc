@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/status_mapping.cc
 
 #include "server/status_mapping.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/status_mapping.h
 //
 // The one place where the library's absl::Status becomes the wire's grpc::Status. Every handler

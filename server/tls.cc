@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/tls.cc
 
 #include "server/tls.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/tls.h
 //
 // Checks of the server's TLS material before gRPC sees it. gRPC reports a certificate that does

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: server/tsan_annotations.h
 //
 // HandOff / TakeOver: the happens-before that gRPC guarantees between starting an operation

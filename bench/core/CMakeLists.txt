@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kin-bench-core: FK and Jacobian, ours vs Orocos KDL on the shared robots' chains, and FK on
 # random trees of 10 / 100 / 1000 joints. bench/core/report.py runs it and prints the table.
 add_executable(kin-bench-core core_bench.cc)

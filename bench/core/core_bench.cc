@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/core/core_bench.cc
 //
 // Core benchmarks, ours against Orocos KDL in the same run, on the main chain of every shared

@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Runs kin-bench-core and prints a markdown table: ours vs Orocos KDL per chain, with ratios.
 
 Usage: bench/core/report.py [--binary PATH] [--repetitions N] [-- extra benchmark args]

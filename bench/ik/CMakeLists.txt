@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kin-ikbench: the IK benchmarks, ours vs Orocos KDL (or ours under another setting) in the same
 # binary; one mode per source file (protocol, posture, priorities, sessions, analytic).
 add_executable(kin-ikbench

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/bench_analytic.cc
 //
 // Mode "analytic": the closed form (IkMethod::kAnalytic, every solution) at a tight tolerance

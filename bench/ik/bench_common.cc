@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/bench_common.cc
 
 #include "bench/ik/bench_common.h"

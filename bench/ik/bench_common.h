@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/bench_common.h
 //
 // What the modes of kin-ikbench share: the options, the chains (a URDF, a base and a tip, or a

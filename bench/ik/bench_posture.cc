@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/bench_posture.cc
 //
 // Mode "posture": null-space posture on redundant arms (by default the shared 7-DOF chains

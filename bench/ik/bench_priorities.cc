@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/bench_priorities.cc
 //
 // Mode "priorities": TALOS (talos_full_v2.urdf) standing on both feet and reaching with its

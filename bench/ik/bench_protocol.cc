@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/bench_protocol.cc
 //
 // The TRAC-IK protocol (mode "protocol", the default): per chain, N configurations within the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/bench_sessions.cc
 //
 // Mode "sessions": what an IK session does, through the library. On each chain (by default the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/ik_bench.cc
 //
 // kin-ikbench: IK benchmarks of the library against peers in the same process (Orocos KDL,

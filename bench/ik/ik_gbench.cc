@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/ik/ik_gbench.cc
 //
 // kin-ik-gbench: per-solve timing with Google Benchmark, ours against Orocos KDL in the same

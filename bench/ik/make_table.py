@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Markdown tables from `kin-ikbench --json` output (one JSON object per line) on stdin.
 
 Protocol rows (the default mode) give the TRAC-IK tables of docs/ik.md, preceded by the chain API

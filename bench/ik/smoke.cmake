@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Runs kin-ikbench once for a CTest smoke test (see CMakeLists.txt): -DBIN, -DMODELS, -DROWS (at
 # least this many JSON rows), -DFIELD (a field every row must hold), -DALLOWED (a regex: rows of
 # a method matching it may hold an "error" instead; NONE for none), -DARGS ('|'-separated).

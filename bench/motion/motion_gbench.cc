@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/motion/motion_gbench.cc
 //
 // kin-motion-gbench: frames per second of the motion-level IK tools (kinematics/motion_ik.h).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kin-loadgen: RPC load generator (callback client, its own process) against kinematics-server,
 # with grpc.health.v1 Health/Check as the in-run baseline. See docs/service.md for the table.
 add_executable(kin-loadgen load_generator.cc)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/service/load_generator.cc
 //
 // kin-loadgen: RPC load generator for the kinematics service. Its own process, gRPC's callback

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: bench/service/motion_bench.cc
 //
 // kin-bench-motion: FK over every frame of the 994-frame CMU clip (../shared/models/bvh/

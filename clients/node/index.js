@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: clients/node/index.js
 //
 // The Node.js client of the kinematics.v1.Kinematics gRPC service. The .proto files are loaded

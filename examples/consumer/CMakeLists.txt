@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # examples/consumer — a project outside the tree that uses an installed kinematics package:
 #   cmake -S examples/consumer -B /tmp/consumer -G Ninja -DCMAKE_PREFIX_PATH=PREFIX
 #   ninja -C /tmp/consumer && /tmp/consumer/consumer HOST:PORT

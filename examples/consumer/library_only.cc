@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // library_only: the installed kinematics library, FK and the Jacobian of a 2-link planar arm
 // (links 1.0 and 0.7 m) checked against their closed forms. Exit 0 when they agree to 1e-12.
 // Built with CMake (kinematics::kin) and with pkg-config (kinematics.pc) by

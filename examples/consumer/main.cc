@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // consumer HOST:PORT — the installed library and client together: registers a 2-link planar
 // arm (URDF text, links 1.0 and 0.7 m) with the server at HOST:PORT, asks its FK and compares it
 // with the library's own FK and the closed form; checks the server reports the version of the

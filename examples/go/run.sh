@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # examples/go/run.sh — builds the Go example client against Debian 12's packages and runs it
 # against a real kinematics-server started here on a free loopback port. Exit status: the
 # client's (0 when every check passed), or 1 when a step before it fails.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # run.sh — the Java client example (examples/java/src/KinematicsExample.java) against the real
 # kinematics-server, with Debian 12's grpc-java and protobuf-java: no Maven, no Gradle.
 #   1. installs what is missing (scripts/deps.sh only ...): JDK 17, protoc, the grpc-java

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # kinematics_example.rb: a Ruby client of kinematics.v1.Kinematics that checks its answers.
 #
 # Health check, RegisterSkeleton (an inline planar 2-link URDF, links 1.0 m and 0.7 m),

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Request-handler fuzzers: arbitrary bytes decoded into each request message and run through
 # the server's handlers in-process (KinematicsCore, server/core.h). Seeds:
 # fuzz/corpus/<name>/ (written by build/bin/kin-fuzz-seeds, tests/reliability/make_fuzz_seeds.cc).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/describe_chain_fuzzer.cc
 //
 // fuzz_describe_chain: arbitrary bytes decoded as a DescribeChainRequest (base, tip,

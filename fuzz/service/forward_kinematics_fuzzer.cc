@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/forward_kinematics_fuzzer.cc
 //
 // fuzz_forward_kinematics: arbitrary bytes decoded as a ForwardKinematicsRequest (by id or with

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/get_skeleton_fuzzer.cc
 //
 // fuzz_get_skeleton: arbitrary bytes decoded as a GetSkeletonRequest and run through

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/hostile_register_fuzzer.cc
 //
 // fuzz_hostile_register: structure-aware generation of the input classes of issue 11 that

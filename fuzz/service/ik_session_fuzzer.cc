@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/ik_session_fuzzer.cc
 //
 // fuzz_ik_session: arbitrary bytes cut into up to 16 messages (each a 2-byte little-endian

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/jacobian_fuzzer.cc
 //
 // fuzz_jacobian: arbitrary bytes decoded as a ComputeJacobianRequest and run through

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/register_fuzzer.cc
 //
 // fuzz_register: arbitrary bytes decoded as a RegisterSkeletonRequest and run through

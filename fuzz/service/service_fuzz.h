@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/service_fuzz.h
 //
 // Shared by the request-handler fuzzers: an in-process KinematicsCore (server/core.h, the

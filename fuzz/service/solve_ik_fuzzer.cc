@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: fuzz/service/solve_ik_fuzzer.cc
 //
 // fuzz_solve_ik: arbitrary bytes decoded as a SolveIkRequest (every IkOptions field, targets,

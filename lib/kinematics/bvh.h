@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/bvh.h
 //
 // BVH (Biovision Hierarchy) import: the HIERARCHY becomes a Skeleton, the MOTION one

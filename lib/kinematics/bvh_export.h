@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/bvh_export.h
 //
 // BVH export: any Model (a URDF robot, a skeleton message, a BVH import) and a Motion of it as a

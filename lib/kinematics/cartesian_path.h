@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/cartesian_path.h
 //
 // Cartesian paths (after MoveIt's computeCartesianPath): move one frame (or a point fixed in it)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/configuration.h
 //
 // Utilities on configurations q (size nq) and tangent vectors dq (size nv).

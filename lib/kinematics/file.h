@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/file.h
 //
 // Reading a whole file into memory, once for every program of the project (server flags, TLS files,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/fk_kernel.h
 //
 // The per-joint forward-kinematics kernel, internal to kin_lib: world_T_frame of one frame from

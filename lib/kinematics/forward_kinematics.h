@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/forward_kinematics.h
 //
 // Forward kinematics: the pose of frames for a configuration q, as the product of the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/interpolation.h
 //
 // Keyframe interpolation of configurations (the lecture's "interpolation positions / vitesses /

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/jacobian.h
 //
 // The geometric Jacobian J (6 x nv) of a point fixed in a frame: rows 0-2 map joint velocities

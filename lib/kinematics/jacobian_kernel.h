@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/jacobian_kernel.h
 //
 // The per-joint Jacobian-column kernel, internal to kin_lib: the geometric-Jacobian columns one

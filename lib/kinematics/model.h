@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/model.h
 //
 // The compiled, immutable form of a Skeleton (Pinocchio's Model): flat arrays indexed by frame,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/motion.h
 //
 // Motion clips: one configuration of a Model per frame, frames evenly spaced in time (what a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/motion_ik.h
 //
 // Motion-level IK: tools that run warm-started IK over every frame of a clip (Motion,

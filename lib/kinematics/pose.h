@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/pose.h
 //
 // A rigid transform a_T_b (rotation matrix + translation) that maps coordinates in frame b to

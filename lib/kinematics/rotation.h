@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/rotation.h
 //
 // The one home of the library's rotation math: pi, angle wrapping, quaternion storage in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/samples.h
 //
 // Small skeletons shipped with the library, so that the demo, the server's preloaded set and the

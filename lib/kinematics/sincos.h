@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/sincos.h
 //
 // SinCos: sine and cosine of one angle together, for the hot loops (FK, Jacobian, IK). glibc's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/skeleton.h
 //
 // The plain, user-facing description of an articulated body: a tree of named frames (bones,

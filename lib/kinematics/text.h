@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/text.h
 //
 // Text hygiene for everything a user sends: names must be valid UTF-8 without control

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/urdf.h
 //
 // URDF import through urdfdom (Debian's liburdfdom-dev). Every link becomes a frame (the root

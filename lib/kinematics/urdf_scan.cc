@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/urdf_scan.cc
 
 #include "kinematics/urdf_scan.h"

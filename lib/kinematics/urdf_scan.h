@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/urdf_scan.h
 //
 // The URDF pre-scan (internal to the importer, kinematics/urdf.cc): one linear pass over the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/workspace.h
 //
 // All scratch memory FK and the Jacobian write (Pinocchio's Data). Sized once from a Model; the

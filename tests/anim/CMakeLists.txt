@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 add_executable(kin_anim_test bvh_export_test.cc bvh_test.cc cartesian_path_test.cc
                              interpolation_test.cc motion_ik_test.cc motion_test.cc
                              squad_clip_test.cc)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BVH export round trips: WriteBvh -> ParseBvh -> CompileSkeleton gives the same world poses
 // (positions and rotations, 1e-9) for every same-named frame at every frame, for the CMU clip,
 // the Panda URDF with random configurations (fixed seed), and synthetic skeletons with ball and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BVH import: the CMU clip loads with the right counts; FK of its bone frames equals an
 // independent per-channel computation written here (its own line parser and 4x4 matrices);
 // malformed files give their line numbers.

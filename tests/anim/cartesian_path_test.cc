@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Cartesian paths: on UR5 (built-in DH model and the shared URDF) and Panda, every
 // configuration of the path puts the tool on the straight line between the poses with the
 // interpolated orientation (checked by FK), consecutive configurations are close, and a path

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Interpolation of keyframed configurations: slerp keeps unit norm, hits the keys and turns at
 // constant angular speed; the cubic passes through the keys with continuous velocity; squad is
 // smooth at the keys; velocities agree with finite differences; limits are reported / clamped.

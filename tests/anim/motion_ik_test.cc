@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Motion-level IK (motion_ik.h): contacts of a synthetic leg whose plants are known by
 // construction and of the CMU clip; SolveMotion's planted feet and offset hand checked by forward
 // kinematics of every solved frame; the parallel split; retargeting onto a scaled copy of the

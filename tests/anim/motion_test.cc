@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Motion clip utilities against closed forms: resampling a linear-in-time clip, cut indices,
 // the loop / crossfade blend formulas and seam continuity, the mirror's world-pose closed form
 // (M * world_T_f * M on the partner) on symmetric synthetic skeletons (ball, free, revolute and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue 18: squad is continuous on real motion capture. Every span of the CMU clip (imported
 // with one ball joint per BVH joint, keys every 10th frame) is sampled densely; the rotation
 // between consecutive samples is bounded by the angular speed the interpolation itself reports

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Core tests of lib/kinematics: closed forms from the lecture, finite differences, Orocos KDL,
 # validation, configuration utilities, threads, and allocation checks.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/configuration_test.cc
 //
 // Configuration utilities: neutral and mid-range configurations, seeded random configurations

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/eigen_malloc_hook.h
 //
 // Force-included (-include) into every translation unit of kin-test-core-eigen-nomalloc and its

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/eigen_no_malloc_test.cc
 //
 // Eigen's own allocation check: this executable and the library sources it runs are compiled

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/fk_api_test.cc
 //
 // The FK entry points agree with each other and with poses composed here with Eigen: a pose in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Hostile structure and scale, class by class (issue 11): structure-aware generators for deep
 // nesting, declared-vs-actual counts, names made of random UTF-8 / character references / NUL
 // / controls, huge names, overflow-prone numbers and many small elements, fed to every source

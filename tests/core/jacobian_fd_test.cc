@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/jacobian_fd_test.cc
 //
 // The Jacobian against central finite differences of forward kinematics on seeded random trees

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/kdl_compare_test.cc
 //
 // Forward kinematics and the Jacobian against Orocos KDL (Debian's liborocos-kdl-dev and

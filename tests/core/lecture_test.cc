@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/lecture_test.cc
 //
 // The lecture's closed forms (reference/lecture-kinematics-fr.txt): the planar 2-link and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/no_allocation_test.cc
 //
 // FK and the Jacobian do not allocate: this executable replaces malloc & co. (glibc allows it;

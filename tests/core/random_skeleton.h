@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/random_skeleton.h
 //
 // Seeded random skeletons for the core tests and benchmarks: trees whose frames hang from a

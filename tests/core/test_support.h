@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/test_support.h
 //
 // Small helpers shared by the core tests: status assertions on the exact code and on message

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/threads_test.cc
 //
 // Eight threads share one std::shared_ptr<const Model>, each with its own Workspace, and compute

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/urdf_test.cc
 //
 // URDF import: the five shared robots load and compile with the counts of SOURCES.md; small

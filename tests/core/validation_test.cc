@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/core/validation_test.cc
 //
 // Every rule of ValidateSkeleton / CompileSkeleton gives exactly kInvalidArgument with a message

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Documentation completeness: every CLI flag in docs/cli.md, every proto message, field, enum
 # value and RPC in docs/api.md (runs kinematics-cli --helpfull; no server).
 add_executable(kin-test-docs docs_complete_test.cc)

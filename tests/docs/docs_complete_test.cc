@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/docs/docs_complete_test.cc
 //
 // Keeps the reference pages complete: every flag kinematics-cli defines (absl's --helpfull, the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # IK tests (GoogleTest). Shared robots come from KIN_MODELS_DIR, default ../shared/models.
 set(KIN_IK_TEST_DEFINITIONS KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
 

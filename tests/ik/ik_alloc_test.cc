@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // No heap allocation inside an IK iteration or restart: a counting global operator new, and two
 // solves of the same shape that differ only in their iteration budget (5 vs 400 iterations, with
 // restarts) must allocate exactly the same number of times, after a warm-up solve.

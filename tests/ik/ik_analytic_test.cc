@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Closed-form IK (method analytic, analytic.h): the subproblems against constructed problems,
 // then every solution on the UR5 (three parallel axes), the PUMA 560 (spherical wrist), the
 // shared UR5 URDF and 7-joint arms, each checked by the core library's forward kinematics

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // IK behaviour: the lecture's 2-link closed form (both branches), unreachable targets, joint
 // limits and the column-removal path, several targets on TALOS, determinism, the deadline,
 // orientation-only / position-only targets, ball and prismatic joints, continuity, and bad

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One ball-joint clamp: the seed clamp of SolveIk (respect_joint_limits) and ClampToLimits give
 // the same configuration, bit for bit, on ball (and free-joint rotation) limits: inside the box,
 // outside it in one or all components, on its boundary, and near pi where the clamped vector

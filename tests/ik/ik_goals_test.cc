@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/ik/ik_goals_test.cc
 //
 // Issue 13's IK goals against independent references: the Jacobian of every new error against

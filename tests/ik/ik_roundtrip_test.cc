@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // FK(IK(FK(q))) round trips: for random configurations q within the limits, the target is the FK
 // of q (ComputeFramePose, the core library), the solver starts from the mid-range seed, and the
 // returned configuration is checked with ComputeFramePose again and against the joint limits.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/ik/ik_test_util.h
 //
 // Shared helpers of the IK tests: loading the shared robots (KIN_MODELS_DIR), chains, random

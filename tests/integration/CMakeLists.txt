@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Integration tests: the real kinematics-server binary on a loopback port, driven through the
 # client library (C++) and through Python's grpcio with stubs generated at test time.
 
@@ -6,6 +7,7 @@ find_package(Threads REQUIRED)
 add_executable(kin-test-integration
   analytic_test.cc
   motion_test.cc
+  server_info_test.cc
   animation_test.cc
   cli_analytic_test.cc
   cli_ik_test.cc
@@ -16,7 +18,7 @@ add_executable(kin-test-integration
 )
 target_include_directories(kin-test-integration PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-integration PRIVATE
-  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+  KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples" KIN_TEST_PROJECT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(kin-test-integration PRIVATE kin_test_support kin_client kin_lib
                       GTest::gtest_main Threads::Threads)
 add_dependencies(kin-test-integration kinematics-server kinematics-cli)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/analytic_test.cc
 //
 // Closed-form IK through the service: IK_METHOD_ANALYTIC and its result fields (solutions,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/animation_test.cc
 //
 // Integration tests of the animation RPCs (Interpolate, ComputeCartesianPath, PlayMotion): the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/cli_analytic_test.cc
 //
 // The closed form through kinematics-cli: `ik --method=analytic` (JSON: every solution;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/cli_ik_test.cc
 //
 // The flags `ik` and `session` gained for issue 13, one test per group: the chain (--base,

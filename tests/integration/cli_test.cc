@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // kinematics-cli as a person uses it: --help and COMMAND --help, strict enum flags, unknown
 // commands, --output=table against the JSON answer of the same call, and errors that say what
 // to do next. The real CLI binary against a real server on a loopback port.

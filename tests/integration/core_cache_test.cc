@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/core_cache_test.cc
 //
 // In-process tests of the server's handler layer (server/core.h KinematicsCore) and its

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/ik_goals_test.cc
 //
 // The IK goals of issue 13 through the service (kinematics.v1 fields added for them): chains

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/joint_v_index_test.cc
 //
 // SkeletonInfo.joint_v_index through the client against the real server, on a skeleton with a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/motion_test.cc
 //
 // Integration tests of the motion tools (issue 18): BVH import options, EditMotion,

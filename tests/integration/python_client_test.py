@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 # File: tests/integration/python_client_test.py
 #
 # The kinematics service from Python, the way a user of another language would call it: Debian's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/service_test.cc
 //
 // Integration tests of the kinematics service: the real kinematics-server binary on a loopback

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/skeleton_proto.cc
 
 #include "tests/integration/skeleton_proto.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/integration/skeleton_proto.h
 //
 // Test support: the proto form of the library's skeletons, written here independently of the

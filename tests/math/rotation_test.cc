@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // kinematics/rotation.h, the library's one home of rotation math: QuatExp / QuatLog against
 // their closed forms (evaluated in long double) and round trips near 0 and near pi, RotationLog,
 // WrapAngle, and RandomQuaternion (configuration.h), the one SO(3) sampler.

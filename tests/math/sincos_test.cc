@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // kin::SinCos (the FK hot loop's sine and cosine) against libm's std::sin / std::cos.
 
 #include <cmath>

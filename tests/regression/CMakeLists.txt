@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Regression tests for crashes found by the fuzzers (fuzz/); each input is also in the corpus.
 add_executable(kin_regression_test fuzz_regression_test.cc)
 target_link_libraries(kin_regression_test PRIVATE kin_lib GTest::gtest_main GTest::gmock)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Inputs the fuzzers found crashing or leaking, replayed as ordinary tests.
 
 #include <fstream>

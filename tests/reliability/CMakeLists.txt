@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Reliability and security tests (docs/reliability.md): the real kinematics-server and
 # kinematics-cli binaries on loopback ports. The bad-input catalogue, limits, deadlines and
 # cancellation, faults (kill -9, SIGTERM, corrupted files), TLS / mutual TLS with certificates

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/bad_input_test.cc
 //
 // The bad-input catalogue: one table of malformed requests sent to the real kinematics-server

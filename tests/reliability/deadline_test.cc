@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/deadline_test.cc
 //
 // Deadlines and cancellation against the real server: IK, batch FK and IkSession honour the

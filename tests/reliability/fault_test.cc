@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/fault_test.cc
 //
 // Faults: kill -9 of the server in the middle of an IkSession (the client sees UNAVAILABLE,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/handler_regression_test.cc
 //
 // Regression inputs found by the request-handler fuzzers (fuzz/service/), replayed in-process

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/hostile_test.cc
 //
 // The hostile client (issue 11): inputs built to attack structure and scale rather than single

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/limits_test.cc
 //
 // Every server limit is a flag and is answered with RESOURCE_EXHAUSTED or INVALID_ARGUMENT as

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/make_fuzz_seeds.cc
 //
 // kin-fuzz-seeds DIR: writes small seed inputs for the request-handler fuzzers of fuzz/service/

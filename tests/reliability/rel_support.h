@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/rel_support.h
 //
 // Support for the reliability and security tests: skeleton builders written here, independently

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/soak_main.cc
 //
 // kin-soak: a bounded soak of the kinematics service on loopback. Starts its own

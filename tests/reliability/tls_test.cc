@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/reliability/tls_test.cc
 //
 // Security: TLS and mutual TLS with certificates generated at test time by the openssl CLI —

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Interchangeable replicas: three kinematics-server processes behind one round_robin channel.
 # The test starts the real server binary, so it depends on it.
 add_executable(replicas_test replicas_test.cc)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/replicas/replicas_test.cc
 //
 // Interchangeable replicas: three real kinematics-server processes on free loopback ports and

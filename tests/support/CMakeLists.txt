@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Test support shared by every suite that runs the real binaries: the server child process,
 # a shell command with its output, scratch directories and files, the models directory.
 add_library(kin_test_support STATIC files.cc server_process.cc)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/support/files.cc
 
 #include "tests/support/files.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/support/files.h
 //
 // Test support shared by every suite: a scratch directory, whole-file read and write, a shell

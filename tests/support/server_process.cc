@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/support/server_process.cc
 
 #include "tests/support/server_process.h"

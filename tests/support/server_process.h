@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: tests/support/server_process.h
 //
 // Test support shared by every suite that talks to the real server: a kinematics-server child

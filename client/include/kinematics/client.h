@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/client.h (client/include/kinematics/client.h; installed as include/kinematics/client.h)
 //
 // KinematicsClient: the C++ client of the kinematics.v1.Kinematics service over one channel.

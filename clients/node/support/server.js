@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: clients/node/support/server.js
 //
 // Starts a real kinematics-server binary on a free loopback port for the tests and stops it

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: clients/node/test/kinematics.test.js
 //
 // The Node.js client against the real kinematics-server (node --test): health, registering a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // KinematicsExample: a Java client of the kinematics service, checked against closed forms.
 //
 // Usage: java -cp ... KinematicsExample HOST:PORT URDF_FILE

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # IK methods (one file each) and their shared parts, compiled into kin_lib.
 target_sources(kin_lib PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/analytic.cc

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/analytic.cc
 //
 // Method analytic (ik.h) and DescribeChain (analytic.h): the request's one full-pose target and

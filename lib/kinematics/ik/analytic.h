@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/analytic.h
 //
 // Closed-form inverse kinematics of 6-axis arms by geometric subproblems (Paden-Kahan; the

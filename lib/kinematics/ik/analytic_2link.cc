@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/analytic_2link.cc
 //
 // analytic_2link: the lecture's closed form for a planar arm of two parallel revolute joints

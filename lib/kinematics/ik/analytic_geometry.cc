@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/analytic_geometry.cc
 //
 // The geometry of a chain for the closed form (analytic_geometry.h): its lines, their

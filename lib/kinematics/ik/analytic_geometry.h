@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/analytic_geometry.h
 //
 // Internal to kin_lib: the chain geometry the closed form works on (analytic_geometry.cc) and

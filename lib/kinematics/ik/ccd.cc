@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/ccd.cc
 //
 // ccd: cyclic coordinate descent (Luenberger 1989, Wang & Chen 1991). One iteration sweeps the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/common.cc
 //
 // Shared IK parts: restricted FK, task error and Jacobian, integration, limits, the lecture's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/common.h
 //
 // Parts shared by the IK methods (internal to kin_lib): forward kinematics restricted to the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/damped_least_squares.cc
 //
 // damped_least_squares: Levenberg-Marquardt on the weighted task error with adaptive damping.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/fabrik.cc
 //
 // fabrik: Forward And Backward Reaching IK (Aristidou & Lasenby 2011; Aristidou et al. 2015 for

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/goals.cc
 //
 // General goals: a tool pose fixed in a frame, reaching a target given in another frame that

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/ik.cc
 //
 // SolveIk: request validation, problem set-up (targets, moving joints, frames to compute), the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/ik.h
 //
 // Inverse kinematics: find a configuration q such that one or more tools (poses fixed in frames)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/ik_workspace.cc
 
 #include "kinematics/ik/ik_workspace.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/ik_workspace.h
 //
 // Scratch memory of the IK solvers, sized from a Model (the IK counterpart of Workspace). One per

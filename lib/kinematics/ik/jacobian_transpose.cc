@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/jacobian_transpose.cc
 //
 // jacobian_transpose: the lecture's q <- q + gamma alpha J^T e, with the step length rule

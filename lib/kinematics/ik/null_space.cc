@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/null_space.cc
 //
 // The null-space phase of a solve: once the first priority level has converged, the lower levels

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/pseudoinverse.cc
 //
 // pseudoinverse: the lecture's iteration q <- q + gamma J^+ e with

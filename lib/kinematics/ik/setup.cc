@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/setup.cc
 //
 // SolveIk's problem set-up: which joints may move (chain, active and locked joints), the tasks

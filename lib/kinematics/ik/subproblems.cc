@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/subproblems.cc
 //
 // See subproblems.h. Each subproblem is reduced to the one equation a cos + b sin = c in the

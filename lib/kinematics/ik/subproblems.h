@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // File: kinematics/ik/subproblems.h
 //
 // The Paden-Kahan subproblems the closed-form solvers (analytic_6r.cc) are made of: rotations
