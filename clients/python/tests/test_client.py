@@ -16,6 +16,7 @@
 
 import math
 import os
+import re
 import subprocess
 import sys
 import unittest
@@ -197,8 +198,8 @@ class TwoLinkTest(ServerCase):
                                                      frames=["tip"]).position("tip")
             self.assertLess(np.linalg.norm(reached - goal), 1e-5 + 1e-9)
         # A batch: one problem per seed row, answers in order.
-        batch = self.client.solve_ik(self.arm, kc.target("tip", goals[0]),
-                                     seed=np.array([[0.1, 1.0], [-1.0, -1.0]]))
+        batch = self.client.solve_ik_batch(self.arm, kc.target("tip", goals[0]),
+                                           seeds=np.array([[0.1, 1.0], [-1.0, -1.0]]))
         self.assertEqual(len(batch), 2)
         self.assertTrue(all(s.converged for s in batch))
 
@@ -275,6 +276,29 @@ class TwoLinkTest(ServerCase):
         with self.assertRaises(kc.KinematicsError) as ctx:
             self.client.ik_session("f" * 64)
         self.assertEqual(ctx.exception.code, grpc.StatusCode.NOT_FOUND)
+
+
+class ReadmeExampleTest(ServerCase):
+    def test_first_example_prints_what_the_readme_says(self):
+        with open(os.path.join(HERE, "..", "README.md"), encoding="utf-8") as f:
+            text = f.read()
+        code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+        expected = re.search(r"```python\n.*?```\n```text\n(.*?)```", text, re.S).group(1)
+        r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
+                           timeout=SUBPROCESS_EXIT_BOUND_S,
+                           env=dict(os.environ, KIN_SERVER=self.server.address))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(r.stdout, expected)
+
+    def test_every_example_runs(self):
+        # The README's python blocks in order (the later ones use the first one's client).
+        with open(os.path.join(HERE, "..", "README.md"), encoding="utf-8") as f:
+            code = "\n".join(re.findall(r"```python\n(.*?)```", f.read(), re.S))
+        r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
+                           timeout=SUBPROCESS_EXIT_BOUND_S,
+                           env=dict(os.environ, KIN_SERVER=self.server.address))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("StatusCode.INVALID_ARGUMENT configurations", r.stdout)
 
 
 class ReregistrationTest(ServerCase):

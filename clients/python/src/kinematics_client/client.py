@@ -178,31 +178,37 @@ class Client:
     def solve_ik(self, skeleton: SkeletonRef, targets: Any,
                  seed: Optional[npt.ArrayLike] = None, options: Any = None, *,
                  method: Union[str, int, None] = None,
-                 timeout: Optional[float] = None) -> Union[IkSolution, List[IkSolution]]:
-        """Inverse kinematics of `targets` (one pb.IkTarget or a list; see `target`).
+                 timeout: Optional[float] = None) -> IkSolution:
+        """Inverse kinematics of `targets` (one pb.IkTarget or a list; see `target`) from
+        `seed` (nq,) (None: the mid-range configuration).
 
-        seed: (nq,) -> one IkSolution; (n, nq) -> a batch of n problems with the same targets,
-          a list of IkSolution; None: the mid-range seed, one IkSolution.
         options: a pb.IkOptions or a dict of its fields; method: "DAMPED_LEAST_SQUARES",
           "ANALYTIC_2LINK", ... (the IkMethod name with or without "IK_METHOD_").
         Not converging is an answer (converged False), not an error.
         """
-        opts = _ik_options(options, method)
+        problem = pb.IkProblem(targets=targets_list(targets))
+        if seed is not None:
+            problem.seed.extend(_row(seed, "seed"))
+        return self._solve(skeleton, [problem], options, method, timeout)[0]
+
+    def solve_ik_batch(self, skeleton: SkeletonRef, targets: Any, seeds: npt.ArrayLike,
+                       options: Any = None, *, method: Union[str, int, None] = None,
+                       timeout: Optional[float] = None) -> List[IkSolution]:
+        """One problem per row of `seeds` (n, nq), all with the same `targets` and options,
+        solved in one call (n at most the server's --max_batch); solutions in row order."""
+        rows = np.asarray(seeds, dtype=float)
+        if rows.ndim != 2:
+            raise ValueError("seeds must be (n, nq), got shape %s" % (rows.shape,))
         goals = targets_list(targets)
-        seeds = None if seed is None else np.asarray(seed, dtype=float)
-        if seeds is None:
-            problems = [pb.IkProblem(targets=goals)]
-        elif seeds.ndim == 1:
-            problems = [pb.IkProblem(seed=seeds.tolist(), targets=goals)]
-        elif seeds.ndim == 2:
-            problems = [pb.IkProblem(seed=s.tolist(), targets=goals) for s in seeds]
-        else:
-            raise ValueError("seed must be (nq,) or (n, nq), got shape %s" % (seeds.shape,))
-        request = pb.SolveIkRequest(skeleton_id=skeleton_id(skeleton), options=opts,
-                                    problems=problems)
+        problems = [pb.IkProblem(seed=r.tolist(), targets=goals) for r in rows]
+        return self._solve(skeleton, problems, options, method, timeout)
+
+    def _solve(self, skeleton: SkeletonRef, problems: List[Any], options: Any,
+               method: Union[str, int, None], timeout: Optional[float]) -> List[IkSolution]:
+        request = pb.SolveIkRequest(skeleton_id=skeleton_id(skeleton),
+                                    options=_ik_options(options, method), problems=problems)
         r = self.call("SolveIk", request, timeout)
-        solutions = [IkSolution.from_result(x) for x in r.results]
-        return solutions if seeds is not None and seeds.ndim == 2 else solutions[0]
+        return [IkSolution.from_result(x) for x in r.results]
 
     def interpolate(self, skeleton: SkeletonRef, key_times: npt.ArrayLike,
                     key_configurations: npt.ArrayLike, *,
@@ -236,7 +242,7 @@ class Client:
         open_msg = pb.IkSessionOpen(skeleton_id=skeleton_id(skeleton),
                                     options=_ik_options(options, method))
         if seed is not None:
-            open_msg.seed.extend(np.asarray(seed, dtype=float).reshape(-1).tolist())
+            open_msg.seed.extend(_row(seed, "seed"))
         session_timeout = self.session_timeout if timeout is None else timeout
         try:
             return IkSession(self._stub, open_msg, session_timeout)
@@ -295,6 +301,13 @@ class Client:
                 raise KinematicsError.from_rpc_error(e, "RegisterSkeleton") from None
             with self._lock:
                 self._reregistrations += 1
+
+
+def _row(values: npt.ArrayLike, name: str) -> List[float]:
+    a = np.asarray(values, dtype=float)
+    if a.ndim != 1:
+        raise ValueError("%s must be one configuration (nq,), got shape %s" % (name, a.shape))
+    return a.tolist()
 
 
 def _ik_options(options: Any, method: Union[str, int, None]) -> Any:
