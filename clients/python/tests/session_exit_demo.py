@@ -18,6 +18,7 @@
 import queue
 import sys
 import threading
+import time
 
 import kinematics_client as kc
 from kinematics_client import pb
@@ -25,6 +26,19 @@ from kinematics_client import pb
 
 def steps():
     return [kc.target("tip", [1.2, 0.3 + 0.02 * i, 0.0]) for i in range(10)]
+
+
+def open_session(client, skeleton):
+    """client.ik_session, retried while the test server (--max_sessions=1) still counts the
+    previous program's session (bounded: 2 s)."""
+    for _ in range(100):
+        try:
+            return client.ik_session(skeleton)
+        except kc.KinematicsError as e:
+            if e.code.name != "RESOURCE_EXHAUSTED":
+                raise
+            time.sleep(0.02)
+    raise SystemExit("the server kept refusing a session")
 
 
 def naive(client, skeleton):
@@ -47,7 +61,7 @@ def naive(client, skeleton):
 
 
 def with_block(client, skeleton):
-    with client.ik_session(skeleton) as session:
+    with open_session(client, skeleton) as session:
         for t in steps():
             session.send(t)
         for _ in range(3):
@@ -56,7 +70,7 @@ def with_block(client, skeleton):
 
 
 def forgotten(client, skeleton):
-    session = client.ik_session(skeleton)
+    session = open_session(client, skeleton)
     for t in steps():
         session.send(t)
     for _ in range(3):

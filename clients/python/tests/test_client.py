@@ -19,6 +19,8 @@ import os
 import re
 import subprocess
 import sys
+import threading
+import time
 import unittest
 
 import grpc
@@ -44,7 +46,7 @@ TWO_LINK_URDF = """<?xml version="1.0"?>
 </robot>
 """ % (L1, L2)
 SAMPLE_URDF = os.path.join(REPO, "samples", "planar_2link.urdf")  # links 1 and 1
-SUBPROCESS_HANG_BOUND_S = 4.0
+SUBPROCESS_HANG_BOUND_S = 3.0  # after "done": a program that has not exited by then hangs
 SUBPROCESS_EXIT_BOUND_S = 20.0
 FORGOTTEN_RUNS = 5
 
@@ -204,10 +206,20 @@ class TwoLinkTest(ServerCase):
         self.assertTrue(all(s.converged for s in batch))
 
     def test_unreachable_is_an_answer(self):
+        # Restarts off: the solve stalls stretched out towards the target (no time limit
+        # involved, so a loaded machine gives the same answer).
+        opts = pb.IkOptions(timeout_ms=2000)
+        opts.restarts.value = False
         sol = self.client.solve_ik(self.arm, kc.target("tip", [3.0, 0, 0]), seed=[0.1, 0.1],
-                                   options={"timeout_ms": 50, "max_restarts": 2})
+                                   options=opts)
         self.assertFalse(sol.converged)
-        self.assertAlmostEqual(sol.position_error, 3.0 - (L1 + L2), places=4)
+        self.assertNotEqual(sol.stop_reason, "STOP_REASON_CONVERGED")
+        # No configuration comes nearer than 3 - (l1 + l2); a stalled solve ends close to it.
+        self.assertGreaterEqual(sol.position_error, 3.0 - (L1 + L2) - 1e-9)
+        self.assertLess(sol.position_error, 3.0 - (L1 + L2) + 1e-2)
+        # The reported error is the distance FK gives.
+        tip = self.client.forward_kinematics(self.arm, sol.configuration, ["tip"]).position("tip")
+        self.assertAlmostEqual(np.linalg.norm(tip - [3.0, 0, 0]), sol.position_error, places=9)
 
     def test_interpolate(self):
         tr = self.client.interpolate(self.arm, [0.0, 2.0], [[0.0, 0.0], [1.0, -2.0]],
@@ -358,6 +370,19 @@ class SessionDrainTest(ServerCase):
         super().setUpClass()
         cls.arm = cls.client.register_urdf(TWO_LINK_URDF)
 
+    def open_when_free(self):
+        """A session, once the server has counted the previous one out: it frees the slot
+        when the stream is done on its side, which may be a moment after the client has seen
+        the final status. Bounded: 100 tries 20 ms apart."""
+        for _ in range(100):
+            try:
+                return self.client.ik_session(self.arm)
+            except kc.KinematicsError as e:
+                if e.code != grpc.StatusCode.RESOURCE_EXHAUSTED:
+                    raise
+                time.sleep(0.02)
+        self.fail("the server still counts the previous session open after 2 s")
+
     def run_demo(self, mode, bound):
         return subprocess.run(
             [sys.executable, os.path.join(HERE, "session_exit_demo.py"), self.server.address,
@@ -375,16 +400,28 @@ class SessionDrainTest(ServerCase):
         self.assertEqual(ctx.exception.code, grpc.StatusCode.RESOURCE_EXHAUSTED)
         self.assertEqual(session.close(), 7)  # the 7 unread answers, then the OK status
         self.assertEqual(session.close(), 7)  # idempotent
-        with self.client.ik_session(self.arm) as again:
+        with self.open_when_free() as again:
             self.assertTrue(again.solve(kc.target("tip", [1.2, 0.3, 0])).converged)
 
     def test_undrained_stream_hangs_at_exit(self):
-        # The hang, reproduced: a program that leaves an IkSession stream unread does not exit.
-        with self.assertRaises(subprocess.TimeoutExpired) as ctx:
-            self.run_demo("naive", SUBPROCESS_HANG_BOUND_S)
-        out = ctx.exception.stdout or b""
-        self.assertIn("done", out.decode() if isinstance(out, bytes) else out)
-        # subprocess.run killed it; the server then sees the stream cancelled.
+        # The hang, reproduced: a program that leaves an IkSession stream unread reaches the
+        # end of its script ("done") and then does not exit.
+        proc = subprocess.Popen(
+            [sys.executable, os.path.join(HERE, "session_exit_demo.py"), self.server.address,
+             SAMPLE_URDF, "naive"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            timer = threading.Timer(SUBPROCESS_EXIT_BOUND_S, proc.kill)  # bounds the readline
+            timer.start()
+            line = proc.stdout.readline()
+            timer.cancel()
+            self.assertEqual(line.strip(), "done", proc.stderr.read() if not line else line)
+            with self.assertRaises(subprocess.TimeoutExpired):
+                proc.wait(timeout=SUBPROCESS_HANG_BOUND_S)
+        finally:
+            proc.kill()
+            proc.wait(timeout=10)
+            proc.stdout.close()
+            proc.stderr.close()
 
     def test_package_close_avoids_the_hang(self):
         r = self.run_demo("with", SUBPROCESS_EXIT_BOUND_S)
@@ -398,7 +435,7 @@ class SessionDrainTest(ServerCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertIn("done", r.stdout)
         # The server has ended every one of those sessions: a new one is admitted.
-        with self.client.ik_session(self.arm) as session:
+        with self.open_when_free() as session:
             self.assertTrue(session.solve(kc.target("tip", [1.2, 0.3, 0])).converged)
 
 
