@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # python-client-test.sh — the Python client (clients/python, import name kinematics_client)
 # tested against the real kinematics-server: installs the Debian packages it needs when missing,
 # makes a venv (--system-site-packages) in a temporary directory, pip-installs the package from

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: clients/python/setup.py
 #
 # Builds the package's generated stubs: build_py runs grpc_tools.protoc (Debian's
@@ -9,15 +10,13 @@
 #   $KIN_PROTO_DIR, then clients/python/proto (a vendored copy), then ../../proto (the
 #   repository's; pip 23 builds a local directory in place, so the relative path holds).
 #
-# Two adjustments to what protoc writes:
-#   - The import lines are rewritten into the package ("from kinematics.v1 import" becomes
+# One adjustment to what protoc writes:
+#   The import lines are rewritten into the package ("from kinematics.v1 import" becomes
 #     "from kinematics_client._generated.kinematics.v1 import"), so the stubs neither need a
 #     top-level `kinematics` package nor shadow grpcio's own `grpc` package with grpc/health.
 #     The proto file names registered in protobuf's descriptor pool stay the original ones.
-#   - Debian 12's grpc_tools bundles libprotoc 3.5.1, which predates some file options of the
-#     protos (ruby_package). Options it reports as unknown are removed from a temporary copy of
-#     the protos, one retry per option (none of them changes Python code), and listed in the
-#     build log.
+#   (Debian 12's grpc_tools bundles libprotoc 3.5.1: the protos keep to the options it knows,
+#   which is why they carry no ruby_package.)
 
 import os
 import re
@@ -34,7 +33,6 @@ PROTOS = ["kinematics/v1/kinematics.proto", "grpc/health/v1/health.proto"]
 # Python packages of the protos, and where they go inside kinematics_client.
 PACKAGE_PREFIX = "kinematics_client._generated"
 IMPORT_ROOTS = ["kinematics.v1", "grpc.health.v1"]
-MAX_OPTION_RETRIES = 8
 
 
 def find_proto_dir():
@@ -57,37 +55,16 @@ def well_known_include():
     return d if os.path.isdir(d) else None
 
 
-def drop_option(src_root, option):
-    pattern = re.compile(r"^\s*option\s+%s\s*=.*;\s*$" % re.escape(option))
-    for p in PROTOS:
-        path = os.path.join(src_root, p)
-        with open(path, encoding="utf-8") as f:
-            lines = f.readlines()
-        with open(path, "w", encoding="utf-8") as f:
-            f.writelines(l for l in lines if not pattern.match(l))
-
-
-def run_protoc(src_root, out_dir, log):
+def run_protoc(src_root, out_dir):
     includes = ["-I" + src_root]
     wk = well_known_include()
     if wk:
         includes.append("-I" + wk)
     cmd = [sys.executable, "-m", "grpc_tools.protoc"] + includes + [
         "--python_out=" + out_dir, "--grpc_python_out=" + out_dir] + PROTOS
-    dropped = []
-    for _ in range(MAX_OPTION_RETRIES + 1):
-        r = subprocess.run(cmd, capture_output=True, text=True, cwd=src_root)
-        if r.returncode == 0:
-            return dropped
-        unknown = sorted(set(re.findall(r'Option "(\w+)" unknown', r.stderr)) - set(dropped))
-        if not unknown:
-            raise RuntimeError("grpc_tools.protoc failed (%s):\n%s" % (" ".join(cmd), r.stderr))
-        for option in unknown:
-            log("kinematics_client: this grpc_tools protoc does not know file option %r; "
-                "removed from the build's copy of the protos" % option)
-            drop_option(src_root, option)
-            dropped.append(option)
-    raise RuntimeError("grpc_tools.protoc kept failing on unknown options: %s" % dropped)
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=src_root)
+    if r.returncode != 0:
+        raise RuntimeError("grpc_tools.protoc failed (%s):\n%s" % (" ".join(cmd), r.stderr))
 
 
 def rewrite_imports(out_dir):
@@ -114,7 +91,7 @@ def generate(target_package_dir, log):
         for p in PROTOS:
             os.makedirs(os.path.dirname(os.path.join(src_root, p)), exist_ok=True)
             shutil.copyfile(os.path.join(proto_dir, p), os.path.join(src_root, p))
-        run_protoc(src_root, out_dir, log)
+        run_protoc(src_root, out_dir)
         rewrite_imports(out_dir)
         # Every directory of the generated tree is a regular package.
         for dirpath, _, files in os.walk(out_dir):

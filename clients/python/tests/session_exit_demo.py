@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: clients/python/tests/session_exit_demo.py
 #
 # Run as a subprocess by test_client.SessionDrainTest: a program that opens an IkSession, sends

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: clients/python/tests/support.py
 #
 # ServerProcess: the real kinematics-server on a free loopback port (--listen=127.0.0.1:0,

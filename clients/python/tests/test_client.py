@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: clients/python/tests/test_client.py
 #
 # kinematics_client against the real kinematics-server (tests/support.py starts it on a free

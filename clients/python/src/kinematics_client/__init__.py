@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: kinematics_client/__init__.py
 #
 # The Python client of the kinematics.v1.Kinematics gRPC service (FK, Jacobian, IK of robot and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: kinematics_client/_stubs.py
 #
 # The generated protobuf / gRPC modules (built at install time from proto/ by setup.py), under

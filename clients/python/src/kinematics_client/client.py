@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: kinematics_client/client.py
 #
 # Client: typed calls of kinematics.v1.Kinematics (and grpc.health.v1) over one channel.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: kinematics_client/errors.py
 #
 # KinematicsError: the one exception the package raises for a failed call.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: kinematics_client/session.py
 #
 # IkSession: one open kinematics.v1 IkSession stream. send() queues a step's targets (each is

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # File: kinematics_client/types.py
 #
 # The results the client returns (numpy arrays, frame names) and the helpers that build
