@@ -293,7 +293,8 @@ void AddMotionSolverCommands(std::vector<Command>* commands) {
           {"solve-motion",
            "re-solve a clip frame by frame with goals (planted feet, a moved hand, look-at)",
            "solve-motion --bvh=FILE [--plant=LeftToe_End,RightToe_End] "
-           "[--goals='[{\"kind\":\"MOTION_GOAL_KIND_OFFSET\",\"frame\":\"LeftHand\",\"offset\":{..}}]'] "
+           "[--goals='[{\"kind\":\"MOTION_GOAL_KIND_OFFSET\",\"frame\":\"LeftHand\",\"offset\":{..}"
+           "}]'] "
            "[--options='{..}'] [--threads=N] [--out=FILE.bvh]",
            {"bvh",
             "scale",

@@ -369,8 +369,7 @@ absl::StatusOr<grpc::health::v1::HealthCheckResponse::ServingStatus> KinematicsC
   return response.status();
 }
 
-absl::StatusOr<v1::GetServerInfoResponse> KinematicsClient::GetServerInfo(
-    const CallOptions& call) {
+absl::StatusOr<v1::GetServerInfoResponse> KinematicsClient::GetServerInfo(const CallOptions& call) {
   grpc::ClientContext ctx;
   SetDeadline(&ctx, call);
   v1::GetServerInfoResponse response;

@@ -7,7 +7,7 @@
 # even when one fails; the exit status is non-zero if any did. Prints each one's time.
 # Env: KIN_SERVER_BIN (default build/bin/kinematics-server), KIN_CLIENTS="python go ruby java".
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 export KIN_SERVER_BIN=${KIN_SERVER_BIN:-$PWD/build/bin/kinematics-server}
 [ -x "$KIN_SERVER_BIN" ] || { echo "clients-test: no server at $KIN_SERVER_BIN" >&2; exit 1; }
 failed=()

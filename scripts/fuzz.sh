@@ -13,7 +13,10 @@ cd "$(dirname "$0")/.."
 bash scripts/deps.sh fuzz
 SECONDS_PER_TARGET=${1:-60}
 SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer"
+# -gline-tables-only: crash reports name file and line without full debug information.
 CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
   -DKIN_BUILD_FUZZ=ON -DKIN_BUILD_TESTS=OFF -DKIN_BUILD_BENCH=OFF \
   -DKIN_BUILD_SERVICE=${KIN_FUZZ_SERVICE:-ON} -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_C_FLAGS="$SAN" >/dev/null
 shopt -s nullglob

@@ -28,24 +28,15 @@ fail() { echo "package-test: FAIL: $*" >&2; exit 1; }
 bash scripts/deps.sh serve
 ninja -C "$BUILD" kin_lib kin_client kinematics-server kinematics-cli >/dev/null
 TMP=$(mktemp -d)
-server_pid=""
 container=""
+# shellcheck source=scripts/server-lib.sh
+source scripts/server-lib.sh
 cleanup() {
-  [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
+  kin_server_stop
   [ -n "$container" ] && podman rm -f "$container" >/dev/null 2>&1
   rm -rf "$TMP"
 }
 trap cleanup EXIT
-
-# wait_port FILE PID: the port a server wrote into FILE (bounded: 30 s).
-wait_port() {
-  for _ in $(seq 300); do
-    [ -s "$1" ] && { cat "$1"; return 0; }
-    kill -0 "$2" 2>/dev/null || return 1
-    sleep 0.1
-  done
-  return 1
-}
 
 # ---- 1. install into a prefix ----------------------------------------------------------------
 PREFIX=$TMP/prefix
@@ -77,12 +68,10 @@ say "examples/consumer built against the prefix (CMake) and library_only.cc with
 # ---- 3. run them -------------------------------------------------------------------------------
 "$TMP/consumer/library_only"
 "$TMP/library_only_pc"
-"$PREFIX/bin/kinematics-server" --listen=127.0.0.1:0 --port_file="$TMP/port" \
-    --preload_samples=false >"$TMP/server.log" 2>&1 &
-server_pid=$!
-port=$(wait_port "$TMP/port" "$server_pid") || { cat "$TMP/server.log"; fail "the installed server did not start"; }
-timeout 60 "$TMP/consumer/consumer" "127.0.0.1:$port"
-kill "$server_pid"; wait "$server_pid" 2>/dev/null || true; server_pid=""
+kin_server_start "$PREFIX/bin/kinematics-server" "$TMP" --preload_samples=false \
+  || fail "the installed server did not start"
+timeout 60 "$TMP/consumer/consumer" "127.0.0.1:$KIN_SERVER_PORT"
+kin_server_stop
 
 # ---- 4. Debian packages ------------------------------------------------------------------------
 DEBS=$REPO/$BUILD/packages

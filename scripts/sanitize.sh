@@ -14,7 +14,10 @@ case "$kind" in
   thread) dir=build-tsan ;;
   *) echo "sanitize.sh: unknown sanitizer '$kind'" >&2; exit 2 ;;
 esac
+# -g1 (line tables): sanitizer reports name file and line, and CI does not pay for full debug
+# information of every gRPC / Eigen template instantiation in the compile and the link.
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DKIN_SANITIZE="$kind" \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
       -DKIN_BUILD_TESTS=ON -DKIN_BUILD_BENCH=OFF -DKIN_BUILD_SERVICE=${KIN_SANITIZE_SERVICE:-ON} >/dev/null
 if [ "$kind" = thread ]; then
   # Only what the TSan suite runs (tests/CMakeLists.txt: kin-integration-suite, the executables

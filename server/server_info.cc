@@ -4,9 +4,9 @@
 // GetServerInfo: the server's version (kinematics/version.h), how it was built
 // (kin_build_info.h, kin_git_revision.h) and the limits it enforces (ServiceOptions).
 
-#include <Eigen/Core>
 #include <google/protobuf/stubs/common.h>
 #include <grpcpp/grpcpp.h>
+#include <Eigen/Core>
 
 #include "absl/strings/str_cat.h"
 #include "kin_build_info.h"

@@ -431,11 +431,11 @@ void LogReady(const Options& options, const std::string& listen, int port,
           : absl::StrCat(cli, " fk --skeleton_id=", preloaded.demo_id, " --q='[",
                          absl::StrJoin(std::vector<std::string>(preloaded.demo_nq, "0.5"), ","),
                          "]' --output=table");
-  LogLine(
-      absl::StrCat("kinematics-server ", kin::kVersion, " serving kinematics.v1.Kinematics on ", host, ":", port, " (", credentials.kind,
-                   ", ", options.pool.threads, " CPU threads, offload=", options.offload, ", ",
-                   options.cache.max_entries, " skeletons / ", options.cache.max_bytes >> 20,
-                   " MiB cache); try: ", example, " (kinematics-cli --help lists the commands)"));
+  LogLine(absl::StrCat(
+      "kinematics-server ", kin::kVersion, " serving kinematics.v1.Kinematics on ", host, ":", port,
+      " (", credentials.kind, ", ", options.pool.threads, " CPU threads, offload=", options.offload,
+      ", ", options.cache.max_entries, " skeletons / ", options.cache.max_bytes >> 20,
+      " MiB cache); try: ", example, " (kinematics-cli --help lists the commands)"));
 }
 
 // StartHardStop

@@ -23,8 +23,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "kinematics/client.h"
 #include "kinematics/bvh.h"
+#include "kinematics/client.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/model.h"
 #include "kinematics/workspace.h"

@@ -44,11 +44,10 @@ int main() {
     return 1;
   }
   // d(x, y)/dq1 = (-y, x); d(x, y)/dq2 = (-l2 sin(q1 + q2), l2 cos(q1 + q2)).
-  const double error =
-      std::fabs(p.x() - x) + std::fabs(p.y() - y) + std::fabs(p.z()) +
-      std::fabs(jacobian(0, 0) + y) + std::fabs(jacobian(1, 0) - x) +
-      std::fabs(jacobian(0, 1) + l2 * std::sin(q1 + q2)) +
-      std::fabs(jacobian(1, 1) - l2 * std::cos(q1 + q2));
+  const double error = std::fabs(p.x() - x) + std::fabs(p.y() - y) + std::fabs(p.z()) +
+                       std::fabs(jacobian(0, 0) + y) + std::fabs(jacobian(1, 0) - x) +
+                       std::fabs(jacobian(0, 1) + l2 * std::sin(q1 + q2)) +
+                       std::fabs(jacobian(1, 1) - l2 * std::cos(q1 + q2));
   std::printf("kinematics %s: tip (%.6f, %.6f), closed form (%.6f, %.6f), error %.1e\n",
               kin::kVersion, p.x(), p.y(), x, y, error);
   return error < 1e-12 ? 0 : 1;

@@ -67,8 +67,8 @@ int main(int argc, char** argv) {
       client.ForwardKinematics(reg->info().skeleton_id(), config, {"tip"});
   if (!fk.ok()) return Check(false, fk.status().ToString().c_str());
   const double sx = fk->poses(0), sy = fk->poses(1);
-  std::printf("tip: server (%.9f, %.9f), library (%.9f, %.9f), closed form (%.9f, %.9f)\n", sx,
-              sy, local.x(), local.y(), x, y);
+  std::printf("tip: server (%.9f, %.9f), library (%.9f, %.9f), closed form (%.9f, %.9f)\n", sx, sy,
+              local.x(), local.y(), x, y);
   failures += Check(std::hypot(sx - x, sy - y) < 1e-12, "server FK = closed form");
   failures += Check(std::hypot(local.x() - x, local.y() - y) < 1e-12, "library FK = closed form");
   std::printf("kinematics %s (server %s, gRPC %s)\n", kin::kVersion, info->version().c_str(),

@@ -81,36 +81,17 @@ fi
 
 # The server, on a free loopback port.
 RUN_DIR=$(mktemp -d)
-SERVER_PID=""
+# shellcheck source=scripts/server-lib.sh
+source "$REPO/scripts/server-lib.sh"
 # shellcheck disable=SC2317  # called by the trap
 cleanup() {
-  if [ -n "$SERVER_PID" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
-    kill -TERM "$SERVER_PID" 2>/dev/null || true
-    for _ in $(seq 50); do kill -0 "$SERVER_PID" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$SERVER_PID" 2>/dev/null || true
-    wait "$SERVER_PID" 2>/dev/null || true
-  fi
+  kin_server_stop
   rm -rf "$RUN_DIR"
 }
 trap cleanup EXIT
-"$SERVER_BIN" --listen=127.0.0.1:0 --port_file="$RUN_DIR/port" --grace_period_ms=1000 \
-  > "$RUN_DIR/server.log" 2>&1 &
-SERVER_PID=$!
-for _ in $(seq 300); do   # at most 30 s (the samples are preloaded before the port is written)
-  [ -s "$RUN_DIR/port" ] && break
-  if ! kill -0 "$SERVER_PID" 2>/dev/null; then
-    echo "java-example: the server exited before listening:" >&2
-    cat "$RUN_DIR/server.log" >&2
-    exit 1
-  fi
-  sleep 0.1
-done
-if [ ! -s "$RUN_DIR/port" ]; then
-  echo "java-example: no port file after 30 s:" >&2
-  cat "$RUN_DIR/server.log" >&2
-  exit 1
-fi
-PORT=$(cat "$RUN_DIR/port")
+kin_server_start "$SERVER_BIN" "$RUN_DIR" --grace_period_ms=1000 || exit 1
+PORT=$KIN_SERVER_PORT
+SERVER_PID=$KIN_SERVER_PID
 echo "java-example: server pid $SERVER_PID on 127.0.0.1:$PORT; java $(java -version 2>&1 | head -1)"
 
 rc=0

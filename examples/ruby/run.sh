@@ -19,15 +19,11 @@ timeout 900 bash "$repo/scripts/deps.sh" only ruby ruby-grpc ruby-grpc-tools lib
 [ -x "$server_bin" ] || { echo "run.sh: no server binary at $server_bin (set KIN_SERVER_BIN)" >&2; exit 1; }
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/kin-ruby-example.XXXXXX")
-server_pid=""
+# shellcheck source=scripts/server-lib.sh
+source "$repo/scripts/server-lib.sh"
 # shellcheck disable=SC2317  # invoked by the EXIT trap
 cleanup() {
-  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then
-    kill -TERM "$server_pid" 2>/dev/null || true
-    for _ in $(seq 50); do kill -0 "$server_pid" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$server_pid" 2>/dev/null || true
-    wait "$server_pid" 2>/dev/null || true
-  fi
+  kin_server_stop
   if [ "${KIN_RUBY_KEEP:-0}" = 1 ]; then echo "run.sh: kept $work"; else rm -rf "$work"; fi
 }
 trap cleanup EXIT
@@ -41,17 +37,8 @@ timeout 60 grpc_tools_ruby_protoc -I"$repo/proto" -I/usr/include \
   --ruby_out="$gen" --grpc_out="$gen" "$repo/proto/kinematics/v1/kinematics.proto"
 echo "run.sh: generated $(cd "$gen" && find . -name '*.rb' | sort | tr '\n' ' ')"
 
-port_file="$work/port"
-"$server_bin" --listen=127.0.0.1:0 --port_file="$port_file" --preload_samples=false \
-  >"$work/server.log" 2>&1 &
-server_pid=$!
-for _ in $(seq 300); do   # at most 30 s
-  [ -s "$port_file" ] && break
-  kill -0 "$server_pid" 2>/dev/null || { echo "run.sh: the server exited:" >&2; cat "$work/server.log" >&2; exit 1; }
-  sleep 0.1
-done
-[ -s "$port_file" ] || { echo "run.sh: no port file after 30 s" >&2; cat "$work/server.log" >&2; exit 1; }
-port=$(tr -d '[:space:]' <"$port_file")
+kin_server_start "$server_bin" "$work" --preload_samples=false || exit 1
+port=$KIN_SERVER_PORT
 
 status=0
 timeout 60 ruby -I"$gen" "$here/kinematics_example.rb" --server="127.0.0.1:$port" || status=$?

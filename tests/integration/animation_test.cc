@@ -22,8 +22,8 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "kinematics/client.h"
 #include "kinematics/bvh.h"
+#include "kinematics/client.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/interpolation.h"
 #include "kinematics/model.h"

@@ -18,8 +18,8 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "kinematics/client.h"
 #include "kinematics/bvh.h"
+#include "kinematics/client.h"
 #include "kinematics/forward_kinematics.h"
 #include "kinematics/model.h"
 #include "kinematics/motion.h"
@@ -576,7 +576,8 @@ TEST_F(MotionTest, CliExportsAndSolves) {
   const testing::CommandResult solved = testing::RunAll(absl::StrCat(
       cli, " solve-motion --bvh=", KIN_SAMPLES_DIR, "/walk_cycle.bvh --scale=0.01 ",
       "--bvh_joints=ball --plant=LeftToeBase_End,RightToeBase_End --height=0.03 --speed=0.6 ",
-      "--goals='[{\"kind\":\"MOTION_GOAL_KIND_OFFSET\",\"frame\":\"LeftHand_End\",\"offset\":{\"z\":",
+      "--goals='[{\"kind\":\"MOTION_GOAL_KIND_OFFSET\",\"frame\":\"LeftHand_End\",\"offset\":{"
+      "\"z\":",
       "0.1}}]' --deadline_ms=60000 --out=", out));
   ASSERT_EQ(solved.status, 0) << solved.output;
   EXPECT_TRUE(absl::StrContains(solved.output, "\"frames_converged\": 61")) << solved.output;

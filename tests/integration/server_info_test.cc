@@ -7,8 +7,8 @@
 // the limits it enforces. --version of both programs and the ready line carry the same version.
 
 #include <google/protobuf/util/json_util.h>
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <Eigen/Core>
 #include <string>
@@ -31,8 +31,8 @@ using testing::ServerBinary;
 using testing::ServerProcess;
 
 TEST(ServerInfoTest, ReportsVersionBuildAndTheLimitsItWasStartedWith) {
-  ServerProcess server({"--max_batch=777", "--max_dof=99", "--max_frames=321",
-                        "--max_message_mb=3", "--max_sessions=17", "--default_ik_timeout_ms=12",
+  ServerProcess server({"--max_batch=777", "--max_dof=99", "--max_frames=321", "--max_message_mb=3",
+                        "--max_sessions=17", "--default_ik_timeout_ms=12",
                         "--max_ik_timeout_ms=345", "--max_skeletons=5", "--max_cache_mb=7",
                         "--threads=3", "--max_queue=33", "--preload_samples=false"});
   ASSERT_TRUE(server.ok()) << server.log();
@@ -46,9 +46,8 @@ TEST(ServerInfoTest, ReportsVersionBuildAndTheLimitsItWasStartedWith) {
   EXPECT_EQ(info->api_versions(0), "kinematics.v1");
   EXPECT_FALSE(info->tls());
   EXPECT_EQ(info->build().grpc_version(), grpc::Version());
-  EXPECT_EQ(info->build().eigen_version(), absl::StrCat(EIGEN_WORLD_VERSION, ".",
-                                                        EIGEN_MAJOR_VERSION, ".",
-                                                        EIGEN_MINOR_VERSION));
+  EXPECT_EQ(info->build().eigen_version(),
+            absl::StrCat(EIGEN_WORLD_VERSION, ".", EIGEN_MAJOR_VERSION, ".", EIGEN_MINOR_VERSION));
   EXPECT_TRUE(absl::StartsWith(info->build().protobuf_version(), "3.")) << info->DebugString();
   EXPECT_FALSE(info->build().build_type().empty());
   EXPECT_FALSE(info->build().compiler().empty());
@@ -87,8 +86,7 @@ TEST(ServerInfoTest, ReportsVersionBuildAndTheLimitsItWasStartedWith) {
       RunStdout(absl::StrCat(CliBinary(), " --server=", server.address(), " info"));
   ASSERT_EQ(cli.status, 0) << cli.output;
   v1::GetServerInfoResponse parsed;
-  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(cli.output, &parsed).ok())
-      << cli.output;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(cli.output, &parsed).ok()) << cli.output;
   EXPECT_EQ(parsed.version(), KIN_TEST_PROJECT_VERSION);
   EXPECT_EQ(parsed.limits().max_batch(), 777);
 }

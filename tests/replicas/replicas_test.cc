@@ -36,8 +36,8 @@
 #include "absl/synchronization/notification.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
-#include "kinematics/client.h"
 #include "gtest/gtest.h"
+#include "kinematics/client.h"
 #include "tests/support/server_process.h"
 
 namespace kin {

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// File: kinematics/client.h (client/include/kinematics/client.h; installed as include/kinematics/client.h)
+// File: kinematics/client.h (client/include/kinematics/client.h; installed as
+// include/kinematics/client.h)
 //
 // KinematicsClient: the C++ client of the kinematics.v1.Kinematics service over one channel.
 // Typed methods return absl::StatusOr (gRPC codes mapped to absl codes one to one); every call
