@@ -13,7 +13,7 @@ profile=${1:-test}
 
 serve_pkgs=(g++ cmake ninja-build pkg-config libeigen3-dev libabsl-dev liburdfdom-dev
             libconsole-bridge-dev libgrpc++-dev libprotobuf-dev protobuf-compiler
-            protobuf-compiler-grpc libssl-dev)
+            protobuf-compiler-grpc libssl-dev libcpp-httplib-dev prometheus-cpp-dev)
 test_pkgs=(libgtest-dev libgmock-dev libbenchmark-dev liborocos-kdl-dev libkdl-parser-dev
            python3-grpcio python3-grpc-tools python3-protobuf openssl procps)
 fuzz_pkgs=(clang-14 libclang-rt-14-dev libfuzzer-14-dev)

@@ -29,6 +29,7 @@ characters (also inside a token: `elapsed_ms=<any>`), `<...>` on a line of its o
 number of lines. With tolerance=X, numbers compare equal when |a - b| <= X (other text exactly).
 
 The examples see KIN_SERVER=127.0.0.1:PORT, a kinematics-server (build/bin) this script starts
+(KIN_HTTP=127.0.0.1:PORT: its HTTP port, for the curl / JSON examples)
 on a free loopback port with its default preloads, and PATH with build/bin first. Exit status:
 0 when every example run passed, 1 otherwise (the diff is printed), 77 when the server binary
 is missing (ctest: skipped).
@@ -168,12 +169,15 @@ def start_server(build):
         sys.exit(77)
     tmp = tempfile.mkdtemp(prefix="doc-examples-")
     port_file = os.path.join(tmp, "port")
-    args = [binary, "--listen=127.0.0.1:0", f"--port_file={port_file}"]
+    http_port_file = os.path.join(tmp, "http_port")
+    args = [binary, "--listen=127.0.0.1:0", f"--port_file={port_file}",
+            "--http_listen=127.0.0.1:0", f"--http_port_file={http_port_file}"]
     log = open(os.path.join(tmp, "server.log"), "w")
     proc = subprocess.Popen(args, cwd=REPO, stdout=log, stderr=subprocess.STDOUT)
     for _ in range(600):
         if os.path.exists(port_file) and open(port_file).read().strip():
-            return proc, "127.0.0.1:" + open(port_file).read().strip(), tmp
+            http = open(http_port_file).read().strip() if os.path.exists(http_port_file) else ""
+            return proc, "127.0.0.1:" + open(port_file).read().strip(), "127.0.0.1:" + http, tmp
         if proc.poll() is not None:
             break
         time.sleep(0.05)
@@ -195,8 +199,8 @@ def main():
         os.path.join(REPO, "docs", f) for f in os.listdir(os.path.join(REPO, "docs"))
         if f.endswith(".md"))
     node = shutil.which("node")
-    proc, addr, tmp = start_server(build)
-    env = dict(os.environ, KIN_SERVER=addr,
+    proc, addr, http_addr, tmp = start_server(build)
+    env = dict(os.environ, KIN_SERVER=addr, KIN_HTTP=http_addr,
                PATH=os.path.join(build, "bin") + os.pathsep + os.environ.get("PATH", ""))
     ran = passed = 0
     failed, skipped = [], []

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -99,6 +100,14 @@ class KinematicsCore {
   SkeletonCache& cache() { return *cache_; }
   // Optional: lets a large batch FK use idle pool workers too.
   void set_pool(CpuPool* pool) { pool_ = pool; }
+  // Optional: told the stop reason of every IK solve (SolveIk problems, session steps), for
+  // the metrics. Set before serving.
+  void set_ik_stop_observer(std::function<void(v1::StopReason)> observer) {
+    ik_stop_observer_ = std::move(observer);
+  }
+  void ObserveIkStop(v1::StopReason reason) const {
+    if (ik_stop_observer_) ik_stop_observer_(reason);
+  }
 
   // ObserveSchedulingDelay
   //
@@ -233,6 +242,7 @@ class KinematicsCore {
   SkeletonCache* cache_;
   const ServiceOptions options_;
   CpuPool* pool_ = nullptr;
+  std::function<void(v1::StopReason)> ik_stop_observer_;
   // Recent peaks (halving every second) of the pool's scheduling delay and of IK overshoot.
   class DecayingPeak {
    public:

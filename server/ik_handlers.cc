@@ -114,7 +114,9 @@ absl::Status KinematicsCore::SolveIk(const v1::SolveIkRequest& req, v1::SolveIkR
     if (absl::Now() > ik.deadline) cc.ik_stop = ik.deadline;
     if (cc.Cancelled()) return absl::CancelledError(absl::StrCat(field, ": call cancelled"));
     if (!result.ok()) return IkErrorToProto(result.status(), field, "options");
-    IkResultToProto(*result, resp->add_results());
+    v1::IkResult* proto = resp->add_results();
+    IkResultToProto(*result, proto);
+    ObserveIkStop(proto->stop_reason());
   }
   if (req.has_inline_skeleton()) resp->set_skeleton_id(entry->id());
   return absl::OkStatus();
@@ -249,6 +251,7 @@ absl::Status KinematicsCore::Session::Handle(const v1::IkSessionRequest& req,
   q_ = result->q;
   ++steps_;
   IkResultToProto(*result, resp->mutable_result());
+  core_->ObserveIkStop(resp->result().stop_reason());
   resp->set_sequence(step.sequence());
   (void)options;
   return absl::OkStatus();

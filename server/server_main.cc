@@ -12,6 +12,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include <grpcpp/ext/channelz_service_plugin.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -34,6 +36,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/strip.h"
@@ -41,9 +44,13 @@
 #include "kin_build_info.h"
 #include "kinematics/file.h"
 #include "kinematics/samples.h"
+#include "kinematics/text.h"
 #include "kinematics/version.h"
 #include "proto/skeleton_file.h"
+#include "server/call_interceptor.h"
+#include "server/http_gateway.h"
 #include "server/log.h"
+#include "server/metrics.h"
 #include "server/service.h"
 #include "server/tls.h"
 
@@ -95,7 +102,18 @@ ABSL_FLAG(std::string, tls_cert, "", "PEM server certificate chain; with --tls_k
 ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
 ABSL_FLAG(std::string, tls_client_ca, "",
           "PEM CA bundle; when set, clients must present a certificate it signed (mutual TLS).");
-ABSL_FLAG(bool, log_errors, true, "Log one line per failed call.");
+ABSL_FLAG(bool, log_errors, true, "Log one line per failed call (text format).");
+ABSL_FLAG(std::string, log_format, "text",
+          "text (one line per event) or json (one JSON object per line, and an access-log line "
+          "per call: rpc, code, latency_ms, peer, request_id, trace_id).");
+ABSL_FLAG(std::string, http_listen, "",
+          "The HTTP port (metrics, JSON API, viewer): PORT (on 127.0.0.1) or HOST:PORT; empty: "
+          "off. A reachable address needs --plaintext (no TLS on this port).");
+ABSL_FLAG(std::string, http_port_file, "", "Write the HTTP port bound to this file.");
+ABSL_FLAG(std::string, http_static_dir, "",
+          "Static files served at / on the HTTP port (the viewer); empty: none.");
+ABSL_FLAG(bool, channelz, false,
+          "Serve grpc.channelz.v1.Channelz (connection and call statistics) on the gRPC port.");
 ABSL_FLAG(int, testing_stall_register_ms, 0,
           "Tests only (fault injection): every registration sleeps this long before parsing, "
           "ignoring deadlines, cancellation and shutdown. Never set it in production.");
@@ -183,7 +201,9 @@ absl::StatusOr<Options> ParseOptions() {
   options.ik_deadline_margin = absl::Milliseconds(absl::GetFlag(FLAGS_ik_deadline_margin_ms));
   options.ik.default_timeout_ms =
       std::min(absl::GetFlag(FLAGS_default_ik_timeout_ms), options.ik.max_timeout_ms);
-  options.log_errors = absl::GetFlag(FLAGS_log_errors);
+  // In JSON, the call interceptor logs every call (failures with their message).
+  options.log_errors = absl::GetFlag(FLAGS_log_errors) &&
+                       kin::server::GetLogFormat() == kin::server::LogFormat::kText;
   options.testing_register_stall =
       absl::Milliseconds(std::max(0, absl::GetFlag(FLAGS_testing_stall_register_ms)));
   o.offload = absl::GetFlag(FLAGS_offload);
@@ -302,10 +322,18 @@ absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
 absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(const Options& options,
                                                           const std::string& listen,
                                                           const Credentials& credentials,
-                                                          grpc::Service* service, int* port) {
+                                                          grpc::Service* service, int* port,
+                                                          kin::server::ServiceMetrics* metrics) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  if (absl::GetFlag(FLAGS_channelz)) grpc::channelz::experimental::InitChannelzService();
   grpc::ServerBuilder builder;
+  // One interceptor sees every call: per-RPC metrics, request ids, JSON access logs.
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> observers;
+  observers.push_back(std::make_unique<kin::server::CallObserverFactory>(
+      metrics, kin::server::CallLogOptions{kin::server::GetLogFormat() ==
+                                           kin::server::LogFormat::kJson}));
+  builder.experimental().SetInterceptorCreators(std::move(observers));
   builder.AddListeningPort(listen, credentials.credentials, port);
   builder.RegisterService(service);
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.service.max_message_bytes));
@@ -334,8 +362,68 @@ absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(const Options& options
   return server;
 }
 
-// SetServing: the health status of "" and of kinematics.v1.Kinematics.
+// The health status, for the HTTP port's /healthz (SetServing sets it with gRPC's).
+std::atomic<bool> g_serving{false};
+
+// SetLogFormatFromFlag: --log_format; kInvalidArgument for another value.
+absl::Status SetLogFormatFromFlag() {
+  const std::string format = absl::GetFlag(FLAGS_log_format);
+  if (format == "json") {
+    kin::server::SetLogFormat(kin::server::LogFormat::kJson);
+  } else if (format != "text") {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--log_format=", kin::Echo(format), " is not text or json"));
+  }
+  return absl::OkStatus();
+}
+
+// StartHttp: the HTTP gateway of --http_listen (null when the flag is empty), forwarding to
+// `server` through its in-process channel. kInvalidArgument for an address that does not parse
+// or is reachable without --plaintext; kUnavailable when it cannot listen.
+absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> StartHttp(
+    grpc::Server& server, const Options& options, kin::server::ServiceMetrics* metrics) {
+  std::string listen = absl::GetFlag(FLAGS_http_listen);
+  if (listen.empty()) return nullptr;
+  if (listen.find(':') == std::string::npos) listen = absl::StrCat("127.0.0.1:", listen);
+  const size_t colon = listen.rfind(':');
+  kin::server::HttpGatewayOptions http;
+  http.host = listen.substr(0, colon);
+  if (!absl::SimpleAtoi(listen.substr(colon + 1), &http.port) || http.port < 0 ||
+      http.port > 65535 || http.host.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--http_listen=", kin::Echo(absl::GetFlag(FLAGS_http_listen)), " is not PORT or HOST:PORT"));
+  }
+  if (!IsLoopbackAddress(listen) && !absl::GetFlag(FLAGS_plaintext)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--http_listen=", listen,
+        " is reachable from other machines and the HTTP port has no TLS: pass --plaintext to "
+        "serve it anyway (behind a TLS-terminating proxy), or listen on 127.0.0.1"));
+  }
+  http.static_dir = absl::GetFlag(FLAGS_http_static_dir);
+  http.max_body_bytes = options.service.max_message_bytes;
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(static_cast<int>(options.service.max_message_bytes));
+  args.SetMaxSendMessageSize(static_cast<int>(options.service.max_message_bytes));
+  auto gateway = std::make_unique<kin::server::HttpGateway>(
+      server.InProcessChannel(args), metrics,
+      [] { return g_serving.load(); },
+      http);
+  absl::StatusOr<int> port = gateway->Start();
+  if (!port.ok()) return port.status();
+  const std::string port_file = absl::GetFlag(FLAGS_http_port_file);
+  if (!port_file.empty()) {
+    const std::string tmp = port_file + ".tmp";
+    { std::ofstream(tmp) << *port << "\n"; }
+    std::rename(tmp.c_str(), port_file.c_str());
+  }
+  LogLine(absl::StrCat("HTTP on ", http.host, ":", *port, ": /metrics, /healthz, POST /v1/<Method>",
+                       http.static_dir.empty() ? "" : ", the viewer at /"));
+  return gateway;
+}
+
+// SetServing: the health status of "" and of kinematics.v1.Kinematics (and of /healthz).
 void SetServing(grpc::Server& server, bool serving) {
+  g_serving.store(serving);
   grpc::HealthCheckServiceInterface* health = server.GetHealthCheckService();
   health->SetServingStatus(serving);
   health->SetServingStatus("kinematics.v1.Kinematics", serving);
@@ -502,6 +590,7 @@ int main(int argc, char** argv) {
   };
   absl::SetFlagsUsageConfig(usage);
   absl::ParseCommandLine(argc, argv);
+  if (absl::Status format = SetLogFormatFromFlag(); !format.ok()) return Fail(format);
   g_argv0 = argc > 0 ? argv[0] : "";
   const sigset_t stop_signals = BlockStopSignals();
 
@@ -515,10 +604,34 @@ int main(int argc, char** argv) {
   kin::server::SkeletonCache cache(options->cache);
   kin::server::CpuPool pool(options->pool);
   kin::server::KinematicsService service(&cache, &pool, options->service);
+  kin::server::ServiceMetrics metrics(kin::kVersion, [&service, &pool, &cache] {
+    kin::server::ServerState s;
+    s.calls_in_flight = service.in_flight();
+    const kin::server::CpuPoolStats p = pool.stats();
+    s.cpu_queue_depth = p.queued;
+    s.cpu_workers = p.workers;
+    s.ik_sessions_open = service.active_sessions();
+    const kin::server::CacheStats c = cache.stats();
+    s.cache_entries = c.entries;
+    s.cache_bytes = c.bytes;
+    s.cache_hits = c.hits;
+    s.cache_misses = c.misses;
+    s.cache_compiles = c.compiles;
+    s.cache_builds = c.builds;
+    s.cache_shared_builds = c.shared_builds;
+    s.cache_evictions = c.evictions;
+    return s;
+  });
+  service.core().set_ik_stop_observer([&metrics](kinematics::v1::StopReason reason) {
+    metrics.IkStopped(absl::StripPrefix(kinematics::v1::StopReason_Name(reason), "STOP_REASON_"));
+  });
   int port = 0;
   absl::StatusOr<std::unique_ptr<grpc::Server>> server =
-      BuildServer(*options, listen, *credentials, &service, &port);
+      BuildServer(*options, listen, *credentials, &service, &port, &metrics);
   if (!server.ok()) return Fail(server.status());
+  absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> http =
+      StartHttp(**server, *options, &metrics);
+  if (!http.ok()) return Fail(http.status());
 
   SetServing(**server, false);  // until the skeletons are preloaded
   absl::StatusOr<Preloaded> preloaded = Preload(service.core());
@@ -530,5 +643,6 @@ int main(int argc, char** argv) {
   int signal_number = 0;
   sigwait(&stop_signals, &signal_number);
   Stop(signal_number, stop_signals, **server, service, pool, cache);
+  if (*http != nullptr) (*http)->Stop();
   return 0;
 }

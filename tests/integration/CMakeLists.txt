@@ -12,6 +12,7 @@ add_executable(kin-test-integration
   cli_analytic_test.cc
   cli_ik_test.cc
   cli_test.cc
+  http_test.cc
   ik_goals_test.cc
   service_test.cc
   skeleton_proto.cc
@@ -20,7 +21,7 @@ target_include_directories(kin-test-integration PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(kin-test-integration PRIVATE
   KIN_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples" KIN_TEST_PROJECT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(kin-test-integration PRIVATE kin_test_support kin_client kin_lib
-                      GTest::gtest_main Threads::Threads)
+                      GTest::gtest_main Threads::Threads PkgConfig::KIN_HTTPLIB)
 add_dependencies(kin-test-integration kinematics-server kinematics-cli)
 gtest_discover_tests(kin-test-integration
   TEST_PREFIX "integration."

@@ -1,0 +1,197 @@
+// SPDX-License-Identifier: Apache-2.0
+// File: tests/integration/http_test.cc
+//
+// The HTTP port of the real server (--http_listen): /metrics counts what gRPC calls did (by
+// method and code, latency histogram), POST /v1/<Method> answers the same as gRPC (FK against
+// the closed form, errors with the gRPC code's HTTP status and a JSON body), and
+// --log_format=json writes one JSON object per line carrying the caller's x-request-id and
+// traceparent.
+
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+#include <httplib.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "kinematics/client.h"
+#include "tests/support/files.h"
+#include "tests/support/server_process.h"
+
+namespace kin {
+namespace {
+
+namespace v1 = ::kinematics::v1;
+using testing::ServerProcess;
+
+// A server with its HTTP port on a free loopback port; the port read from --http_port_file.
+struct HttpServer {
+  explicit HttpServer(std::vector<std::string> flags) {
+    flags.push_back("--http_listen=127.0.0.1:0");
+    flags.push_back(absl::StrCat("--http_port_file=", dir.path(), "/http_port"));
+    server = std::make_unique<ServerProcess>(flags);
+    if (server->ok()) {
+      (void)absl::SimpleAtoi(
+          absl::StripAsciiWhitespace(testing::ReadFileOrEmpty(dir.path() + "/http_port")),
+          &http_port);
+    }
+  }
+  testing::TempDir dir;
+  std::unique_ptr<ServerProcess> server;
+  int http_port = 0;
+};
+
+// The value of the sample `name{labels}` in a Prometheus text exposition; -1 when absent.
+double Sample(const std::string& text, const std::string& name_and_labels) {
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    if (absl::StartsWith(line, name_and_labels + " ")) {
+      double v = -1;
+      (void)absl::SimpleAtod(line.substr(name_and_labels.size() + 1), &v);
+      return v;
+    }
+  }
+  return -1;
+}
+
+constexpr char kTwoLink[] = R"({"urdf": "<robot name='h'><link name='b'/><link name='u'/><link name='t'/><joint name='j1' type='continuous'><parent link='b'/><child link='u'/><axis xyz='0 0 1'/></joint><joint name='j2' type='fixed'><parent link='u'/><child link='t'/><origin xyz='0.7 0 0'/></joint></robot>"})";
+
+TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
+  HttpServer s({"--preload_samples=false"});
+  ASSERT_TRUE(s.server->ok()) << s.server->log();
+  ASSERT_GT(s.http_port, 0) << s.server->log();
+  client::KinematicsClient client(s.server->address());
+  v1::SkeletonSource source;
+  source.set_urdf(testing::ReadFileOrEmpty(KIN_SAMPLES_DIR "/planar_2link.urdf"));
+  absl::StatusOr<v1::RegisterSkeletonResponse> reg = client.Register(source);
+  ASSERT_TRUE(reg.ok()) << reg.status();
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(client.ForwardKinematics(reg->info().skeleton_id(), {0.1, 0.2}).ok());
+  }
+  EXPECT_EQ(client.ForwardKinematics(reg->info().skeleton_id(), {0.1, 0.2, 0.3}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+
+  httplib::Client http("127.0.0.1", s.http_port);
+  httplib::Result r = http.Get("/metrics");
+  ASSERT_TRUE(r) << "no answer from /metrics";
+  ASSERT_EQ(r->status, 200);
+  const std::string labels =
+      "grpc_code=\"%s\",grpc_method=\"ForwardKinematics\",grpc_service=\"kinematics.v1.Kinematics\","
+      "grpc_type=\"unary\"";
+  const auto handled = [&](const char* code) {
+    std::string l = labels;
+    l.replace(l.find("%s"), 2, code);
+    return Sample(r->body, absl::StrCat("grpc_server_handled_total{", l, "}"));
+  };
+  EXPECT_EQ(handled("OK"), 3) << r->body;
+  EXPECT_EQ(handled("INVALID_ARGUMENT"), 1) << r->body;
+  EXPECT_EQ(Sample(r->body, "grpc_server_handling_seconds_count{grpc_method=\"ForwardKinematics\","
+                            "grpc_service=\"kinematics.v1.Kinematics\",grpc_type=\"unary\"}"),
+            4)
+      << r->body;
+  EXPECT_EQ(Sample(r->body, "kin_cache_skeletons"), 1) << r->body;
+  EXPECT_GT(Sample(r->body, "kin_process_resident_memory_bytes"), 1e6) << r->body;
+  EXPECT_TRUE(absl::StrContains(r->body, "kin_build_info{version=\"")) << r->body;
+}
+
+TEST(HttpTest, JsonApiAnswersAsGrpcWithHttpStatusesForErrors) {
+  HttpServer s({"--preload_samples=false"});
+  ASSERT_TRUE(s.server->ok()) << s.server->log();
+  httplib::Client http("127.0.0.1", s.http_port);
+  httplib::Result reg =
+      http.Post("/v1/RegisterSkeleton", absl::StrCat("{\"source\": ", kTwoLink, "}"),
+                "application/json");
+  ASSERT_TRUE(reg);
+  ASSERT_EQ(reg->status, 200) << reg->body;
+  v1::RegisterSkeletonResponse registered;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(reg->body, &registered).ok())
+      << reg->body;
+  const std::string id = registered.info().skeleton_id();
+  ASSERT_EQ(id.size(), 64u) << reg->body;
+
+  const double q = 0.6;
+  httplib::Result fk = http.Post(
+      "/v1/ForwardKinematics",
+      absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [", q, "], \"frames\": [\"t\"]}"),
+      "application/json");
+  ASSERT_TRUE(fk);
+  ASSERT_EQ(fk->status, 200) << fk->body;
+  v1::ForwardKinematicsResponse poses;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(fk->body, &poses).ok()) << fk->body;
+  ASSERT_GE(poses.poses_size(), 3);
+  EXPECT_NEAR(poses.poses(0), 0.7 * std::cos(q), 1e-12);
+  EXPECT_NEAR(poses.poses(1), 0.7 * std::sin(q), 1e-12);
+  EXPECT_TRUE(fk->has_header("x-request-id"));
+
+  // Wrong configuration size: INVALID_ARGUMENT -> 400 with the gRPC code in the body.
+  httplib::Result bad = http.Post(
+      "/v1/ForwardKinematics",
+      absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [1, 2, 3]}"),
+      "application/json");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_TRUE(absl::StrContains(bad->body, "\"code\":3")) << bad->body;
+  // Unknown id: 404; unknown field: 400 naming it; unknown method and a stream: 501.
+  httplib::Result missing = http.Post("/v1/GetSkeleton", "{\"skeleton_id\": \"00\"}", "application/json");
+  ASSERT_TRUE(missing);
+  EXPECT_EQ(missing->status, 404) << missing->body;
+  httplib::Result unknown_field = http.Post("/v1/GetSkeleton", "{\"skeletonn\": 1}", "application/json");
+  ASSERT_TRUE(unknown_field);
+  EXPECT_EQ(unknown_field->status, 400);
+  EXPECT_TRUE(absl::StrContains(unknown_field->body, "skeletonn")) << unknown_field->body;
+  httplib::Result no_method = http.Post("/v1/Teleport", "{}", "application/json");
+  ASSERT_TRUE(no_method);
+  EXPECT_EQ(no_method->status, 501);  // UNIMPLEMENTED, as over gRPC
+  EXPECT_TRUE(absl::StrContains(no_method->body, "\"code\":12")) << no_method->body;
+  httplib::Result stream = http.Post("/v1/IkSession", "{}", "application/json");
+  ASSERT_TRUE(stream);
+  EXPECT_EQ(stream->status, 501);
+  // A timeout that does not parse: 400 naming it.
+  httplib::Result timeout = http.Post("/v1/GetServerInfo?timeout=soon", "{}", "application/json");
+  ASSERT_TRUE(timeout);
+  EXPECT_EQ(timeout->status, 400);
+  EXPECT_TRUE(absl::StrContains(timeout->body, "timeout=soon")) << timeout->body;
+  httplib::Result health = http.Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+}
+
+TEST(HttpTest, JsonLogsOneObjectPerLineWithRequestIdAndTraceId) {
+  HttpServer s({"--preload_samples=false", "--log_format=json"});
+  ASSERT_TRUE(s.server->ok()) << s.server->log();
+  httplib::Client http("127.0.0.1", s.http_port);
+  httplib::Headers headers = {
+      {"x-request-id", "req-42"},
+      {"traceparent", "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01"}};
+  httplib::Result info = http.Post("/v1/GetServerInfo", headers, "{}", "application/json");
+  ASSERT_TRUE(info);
+  ASSERT_EQ(info->status, 200) << info->body;
+  EXPECT_EQ(info->get_header_value("x-request-id"), "req-42");
+  s.server->Stop();
+  bool found = false;
+  for (absl::string_view line : absl::StrSplit(s.server->log(), '\n', absl::SkipEmpty())) {
+    google::protobuf::Struct parsed;
+    ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(std::string(line), &parsed).ok())
+        << "not a JSON object: " << line;
+    const auto& f = parsed.fields();
+    ASSERT_TRUE(f.count("time") && f.count("level")) << line;
+    if (f.count("rpc") && f.at("rpc").string_value() == "kinematics.v1.Kinematics/GetServerInfo") {
+      found = true;
+      EXPECT_EQ(f.at("code").string_value(), "OK") << line;
+      EXPECT_EQ(f.at("request_id").string_value(), "req-42") << line;
+      EXPECT_EQ(f.at("trace_id").string_value(), "4bf92f3577b34da6a3ce929d0e0e4736") << line;
+      EXPECT_TRUE(absl::StartsWith(f.at("peer").string_value(), "http:127.0.0.1:")) << line;
+      EXPECT_GE(f.at("latency_ms").number_value(), 0) << line;
+    }
+  }
+  EXPECT_TRUE(found) << s.server->log();
+}
+
+}  // namespace
+}  // namespace kin
