@@ -2,10 +2,10 @@
 # SPDX-License-Identifier: Apache-2.0
 # k8s-validate.sh — offline validation of docker/k8s/*.yaml, no cluster and no network beyond npm:
 # every document against the Kubernetes OpenAPI schema of its kind (npm kubernetes-models,
-# pinned in tools/k8s-validate/package-lock.json) plus the cross-object checks no schema makes
+# pinned in tools/k8s-validate/package-lock.json), strictly (an unknown/misspelled field is an
+# error: tools/k8s-validate/strict.mjs), plus the cross-object checks no schema makes
 # (selectors, named ports, probe ports = --listen port, PDB vs replicas, grace period vs drain),
 # then a self-test that breaks copies of the manifests and requires every break to be reported.
-# Not strict: a misspelled optional field passes (see tools/k8s-validate/validate.mjs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$PWD

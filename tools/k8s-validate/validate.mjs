@@ -4,8 +4,8 @@
 // probes) as much as for the Deployment:
 //   1. schema: every document is validated against the Kubernetes OpenAPI schema of its kind
 //      (npm kubernetes-models: the API's schemas compiled into JSON-schema validators, no
-//      network, no cluster). Not strict: like kubeconform without -strict, a misspelled
-//      optional field is NOT reported (the API's schemas allow extra properties).
+//      network, no cluster), and strictly: a field the API does not know (a misspelling) is
+//      reported too (strict.mjs, from the package's type declarations);
 //   2. cross-object consistency, which no schema checks: selectors match the pod labels, the
 //      Services' named targetPort exists, probe ports = the container port = the server's
 //      --listen port, minAvailable < replicas, grace period > preStop + the server's drain, the
@@ -21,6 +21,7 @@ import { Deployment } from "kubernetes-models/apps/v1";
 import { PodDisruptionBudget } from "kubernetes-models/policy/v1";
 import { Service, Pod, ConfigMap } from "kubernetes-models/v1";
 import { HorizontalPodAutoscaler } from "kubernetes-models/autoscaling/v2";
+import { unknownFields } from "./strict.mjs";
 
 const MODELS = {
   "apps/v1/Deployment": Deployment,
@@ -51,12 +52,13 @@ function schemaProblems(d) {
   const key = `${d.obj.apiVersion}/${d.obj.kind}`;
   const Model = MODELS[key];
   if (!Model) return [`no schema known here for ${key} (add it to MODELS in validate.mjs)`];
+  const out = unknownFields(d.obj).map((p) => `strict: ${p}`);
   try {
     new Model(d.obj).validate();
-    return [];
   } catch (e) {
-    return [`schema: ${e.message}`];
+    out.push(`schema: ${e.message}`);
   }
+  return out;
 }
 
 // matchLabels-only selectors (what these manifests use); matchExpressions are reported.
@@ -208,6 +210,11 @@ if (selfTest) {
     },
     "Service targetPort unknown": (ds) => { ds.find((d) => d.obj.kind === "Service").obj.spec.ports[0].targetPort = "http"; },
     "Service selects nothing": (ds) => { ds.find((d) => d.obj.kind === "Service").obj.spec.selector = { app: "x" }; },
+    "misspelled readinessProbe": (ds) => {
+      const c = ctr(ds); c.readinesProbe = c.readinessProbe; delete c.readinessProbe;
+    },
+    "unknown field deep in securityContext": (ds) => { ctr(ds).securityContext.capabilities.dropp = ["ALL"]; },
+    "unknown field in a Service port": (ds) => { ds.find((d) => d.obj.kind === "Service").obj.spec.ports[0].targetport = 50051; },
     "PodDisruptionBudget schema: minAvailable object": (ds) => {
       ds.find((d) => d.obj.kind === "PodDisruptionBudget").obj.spec.minAvailable = { n: 2 };
     },
