@@ -5,7 +5,7 @@
 #   0. scripts/k8s-validate.sh: schema + cross-object checks of every document, including the
 #      kinds podman ignores (Services, PodDisruptionBudget) — KIN_KUBE_SKIP_VALIDATE=1 skips it;
 #   1. a temporary copy of the manifests adapted to one machine (scripts/kube-play-adapt.py says
-#      what and why: the local image, 1 replica, the port 50051 -> $KIN_KUBE_PORT, the grpc
+#      what and why: the local image, 1 replica, 0.0.0.0:50051 -> 127.0.0.1:$KIN_KUBE_PORT, the grpc
 #      liveness probe as the equivalent exec probe); the repository's manifests are not changed;
 #   2. `podman kube play --network host`: the Deployment's pod runs, with the manifest's
 #      securityContext (uid 10001, read-only root, no capabilities, no-new-privileges) and limits;
@@ -51,6 +51,8 @@ cleanup() {
   exit $rc
 }
 trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
 
 T0=$(now_ms)
 [ "$(id -u)" -eq 0 ] || fail "run as root (podman)"
