@@ -22,12 +22,27 @@ accepts and ignores them):
      their kind.
 Usage: kube-play-adapt.py --image IMAGE --port PORT --out PLAY.yaml MANIFEST.yaml...
 Prints KEY=VALUE lines for the caller: deployment (name), container, grace (seconds),
-replicas (of the original), prestop (seconds of its preStop sleep), changes (a one-line summary).
+replicas (of the original), mem_bytes and nano_cpus (its limits), user (runAsUser:runAsGroup),
+prestop (seconds of its preStop sleep), changes (a one-line summary).
 """
 import argparse
 import sys
 
 import yaml
+
+
+def quantity_bytes(q):
+    units = {"Ki": 1 << 10, "Mi": 1 << 20, "Gi": 1 << 30, "k": 10**3, "M": 10**6, "G": 10**9}
+    q = str(q)
+    for suffix, factor in units.items():
+        if q.endswith(suffix):
+            return int(float(q[: -len(suffix)]) * factor)
+    return int(q)
+
+
+def nano_cpus(q):
+    q = str(q)
+    return int(float(q[:-1]) * 10**6) if q.endswith("m") else int(float(q) * 10**9)
 
 
 def adapt_container(c, image, port):
@@ -82,6 +97,11 @@ def main():
     print(f"container={container['name']}")
     print(f"grace={pod.get('terminationGracePeriodSeconds', 30)}")
     print(f"replicas={replicas}")
+    limits = container.get("resources", {}).get("limits", {})
+    print(f"mem_bytes={quantity_bytes(limits['memory']) if 'memory' in limits else 0}")
+    print(f"nano_cpus={nano_cpus(limits['cpu']) if 'cpu' in limits else 0}")
+    sc = pod.get("securityContext", {})
+    print(f"user={sc.get('runAsUser', '')}:{sc.get('runAsGroup', '')}")
     cmd = container.get("lifecycle", {}).get("preStop", {}).get("exec", {}).get("command", [])
     print(f"prestop={cmd[1] if len(cmd) == 2 and cmd[0] == 'sleep' else 0}")
     kinds = ",".join(f"{d['kind']}/{d['metadata']['name']}" for d in docs if d is not dep)

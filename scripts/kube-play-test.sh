@@ -8,7 +8,8 @@
 #      what and why: the local image, 1 replica, 0.0.0.0:50051 -> 127.0.0.1:$KIN_KUBE_PORT, the grpc
 #      liveness probe as the equivalent exec probe); the repository's manifests are not changed;
 #   2. `podman kube play --network host`: the Deployment's pod runs, with the manifest's
-#      securityContext (uid 10001, read-only root, no capabilities, no-new-privileges) and limits;
+#      securityContext (uid:gid, read-only root, no capabilities, no-new-privileges, a seccomp
+#      filter) and limits (memory, CPU) as the manifest says them;
 #   3. readiness as the grpc probes see it: grpc.health.v1 SERVING from the host's CLI on
 #      127.0.0.1:$KIN_KUBE_PORT (bounded wait; podman 4.3 runs no startup/readiness probes), and
 #      podman's view of liveness: `podman healthcheck run` (no systemd here to schedule it);
@@ -109,14 +110,14 @@ say "podman kube play: pod $POD Running in ${play_ms} ms (manifest replicas ${me
 
 fmt='{{.Config.User}}|{{.HostConfig.ReadonlyRootfs}}|{{len .HostConfig.CapAdd}}|{{.HostConfig.SecurityOpt}}|{{.HostConfig.Memory}}|{{.HostConfig.NanoCpus}}|{{.HostConfig.RestartPolicy.Name}}|{{.HostConfig.NetworkMode}}'
 IFS='|' read -r user ro capadd secopt mem cpus restart net < <(podman inspect "$CTR" --format "$fmt")
-[ "$user" = 10001:10001 ] || fail "runs as $user, the manifest says runAsUser/runAsGroup 10001"
+[ "$user" = "${meta[user]}" ] || fail "runs as $user, the manifest says runAsUser:runAsGroup ${meta[user]}"
 [ "$ro" = true ] || fail "root filesystem not read-only"
 capdrop=$(podman inspect "$CTR" --format '{{len .HostConfig.CapDrop}}')
 [ "$capadd" = 0 ] || fail "capabilities added: $capadd"
 [ "$capdrop" -ge 10 ] || fail "capabilities not all dropped ($capdrop dropped)"
 grep -q no-new-privileges <<<"$secopt" || fail "allowPrivilegeEscalation: false not applied ($secopt)"
-[ "$mem" = 536870912 ] || fail "memory limit $mem, the manifest says 512Mi"
-[ "$cpus" = 2000000000 ] || fail "CPU limit $cpus nano-CPUs, the manifest says 2"
+[ "$mem" = "${meta[mem_bytes]}" ] || fail "memory limit $mem bytes, the manifest says ${meta[mem_bytes]}"
+[ "$cpus" = "${meta[nano_cpus]}" ] || fail "CPU limit $cpus nano-CPUs, the manifest says ${meta[nano_cpus]}"
 [ "$restart" = always ] || fail "restart policy $restart, a Deployment's pods restart always"
 [ "$net" = host ] || fail "network mode $net (expected host)"
 # The kernel's view of the server process (seccompProfile RuntimeDefault, capabilities, no_new_privs).
@@ -125,7 +126,7 @@ status=$(cat "/proc/$spid/status")
 grep -q $'^Seccomp:\t2' <<<"$status" || fail "the server runs without a seccomp filter"
 grep -q $'^CapEff:\t0000000000000000' <<<"$status" || fail "the server has effective capabilities"
 grep -q $'^NoNewPrivs:\t1' <<<"$status" || fail "the server may gain privileges"
-say "container $CTR: uid:gid $user, read-only root, seccomp filter, no capabilities, no-new-privileges, 512 MiB / 2 CPUs, restart $restart"
+say "container $CTR: uid:gid $user, read-only root, seccomp filter, no capabilities, no-new-privileges, $(( mem >> 20 )) MiB / $(( cpus / 1000000 )) mCPU, restart $restart"
 
 # ---- 3. readiness and liveness -----------------------------------------------------------------
 wait_serving() {  # $1 = limit in seconds; sets out
