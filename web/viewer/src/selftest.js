@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: Apache-2.0
+// ?selftest=1: drives the viewer the way a person would (load a sample, move sliders, drag the IK
+// target, scrub a BVH clip) and writes what it measured as JSON into <pre id="selftest">, then
+// sets document.title to "selftest: done" (or "selftest: failed: ..."). It judges nothing: the
+// driver (web/viewer/tests/selftest_driver.py) compares the numbers with closed forms.
+// ?pause=1 additionally stops at each checkpoint (title "selftest: checkpoint NAME") until the
+// driver sets window.__selftestResume = NAME, so that it can take a screenshot there.
+
+function sleep(ms) {
+  return new Promise((resolve) => setTimeout(resolve, ms));
+}
+
+export async function runSelfTest(v, params) {
+  const pause = params.get('pause') === '1';
+  const out = document.getElementById('selftest');
+  const R = { ok: false, checkpoints: [], errors: window.__viewerErrors };
+  const publish = () => { out.textContent = JSON.stringify(R); };
+
+  async function settle() {
+    await v.waitIdle();
+    await v.rendered();
+  }
+
+  async function checkpoint(name) {
+    await settle();
+    R.checkpoints.push({ name, rect: rectOf(v.canvasRect()) });
+    publish();
+    document.title = `selftest: checkpoint ${name}`;
+    if (!pause) return;
+    for (let t = 0; t < 30000 && window.__selftestResume !== name; t += 20) await sleep(20);
+  }
+
+  const rectOf = (r) => ({ left: r.left, top: r.top, width: r.width, height: r.height });
+  const snapshot = () => {
+    const tip = v.tipPosition();
+    return { q: v.S.q.slice(), tip, page: tip && v.pageOf(tip), tipFrame: v.S.tip };
+  };
+
+  try {
+    document.title = 'selftest: running';
+    R.devicePixelRatio = window.devicePixelRatio || 1;
+    R.serverVersion = v.S.serverInfo && v.S.serverInfo.version;
+
+    // 1. The planar 2-link arm: register, draw at q = 0.
+    const reg = await v.loadSample('planar_2link.urdf');
+    R.arm = {
+      id: reg.id,
+      nq: v.S.info.nq,
+      joints: v.S.joints.map((j) => j.name),
+      frames: v.S.frames.map((f) => f.name),
+      sliders: document.querySelectorAll('#joints input[type=range]').length,
+    };
+    await settle();
+    R.arm.before = snapshot();
+    await checkpoint('arm0');
+
+    // 2. Sliders moved as a person would (input events), FK + Jacobian redrawn.
+    v.setSlider('theta1', 0.5);
+    v.setSlider('theta2', 0.3);
+    await settle();
+    R.arm.after = snapshot();
+    R.arm.manipulability = v.S.manip && { w: v.S.manip.w, taskRows: v.S.manip.taskRows, axes: v.S.manip.axes };
+    await checkpoint('arm1');
+
+    // 3. The IK target dragged to (1.2, 0.5, 0): SolveIk seeded with the current q.
+    v.setIk(true);
+    await v.dragTarget([1.2, 0.5, 0]);
+    await settle();
+    R.ik = { goal: [1.2, 0.5, 0], result: v.S.ik, ...snapshot() };
+    v.setIk(false);
+
+    // 4. The BVH walk: register (cm -> m), PlayMotion, scrub to frame 30.
+    document.getElementById('bvh-scale').value = '0.01';
+    const breg = await v.loadSample('walk_cycle.bvh');
+    const m = v.S.motion;
+    R.bvh = {
+      id: breg.id,
+      nq: v.S.info.nq,
+      up: v.S.up,
+      frames: v.S.frames.length,
+      motion: m && {
+        skeletonId: m.skeletonId, clipFrames: m.clipFrames, count: m.count,
+        frameTime: m.frameTime, poseFrames: m.names.length, configs: !!m.configs,
+      },
+    };
+    if (m) {
+      const k = Math.min(30, m.count - 1);
+      await v.seekMotion(k);
+      await settle();
+      const ti = m.names.indexOf(v.S.tip);
+      const o = (k * m.names.length + ti) * m.poseSize;
+      R.bvh.seek = { frame: k, playMotionTip: m.poses.slice(o, o + 3), ...snapshot() };
+      R.bvh.manipulability = v.S.manip && { w: v.S.manip.w, taskRows: v.S.manip.taskRows };
+    }
+    v.setIk(true);
+    await checkpoint('bvh');
+    R.stats = { calls: v.stats.calls, byMethodMs: v.stats.byMethod };
+    R.ok = true;
+    publish();
+    document.title = 'selftest: done';
+  } catch (e) {
+    R.failure = String((e && e.stack) || e);
+    publish();
+    document.title = `selftest: failed: ${e && e.message}`;
+  }
+}
