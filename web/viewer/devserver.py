@@ -107,6 +107,7 @@ class Gateway:
 class Handler(http.server.BaseHTTPRequestHandler):
     server_version = "kinematics-viewer-devserver"
     protocol_version = "HTTP/1.1"
+    disable_nagle_algorithm = True  # headers and body are two writes: no 40 ms delayed-ACK stall
 
     def log_message(self, fmt, *args):
         if self.server.verbose:

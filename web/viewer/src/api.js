@@ -40,7 +40,7 @@ export function nums(list) {
   return (list || []).map((x) => num(x));
 }
 
-export const stats = { calls: 0, lastMs: 0, byMethod: {} };
+export const stats = { calls: 0, lastMs: 0, byMethod: {}, countByMethod: {} };
 
 export async function call(method, request = {}, { timeoutMs = 30000 } = {}) {
   const ctl = new AbortController();
@@ -65,6 +65,7 @@ export async function call(method, request = {}, { timeoutMs = 30000 } = {}) {
   stats.calls += 1;
   stats.lastMs = ms;
   stats.byMethod[method] = ms;
+  stats.countByMethod[method] = (stats.countByMethod[method] || 0) + 1;
   let body = {};
   try {
     body = text ? JSON.parse(text) : {};

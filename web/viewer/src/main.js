@@ -530,8 +530,8 @@ function applyJacobian(jac) {
   const rel = S.wMax > 0 ? m.w / S.wMax : 0;
   const color = new THREE.Color().setHSL(0.33 * rel, 0.85, 0.5);
   ellipsoid.material.color.copy(color);
-  // Semi-axes: the singular values of the position block, the largest seen drawn 0.15 extents.
-  const k = (0.15 * S.extent) / Math.max(S.sigmaMax, 1e-12);
+  // Semi-axes: the singular values of the position block, the largest seen drawn 0.22 extents.
+  const k = (0.22 * S.extent) / Math.max(S.sigmaMax, 1e-12);
   const floor = 0.004 * S.extent;
   const [a, b] = [m.directions[0], m.directions[1]];
   const ax = new THREE.Vector3(...a);
@@ -797,7 +797,7 @@ $('show-axes').addEventListener('change', () => {
 
 // The hooks the self-test (and a person at the console) can use.
 export const viewer = {
-  S, loadSample, loadSkeleton, setSlider, seekMotion, update, pageOf, stats,
+  S, call, loadSample, loadSkeleton, setSlider, seekMotion, update, pageOf, stats,
   // As if the target sphere were dragged to p (skeleton world coordinates).
   dragTarget: (p) => {
     target.position.set(p[0], p[1], p[2]);
@@ -816,6 +816,21 @@ export const viewer = {
   },
   rendered: () => { redraw(); return new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))); },
   canvasRect: () => renderer.domElement.getBoundingClientRect(),
+  targetPosition: () => [target.position.x, target.position.y, target.position.z],
+  // Page coordinates of the gizmo's X arrow (a point on its picker) and of its centre, with the
+  // arrow's size as TransformControls computes it (for a real mouse drag in the self-test).
+  gizmoHandle: () => {
+    const c = target.getWorldPosition(new THREE.Vector3());
+    const factor = c.distanceTo(camera.position) *
+      Math.min((1.9 * Math.tan((Math.PI * camera.fov) / 360)) / camera.zoom, 7);
+    const tip = c.clone().add(new THREE.Vector3(0.45 * factor * gizmo.size / 4, 0, 0));
+    const page = (v) => {
+      v.project(camera);
+      const r = renderer.domElement.getBoundingClientRect();
+      return [r.left + ((v.x + 1) / 2) * r.width, r.top + ((1 - v.y) / 2) * r.height];
+    };
+    return { center: page(c.clone()), handle: page(tip) };
+  },
   renderer,
 };
 window.kinematicsViewer = viewer;

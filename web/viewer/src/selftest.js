@@ -21,9 +21,9 @@ export async function runSelfTest(v, params) {
     await v.rendered();
   }
 
-  async function checkpoint(name) {
+  async function checkpoint(name, extra = {}) {
     await settle();
-    R.checkpoints.push({ name, rect: rectOf(v.canvasRect()) });
+    R.checkpoints.push({ name, rect: rectOf(v.canvasRect()), ...extra });
     publish();
     document.title = `selftest: checkpoint ${name}`;
     if (!pause) return;
@@ -67,6 +67,17 @@ export async function runSelfTest(v, params) {
     await v.dragTarget([1.2, 0.5, 0]);
     await settle();
     R.ik = { goal: [1.2, 0.5, 0], result: v.S.ik, ...snapshot() };
+
+    // 3b. With the driver (pause=1): a real mouse drag of the gizmo's X arrow (TransformControls
+    // -> SolveIk while dragging). Without it nothing moves and the driver checks nothing here.
+    if (pause) {
+      const solves = v.stats.countByMethod.SolveIk || 0;
+      const from = v.targetPosition();
+      await checkpoint('drag', v.gizmoHandle());
+      await settle();
+      R.drag = { from, to: v.targetPosition(), solves: (v.stats.countByMethod.SolveIk || 0) - solves,
+        result: v.S.ik, ...snapshot() };
+    }
     v.setIk(false);
 
     // 4. The BVH walk: register (cm -> m), PlayMotion, scrub to frame 30.
@@ -84,6 +95,15 @@ export async function runSelfTest(v, params) {
       },
     };
     if (m) {
+      // Play for a moment (the Play button, real time), then pause.
+      const play = document.getElementById('play');
+      const timeline = document.getElementById('timeline');
+      play.click();
+      const t = performance.now();
+      while (performance.now() - t < 5000 && Number(timeline.value) < 3) await sleep(20);
+      R.bvh.played = { frame: Number(timeline.value), ms: performance.now() - t, label: play.textContent };
+      play.click();
+      await settle();
       const k = Math.min(30, m.count - 1);
       await v.seekMotion(k);
       await settle();
@@ -93,8 +113,34 @@ export async function runSelfTest(v, params) {
       R.bvh.manipulability = v.S.manip && { w: v.S.manip.w, taskRows: v.S.manip.taskRows };
     }
     v.setIk(true);
+
+    // 5. With the driver: a file chosen in the file input (samples/two_arm.urdf).
+    if (pause) {
+      const before = v.S.id;
+      await checkpoint('upload');
+      for (let t = 0; t < 20000 && (v.S.id === before || !v.S.info || v.S.info.name !== 'two_arm'); t += 20) {
+        await sleep(20);
+      }
+      await settle();
+      R.upload = { id: v.S.id, name: v.S.info && v.S.info.name, nq: v.S.info && v.S.info.nq,
+        sliders: document.querySelectorAll('#joints input[type=range]').length,
+        frames: v.S.frames.length, tip: v.tipPosition(), tipFrame: v.S.tip };
+      // Back to the walk for the final picture.
+      await v.loadSample('walk_cycle.bvh');
+      await v.seekMotion(Math.min(30, v.S.motion.count - 1));
+      v.setIk(true);
+    }
     await checkpoint('bvh');
-    R.stats = { calls: v.stats.calls, byMethodMs: v.stats.byMethod };
+    // Round trips as the page sees them: 20 sequential ForwardKinematics calls.
+    const times = [];
+    for (let i = 0; i < 20; i++) {
+      const t = performance.now();
+      await v.call('ForwardKinematics', { skeletonId: R.arm.id, configurations: [0.1 * i, 0.3] });
+      times.push(performance.now() - t);
+    }
+    times.sort((a, b) => a - b);
+    R.fkRoundTripMs = { median: times[10], max: times[19] };
+    R.stats = { calls: v.stats.calls, byMethodMs: v.stats.byMethod, countByMethod: v.stats.countByMethod };
     R.ok = true;
     publish();
     document.title = 'selftest: done';

@@ -126,6 +126,23 @@ def near_colour(img, x, y, rgb, radius=3, tol=40):
     return False
 
 
+def drag_gizmo(cdp, where, pixels=70, steps=12):
+    """A left-button mouse drag from the gizmo's X arrow outward along it."""
+    hx, hy = where["handle"]
+    cx, cy = where["center"]
+    n = math.hypot(hx - cx, hy - cy) or 1.0
+    dx, dy = (hx - cx) / n * pixels, (hy - cy) / n * pixels
+    mouse = lambda kind, x, y, buttons: cdp.call(
+        "Input.dispatchMouseEvent", type=kind, x=x, y=y, button="left" if kind != "mouseMoved" or buttons else "none",
+        buttons=buttons, clickCount=1 if kind != "mouseMoved" else 0, pointerType="mouse")
+    mouse("mouseMoved", hx, hy, 0)
+    mouse("mousePressed", hx, hy, 1)
+    for k in range(1, steps + 1):
+        mouse("mouseMoved", hx + dx * k / steps, hy + dy * k / steps, 1)
+        time.sleep(0.03)
+    mouse("mouseReleased", hx + dx, hy + dy, 0)
+
+
 class Checks:
     def __init__(self):
         self.passed = 0
@@ -153,6 +170,9 @@ def main():
     ap.add_argument("--chromium", default=os.environ.get("CHROMIUM", "chromium"))
     ap.add_argument("--out_dir", default="")
     ap.add_argument("--timeout_s", type=float, default=45.0)
+    ap.add_argument("--upload", default=os.path.join(
+        os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))),
+        "samples", "two_arm.urdf"), help="the URDF chosen in the page's file input")
     ap.add_argument("--save_screenshot", default="", help="copy the final screenshot here")
     args = ap.parse_args()
 
@@ -190,6 +210,13 @@ def main():
                     shots[name] = png
                     with open(os.path.join(out_dir, "viewer-%s.png" % name), "wb") as f:
                         f.write(png)
+                    if name == "upload":
+                        root = cdp.call("DOM.getDocument")["root"]["nodeId"]
+                        node = cdp.call("DOM.querySelector", nodeId=root, selector="#file")["nodeId"]
+                        cdp.call("DOM.setFileInputFiles", nodeId=node, files=[args.upload])
+                    if name == "drag":
+                        drag_gizmo(cdp, json.loads(cdp.evaluate(
+                            "document.getElementById('selftest').textContent"))["checkpoints"][-1])
                     cdp.evaluate("window.__selftestResume = %s" % json.dumps(name))
             elif title in ("selftest: done",) or title.startswith("selftest: failed"):
                 break
@@ -272,6 +299,15 @@ def main():
     c.check(res.get("converged") is True and close(ik.get("tip"), [1.2, 0.5, 0.0], 1e-4),
             "IK target (1.2, 0.5, 0) reached, tip redrawn there", (res, ik.get("tip")))
 
+    drag = result.get("drag") or {}
+    dres = drag.get("result") or {}
+    dfrom, dto = drag.get("from"), drag.get("to")
+    c.check(dfrom and dto and dto[0] - dfrom[0] > 0.05 and abs(dto[1] - dfrom[1]) < 1e-9
+            and abs(dto[2] - dfrom[2]) < 1e-9, "mouse drag moved the IK target along +x", (dfrom, dto))
+    c.check(drag.get("solves", 0) >= 1 and dres.get("converged") is True
+            and close(drag.get("tip"), dto, 1e-4), "SolveIk ran while dragging; the tip followed",
+            (drag.get("solves"), dres, drag.get("tip")))
+
     bvh = result.get("bvh") or {}
     mo = bvh.get("motion") or {}
     c.check(bvh.get("up") == "y" and mo.get("clipFrames") == 61 and mo.get("count") == 61,
@@ -280,6 +316,12 @@ def main():
     seek = bvh.get("seek") or {}
     c.check(mo.get("configs") and close(seek.get("tip"), seek.get("playMotionTip"), 1e-9),
             "scrubbed frame 30: FK of the clip's configuration = PlayMotion's pose", seek)
+    played = bvh.get("played") or {}
+    c.check(played.get("frame", 0) >= 3 and played.get("label") == "Pause",
+            "Play advanced the timeline in real time", played)
+    up = result.get("upload") or {}
+    c.check(up.get("name") == "two_arm" and up.get("nq", 0) >= 2 and up.get("sliders") == up.get("nq")
+            and up.get("tip") is not None, "a URDF chosen in the file input was registered and drawn", up)
     png = shots.get("bvh")
     if c.check(png is not None, "screenshot at checkpoint bvh"):
         img, colours, frac = png_stats(png)
@@ -288,8 +330,9 @@ def main():
         if args.save_screenshot:
             shutil.copyfile(os.path.join(out_dir, "viewer-bvh.png"), args.save_screenshot)
 
-    print("self-test: %.1f s, %s requests; per-method last round trip (ms): %s" % (
-        time.time() - t0, (result.get("stats") or {}).get("calls"),
+    print("self-test: %.1f s, %s requests, page-side ForwardKinematics round trip %s ms; "
+          "per-method last round trip (ms): %s" % (
+        time.time() - t0, (result.get("stats") or {}).get("calls"), result.get("fkRoundTripMs"),
         json.dumps({k: round(v, 1) for k, v in ((result.get("stats") or {}).get("byMethodMs") or {}).items()})))
     shutil.rmtree(work if not args.out_dir else profile, ignore_errors=True)
     print("%d passed, %d failed" % (c.passed, c.failed))
