@@ -131,6 +131,14 @@ export async function runSelfTest(v, params) {
       v.setIk(true);
     }
     await checkpoint('bvh');
+    // An unknown id: the HTTP error contract as the page sees it (status, {code, message}).
+    try {
+      await v.call('GetSkeleton', { skeletonId: 'f'.repeat(64) });
+      R.notFound = { thrown: false };
+    } catch (e) {
+      R.notFound = { thrown: true, httpStatus: e.httpStatus, code: e.code, message: e.grpcMessage };
+    }
+
     // Round trips as the page sees them: 20 sequential ForwardKinematics calls.
     const times = [];
     for (let i = 0; i < 20; i++) {

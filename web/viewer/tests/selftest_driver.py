@@ -31,6 +31,8 @@ import sys
 import tempfile
 import time
 import signal
+import urllib.error
+import urllib.parse
 import urllib.request
 
 import websocket  # python3-websocket
@@ -143,6 +145,43 @@ def drag_gizmo(cdp, where, pixels=70, steps=12):
     mouse("mouseReleased", hx + dx, hy + dy, 0)
 
 
+def post(base, method, body, content_type="application/json"):
+    req = urllib.request.Request(urllib.parse.urljoin(base, "/v1/" + method), data=body,
+                                 headers={"Content-Type": content_type}, method="POST")
+    try:
+        with urllib.request.urlopen(req, timeout=10) as r:
+            return r.status, r.read()
+    except urllib.error.HTTPError as e:
+        return e.code, e.read()
+
+
+def http_contract(c, base):
+    """The HTTP/JSON port's contract, without a browser (the same for the stand-in and the server)."""
+    def as_json(b):
+        try:
+            return json.loads(b.decode("utf-8"))
+        except Exception:
+            return None
+    st, b = post(base, "GetServerInfo", b"{}")
+    j = as_json(b) or {}
+    c.check(st == 200 and "kinematics.v1" in (j.get("apiVersions") or j.get("api_versions") or []),
+            "HTTP: POST /v1/GetServerInfo {} -> 200 JSON", (st, b[:200]))
+    st, b = post(base, "ForwardKinematics", b'{"inlineSkeleton": {"urdf": "<robot"}, "configurations": [0]}')
+    j = as_json(b) or {}
+    c.check(st == 400 and j.get("code") == 3 and j.get("message"),
+            "HTTP: a bad skeleton -> 400 {code: 3 (INVALID_ARGUMENT), message}", (st, b[:200]))
+    st, b = post(base, "ForwardKinematics", b'{"configurations": [0], "noSuchField": 1}')
+    j = as_json(b) or {}
+    c.check(st == 400 and j.get("code") == 3, "HTTP: an unknown JSON field -> 400 {code: 3}", (st, b[:200]))
+    st, b = post(base, "ForwardKinematics", b'{not json')
+    j = as_json(b) or {}
+    c.check(st == 400 and j.get("code") == 3, "HTTP: a body that is not JSON -> 400 {code: 3}", (st, b[:200]))
+    st, b = post(base, "NoSuchMethod", b"{}")
+    j = as_json(b) or {}
+    c.check(st in (404, 501) and j.get("code") == 12,
+            "HTTP: an unknown method -> 404 or 501 {code: 12 (UNIMPLEMENTED)}", (st, b[:200]))
+
+
 class Checks:
     def __init__(self):
         self.passed = 0
@@ -192,6 +231,7 @@ def main():
     try:
         proc, port = start_chromium(args.chromium, profile, deadline)
         cdp = Cdp(page_ws(port, deadline), deadline)
+        print("chromium up at %.1f s" % (time.time() - t0), flush=True)
         cdp.call("Runtime.enable")
         cdp.call("Log.enable")
         cdp.call("Page.enable")
@@ -208,6 +248,7 @@ def main():
                 if name not in shots:
                     png = base64.b64decode(cdp.call("Page.captureScreenshot", format="png")["data"])
                     shots[name] = png
+                    print("checkpoint %s at %.1f s" % (name, time.time() - t0), flush=True)
                     with open(os.path.join(out_dir, "viewer-%s.png" % name), "wb") as f:
                         f.write(png)
                     if name == "upload":
@@ -251,15 +292,30 @@ def main():
     log_errors = [e["params"]["entry"] for e in events if e["method"] == "Log.entryAdded"
                   and e["params"]["entry"].get("level") == "error"]
     failed_requests = [e["params"] for e in events if e["method"] == "Network.loadingFailed"]
+    # The page's one deliberate error: GetSkeleton of an unknown id (404), logged by the browser.
+    expected = lambda url, status: url.endswith("/v1/GetSkeleton") and status == 404
     http_errors = [e["params"]["response"]["url"] + " " + str(e["params"]["response"]["status"])
                    for e in events if e["method"] == "Network.responseReceived"
-                   and e["params"]["response"]["status"] >= 400]
+                   and e["params"]["response"]["status"] >= 400
+                   and not expected(e["params"]["response"]["url"], e["params"]["response"]["status"])]
+    expected_404s = sum(1 for e in events if e["method"] == "Network.responseReceived"
+                        and expected(e["params"]["response"]["url"], e["params"]["response"]["status"]))
+    if expected_404s == 1:  # the browser logs "Failed to load resource: ... 404" for it
+        log_errors = [x for x in log_errors if not (
+            x.get("source") == "network" and str(x.get("url", "")).endswith("/v1/GetSkeleton")
+            and "404" in x.get("text", ""))]
     c.check(not result.get("errors"), "no uncaught error in the page", result.get("errors"))
     c.check(not exceptions, "no exception reported by DevTools", exceptions[:3])
     c.check(not console_errors, "no console error", console_errors[:3])
     c.check(not log_errors, "no error in the browser log", log_errors[:3])
     c.check(not failed_requests and not http_errors, "every request answered 2xx",
             (failed_requests[:3], http_errors[:3]))
+
+    nf = result.get("notFound") or {}
+    c.check(nf.get("thrown") and nf.get("httpStatus") == 404 and nf.get("code") == 5
+            and "is not registered" in (nf.get("message") or ""),
+            "unknown skeleton id: HTTP 404, {code: 5 (NOT_FOUND), message: '... is not registered ...'}", nf)
+    http_contract(c, args.url)
 
     l1 = l2 = 1.0
     def fk(t1, t2):
