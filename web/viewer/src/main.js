@@ -770,7 +770,7 @@ $('zero').addEventListener('click', () => {
   if (!S.info) return;
   stopPlayback();
   buildJoints();
-  refreshSliders();
+  buildSliders();
   requestUpdate();
 });
 $('tip').addEventListener('change', () => {

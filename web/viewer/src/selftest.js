@@ -13,7 +13,9 @@ function sleep(ms) {
 export async function runSelfTest(v, params) {
   const pause = params.get('pause') === '1';
   const out = document.getElementById('selftest');
-  const R = { ok: false, checkpoints: [], errors: window.__viewerErrors };
+  const R = { ok: false, checkpoints: [], errors: window.__viewerErrors, marks: {} };
+  const mark = (name) => { R.marks[name] = Math.round(performance.now()); };
+  mark('selftest');
   const publish = () => { out.textContent = JSON.stringify(R); };
 
   async function settle() {
@@ -42,6 +44,8 @@ export async function runSelfTest(v, params) {
     R.serverVersion = v.S.serverInfo && v.S.serverInfo.version;
 
     // 1. The planar 2-link arm: register, draw at q = 0.
+    await v.rendered();
+    mark('firstFrame');
     const reg = await v.loadSample('planar_2link.urdf');
     R.arm = {
       id: reg.id,
@@ -51,6 +55,7 @@ export async function runSelfTest(v, params) {
       sliders: document.querySelectorAll('#joints input[type=range]').length,
     };
     await settle();
+    mark('armLoaded');
     R.arm.before = snapshot();
     await checkpoint('arm0');
 
@@ -61,6 +66,14 @@ export async function runSelfTest(v, params) {
     R.arm.after = snapshot();
     R.arm.manipulability = v.S.manip && { w: v.S.manip.w, taskRows: v.S.manip.taskRows, axes: v.S.manip.axes };
     await checkpoint('arm1');
+
+    // 2b. The zero button, then the sliders again.
+    document.getElementById('zero').click();
+    await settle();
+    R.arm.zeroed = snapshot();
+    v.setSlider('theta1', 0.5);
+    v.setSlider('theta2', 0.3);
+    await settle();
 
     // 3. The IK target dragged to (1.2, 0.5, 0): SolveIk seeded with the current q.
     v.setIk(true);

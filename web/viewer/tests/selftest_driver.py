@@ -330,6 +330,9 @@ def main():
     c.check(close(after.get("q"), [0.5, 0.3], 1e-12), "sliders set q=(0.5,0.3)", after.get("q"))
     c.check(close(after.get("tip"), fk(0.5, 0.3), 1e-9), "drawn tip at q=(0.5,0.3) is FK's closed form",
             after.get("tip"))
+    zeroed = arm.get("zeroed") or {}
+    c.check(close(zeroed.get("q"), [0, 0], 0) and close(zeroed.get("tip"), fk(0, 0), 1e-9),
+            "zero button: q=(0,0), tip redrawn at (2, 0, 0)", zeroed)
     m = arm.get("manipulability") or {}
     c.check(m.get("taskRows") == 2 and abs(m.get("w", -1) - l1 * l2 * abs(math.sin(0.3))) < 1e-9,
             "manipulability = l1 l2 |sin t2| (2-D task)", m)
