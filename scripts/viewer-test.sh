@@ -38,6 +38,7 @@ work=$(mktemp -d /tmp/viewer-test.XXXXXX)
 dev_pid=""
 # shellcheck source=scripts/server-lib.sh
 source scripts/server-lib.sh
+# shellcheck disable=SC2317  # called by the EXIT trap
 cleanup() {
   if [ -n "$dev_pid" ] && kill -0 "$dev_pid" 2>/dev/null; then
     kill -TERM "$dev_pid" 2>/dev/null || true
@@ -76,10 +77,16 @@ if [ -z "$url" ]; then
 fi
 echo "viewer-test: viewer at $url"
 
-args=(--url="$url" --timeout_s=60 --chromium="${CHROMIUM:-chromium}")
-[ -n "${VIEWER_OUT:-}" ] && args+=(--out_dir="$VIEWER_OUT")
+out=${VIEWER_OUT:-$work/out}
+args=(--url="$url" --timeout_s=60 --chromium="${CHROMIUM:-chromium}" --out_dir="$out")
 [ -n "${VIEWER_SCREENSHOT:-}" ] && args+=(--save_screenshot="$VIEWER_SCREENSHOT")
 rc=0
 timeout -k 10 90 /usr/bin/python3 web/viewer/tests/selftest_driver.py "${args[@]}" || rc=$?
+if [ $rc -ne 0 ] && [ -z "${VIEWER_OUT:-}" ]; then
+  keep=$(mktemp -d /tmp/viewer-test-failed.XXXXXX)
+  cp -r "$out/." "$keep/" 2>/dev/null || true
+  cp "$work"/*.log "$keep/" 2>/dev/null || true
+  echo "viewer-test: screenshots, selftest.json and logs kept in $keep"
+fi
 echo "viewer-test: $(( $(date +%s) - t0 )) s, exit $rc"
 exit $rc

@@ -227,7 +227,7 @@ function frameView(points = null) {
   grid.position.y = Math.min(0, box.min.y);
   scene.add(grid);
   orbit.target.copy(center);
-  camera.position.copy(center).add(new THREE.Vector3(0.55, 0.75, 1.0).normalize().multiplyScalar(size * 1.25));
+  camera.position.copy(center).add(new THREE.Vector3(0.55, 0.75, 1.0).normalize().multiplyScalar(size * 1.7));
   camera.near = size / 200;
   camera.far = size * 200;
   camera.updateProjectionMatrix();
@@ -461,6 +461,7 @@ async function registerText(text, fileName) {
 export async function loadSample(name) {
   const resp = await fetch(`samples/${name}`);
   if (!resp.ok) throw new Error(`samples/${name}: HTTP ${resp.status}`);
+  if ([...$('sample').options].some((o) => o.value === name)) $('sample').value = name;
   return registerText(await resp.text(), name);
 }
 
@@ -530,8 +531,8 @@ function applyJacobian(jac) {
   const rel = S.wMax > 0 ? m.w / S.wMax : 0;
   const color = new THREE.Color().setHSL(0.33 * rel, 0.85, 0.5);
   ellipsoid.material.color.copy(color);
-  // Semi-axes: the singular values of the position block, the largest seen drawn 0.22 extents.
-  const k = (0.22 * S.extent) / Math.max(S.sigmaMax, 1e-12);
+  // Semi-axes: the singular values of the position block, the largest seen drawn 0.15 extents.
+  const k = (0.15 * S.extent) / Math.max(S.sigmaMax, 1e-12);
   const floor = 0.004 * S.extent;
   const [a, b] = [m.directions[0], m.directions[1]];
   const ax = new THREE.Vector3(...a);

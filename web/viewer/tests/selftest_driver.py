@@ -71,14 +71,14 @@ class Cdp:
         return r["result"].get("value")
 
 
-def start_chromium(binary, profile, deadline):
+def start_chromium(binary, profile, deadline, log_path):
     args = [binary, "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
             "--enable-unsafe-swiftshader", "--window-size=1280,800", "--hide-scrollbars",
             "--no-first-run", "--no-default-browser-check", "--disable-extensions",
             "--disable-background-networking", "--disable-component-update",
             "--remote-debugging-address=127.0.0.1", "--remote-debugging-port=0",
             "--user-data-dir=" + profile, "about:blank"]
-    log = open(os.path.join(profile, "..", "chromium.log"), "wb")
+    log = open(log_path, "wb")
     proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     port_file = os.path.join(profile, "DevToolsActivePort")
     while time.time() < deadline:
@@ -229,7 +229,8 @@ def main():
     shots = {}
     result = None
     try:
-        proc, port = start_chromium(args.chromium, profile, deadline)
+        proc, port = start_chromium(args.chromium, profile, deadline,
+                                    os.path.join(out_dir, "chromium.log"))
         cdp = Cdp(page_ws(port, deadline), deadline)
         print("chromium up at %.1f s" % (time.time() - t0), flush=True)
         cdp.call("Runtime.enable")
@@ -271,6 +272,10 @@ def main():
             cdp.call("Browser.close")
         except Exception:
             pass
+    except Exception as e:  # no browser, no page, a deadline: one failure, said plainly
+        c.check(False, "browser session", "%s: %s" % (type(e).__name__, e))
+        print("%d passed, %d failed" % (c.passed, c.failed))
+        return 1
     finally:
         if proc is not None:
             try:
@@ -278,6 +283,7 @@ def main():
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=10)
+        shutil.rmtree(profile, ignore_errors=True)
 
     c.check(title == "selftest: done", "page self-test finished", "title=%r failure=%s" % (
         title, (result or {}).get("failure")))
