@@ -275,6 +275,8 @@ def main():
     except Exception as e:  # no browser, no page, a deadline: one failure, said plainly
         c.check(False, "browser session", "%s: %s" % (type(e).__name__, e))
         print("%d passed, %d failed" % (c.passed, c.failed))
+        if not args.out_dir:
+            shutil.rmtree(work, ignore_errors=True)
         return 1
     finally:
         if proc is not None:
@@ -399,7 +401,7 @@ def main():
           "per-method last round trip (ms): %s" % (
         time.time() - t0, (result.get("stats") or {}).get("calls"), result.get("fkRoundTripMs"),
         json.dumps({k: round(v, 1) for k, v in ((result.get("stats") or {}).get("byMethodMs") or {}).items()})))
-    shutil.rmtree(work if not args.out_dir else profile, ignore_errors=True)
+    shutil.rmtree(work, ignore_errors=True)
     print("%d passed, %d failed" % (c.passed, c.failed))
     return 0 if c.failed == 0 else 1
 
