@@ -14,8 +14,8 @@
 #       kinematics-server --http_listen=127.0.0.1:0 --http_port_file=F (not implemented yet)
 # Env: KIN_SERVER_BIN (default build/bin/kinematics-server), CHROMIUM (default chromium),
 #      VIEWER_OUT (keep screenshots + selftest.json there), VIEWER_SCREENSHOT (copy the final
-#      screenshot there, e.g. docs/viewer.png), VIEWER_SKIP_DIST_CHECK=1 (no npm: skip the
-#      check that the committed web/viewer/dist matches its sources).
+#      screenshot there, e.g. docs/viewer.png), VIEWER_SKIP_DIST_CHECK=1 (skip npm: the check
+#      that the committed web/viewer/dist matches its sources, and the node unit tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REPO=$PWD
@@ -25,10 +25,12 @@ t0=$(date +%s)
 timeout 900 bash scripts/deps.sh only chromium python3-pil python3-websocket python3-grpcio \
   python3-grpc-tools python3-protobuf fonts-dejavu-core
 
-# The committed bundle must be what the sources build (esbuild's output is deterministic).
+# The committed bundle must be what the sources build (esbuild's output is deterministic); the
+# manipulability arithmetic against closed forms (node --test).
 if [ "${VIEWER_SKIP_DIST_CHECK:-0}" != 1 ]; then
   if command -v npm >/dev/null; then
-    (cd web/viewer && timeout 300 npm ci --no-audit --no-fund --loglevel=error && timeout 120 node build.mjs --check)
+    (cd web/viewer && timeout 300 npm ci --no-audit --no-fund --loglevel=error && timeout 120 node build.mjs --check \
+      && timeout 60 node --test tests/)
   else
     echo "viewer-test: no npm, the dist freshness check is skipped"
   fi
