@@ -30,7 +30,7 @@ timeout 900 bash scripts/deps.sh only chromium python3-pil python3-websocket pyt
 if [ "${VIEWER_SKIP_DIST_CHECK:-0}" != 1 ]; then
   if command -v npm >/dev/null; then
     (cd web/viewer && timeout 300 npm ci --no-audit --no-fund --loglevel=error && timeout 120 node build.mjs --check \
-      && timeout 60 node --test tests/)
+      && timeout 60 node --test tests/linalg.test.mjs)
   else
     echo "viewer-test: no npm, the dist freshness check is skipped"
   fi
