@@ -326,15 +326,17 @@ async function loadSkeleton(id, { up = 'auto' } = {}) {
   const fk = await call('ForwardKinematics', { skeletonId: S.id, configurations: S.q });
   const poses = nums(fk.poses);
   const ps = fk.poseSize || 7;
-  let extent = 0;
+  // Extent: the diagonal of the frame origins' bounding box (metres).
+  const lo = [Infinity, Infinity, Infinity];
+  const hi = [-Infinity, -Infinity, -Infinity];
   for (let k = 0; k < (fk.frames || []).length; k++) {
-    for (let m = 0; m < (fk.frames || []).length; m++) {
-      const dx = poses[k * ps] - poses[m * ps];
-      const dy = poses[k * ps + 1] - poses[m * ps + 1];
-      const dz = poses[k * ps + 2] - poses[m * ps + 2];
-      extent = Math.max(extent, Math.hypot(dx, dy, dz));
+    const o = ps === 16 ? [poses[k * ps + 3], poses[k * ps + 7], poses[k * ps + 11]] : poses.slice(k * ps, k * ps + 3);
+    for (let c = 0; c < 3; c++) {
+      lo[c] = Math.min(lo[c], o[c]);
+      hi[c] = Math.max(hi[c], o[c]);
     }
   }
+  const extent = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
   S.extent = extent > 1e-6 ? extent : 1;
   buildDrawing();
   buildSliders();
