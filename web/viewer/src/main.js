@@ -253,7 +253,10 @@ function animate(now) {
   if (S.playing && S.motion) {
     S.playT += dt;
     const k = Math.floor(S.playT / Math.max(1e-3, S.motion.frameTime)) % S.motion.count;
-    if (k !== Number($('timeline').value)) showMotionFrame(k);
+    if (k !== Number($('timeline').value)) {
+      showMotionFrame(k);
+      followClip(k);
+    }
   }
   if (needsRender) {
     needsRender = false;
@@ -498,7 +501,8 @@ async function runUpdates() {
         tip ? call('ComputeJacobian', { skeletonId: id, configuration: q, frame: tip }) : null,
       ]);
       if (id === S.id) {
-        applyPoses(fk.frames || [], nums(fk.poses), fk.poseSize || 7);
+        // While playing, the clip's own poses are drawn (an FK answer would lag a frame behind).
+        if (!S.playing) applyPoses(fk.frames || [], nums(fk.poses), fk.poseSize || 7);
         if (jac) applyJacobian(jac);
         status(`FK + Jacobian ${fmt(stats.lastMs, 1)} ms`);
       }
@@ -708,17 +712,23 @@ function placeTargetAtTip() {
   if (drawn && i !== undefined) target.position.copy(drawn.axes[i].position);
 }
 
+// The sliders, the IK seed and the Jacobian follow the clip's configuration of frame k (when the
+// server gave the configurations).
+function followClip(k) {
+  const m = S.motion;
+  if (!m || !m.configs) return false;
+  const nq = S.q.length;
+  S.q = m.configs.slice(k * nq, (k + 1) * nq);
+  refreshSliders();
+  requestUpdate();
+  return true;
+}
+
 // Paused on frame k: the sliders take the clip's configuration (when the server gave it).
 export async function seekMotion(k) {
   stopPlayback();
   showMotionFrame(k);
-  const m = S.motion;
-  if (m && m.configs) {
-    const nq = S.q.length;
-    S.q = m.configs.slice(k * nq, (k + 1) * nq);
-    refreshSliders();
-    await update();
-  }
+  if (followClip(k)) await updating;
 }
 
 function stopPlayback() {
