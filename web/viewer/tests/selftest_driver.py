@@ -74,7 +74,7 @@ class Cdp:
 def start_chromium(binary, profile, deadline, log_path):
     args = [binary, "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
             "--enable-unsafe-swiftshader", "--window-size=1280,800", "--hide-scrollbars",
-            "--no-first-run", "--no-default-browser-check", "--disable-extensions",
+            "--no-first-run", "--no-default-browser-check", "--disable-extensions", "--disable-dev-shm-usage",
             "--disable-background-networking", "--disable-component-update",
             "--remote-debugging-address=127.0.0.1", "--remote-debugging-port=0",
             "--user-data-dir=" + profile, "about:blank"]
