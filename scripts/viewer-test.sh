@@ -66,7 +66,8 @@ url=${VIEWER_URL:-}
 if [ -z "$url" ]; then
   if [ "${VIEWER_HTTP:-devserver}" = server ]; then
     kin_server_start "$KIN_SERVER_BIN" "$work" --log_errors=false \
-      --http_listen=127.0.0.1:0 --http_port_file="$work/http_port" || exit 1
+      --http_listen=127.0.0.1:0 --http_port_file="$work/http_port" \
+      --http_static_dir="$PWD/web/viewer/dist" || exit 1
     url="http://127.0.0.1:$(wait_port_file "$work/http_port" "$KIN_SERVER_PID" kinematics-server)/"
   else
     kin_server_start "$KIN_SERVER_BIN" "$work" --log_errors=false || exit 1

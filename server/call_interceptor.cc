@@ -63,8 +63,7 @@ std::string Metadata(const std::multimap<grpc::string_ref, grpc::string_ref>& md
 
 class CallObserver final : public grpc::experimental::Interceptor {
  public:
-  CallObserver(grpc::experimental::ServerRpcInfo* info, ServiceMetrics* metrics,
-               CallLogOptions log)
+  CallObserver(grpc::experimental::ServerRpcInfo* info, ServiceMetrics* metrics, CallLogOptions log)
       : info_(info), metrics_(metrics), log_(log), start_(absl::Now()) {
     if (metrics_ != nullptr) metrics_->CallStarted(info_->method(), TypeName(info_->type()));
   }

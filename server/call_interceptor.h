@@ -42,8 +42,7 @@ struct CallLogOptions {
 class CallObserverFactory final : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
   // `metrics` may be null (no metrics); it must outlive the server.
-  CallObserverFactory(ServiceMetrics* metrics, CallLogOptions log)
-      : metrics_(metrics), log_(log) {}
+  CallObserverFactory(ServiceMetrics* metrics, CallLogOptions log) : metrics_(metrics), log_(log) {}
   grpc::experimental::Interceptor* CreateServerInterceptor(
       grpc::experimental::ServerRpcInfo* info) override;
 

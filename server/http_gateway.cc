@@ -35,8 +35,8 @@ constexpr char kJson[] = "application/json";
 
 // The google.rpc.Status JSON of an error: {"code": N, "message": "...", "status": "NAME"}.
 std::string ErrorJson(grpc::StatusCode code, absl::string_view message) {
-  return absl::StrCat("{\"code\":", static_cast<int>(code), ",\"message\":\"",
-                      JsonEscape(message), "\",\"status\":\"",
+  return absl::StrCat("{\"code\":", static_cast<int>(code), ",\"message\":\"", JsonEscape(message),
+                      "\",\"status\":\"",
                       absl::StatusCodeToString(static_cast<absl::StatusCode>(code)), "\"}");
 }
 
@@ -56,8 +56,8 @@ absl::StatusOr<absl::Duration> TimeoutOf(const httplib::Request& req, absl::Dura
   } else if (req.has_param("timeout")) {
     const std::string value = req.get_param_value("timeout");
     if (!absl::ParseDuration(value, &timeout) || timeout <= absl::ZeroDuration()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "timeout=", Echo(value), " is not a positive duration (e.g. 250ms, 2s)"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("timeout=", Echo(value), " is not a positive duration (e.g. 250ms, 2s)"));
     }
   }
   return std::min(timeout, max);
@@ -127,7 +127,7 @@ void HttpGateway::Route() {
   http.set_payload_max_length(options_.max_body_bytes);
   // Nagle's algorithm would hold a small answer's body behind its headers for the client's
   // delayed ACK (~40 ms per call, measured with the viewer); accepted sockets inherit it.
-  http.set_socket_options([](httplib::socket_t sock) {
+  http.set_socket_options([](socket_t sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
     setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof(yes));
@@ -138,7 +138,8 @@ void HttpGateway::Route() {
       SetError(res, grpc::StatusCode::RESOURCE_EXHAUSTED,
                "the request body is larger than the server's --max_message_mb");
     } else if (res.status == 404) {
-      SetError(res, grpc::StatusCode::NOT_FOUND, absl::StrCat(Echo(req.path), " is not served here"));
+      SetError(res, grpc::StatusCode::NOT_FOUND,
+               absl::StrCat(Echo(req.path), " is not served here"));
     }
   });
   http.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
@@ -167,8 +168,9 @@ void HttpGateway::Route() {
     }
     if (method->client_streaming() || method->server_streaming()) {
       SetError(res, grpc::StatusCode::UNIMPLEMENTED,
-               absl::StrCat(name, " is a stream: call it over gRPC (the HTTP/JSON interface "
-                                  "serves the unary RPCs)"));
+               absl::StrCat(name,
+                            " is a stream: call it over gRPC (the HTTP/JSON interface "
+                            "serves the unary RPCs)"));
       return;
     }
     absl::StatusOr<absl::Duration> timeout =
@@ -199,7 +201,8 @@ void HttpGateway::Route() {
 
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() + absl::ToChronoMilliseconds(*timeout));
-    if (req.has_header(kRequestIdKey)) ctx.AddMetadata(kRequestIdKey, req.get_header_value(kRequestIdKey));
+    if (req.has_header(kRequestIdKey))
+      ctx.AddMetadata(kRequestIdKey, req.get_header_value(kRequestIdKey));
     if (req.has_header(kTraceparentKey)) {
       ctx.AddMetadata(kTraceparentKey, req.get_header_value(kTraceparentKey));
     }
@@ -221,7 +224,8 @@ void HttpGateway::Route() {
     std::vector<grpc::Slice> slices;
     std::string answer;
     if (response_buffer.Dump(&slices).ok()) {
-      for (const grpc::Slice& s : slices) answer.append(reinterpret_cast<const char*>(s.begin()), s.size());
+      for (const grpc::Slice& s : slices)
+        answer.append(reinterpret_cast<const char*>(s.begin()), s.size());
     }
     std::unique_ptr<pb::Message> response(
         pb::MessageFactory::generated_factory()->GetPrototype(method->output_type())->New());

@@ -22,10 +22,10 @@ namespace {
 
 // The canonical gRPC status code names (grpc/status.h order).
 constexpr std::array<const char*, 17> kCodeNames = {
-    "OK",        "CANCELLED",         "UNKNOWN",           "INVALID_ARGUMENT", "DEADLINE_EXCEEDED",
-    "NOT_FOUND", "ALREADY_EXISTS",    "PERMISSION_DENIED", "RESOURCE_EXHAUSTED",
-    "FAILED_PRECONDITION", "ABORTED", "OUT_OF_RANGE",      "UNIMPLEMENTED",    "INTERNAL",
-    "UNAVAILABLE", "DATA_LOSS",       "UNAUTHENTICATED"};
+    "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
+    "NOT_FOUND", "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
+    "ABORTED",   "OUT_OF_RANGE",   "UNIMPLEMENTED",     "INTERNAL",           "UNAVAILABLE",
+    "DATA_LOSS", "UNAUTHENTICATED"};
 
 // Latency buckets, seconds: 10 µs to 10 s, 1-2.5-5 per decade (fits FK at microseconds and a
 // whole-clip SolveMotion at seconds).
@@ -51,7 +51,8 @@ double ResidentBytes() {
 }
 
 prometheus::MetricFamily Family(const char* name, const char* help, prometheus::MetricType type,
-                                double value, std::vector<prometheus::ClientMetric::Label> labels = {}) {
+                                double value,
+                                std::vector<prometheus::ClientMetric::Label> labels = {}) {
   prometheus::ClientMetric metric;
   metric.label = std::move(labels);
   if (type == prometheus::MetricType::Counter) {
@@ -83,7 +84,8 @@ class StateCollector final : public prometheus::Collectable {
                          MetricType::Gauge, d(s.calls_in_flight)));
     out.push_back(Family("kin_cpu_queue_depth", "Calls waiting for a CPU worker (--max_queue).",
                          MetricType::Gauge, d(s.cpu_queue_depth)));
-    out.push_back(Family("kin_cpu_workers", "CPU worker threads alive (demoted long tasks included).",
+    out.push_back(Family("kin_cpu_workers",
+                         "CPU worker threads alive (demoted long tasks included).",
                          MetricType::Gauge, d(s.cpu_workers)));
     out.push_back(Family("kin_ik_sessions_open", "IkSession streams open (--max_sessions).",
                          MetricType::Gauge, d(s.ik_sessions_open)));
@@ -91,13 +93,15 @@ class StateCollector final : public prometheus::Collectable {
                          MetricType::Gauge, d(s.cache_entries)));
     out.push_back(Family("kin_cache_bytes", "Approximate memory of the cache (--max_cache_mb).",
                          MetricType::Gauge, d(s.cache_bytes)));
-    out.push_back(Family("kin_cache_hits_total", "Lookups (by id or by source) that found a skeleton.",
-                         MetricType::Counter, d(s.cache_hits)));
+    out.push_back(Family("kin_cache_hits_total",
+                         "Lookups (by id or by source) that found a skeleton.", MetricType::Counter,
+                         d(s.cache_hits)));
     out.push_back(Family("kin_cache_misses_total", "Lookups that found nothing.",
                          MetricType::Counter, d(s.cache_misses)));
     out.push_back(Family("kin_cache_compiles_total", "Skeletons compiled and inserted.",
                          MetricType::Counter, d(s.cache_compiles)));
-    out.push_back(Family("kin_cache_builds_total", "Models built from a source (one per distinct source).",
+    out.push_back(Family("kin_cache_builds_total",
+                         "Models built from a source (one per distinct source).",
                          MetricType::Counter, d(s.cache_builds)));
     out.push_back(Family("kin_cache_shared_builds_total",
                          "Registrations that waited for another call's build of the same source.",
@@ -155,7 +159,8 @@ ServiceMetrics::Method& ServiceMetrics::MethodFor(absl::string_view full_method,
     const size_t slash = path.rfind('/');
     const std::string service(slash == absl::string_view::npos ? "" : path.substr(0, slash));
     const std::string method(slash == absl::string_view::npos ? path : path.substr(slash + 1));
-    m->labels = {{"grpc_service", service}, {"grpc_method", method}, {"grpc_type", std::string(type)}};
+    m->labels = {
+        {"grpc_service", service}, {"grpc_method", method}, {"grpc_type", std::string(type)}};
     m->started = &started_->Add(m->labels);
     m->seconds = &handling_seconds_->Add(m->labels, LatencyBuckets());
   }

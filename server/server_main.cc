@@ -331,8 +331,8 @@ absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(const Options& options
   // One interceptor sees every call: per-RPC metrics, request ids, JSON access logs.
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> observers;
   observers.push_back(std::make_unique<kin::server::CallObserverFactory>(
-      metrics, kin::server::CallLogOptions{kin::server::GetLogFormat() ==
-                                           kin::server::LogFormat::kJson}));
+      metrics,
+      kin::server::CallLogOptions{kin::server::GetLogFormat() == kin::server::LogFormat::kJson}));
   builder.experimental().SetInterceptorCreators(std::move(observers));
   builder.AddListeningPort(listen, credentials.credentials, port);
   builder.RegisterService(service);
@@ -390,8 +390,9 @@ absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> StartHttp(
   http.host = listen.substr(0, colon);
   if (!absl::SimpleAtoi(listen.substr(colon + 1), &http.port) || http.port < 0 ||
       http.port > 65535 || http.host.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "--http_listen=", kin::Echo(absl::GetFlag(FLAGS_http_listen)), " is not PORT or HOST:PORT"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("--http_listen=", kin::Echo(absl::GetFlag(FLAGS_http_listen)),
+                     " is not PORT or HOST:PORT"));
   }
   if (!IsLoopbackAddress(listen) && !absl::GetFlag(FLAGS_plaintext)) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -405,9 +406,7 @@ absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> StartHttp(
   args.SetMaxReceiveMessageSize(static_cast<int>(options.service.max_message_bytes));
   args.SetMaxSendMessageSize(static_cast<int>(options.service.max_message_bytes));
   auto gateway = std::make_unique<kin::server::HttpGateway>(
-      server.InProcessChannel(args), metrics,
-      [] { return g_serving.load(); },
-      http);
+      server.InProcessChannel(args), metrics, [] { return g_serving.load(); }, http);
   absl::StatusOr<int> port = gateway->Start();
   if (!port.ok()) return port.status();
   const std::string port_file = absl::GetFlag(FLAGS_http_port_file);

@@ -60,7 +60,8 @@ double Sample(const std::string& text, const std::string& name_and_labels) {
   return -1;
 }
 
-constexpr char kTwoLink[] = R"({"urdf": "<robot name='h'><link name='b'/><link name='u'/><link name='t'/><joint name='j1' type='continuous'><parent link='b'/><child link='u'/><axis xyz='0 0 1'/></joint><joint name='j2' type='fixed'><parent link='u'/><child link='t'/><origin xyz='0.7 0 0'/></joint></robot>"})";
+constexpr char kTwoLink[] =
+    R"({"urdf": "<robot name='h'><link name='b'/><link name='u'/><link name='t'/><joint name='j1' type='continuous'><parent link='b'/><child link='u'/><axis xyz='0 0 1'/></joint><joint name='j2' type='fixed'><parent link='u'/><child link='t'/><origin xyz='0.7 0 0'/></joint></robot>"})";
 
 TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
   HttpServer s({"--preload_samples=false"});
@@ -82,7 +83,8 @@ TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
   ASSERT_TRUE(r) << "no answer from /metrics";
   ASSERT_EQ(r->status, 200);
   const std::string labels =
-      "grpc_code=\"%s\",grpc_method=\"ForwardKinematics\",grpc_service=\"kinematics.v1.Kinematics\","
+      "grpc_code=\"%s\",grpc_method=\"ForwardKinematics\",grpc_service=\"kinematics.v1."
+      "Kinematics\","
       "grpc_type=\"unary\"";
   const auto handled = [&](const char* code) {
     std::string l = labels;
@@ -91,8 +93,9 @@ TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
   };
   EXPECT_EQ(handled("OK"), 3) << r->body;
   EXPECT_EQ(handled("INVALID_ARGUMENT"), 1) << r->body;
-  EXPECT_EQ(Sample(r->body, "grpc_server_handling_seconds_count{grpc_method=\"ForwardKinematics\","
-                            "grpc_service=\"kinematics.v1.Kinematics\",grpc_type=\"unary\"}"),
+  EXPECT_EQ(Sample(r->body,
+                   "grpc_server_handling_seconds_count{grpc_method=\"ForwardKinematics\","
+                   "grpc_service=\"kinematics.v1.Kinematics\",grpc_type=\"unary\"}"),
             4)
       << r->body;
   EXPECT_EQ(Sample(r->body, "kin_cache_skeletons"), 1) << r->body;
@@ -104,9 +107,8 @@ TEST(HttpTest, JsonApiAnswersAsGrpcWithHttpStatusesForErrors) {
   HttpServer s({"--preload_samples=false"});
   ASSERT_TRUE(s.server->ok()) << s.server->log();
   httplib::Client http("127.0.0.1", s.http_port);
-  httplib::Result reg =
-      http.Post("/v1/RegisterSkeleton", absl::StrCat("{\"source\": ", kTwoLink, "}"),
-                "application/json");
+  httplib::Result reg = http.Post("/v1/RegisterSkeleton",
+                                  absl::StrCat("{\"source\": ", kTwoLink, "}"), "application/json");
   ASSERT_TRUE(reg);
   ASSERT_EQ(reg->status, 200) << reg->body;
   v1::RegisterSkeletonResponse registered;
@@ -116,10 +118,11 @@ TEST(HttpTest, JsonApiAnswersAsGrpcWithHttpStatusesForErrors) {
   ASSERT_EQ(id.size(), 64u) << reg->body;
 
   const double q = 0.6;
-  httplib::Result fk = http.Post(
-      "/v1/ForwardKinematics",
-      absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [", q, "], \"frames\": [\"t\"]}"),
-      "application/json");
+  httplib::Result fk =
+      http.Post("/v1/ForwardKinematics",
+                absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [", q,
+                             "], \"frames\": [\"t\"]}"),
+                "application/json");
   ASSERT_TRUE(fk);
   ASSERT_EQ(fk->status, 200) << fk->body;
   v1::ForwardKinematicsResponse poses;
@@ -129,19 +132,22 @@ TEST(HttpTest, JsonApiAnswersAsGrpcWithHttpStatusesForErrors) {
   EXPECT_NEAR(poses.poses(1), 0.7 * std::sin(q), 1e-12);
   EXPECT_TRUE(fk->has_header("x-request-id"));
 
-  // Wrong configuration size: INVALID_ARGUMENT -> 400 with the gRPC code in the body.
-  httplib::Result bad = http.Post(
-      "/v1/ForwardKinematics",
-      absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [1, 2, 3]}"),
-      "application/json");
+  // A configuration value that is not finite: INVALID_ARGUMENT (from the handler) -> 400 with
+  // the gRPC code in the body.
+  httplib::Result bad =
+      http.Post("/v1/ForwardKinematics",
+                absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [\"NaN\"]}"),
+                "application/json");
   ASSERT_TRUE(bad);
   EXPECT_EQ(bad->status, 400);
   EXPECT_TRUE(absl::StrContains(bad->body, "\"code\":3")) << bad->body;
   // Unknown id: 404; unknown field: 400 naming it; unknown method and a stream: 501.
-  httplib::Result missing = http.Post("/v1/GetSkeleton", "{\"skeleton_id\": \"00\"}", "application/json");
+  httplib::Result missing =
+      http.Post("/v1/GetSkeleton", "{\"skeleton_id\": \"00\"}", "application/json");
   ASSERT_TRUE(missing);
   EXPECT_EQ(missing->status, 404) << missing->body;
-  httplib::Result unknown_field = http.Post("/v1/GetSkeleton", "{\"skeletonn\": 1}", "application/json");
+  httplib::Result unknown_field =
+      http.Post("/v1/GetSkeleton", "{\"skeletonn\": 1}", "application/json");
   ASSERT_TRUE(unknown_field);
   EXPECT_EQ(unknown_field->status, 400);
   EXPECT_TRUE(absl::StrContains(unknown_field->body, "skeletonn")) << unknown_field->body;
@@ -156,7 +162,7 @@ TEST(HttpTest, JsonApiAnswersAsGrpcWithHttpStatusesForErrors) {
   httplib::Result timeout = http.Post("/v1/GetServerInfo?timeout=soon", "{}", "application/json");
   ASSERT_TRUE(timeout);
   EXPECT_EQ(timeout->status, 400);
-  EXPECT_TRUE(absl::StrContains(timeout->body, "timeout=soon")) << timeout->body;
+  EXPECT_TRUE(absl::StrContains(timeout->body, "timeout='soon'")) << timeout->body;
   httplib::Result health = http.Get("/healthz");
   ASSERT_TRUE(health);
   EXPECT_EQ(health->status, 200);
