@@ -37,6 +37,7 @@ add_library(kin_lib
   kinematics/interpolation.cc
   kinematics/motion.cc
   kinematics/motion_ik.cc
+  kinematics/motion_root.cc
   kinematics/motion_retarget.cc
   kinematics/urdf.cc
   kinematics/urdf_scan.cc
