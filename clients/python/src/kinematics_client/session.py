@@ -69,17 +69,20 @@ class IkSession:
         self.drained = 0
         self._requests.put(pb.IkSessionRequest(open=open_msg))
         _open_sessions.add(self)
+        first = self._receive("the server ended the session before answering `open`")
+        self.info = Skeleton.from_info(first.opened)
+
+    def _receive(self, ended_early: str) -> Any:
+        """The next answer of the stream; an error or an early end finishes the session and
+        raises KinematicsError (`ended_early` says what was missing)."""
         try:
-            first = next(self._call)
+            return next(self._call)
         except grpc.RpcError as e:
             self._finish()
             raise KinematicsError.from_rpc_error(e, "IkSession") from None
         except StopIteration:
             self._finish()
-            raise KinematicsError(grpc.StatusCode.INTERNAL,
-                                  "the server ended the session before answering `open`",
-                                  "IkSession") from None
-        self.info = Skeleton.from_info(first.opened)
+            raise KinematicsError(grpc.StatusCode.INTERNAL, ended_early, "IkSession") from None
 
     # -- steps ------------------------------------------------------------------------------
 
@@ -108,16 +111,7 @@ class IkSession:
         step sent has been read. An error ends the session (KinematicsError)."""
         if self.pending == 0 or self._closed:
             raise StopIteration
-        try:
-            r = next(self._call)
-        except grpc.RpcError as e:
-            self._finish()
-            raise KinematicsError.from_rpc_error(e, "IkSession") from None
-        except StopIteration:
-            self._finish()
-            raise KinematicsError(grpc.StatusCode.INTERNAL,
-                                  "the server ended the session with %d steps unanswered"
-                                  % self.pending, "IkSession") from None
+        r = self._receive("the server ended the session with %d steps unanswered" % self.pending)
         self.pending -= 1
         return IkSolution.from_result(r.result, r.sequence)
 
