@@ -3,10 +3,13 @@
 
 #include "server/call_interceptor.h"
 
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/message.h>
 #include <grpcpp/grpcpp.h>
 
 #include <random>
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
@@ -61,6 +64,7 @@ std::string Metadata(const std::multimap<grpc::string_ref, grpc::string_ref>& md
   return it == md.end() ? "" : std::string(it->second.data(), it->second.size());
 }
 
+
 class CallObserver final : public grpc::experimental::Interceptor {
  public:
   CallObserver(grpc::experimental::ServerRpcInfo* info, ServiceMetrics* metrics, CallLogOptions log)
@@ -83,6 +87,14 @@ class CallObserver final : public grpc::experimental::Interceptor {
       if (md != nullptr) md->emplace(kRequestIdKey, request_id_);
     }
     if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_STATUS)) {
+      auto* trailers = methods->GetSendTrailingMetadata();
+      if (trailers != nullptr) {
+        auto it = trailers->find(kSkeletonIdTrailer);
+        if (it != trailers->end()) {
+          skeleton_id_ = std::move(it->second);
+          trailers->erase(it);
+        }
+      }
       Finished(methods->GetSendStatus());
     }
     methods->Proceed();
@@ -105,6 +117,7 @@ class CallObserver final : public grpc::experimental::Interceptor {
         .Num("latency_ms", absl::ToDoubleMilliseconds(latency))
         .Str("peer", forwarded_for_.empty() ? info_->server_context()->peer() : forwarded_for_)
         .Str("request_id", request_id_);
+    if (!skeleton_id_.empty()) line.Str("skeleton_id", skeleton_id_);
     if (!trace_id_.empty()) line.Str("trace_id", trace_id_);
     if (!status.ok()) line.Str("msg", status.error_message());
     line.Write();
@@ -118,6 +131,7 @@ class CallObserver final : public grpc::experimental::Interceptor {
   ServiceMetrics* const metrics_;
   const CallLogOptions log_;
   const absl::Time start_;
+  std::string skeleton_id_;
   std::string request_id_;
   std::string trace_id_;
   std::string forwarded_for_;
@@ -134,6 +148,27 @@ std::string TraceIdOf(absl::string_view traceparent) {
     return "";
   }
   return std::string(parts[1]);
+}
+
+std::string SkeletonIdIn(const google::protobuf::Message& m, int depth) {
+  const google::protobuf::Reflection* reflection = m.GetReflection();
+  std::vector<const google::protobuf::FieldDescriptor*> fields;
+  reflection->ListFields(m, &fields);
+  for (const google::protobuf::FieldDescriptor* f : fields) {
+    if (f->name() == "skeleton_id" && !f->is_repeated() &&
+        f->type() == google::protobuf::FieldDescriptor::TYPE_STRING) {
+      std::string id = reflection->GetString(m, f);
+      if (!id.empty()) return id;
+    }
+  }
+  if (depth == 0) return "";
+  for (const google::protobuf::FieldDescriptor* f : fields) {
+    if (f->type() == google::protobuf::FieldDescriptor::TYPE_MESSAGE && !f->is_repeated()) {
+      std::string id = SkeletonIdIn(reflection->GetMessage(m, f), depth - 1);
+      if (!id.empty()) return id;
+    }
+  }
+  return "";
 }
 
 std::string RequestIdFrom(absl::string_view given) {

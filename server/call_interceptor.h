@@ -15,6 +15,8 @@
 
 #include <string>
 
+#include <google/protobuf/message.h>
+
 #include "absl/strings/string_view.h"
 #include "server/metrics.h"
 
@@ -25,6 +27,14 @@ inline constexpr char kRequestIdKey[] = "x-request-id";
 inline constexpr char kTraceparentKey[] = "traceparent";
 // Set by the HTTP gateway on the calls it forwards: the HTTP client's address.
 inline constexpr char kForwardedForKey[] = "x-forwarded-for";
+// Trailing metadata the service sets (ServiceOptions::annotate_skeleton_id) for the access log:
+// the skeleton the call was about. The interceptor removes it: it never reaches the caller.
+inline constexpr char kSkeletonIdTrailer[] = "kin-internal-skeleton-id";
+
+// SkeletonIdIn: the first non-empty string field named skeleton_id set in `message`, or in a
+// message field of it set `depth` levels down (requests name it at the top or in their
+// `skeleton` oneof; answers in `info`); empty when none.
+std::string SkeletonIdIn(const google::protobuf::Message& message, int depth);
 
 // TraceIdOf: the trace id (32 lowercase hex digits, not all zero) of a W3C traceparent value
 // "00-<trace id>-<parent id>-<flags>"; "" when the value is not one.

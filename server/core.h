@@ -60,6 +60,10 @@ struct ServiceOptions {
   // of 7) run inline.
   int inline_max_values = 128;
   bool log_errors = true;  // one stderr line per failed call
+  // Each unary call tells the call interceptor (for the JSON access log) which skeleton it was
+  // about, through the trailing metadata key kSkeletonIdTrailer, which the interceptor removes
+  // before the answer leaves. Off: no cost.
+  bool annotate_skeleton_id = false;
   // What GetServerInfo reports beyond the limits above (the server's main() fills them from
   // its flags; the service itself does not use them).
   struct Reported {

@@ -204,6 +204,7 @@ absl::StatusOr<Options> ParseOptions() {
   // In JSON, the call interceptor logs every call (failures with their message).
   options.log_errors = absl::GetFlag(FLAGS_log_errors) &&
                        kin::server::GetLogFormat() == kin::server::LogFormat::kText;
+  options.annotate_skeleton_id = kin::server::GetLogFormat() == kin::server::LogFormat::kJson;
   options.testing_register_stall =
       absl::Milliseconds(std::max(0, absl::GetFlag(FLAGS_testing_stall_register_ms)));
   o.offload = absl::GetFlag(FLAGS_offload);

@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "kinematics/text.h"
+#include "server/call_interceptor.h"
 #include "server/log.h"
 #include "server/status_mapping.h"
 #include "server/tsan_annotations.h"
@@ -58,10 +59,16 @@ bool KinematicsService::WaitIdle(absl::Duration timeout) const {
 template <typename Req, typename Resp>
 class KinematicsService::UnaryCall final : public grpc::ServerUnaryReactor {
  public:
-  explicit UnaryCall(Raw* raw_response) : raw_response_(raw_response) {}
+  UnaryCall(grpc::CallbackServerContext* ctx, Raw* raw_response, bool annotate)
+      : ctx_(ctx), raw_response_(raw_response), annotate_(annotate) {}
 
   // Serializes the response when `status` is OK, then finishes the call.
   void Complete(absl::Status status) {
+    if (annotate_) {
+      std::string id = SkeletonIdIn(request, 1);
+      if (id.empty() && status.ok()) id = SkeletonIdIn(response, 1);
+      if (!id.empty()) ctx_->AddTrailingMetadata(kSkeletonIdTrailer, id);
+    }
     if (status.ok()) status = SerializeRaw(response, raw_response_);
     HandOff(this);
     Finish(ToGrpcStatus(status));
@@ -75,7 +82,9 @@ class KinematicsService::UnaryCall final : public grpc::ServerUnaryReactor {
   Resp response;
 
  private:
+  grpc::CallbackServerContext* const ctx_;
   Raw* raw_response_;
+  const bool annotate_;
 };
 
 namespace {
@@ -97,7 +106,7 @@ template <typename Req, typename Resp, typename Heavy>
 grpc::ServerUnaryReactor* KinematicsService::Dispatch(
     grpc::CallbackServerContext* ctx, const char* method, const Raw* raw, Raw* raw_response,
     absl::Status (KinematicsCore::*handler)(const Req&, Resp*, const CallContext&), Heavy heavy) {
-  auto* call = new UnaryCall<Req, Resp>(raw_response);
+  auto* call = new UnaryCall<Req, Resp>(ctx, raw_response, core_.options().annotate_skeleton_id);
   if (draining_.load()) {
     call->Complete(ShuttingDown());
     return call;

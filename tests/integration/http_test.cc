@@ -13,6 +13,7 @@
 #include <httplib.h>
 
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -31,43 +32,21 @@ namespace {
 namespace v1 = ::kinematics::v1;
 using testing::ServerProcess;
 
-// A server with its HTTP port on a free loopback port; the port read from --http_port_file.
-struct HttpServer {
-  explicit HttpServer(std::vector<std::string> flags) {
-    flags.push_back("--http_listen=127.0.0.1:0");
-    flags.push_back(absl::StrCat("--http_port_file=", dir.path(), "/http_port"));
-    server = std::make_unique<ServerProcess>(flags);
-    if (server->ok()) {
-      (void)absl::SimpleAtoi(
-          absl::StripAsciiWhitespace(testing::ReadFileOrEmpty(dir.path() + "/http_port")),
-          &http_port);
-    }
-  }
-  testing::TempDir dir;
-  std::unique_ptr<ServerProcess> server;
-  int http_port = 0;
-};
-
-// The value of the sample `name{labels}` in a Prometheus text exposition; -1 when absent.
-double Sample(const std::string& text, const std::string& name_and_labels) {
-  for (absl::string_view line : absl::StrSplit(text, '\n')) {
-    if (absl::StartsWith(line, name_and_labels + " ")) {
-      double v = -1;
-      (void)absl::SimpleAtod(line.substr(name_and_labels.size() + 1), &v);
-      return v;
-    }
-  }
-  return -1;
+// A server with its HTTP port on a free loopback port.
+std::unique_ptr<ServerProcess> HttpServer(std::vector<std::string> flags) {
+  testing::ServerOptions options = testing::WithFlags(std::move(flags));
+  options.http = true;
+  return std::make_unique<ServerProcess>(options);
 }
 
 constexpr char kTwoLink[] =
     R"({"urdf": "<robot name='h'><link name='b'/><link name='u'/><link name='t'/><joint name='j1' type='continuous'><parent link='b'/><child link='u'/><axis xyz='0 0 1'/></joint><joint name='j2' type='fixed'><parent link='u'/><child link='t'/><origin xyz='0.7 0 0'/></joint></robot>"})";
 
 TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
-  HttpServer s({"--preload_samples=false"});
-  ASSERT_TRUE(s.server->ok()) << s.server->log();
-  ASSERT_GT(s.http_port, 0) << s.server->log();
-  client::KinematicsClient client(s.server->address());
+  auto s = HttpServer({"--preload_samples=false"});
+  ASSERT_TRUE(s->ok()) << s->log();
+  ASSERT_GT(s->http_port(), 0) << s->log();
+  client::KinematicsClient client(s->address());
   v1::SkeletonSource source;
   source.set_urdf(testing::ReadFileOrEmpty(KIN_SAMPLES_DIR "/planar_2link.urdf"));
   absl::StatusOr<v1::RegisterSkeletonResponse> reg = client.Register(source);
@@ -78,7 +57,7 @@ TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
   EXPECT_EQ(client.ForwardKinematics(reg->info().skeleton_id(), {0.1, 0.2, 0.3}).status().code(),
             absl::StatusCode::kInvalidArgument);
 
-  httplib::Client http("127.0.0.1", s.http_port);
+  httplib::Client http("127.0.0.1", s->http_port());
   httplib::Result r = http.Get("/metrics");
   ASSERT_TRUE(r) << "no answer from /metrics";
   ASSERT_EQ(r->status, 200);
@@ -89,24 +68,24 @@ TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
   const auto handled = [&](const char* code) {
     std::string l = labels;
     l.replace(l.find("%s"), 2, code);
-    return Sample(r->body, absl::StrCat("grpc_server_handled_total{", l, "}"));
+    return testing::PrometheusSample(r->body, absl::StrCat("grpc_server_handled_total{", l, "}"));
   };
   EXPECT_EQ(handled("OK"), 3) << r->body;
   EXPECT_EQ(handled("INVALID_ARGUMENT"), 1) << r->body;
-  EXPECT_EQ(Sample(r->body,
+  EXPECT_EQ(testing::PrometheusSample(r->body,
                    "grpc_server_handling_seconds_count{grpc_method=\"ForwardKinematics\","
                    "grpc_service=\"kinematics.v1.Kinematics\",grpc_type=\"unary\"}"),
             4)
       << r->body;
-  EXPECT_EQ(Sample(r->body, "kin_cache_skeletons"), 1) << r->body;
-  EXPECT_GT(Sample(r->body, "kin_process_resident_memory_bytes"), 1e6) << r->body;
+  EXPECT_EQ(testing::PrometheusSample(r->body, "kin_cache_skeletons"), 1) << r->body;
+  EXPECT_GT(testing::PrometheusSample(r->body, "kin_process_resident_memory_bytes"), 1e6) << r->body;
   EXPECT_TRUE(absl::StrContains(r->body, "kin_build_info{version=\"")) << r->body;
 }
 
 TEST(HttpTest, JsonApiAnswersAsGrpcWithHttpStatusesForErrors) {
-  HttpServer s({"--preload_samples=false"});
-  ASSERT_TRUE(s.server->ok()) << s.server->log();
-  httplib::Client http("127.0.0.1", s.http_port);
+  auto s = HttpServer({"--preload_samples=false"});
+  ASSERT_TRUE(s->ok()) << s->log();
+  httplib::Client http("127.0.0.1", s->http_port());
   httplib::Result reg = http.Post("/v1/RegisterSkeleton",
                                   absl::StrCat("{\"source\": ", kTwoLink, "}"), "application/json");
   ASSERT_TRUE(reg);
@@ -169,9 +148,9 @@ TEST(HttpTest, JsonApiAnswersAsGrpcWithHttpStatusesForErrors) {
 }
 
 TEST(HttpTest, JsonLogsOneObjectPerLineWithRequestIdAndTraceId) {
-  HttpServer s({"--preload_samples=false", "--log_format=json"});
-  ASSERT_TRUE(s.server->ok()) << s.server->log();
-  httplib::Client http("127.0.0.1", s.http_port);
+  auto s = HttpServer({"--preload_samples=false", "--log_format=json"});
+  ASSERT_TRUE(s->ok()) << s->log();
+  httplib::Client http("127.0.0.1", s->http_port());
   httplib::Headers headers = {
       {"x-request-id", "req-42"},
       {"traceparent", "00-4bf92f3577b34da6a3ce929d0e0e4736-00f067aa0ba902b7-01"}};
@@ -179,9 +158,40 @@ TEST(HttpTest, JsonLogsOneObjectPerLineWithRequestIdAndTraceId) {
   ASSERT_TRUE(info);
   ASSERT_EQ(info->status, 200) << info->body;
   EXPECT_EQ(info->get_header_value("x-request-id"), "req-42");
-  s.server->Stop();
+  // The skeleton a call was about: from the answer (RegisterSkeleton), the request (an FK, an
+  // unknown id refused).
+  httplib::Result reg = http.Post("/v1/RegisterSkeleton",
+                                  absl::StrCat("{\"source\": ", kTwoLink, "}"), "application/json");
+  ASSERT_TRUE(reg);
+  ASSERT_EQ(reg->status, 200) << reg->body;
+  v1::RegisterSkeletonResponse registered;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(reg->body, &registered).ok());
+  const std::string id = registered.info().skeleton_id();
+  httplib::Result fk = http.Post(
+      "/v1/ForwardKinematics",
+      absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [0.3]}"),
+      "application/json");
+  ASSERT_TRUE(fk);
+  ASSERT_EQ(fk->status, 200) << fk->body;
+  {
+    // The service's note to the access log never reaches a gRPC caller.
+    auto stub = v1::Kinematics::NewStub(
+        grpc::CreateChannel(s->address(), grpc::InsecureChannelCredentials()));
+    grpc::ClientContext ctx;
+    v1::GetSkeletonRequest req;
+    req.set_skeleton_id(id);
+    v1::GetSkeletonResponse resp;
+    ASSERT_TRUE(stub->GetSkeleton(&ctx, req, &resp).ok());
+    EXPECT_EQ(ctx.GetServerTrailingMetadata().count("kin-internal-skeleton-id"), 0u);
+  }
+  httplib::Result unknown =
+      http.Post("/v1/GetSkeleton", "{\"skeleton_id\": \"00ff\"}", "application/json");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404) << unknown->body;
+  s->Stop();
+  std::map<std::string, std::string> skeleton_of;  // rpc -> skeleton_id of its log line
   bool found = false;
-  for (absl::string_view line : absl::StrSplit(s.server->log(), '\n', absl::SkipEmpty())) {
+  for (absl::string_view line : absl::StrSplit(s->log(), '\n', absl::SkipEmpty())) {
     google::protobuf::Struct parsed;
     ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(std::string(line), &parsed).ok())
         << "not a JSON object: " << line;
@@ -194,9 +204,16 @@ TEST(HttpTest, JsonLogsOneObjectPerLineWithRequestIdAndTraceId) {
       EXPECT_EQ(f.at("trace_id").string_value(), "4bf92f3577b34da6a3ce929d0e0e4736") << line;
       EXPECT_TRUE(absl::StartsWith(f.at("peer").string_value(), "http:127.0.0.1:")) << line;
       EXPECT_GE(f.at("latency_ms").number_value(), 0) << line;
+      EXPECT_EQ(f.count("skeleton_id"), 0) << line;  // a call about no skeleton names none
+    }
+    if (f.count("rpc") && f.count("skeleton_id")) {
+      skeleton_of[f.at("rpc").string_value()] = f.at("skeleton_id").string_value();
     }
   }
-  EXPECT_TRUE(found) << s.server->log();
+  EXPECT_TRUE(found) << s->log();
+  EXPECT_EQ(skeleton_of["kinematics.v1.Kinematics/RegisterSkeleton"], id) << s->log();
+  EXPECT_EQ(skeleton_of["kinematics.v1.Kinematics/ForwardKinematics"], id) << s->log();
+  EXPECT_EQ(skeleton_of["kinematics.v1.Kinematics/GetSkeleton"], "00ff") << s->log();
 }
 
 }  // namespace

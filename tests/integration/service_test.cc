@@ -932,7 +932,10 @@ TEST(ServiceLimitsTest, FullCpuQueueAnswersResourceExhausted) {
 }
 
 TEST(ServiceShutdownTest, CallsInFlightCompleteOnSigterm) {
-  ServerProcess server({"--grace_period_ms=10000", "--max_ik_timeout_ms=5000"});
+  testing::ServerOptions options =
+      testing::WithFlags({"--grace_period_ms=10000", "--max_ik_timeout_ms=5000"});
+  options.http = true;  // /metrics tells when all four calls have reached the server
+  ServerProcess server(options);
   ASSERT_TRUE(server.ok());
   KinematicsClient client(server.address());
   auto reg = client.RegisterSkeleton(ToProto(samples::Iiwa14Dh()));
@@ -952,7 +955,18 @@ TEST(ServiceShutdownTest, CallsInFlightCompleteOnSigterm) {
       if (r.ok() && r->results(0).stop_reason() == v1::STOP_REASON_DEADLINE) ++ok;
     });
   }
-  absl::SleepFor(absl::Milliseconds(300));
+  // SIGTERM once the server has started all four (a call still on its way when the server
+  // stops accepting is refused, rightly: it was not in flight). Bounded: 30 s.
+  const std::string started =
+      "grpc_server_started_total{grpc_method=\"SolveIk\",grpc_service=\"kinematics.v1."
+      "Kinematics\",grpc_type=\"unary\"}";
+  double calls_started = 0;
+  for (int i = 0; i < 300 && calls_started < 4; ++i) {
+    absl::SleepFor(absl::Milliseconds(100));
+    calls_started =
+        testing::PrometheusSample(testing::HttpGetOrEmpty(server.http_port(), "/metrics"), started);
+  }
+  EXPECT_EQ(calls_started, 4);  // (not ASSERT: the threads are joined below)
   const absl::Time stop = absl::Now();
   server.Signal(SIGTERM);
   for (std::thread& c : calls) c.join();

@@ -7,5 +7,6 @@ target_compile_definitions(kin_test_support PRIVATE
   KIN_SERVER_BINARY="$<TARGET_FILE:kinematics-server>"
   KIN_CLI_BINARY="$<TARGET_FILE:kinematics-cli>"
   KIN_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")
-target_link_libraries(kin_test_support PUBLIC kin_client absl::strings absl::time GTest::gtest)
+target_link_libraries(kin_test_support PUBLIC kin_client absl::strings absl::time GTest::gtest
+                      PRIVATE PkgConfig::KIN_HTTPLIB)
 add_dependencies(kin_test_support kinematics-server kinematics-cli)

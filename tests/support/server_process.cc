@@ -13,7 +13,9 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <httplib.h>
 
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -41,8 +43,10 @@ ServerProcess::ServerProcess(ServerOptions options) {
   static int counter = 0;
   const std::string stem = absl::StrCat("/tmp/kin-server-", getpid(), "-", ++counter);
   port_file_ = stem + ".port";
+  http_port_file_ = stem + ".http_port";
   log_file_ = stem + ".log";
   ::unlink(port_file_.c_str());
+  ::unlink(http_port_file_.c_str());
   std::vector<std::string> args = {ServerBinary(),
                                    absl::StrCat("--listen=127.0.0.1:", options.port),
                                    "--port_file=" + port_file_};
@@ -50,6 +54,10 @@ ServerProcess::ServerProcess(ServerOptions options) {
   // Under ThreadSanitizer sending an answer takes longer than the default 20 ms IK margin.
   args.push_back("--ik_deadline_margin_ms=300");
 #endif
+  if (options.http) {
+    args.push_back("--http_listen=127.0.0.1:0");
+    args.push_back("--http_port_file=" + http_port_file_);
+  }
   args.insert(args.end(), options.flags.begin(), options.flags.end());
   pid_ = fork();
   if (pid_ == 0) {
@@ -106,6 +114,11 @@ ServerProcess::ServerProcess(ServerOptions options) {
     }
     if (!serving) return;
   }
+  if (options.http) {
+    // The server writes the HTTP port file before the gRPC one; an empty read is a failure.
+    std::ifstream in(http_port_file_);
+    if (!(in >> http_port_)) return;
+  }
   port_ = port;
 }
 
@@ -131,6 +144,7 @@ ServerProcess::~ServerProcess() {
     Wait();
   }
   ::unlink(port_file_.c_str());
+  ::unlink(http_port_file_.c_str());
   ::unlink(log_file_.c_str());
 }
 
@@ -223,6 +237,25 @@ void StopSharedServer(ServerProcess*& server) {
   EXPECT_EQ(server->Stop(), 0) << server->log();
   delete server;
   server = nullptr;
+}
+
+std::string HttpGetOrEmpty(int port, const std::string& path) {
+  httplib::Client http("127.0.0.1", port);
+  http.set_connection_timeout(5);
+  http.set_read_timeout(10);
+  httplib::Result r = http.Get(path);
+  return r && r->status == 200 ? r->body : std::string();
+}
+
+double PrometheusSample(const std::string& text, const std::string& name_and_labels) {
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    if (absl::StartsWith(line, name_and_labels + " ")) {
+      double v = -1;
+      if (!absl::SimpleAtod(line.substr(name_and_labels.size() + 1), &v)) return -1;
+      return v;
+    }
+  }
+  return -1;
 }
 
 }  // namespace kin::testing

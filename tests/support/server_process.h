@@ -42,6 +42,8 @@ struct ServerOptions {
   // once the server is SERVING, so the probe is a second check.
   std::shared_ptr<grpc::ChannelCredentials> probe_credentials;
   bool probe_health = true;
+  // Also open the HTTP port (--http_listen on a free loopback port); read with http_port().
+  bool http = false;
   absl::Duration start_timeout = absl::Seconds(30);
 };
 
@@ -66,6 +68,8 @@ class ServerProcess {
   bool ok() const { return port_ > 0; }
   int port() const { return port_; }
   std::string address() const;
+  // The HTTP port (ServerOptions::http), 0 when off or not yet written.
+  int http_port() const { return http_port_; }
   pid_t pid() const { return pid_; }
   // Sends `signal` without waiting.
   void Signal(int signal);
@@ -88,6 +92,8 @@ class ServerProcess {
   pid_t pid_ = -1;
   int port_ = 0;
   std::string port_file_;
+  std::string http_port_file_;
+  int http_port_ = 0;
   std::string log_file_;
   bool exited_ = false;
   int status_ = 0;
@@ -98,6 +104,13 @@ class ServerProcess {
 // (the suite's tests then fail on a null server); Stop expects a clean exit and resets it.
 ServerProcess* StartSharedServer(std::vector<std::string> flags);
 void StopSharedServer(ServerProcess*& server);
+
+// The body of GET `path` on 127.0.0.1:`port` (HTTP/1.1), empty unless the answer is 200.
+std::string HttpGetOrEmpty(int port, const std::string& path);
+
+// The value of the sample `name{labels}` (written exactly as the exposition writes it) in a
+// Prometheus text exposition; -1 when absent.
+double PrometheusSample(const std::string& text, const std::string& name_and_labels);
 
 }  // namespace kin::testing
 
