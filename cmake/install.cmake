@@ -68,6 +68,10 @@ if(KIN_BUILD_SERVICE)
   install(TARGETS kinematics-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT cli)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/docker/skeletons/
           DESTINATION ${CMAKE_INSTALL_DATADIR}/kinematics/samples COMPONENT server)
+  # The browser viewer (web/viewer/dist is built with npm and committed): what
+  # --http_static_dir=auto serves at / on the HTTP port.
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/viewer/dist/
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/kinematics/viewer COMPONENT server)
   # The unit names the installed binary and samples under the prefix of the install itself
   # (`cmake --install --prefix P`, or /usr when CPack builds the .deb), so it is written at
   # install time; it goes to PREFIX/lib/systemd/system (/usr/lib/systemd/system on Debian).

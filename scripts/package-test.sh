@@ -26,6 +26,7 @@ fail() { echo "package-test: FAIL: $*" >&2; exit 1; }
 
 [ -f "$BUILD/build.ninja" ] || fail "no build in $BUILD (run scripts/test.sh first)"
 bash scripts/deps.sh serve
+bash scripts/deps.sh only curl
 ninja -C "$BUILD" kin_lib kin_client kinematics-server kinematics-cli >/dev/null
 TMP=$(mktemp -d)
 container=""
@@ -46,7 +47,8 @@ for f in bin/kinematics-server bin/kinematics-cli include/kinematics/version.h \
          include/kinematics/proto/kinematics/v1/kinematics.pb.h \
          share/kinematics/proto/kinematics/v1/kinematics.proto \
          lib/cmake/kinematics/kinematicsConfig.cmake lib/pkgconfig/kinematics.pc \
-         lib/libkinematics.a lib/libkinematics_client.a lib/systemd/system/kinematics-server.service; do
+         lib/libkinematics.a lib/libkinematics_client.a lib/systemd/system/kinematics-server.service \
+         share/kinematics/viewer/index.html share/kinematics/viewer/viewer.js; do
   [ -e "$PREFIX/$f" ] || fail "cmake --install left no $f"
 done
 if grep -l "$REPO" "$PREFIX"/lib/cmake/kinematics/*.cmake "$PREFIX/lib/pkgconfig/kinematics.pc"; then
@@ -69,9 +71,16 @@ say "examples/consumer built against the prefix (CMake) and library_only.cc with
 "$TMP/consumer/library_only"
 "$TMP/library_only_pc"
 kin_server_start "$PREFIX/bin/kinematics-server" "$TMP" --preload_samples=false \
+  --http_listen=127.0.0.1:0 --http_port_file="$TMP/http_port" \
   || fail "the installed server did not start"
 timeout 60 "$TMP/consumer/consumer" "127.0.0.1:$KIN_SERVER_PORT"
+# --http_static_dir=auto: the installed server serves the installed viewer at /.
+grep -q "the viewer at / (from $PREFIX/bin/../share/kinematics/viewer)" "$TMP/server.log" \
+  || { cat "$TMP/server.log"; fail "the installed server does not serve the installed viewer"; }
+cmp -s <(curl -sf --max-time 10 "http://127.0.0.1:$(cat "$TMP/http_port")/") \
+  "$PREFIX/share/kinematics/viewer/index.html" || fail "GET / is not the installed viewer's index.html"
 kin_server_stop
+say "the installed server answers the consumer and serves the installed viewer at /"
 
 # ---- 4. Debian packages ------------------------------------------------------------------------
 DEBS=$REPO/$BUILD/packages

@@ -4,7 +4,9 @@
 # build/), and runs kinematics-server in the foreground on 127.0.0.1:50051 with the built-in
 # sample skeletons preloaded (the lecture's 2- and 3-link arms, UR5 and iiwa14 from their DH
 # parameters) plus the shared UR5 and Panda URDFs when ../shared/models is there. Ctrl-C stops
-# it cleanly. Extra arguments are passed to the server (e.g. --listen=0.0.0.0:50051).
+# it cleanly. The HTTP port is on 127.0.0.1:8080 (KIN_HTTP=PORT to move it, KIN_HTTP= for none):
+# /metrics, POST /v1/<Method> (JSON) and the viewer at /. Extra arguments are passed to the
+# server (e.g. --listen=0.0.0.0:50051).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh serve
@@ -27,5 +29,10 @@ if [ ${#preload[@]} -gt 0 ]; then
   skeleton_flag=("--skeleton=$(IFS=,; echo "${preload[*]}")")
 fi
 
-echo "serve.sh: starting kinematics-server; its ready line ends with a CLI call to paste in another shell (binaries in $BUILD/bin). Ctrl-C stops it."
-exec "$BUILD/bin/kinematics-server" "${skeleton_flag[@]}" "$@"
+# The HTTP port (metrics, JSON API, the viewer at /) on loopback; KIN_HTTP= (empty) turns it off.
+http=${KIN_HTTP-8080}
+http_flag=()
+[ -n "$http" ] && http_flag=("--http_listen=$http")
+
+echo "serve.sh: starting kinematics-server; its ready line ends with a CLI call to paste in another shell (binaries in $BUILD/bin)${http:+; the viewer: http://127.0.0.1:$http/}. Ctrl-C stops it."
+exec "$BUILD/bin/kinematics-server" "${skeleton_flag[@]}" "${http_flag[@]}" "$@"

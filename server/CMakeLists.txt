@@ -45,3 +45,6 @@ add_executable(kinematics-server server_main.cc)
 target_link_libraries(kinematics-server PRIVATE kin_server kin_skeleton_file gRPC::grpc++_reflection
                       gRPC::grpcpp_channelz
                       absl::flags absl::flags_parse absl::flags_usage absl::flags_config)
+# --http_static_dir=auto falls back to the source tree's viewer for a binary run from the build.
+target_compile_definitions(kinematics-server PRIVATE
+                           KIN_SOURCE_VIEWER_DIR="${PROJECT_SOURCE_DIR}/web/viewer/dist")

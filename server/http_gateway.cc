@@ -21,6 +21,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/numbers.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "kinematics/text.h"
 #include "server/call_interceptor.h"
@@ -45,7 +46,8 @@ void SetError(httplib::Response& res, grpc::StatusCode code, absl::string_view m
   res.set_content(ErrorJson(code, message), kJson);
 }
 
-// The call's timeout: grpc-timeout header, else ?timeout=, else `fallback`; capped at `max`.
+// The call's timeout: grpc-timeout header, else ?timeout= or a timeout header (an absl
+// duration: 250ms, 2s), else `fallback`; capped at `max`.
 absl::StatusOr<absl::Duration> TimeoutOf(const httplib::Request& req, absl::Duration fallback,
                                          absl::Duration max) {
   absl::Duration timeout = fallback;
@@ -53,8 +55,9 @@ absl::StatusOr<absl::Duration> TimeoutOf(const httplib::Request& req, absl::Dura
     absl::StatusOr<absl::Duration> t = ParseGrpcTimeout(req.get_header_value("grpc-timeout"));
     if (!t.ok()) return t.status();
     timeout = *t;
-  } else if (req.has_param("timeout")) {
-    const std::string value = req.get_param_value("timeout");
+  } else if (req.has_param("timeout") || req.has_header("timeout")) {
+    const std::string value =
+        req.has_param("timeout") ? req.get_param_value("timeout") : req.get_header_value("timeout");
     if (!absl::ParseDuration(value, &timeout) || timeout <= absl::ZeroDuration()) {
       return absl::InvalidArgumentError(
           absl::StrCat("timeout=", Echo(value), " is not a positive duration (e.g. 250ms, 2s)"));
@@ -132,9 +135,21 @@ void HttpGateway::Route() {
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
     setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof(yes));
   });
+  http.set_logger([this](const httplib::Request&, const httplib::Response& res) {
+    if (metrics_ != nullptr) metrics_->HttpAnswered(res.status);
+  });
   http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
-    if (res.status == 413) {
+    if (res.status == 413 &&
+        absl::StartsWith(req.get_header_value("Content-Type"), "application/x-www-form")) {
+      // cpp-httplib caps form bodies at 8 KiB whatever the limit (curl -d sends this type).
+      res.status = 415;
+      res.set_content(ErrorJson(grpc::StatusCode::INVALID_ARGUMENT,
+                                "the body is sent as a form (Content-Type: "
+                                "application/x-www-form-urlencoded): send it as "
+                                "Content-Type: application/json"),
+                      kJson);
+    } else if (res.status == 413) {
       SetError(res, grpc::StatusCode::RESOURCE_EXHAUSTED,
                "the request body is larger than the server's --max_message_mb");
     } else if (res.status == 404) {
@@ -154,7 +169,15 @@ void HttpGateway::Route() {
     res.status = serving ? 200 : 503;
     res.set_content(serving ? "SERVING\n" : "NOT_SERVING\n", "text/plain");
   });
-  http.Post(R"(/v1/([A-Za-z]+))", [this](const httplib::Request& req, httplib::Response& res) {
+  http.Get(R"(/v1/([^/]+))", [](const httplib::Request& req, httplib::Response& res) {
+    res.status = 405;
+    res.set_header("Allow", "POST");
+    res.set_content(ErrorJson(grpc::StatusCode::UNIMPLEMENTED,
+                              absl::StrCat("GET ", Echo(req.path),
+                                           ": the JSON API takes POST with the request as JSON")),
+                    kJson);
+  });
+  http.Post(R"(/v1/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string name = req.matches[1];
     const pb::ServiceDescriptor* service =
         pb::DescriptorPool::generated_pool()->FindServiceByName(kService);
@@ -200,7 +223,9 @@ void HttpGateway::Route() {
     grpc::ByteBuffer response_buffer;
 
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + absl::ToChronoMilliseconds(*timeout));
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                         absl::ToChronoNanoseconds(*timeout)));
     if (req.has_header(kRequestIdKey))
       ctx.AddMetadata(kRequestIdKey, req.get_header_value(kRequestIdKey));
     if (req.has_header(kTraceparentKey)) {

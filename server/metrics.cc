@@ -144,6 +144,10 @@ ServiceMetrics::ServiceMetrics(absl::string_view version, ServerStateSource stat
                    .Name("kin_ik_solves_total")
                    .Help("IK solves (SolveIk problems, session steps), by stop reason.")
                    .Register(*registry_);
+  http_answers_ = &prometheus::BuildCounter()
+                       .Name("kin_http_responses_total")
+                       .Help("Answers of the HTTP port, by HTTP status code.")
+                       .Register(*registry_);
 }
 
 ServiceMetrics::~ServiceMetrics() = default;
@@ -191,6 +195,10 @@ void ServiceMetrics::CallHandled(absl::string_view full_method, absl::string_vie
 
 void ServiceMetrics::IkStopped(absl::string_view reason) {
   ik_stops_->Add({{"stop_reason", absl::AsciiStrToLower(reason)}}).Increment();
+}
+
+void ServiceMetrics::HttpAnswered(int status) {
+  http_answers_->Add({{"code", std::to_string(status)}}).Increment();
 }
 
 std::string ServiceMetrics::Scrape() const {

@@ -65,6 +65,9 @@ class ServiceMetrics {
   // An IK solve stopped for `reason` (the StopReason enum's name without its prefix, e.g.
   // "CONVERGED").
   void IkStopped(absl::string_view reason);
+  // The HTTP port answered a request with `status` (JSON API, /metrics, /healthz, files):
+  // counts what never became a gRPC call too (bad JSON, unknown paths, oversized bodies).
+  void HttpAnswered(int status);
 
   // The text exposition of every metric (content type "text/plain; version=0.0.4").
   std::string Scrape() const;
@@ -79,6 +82,7 @@ class ServiceMetrics {
   prometheus::Family<prometheus::Counter>* handled_;
   prometheus::Family<prometheus::Histogram>* handling_seconds_;
   prometheus::Family<prometheus::Counter>* ik_stops_;
+  prometheus::Family<prometheus::Counter>* http_answers_;
   // Per method, created on first use (the label values are fixed per method).
   mutable std::mutex mu_;
   absl::flat_hash_map<std::string, std::unique_ptr<Method>> methods_;

@@ -110,8 +110,10 @@ ABSL_FLAG(std::string, http_listen, "",
           "The HTTP port (metrics, JSON API, viewer): PORT (on 127.0.0.1) or HOST:PORT; empty: "
           "off. A reachable address needs --plaintext (no TLS on this port).");
 ABSL_FLAG(std::string, http_port_file, "", "Write the HTTP port bound to this file.");
-ABSL_FLAG(std::string, http_static_dir, "",
-          "Static files served at / on the HTTP port (the viewer); empty: none.");
+ABSL_FLAG(std::string, http_static_dir, "auto",
+          "Static files served at / on the HTTP port (the viewer): a directory; auto: the "
+          "viewer installed with the server (PREFIX/share/kinematics/viewer, or the source "
+          "tree's web/viewer/dist for a build-tree binary) when present; none: no files.");
 ABSL_FLAG(bool, channelz, false,
           "Serve grpc.channelz.v1.Channelz (connection and call statistics) on the gRPC port.");
 ABSL_FLAG(int, testing_stall_register_ms, 0,
@@ -378,6 +380,38 @@ absl::Status SetLogFormatFromFlag() {
   return absl::OkStatus();
 }
 
+// StaticDir: the directory --http_static_dir names ("" for none). `auto` looks for the viewer
+// beside the binary: installed (BIN/../share/kinematics/viewer), then in the source tree the
+// binary was built from (KIN_SOURCE_VIEWER_DIR), and is "" when neither holds an index.html.
+// kInvalidArgument for a named directory without an index.html.
+absl::StatusOr<std::string> StaticDir() {
+  const std::string flag = absl::GetFlag(FLAGS_http_static_dir);
+  const auto has_index = [](const std::string& dir) {
+    return ::access((dir + "/index.html").c_str(), R_OK) == 0;
+  };
+  if (flag == "none" || flag.empty()) return std::string();
+  if (flag != "auto") {
+    if (!has_index(flag)) {
+      return absl::InvalidArgumentError(absl::StrCat("--http_static_dir=", kin::Echo(flag),
+                                                     " has no readable index.html"));
+    }
+    return flag;
+  }
+  std::vector<std::string> candidates;
+  char exe[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+  if (n > 0) {
+    std::string bin(exe, static_cast<size_t>(n));
+    bin.resize(bin.rfind('/'));
+    candidates.push_back(bin + "/../share/kinematics/viewer");
+  }
+  candidates.push_back(KIN_SOURCE_VIEWER_DIR);
+  for (const std::string& dir : candidates) {
+    if (has_index(dir)) return dir;
+  }
+  return std::string();
+}
+
 // StartHttp: the HTTP gateway of --http_listen (null when the flag is empty), forwarding to
 // `server` through its in-process channel. kInvalidArgument for an address that does not parse
 // or is reachable without --plaintext; kUnavailable when it cannot listen.
@@ -401,7 +435,9 @@ absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> StartHttp(
         " is reachable from other machines and the HTTP port has no TLS: pass --plaintext to "
         "serve it anyway (behind a TLS-terminating proxy), or listen on 127.0.0.1"));
   }
-  http.static_dir = absl::GetFlag(FLAGS_http_static_dir);
+  absl::StatusOr<std::string> static_dir = StaticDir();
+  if (!static_dir.ok()) return static_dir.status();
+  http.static_dir = *std::move(static_dir);
   http.max_body_bytes = options.service.max_message_bytes;
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(static_cast<int>(options.service.max_message_bytes));
@@ -417,7 +453,8 @@ absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> StartHttp(
     std::rename(tmp.c_str(), port_file.c_str());
   }
   LogLine(absl::StrCat("HTTP on ", http.host, ":", *port, ": /metrics, /healthz, POST /v1/<Method>",
-                       http.static_dir.empty() ? "" : ", the viewer at /"));
+                       http.static_dir.empty() ? "" : ", the viewer at / (from ",
+                       http.static_dir, ")"));
   return gateway;
 }
 
