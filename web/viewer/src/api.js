@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
-// The kinematics service over HTTP: POST /v1/<Method> on the page's own origin, the request as
-// protobuf JSON, the answer as protobuf JSON; an error is a non-2xx status with {code, message}
-// (code: the gRPC status code). Answers are normalized to lowerCamelCase keys so that servers
-// printing proto field names (snake_case) and canonical ones (lowerCamelCase) read the same.
+// The kinematics service over HTTP: POST v1/<Method> relative to the page (/v1/<Method> when the
+// page is served at /, /PREFIX/v1/<Method> behind a proxy at /PREFIX/), the request as protobuf
+// JSON, the answer as protobuf JSON; an error is a non-2xx status with {code, message} (code: the
+// gRPC status code). Answers are normalized to lowerCamelCase keys so that servers printing proto
+// field names (snake_case) and canonical ones (lowerCamelCase) read the same.
 
 export class ApiError extends Error {
   constructor(method, httpStatus, code, message) {
@@ -49,7 +50,8 @@ export async function call(method, request = {}, { timeoutMs = 30000 } = {}) {
   let resp;
   let text;
   try {
-    resp = await fetch(`/v1/${method}`, {
+    // Relative: the API is on the page's own origin, under the same path prefix as the page.
+    resp = await fetch(`v1/${method}`, {
       method: 'POST',
       headers: { 'Content-Type': 'application/json' },
       body: JSON.stringify(request),

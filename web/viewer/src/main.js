@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Kinematics viewer: draws a registered skeleton from ForwardKinematics, drives it with joint
 // sliders, an IK target gizmo (SolveIk), BVH playback (PlayMotion) and shows the tip's
-// manipulability (ComputeJacobian). Every server call is POST /v1/<Method> on the page's origin.
+// manipulability (ComputeJacobian). Every server call is POST v1/<Method>, relative to the page.
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
@@ -294,39 +294,56 @@ function fmt(x, d = 3) {
 // Skeleton loading
 // ---------------------------------------------------------------------------------------------
 
-async function loadSkeleton(id, { up = 'auto' } = {}) {
-  const g = await call('GetSkeleton', { skeletonId: id });
-  stopPlayback();
-  S.motion = null;
-  updateMotionUi();
-  const info = g.info || {};
-  S.id = info.skeletonId || id;
-  S.info = info;
-  S.frames = ((g.skeleton && g.skeleton.frames) || []).map((f) => ({ name: f.name, parent: f.parent || '' }));
-  S.index = new Map(S.frames.map((f, i) => [f.name, i]));
-  S.origins = S.frames.map(() => [0, 0, 0]);
-  const bvhLike = S.frames.some((f) => f.name.includes(':'));
-  setUp(up === 'auto' ? (bvhLike ? 'y' : 'z') : up);
-  $('skel-id').value = S.id;
-  buildJoints();
-  // Tip: the last leaf in the server's order (the deepest end of the last chain).
-  const hasChild = new Set(S.frames.map((f) => f.parent));
-  const leaves = S.frames.filter((f) => !hasChild.has(f.name));
-  const tipSelect = $('tip');
-  tipSelect.innerHTML = '';
-  for (const f of S.frames) {
-    const o = document.createElement('option');
-    o.value = f.name;
-    o.textContent = f.name;
-    tipSelect.appendChild(o);
+// Loads are generations: every load (a registered id, a sample, a chosen file) takes the next
+// number, and each of its asynchronous steps goes on only while that number is still the current
+// one (`isCurrent`), so that a slower, older load (or its clip) never rebuilds the page after a
+// newer one. A load reads everything it needs first and then commits the skeleton in one
+// synchronous step (state, drawing, sliders, tip list), so the page is never half old, half new.
+let loadGen = 0;
+const loadsInFlight = new Set();
+
+// Thrown (and ignored by the controls) when a newer load took over.
+export class Superseded extends Error {
+  constructor() {
+    super('superseded by a newer load');
+    this.name = 'Superseded';
   }
-  S.tip = leaves.length ? leaves[leaves.length - 1].name : (S.frames.at(-1) || {}).name || '';
-  tipSelect.value = S.tip;
-  S.wMax = 0;
-  S.sigmaMax = 0;
-  S.taskRank = new Map();
+}
+
+// Starts a new load generation: playback stops at once (the clip belongs to the old skeleton),
+// in-flight IK targets are dropped. Returns a check that throws Superseded once a newer load began.
+function beginLoad() {
+  const gen = ++loadGen;
+  stopPlayback();
+  ikGoal = null;
+  return () => {
+    if (gen !== loadGen) throw new Superseded();
+  };
+}
+
+// Runs fn(check) as the current load, tracked so that waitIdle() waits for it.
+function trackLoad(fn) {
+  const check = beginLoad();
+  const p = (async () => fn(check))();
+  const tracked = p.catch(() => {}).finally(() => loadsInFlight.delete(tracked));
+  loadsInFlight.add(tracked);
+  return p;
+}
+
+export function loadSkeleton(id, { up = 'auto' } = {}) {
+  return trackLoad((check) => loadSkeletonIn(check, id, { up }));
+}
+
+async function loadSkeletonIn(check, id, { up = 'auto' } = {}) {
+  const g = await call('GetSkeleton', { skeletonId: id });
+  check();
+  const info = g.info || {};
+  const sid = info.skeletonId || id;
+  const frames = ((g.skeleton && g.skeleton.frames) || []).map((f) => ({ name: f.name, parent: f.parent || '' }));
+  const { q, joints } = jointsOf(info);
   // Rest pose first (for the extent), then the drawing at the current configuration.
-  const fk = await call('ForwardKinematics', { skeletonId: S.id, configurations: S.q });
+  const fk = await call('ForwardKinematics', { skeletonId: sid, configurations: q });
+  check();
   const poses = nums(fk.poses);
   const ps = fk.poseSize || 7;
   // Extent: the diagonal of the frame origins' bounding box (metres).
@@ -340,21 +357,58 @@ async function loadSkeleton(id, { up = 'auto' } = {}) {
     }
   }
   const extent = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+
+  // Commit: from here to the end of this block nothing awaits.
+  stopPlayback();
+  S.motion = null;
+  updateMotionUi();
+  S.id = sid;
+  S.info = info;
+  S.frames = frames;
+  S.index = new Map(frames.map((f, i) => [f.name, i]));
+  S.origins = frames.map(() => [0, 0, 0]);
+  S.q = q;
+  S.joints = joints;
+  S.manip = null;
+  S.ik = null;
+  $('ik-status').textContent = '';
+  $('manip').textContent = '';
+  const bvhLike = frames.some((f) => f.name.includes(':'));
+  setUp(up === 'auto' ? (bvhLike ? 'y' : 'z') : up);
+  $('skel-id').value = S.id;
+  // Tip: the last leaf in the server's order (the deepest end of the last chain).
+  const hasChild = new Set(frames.map((f) => f.parent));
+  const leaves = frames.filter((f) => !hasChild.has(f.name));
+  const tipSelect = $('tip');
+  tipSelect.innerHTML = '';
+  for (const f of frames) {
+    const o = document.createElement('option');
+    o.value = f.name;
+    o.textContent = f.name;
+    tipSelect.appendChild(o);
+  }
+  S.tip = leaves.length ? leaves[leaves.length - 1].name : (frames.at(-1) || {}).name || '';
+  tipSelect.value = S.tip;
+  S.wMax = 0;
+  S.sigmaMax = 0;
+  S.taskRank = new Map();
   S.extent = extent > 1e-6 ? extent : 1;
   buildDrawing();
   buildSliders();
   applyPoses(fk.frames || [], poses, ps);
   frameView();
   $('skel-info').textContent =
-    `${info.name || '(unnamed)'}: ${S.frames.length} frames, nq ${info.nq || 0}, nv ${info.nv || 0}, ` +
+    `${info.name || '(unnamed)'}: ${frames.length} frames, nq ${info.nq || 0}, nv ${info.nv || 0}, ` +
     `up +${S.up}, id ${S.id.slice(0, 12)}…`;
   setIk($('ik-on').checked);
+  // End of the commit.
   await update();
+  check();
   status(`loaded ${info.name || S.id}`);
 }
 
-function buildJoints() {
-  const info = S.info;
+// The joints of a SkeletonInfo and the configuration every slider starts from (0 within limits).
+function jointsOf(info) {
   const names = info.jointNames || [];
   const types = info.jointTypes || [];
   const qIndex = info.jointQIndex || [];
@@ -363,20 +417,21 @@ function buildJoints() {
   const upper = nums(info.upper);
   const continuous = info.jointContinuous || [];
   const nq = info.nq || 0;
-  S.q = new Array(nq).fill(0);
-  S.joints = names.map((name, j) => {
+  const q = new Array(nq).fill(0);
+  const joints = names.map((name, j) => {
     const type = jointType(types[j]);
     const qi = qIndex[j] ?? j;
     const vi = vIndex[j] ?? qi;
     const jt = { name, type, qi, lo: lower[vi] ?? -Infinity, hi: upper[vi] ?? Infinity,
       continuous: !!continuous[j] };
-    if (type === 'BALL') S.q[qi] = 1; // identity quaternion w
-    if (type === 'FREE') S.q[qi + 3] = 1;
+    if (type === 'BALL') q[qi] = 1; // identity quaternion w
+    if (type === 'FREE') q[qi + 3] = 1;
     if (type === 'REVOLUTE' || type === 'PRISMATIC') {
-      S.q[qi] = Math.min(Math.max(0, jt.lo), jt.hi);
+      q[qi] = Math.min(Math.max(0, jt.lo), jt.hi);
     }
     return jt;
   });
+  return { q, joints };
 }
 
 function sliderRange(jt) {
@@ -452,22 +507,38 @@ export function setSlider(jointName, value) {
   jt.input.dispatchEvent(new Event('input', { bubbles: true }));
 }
 
-async function registerText(text, fileName) {
+// RegisterSkeleton with a URDF or BVH text, then the skeleton drawn (and a BVH's clip fetched),
+// within the caller's load generation.
+async function registerTextIn(check, text, fileName) {
   const isBvh = /\.bvh$/i.test(fileName) || /^\s*HIERARCHY/.test(text);
   const scale = Number($('bvh-scale').value) || 0;
   const source = isBvh ? { bvh: text, bvhScale: scale } : { urdf: text };
   const r = await call('RegisterSkeleton', { source });
+  check();
   const id = r.info.skeletonId;
-  await loadSkeleton(id, { up: $('up').value });
-  if (isBvh && /\bMOTION\b/.test(text)) await loadMotion(text, scale);
+  await loadSkeletonIn(check, id, { up: $('up').value });
+  if (isBvh && /\bMOTION\b/.test(text)) await loadMotion(check, text, scale);
   return { id, alreadyRegistered: !!r.alreadyRegistered, bvh: isBvh };
 }
 
-export async function loadSample(name) {
-  const resp = await fetch(`samples/${name}`);
-  if (!resp.ok) throw new Error(`samples/${name}: HTTP ${resp.status}`);
-  if ([...$('sample').options].some((o) => o.value === name)) $('sample').value = name;
-  return registerText(await resp.text(), name);
+export function loadSample(name) {
+  return trackLoad(async (check) => {
+    const resp = await fetch(`samples/${name}`);
+    if (!resp.ok) throw new Error(`samples/${name}: HTTP ${resp.status}`);
+    const text = await resp.text();
+    check();
+    if ([...$('sample').options].some((o) => o.value === name)) $('sample').value = name;
+    return registerTextIn(check, text, name);
+  });
+}
+
+// A file chosen in the file input (the page's control; the self-test's robot picture too).
+function loadFile(file) {
+  return trackLoad(async (check) => {
+    const text = await file.text();
+    check();
+    return registerTextIn(check, text, file.name);
+  });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -494,16 +565,22 @@ async function runUpdates() {
     const q = S.q.slice();
     const id = S.id;
     const tip = S.tip;
+    const gen = loadGen;
+    // An answer is drawn only for the skeleton still shown, and no newer load under way.
+    const current = () => gen === loadGen && id === S.id;
     try {
-      if (tip && !S.taskRank.has(tip)) S.taskRank.set(tip, await genericRank(id, tip));
+      if (tip && !S.taskRank.has(tip)) {
+        const rank = await genericRank(id, tip);
+        if (current()) S.taskRank.set(tip, rank);
+      }
       const [fk, jac] = await Promise.all([
         call('ForwardKinematics', { skeletonId: id, configurations: q }),
         tip ? call('ComputeJacobian', { skeletonId: id, configuration: q, frame: tip }) : null,
       ]);
-      if (id === S.id) {
+      if (current()) {
         // While playing, the clip's own poses are drawn (an FK answer would lag a frame behind).
         if (!S.playing) applyPoses(fk.frames || [], nums(fk.poses), fk.poseSize || 7);
-        if (jac) applyJacobian(jac);
+        if (jac && tip === S.tip) applyJacobian(jac);
         status(`FK + Jacobian ${fmt(stats.lastMs, 1)} ms`);
       }
     } catch (e) {
@@ -593,6 +670,7 @@ async function runIk() {
     const goal = ikGoal;
     ikGoal = null;
     const id = S.id;
+    const gen = loadGen;
     try {
       stopPlayback();
       const r = await call('SolveIk', {
@@ -601,7 +679,7 @@ async function runIk() {
         options: { restarts: false, timeoutMs: 50 },
         problems: [{ seed: S.q.slice(), targets: [{ frame: S.tip, position: { x: goal[0], y: goal[1], z: goal[2] } }] }],
       });
-      if (id !== S.id) continue;
+      if (gen !== loadGen || id !== S.id) continue;
       const res = (r.results || [])[0] || {};
       const q = nums(res.configuration);
       if (q.length === S.q.length) {
@@ -633,7 +711,7 @@ async function runIk() {
 // BVH motion playback
 // ---------------------------------------------------------------------------------------------
 
-async function loadMotion(bvh, bvhScale) {
+async function loadMotion(check, bvh, bvhScale) {
   const maxBatch = Math.min(1000, (S.serverInfo && S.serverInfo.limits && S.serverInfo.limits.maxBatch) || 1000);
   let first = 0;
   let total = Infinity;
@@ -646,6 +724,7 @@ async function loadMotion(bvh, bvhScale) {
     // The first call plays one frame and tells the clip's length; then chunks of maxBatch.
     const count = first === 0 ? 1 : Math.min(maxBatch, total - first);
     const r = await call('PlayMotion', { bvh, bvhScale, firstFrame: first, frameCount: count });
+    check();
     total = r.clipFrames || 0;
     names = r.frames || [];
     poseSize = r.poseSize || 7;
@@ -664,9 +743,11 @@ async function loadMotion(bvh, bvhScale) {
     const e = await call('EditMotion', {
       motion: { inlineSkeleton: { bvh, bvhScale } }, cut: { firstFrame: 0, frameCount: 0 },
     });
+    check();
     const clip = e.motion || {};
     if ((clip.nq || 0) === S.q.length && clip.frameCount === count) configs = nums(clip.frames);
   } catch (err) {
+    if (err instanceof Superseded) throw err;
     console.warn(`EditMotion (clip configurations) unavailable: ${err.message}`);
   }
   S.motion = { names, poses, poseSize, count, frameTime, configs, skeletonId, clipFrames: total };
@@ -758,7 +839,7 @@ function guard(fn) {
     try {
       await fn(...args);
     } catch (e) {
-      status(String(e.message || e), true);
+      if (!(e instanceof Superseded)) status(String(e.message || e), true);
     }
   };
 }
@@ -771,7 +852,7 @@ $('load-id').addEventListener('click', guard(async () => {
 $('load-sample').addEventListener('click', guard(() => loadSample($('sample').value)));
 $('file').addEventListener('change', guard(async () => {
   const f = $('file').files[0];
-  if (f) await registerText(await f.text(), f.name);
+  if (f) await loadFile(f);
 }));
 $('up').addEventListener('change', () => {
   if (!drawn) return;
@@ -782,7 +863,7 @@ $('up').addEventListener('change', () => {
 $('zero').addEventListener('click', () => {
   if (!S.info) return;
   stopPlayback();
-  buildJoints();
+  ({ q: S.q, joints: S.joints } = jointsOf(S.info));
   buildSliders();
   requestUpdate();
 });
@@ -824,9 +905,14 @@ export const viewer = {
     const p = drawn.axes[i].position;
     return [p.x, p.y, p.z];
   },
+  // Resolves once no load, FK / Jacobian update or IK solve is in flight.
   waitIdle: async () => {
-    for (let n = 0; n < 100 && (updating || ikRunning); n++) await (ikRunning || updating);
+    for (let n = 0; n < 100 && (loadsInFlight.size || updating || ikRunning); n++) {
+      await Promise.all([...loadsInFlight, ikRunning, updating]);
+    }
   },
+  loadFile,
+  fitView: () => frameView(),
   rendered: () => { redraw(); return new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))); },
   canvasRect: () => renderer.domElement.getBoundingClientRect(),
   targetPosition: () => [target.position.x, target.position.y, target.position.z],

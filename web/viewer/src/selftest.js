@@ -1,13 +1,45 @@
 // SPDX-License-Identifier: Apache-2.0
 // ?selftest=1: drives the viewer the way a person would (load a sample, move sliders, drag the IK
-// target, scrub a BVH clip) and writes what it measured as JSON into <pre id="selftest">, then
+// target, play and scrub a BVH clip, start a load while another is in flight) and writes what it measured as JSON into <pre id="selftest">, then
 // sets document.title to "selftest: done" (or "selftest: failed: ..."). It judges nothing: the
 // driver (web/viewer/tests/selftest_driver.py) compares the numbers with closed forms.
 // ?pause=1 additionally stops at each checkpoint (title "selftest: checkpoint NAME") until the
-// driver sets window.__selftestResume = NAME, so that it can take a screenshot there.
+// driver sets window.__selftestResume = NAME, so that it can take a screenshot there (and choose
+// a file in the file input at the checkpoints "upload" and, with ?robot=1, "robot-upload").
 
 function sleep(ms) {
   return new Promise((resolve) => setTimeout(resolve, ms));
+}
+
+// Known "ready" poses (radians) of the robots in ../shared/models; other robots: every slider at
+// 30 % of its range.
+const READY = {
+  panda: { panda_joint1: 0.4, panda_joint2: -0.6, panda_joint3: 0, panda_joint4: -2.3, panda_joint5: 0,
+    panda_joint6: 1.7, panda_joint7: 0.785, panda_finger_joint1: 0.03 },
+  ur5: { shoulder_pan_joint: 0.4, shoulder_lift_joint: -1.1, elbow_joint: 1.5, wrist_1_joint: -1.9,
+    wrist_2_joint: -1.57, wrist_3_joint: 0 },
+};
+const TIPS = ['panda_hand_tcp', 'panda_link8', 'tool0', 'ee_link'];
+
+async function robotPicture(v) {
+  const pose = READY[v.S.info && v.S.info.name] || {};
+  for (const jt of v.S.joints) {
+    if (!jt.input) continue;
+    const lo = Number(jt.input.min);
+    const hi = Number(jt.input.max);
+    v.setSlider(jt.name, jt.name in pose ? pose[jt.name] : lo + 0.3 * (hi - lo));
+  }
+  const tip = TIPS.find((f) => v.S.index.has(f));
+  if (tip) {
+    const sel = document.getElementById('tip');
+    sel.value = tip;
+    sel.dispatchEvent(new Event('change'));
+  }
+  await v.waitIdle();
+  v.fitView();
+  v.setIk(true);
+  const p = v.tipPosition();
+  if (p) await v.dragTarget([p[0] + 0.06 * v.S.extent, p[1] - 0.04 * v.S.extent, p[2] + 0.03 * v.S.extent]);
 }
 
 export async function runSelfTest(v, params) {
@@ -127,9 +159,40 @@ export async function runSelfTest(v, params) {
     }
     v.setIk(true);
 
-    // 5. With the driver: a file chosen in the file input (samples/two_arm.urdf).
+    // 4b. Two loads racing, while the walk plays: the walk again, and once its clip is being
+    // fetched (the first PlayMotion answered, the next chunk and EditMotion to come), the planar
+    // arm, which commits first. The later load must win: the walk's steps still in flight must
+    // not rebuild the page nor attach its clip, and playback stops.
+    const play = document.getElementById('play');
+    if (v.S.motion) play.click();
+    const playMotions = () => v.stats.countByMethod.PlayMotion || 0;
+    const pm = playMotions();
+    const racing = [v.loadSample('walk_cycle.bvh')];
+    for (let t = 0; t < 10000 && playMotions() === pm; t += 2) await sleep(2);
+    racing.push(v.loadSample('planar_2link.urdf'));
+    const settled = await Promise.allSettled(racing);
+    await settle();
+    R.race = {
+      outcomes: settled.map((o) => (o.status === 'fulfilled' ? 'ok' : (o.reason && o.reason.name) || 'rejected')),
+      name: v.S.info && v.S.info.name, nq: v.S.info && v.S.info.nq,
+      sliders: document.querySelectorAll('#joints input[type=range]').length,
+      frames: v.S.frames.length, motion: !!v.S.motion, playing: v.S.playing, playDisabled: play.disabled,
+      ...snapshot(),
+    };
+    // Some time for a stale step to land, had one escaped.
+    await sleep(300);
+    await settle();
+    R.race.later = { name: v.S.info && v.S.info.name, sliders: document.querySelectorAll('#joints input[type=range]').length,
+      motion: !!v.S.motion, ...snapshot() };
+
+    // 5. With the driver: a file chosen in the file input (samples/two_arm.urdf) while the walk
+    // plays.
     if (pause) {
+      await v.loadSample('walk_cycle.bvh');
+      play.click();
+      await sleep(100);
       const before = v.S.id;
+      const playingBefore = v.S.playing;
       await checkpoint('upload');
       for (let t = 0; t < 20000 && (v.S.id === before || !v.S.info || v.S.info.name !== 'two_arm'); t += 20) {
         await sleep(20);
@@ -137,13 +200,29 @@ export async function runSelfTest(v, params) {
       await settle();
       R.upload = { id: v.S.id, name: v.S.info && v.S.info.name, nq: v.S.info && v.S.info.nq,
         sliders: document.querySelectorAll('#joints input[type=range]').length,
-        frames: v.S.frames.length, tip: v.tipPosition(), tipFrame: v.S.tip };
+        frames: v.S.frames.length, tip: v.tipPosition(), tipFrame: v.S.tip,
+        playingBefore, playing: v.S.playing, motion: !!v.S.motion };
       // Back to the walk for the final picture.
       await v.loadSample('walk_cycle.bvh');
       await v.seekMotion(Math.min(30, v.S.motion.count - 1));
       v.setIk(true);
     }
     await checkpoint('bvh');
+
+    // 6. With the driver and ?robot=1: the robot it puts in the file input (e.g. the Panda), in a
+    // pose, with the IK target on (moved a little, SolveIk) and the manipulability ellipsoid: the
+    // README's picture.
+    if (pause && params.get('robot') === '1') {
+      const before = v.S.id;
+      await checkpoint('robot-upload');
+      for (let t = 0; t < 20000 && v.S.id === before; t += 20) await sleep(20);
+      await settle();
+      await robotPicture(v);
+      await settle();
+      R.robot = { name: v.S.info && v.S.info.name, nq: v.S.info && v.S.info.nq, result: v.S.ik,
+        manipulability: v.S.manip && { w: v.S.manip.w, taskRows: v.S.manip.taskRows }, ...snapshot() };
+      await checkpoint('robot');
+    }
     // An unknown id: the HTTP error contract as the page sees it (status, {code, message}).
     try {
       await v.call('GetSkeleton', { skeletonId: 'f'.repeat(64) });

@@ -12,12 +12,18 @@
 #   - the manipulability shown is l1 l2 |sin t2|;
 #   - the IK target at (1.2, 0.5, 0) is reached (SolveIk, then FK redrawn);
 #   - the BVH walk plays (PlayMotion, 61 frames) and scrubbing shows the clip's configuration;
-#   - the screenshots are not blank; no uncaught JS error, console error or failed request.
-# The URL is all it needs: today the stand-in web/viewer/devserver.py, later the server's own
-# --http_listen port. Prints one line per check and "N passed, N failed".
+#   - two loads racing (the walk, then the planar arm while the walk's clip is fetched): the later
+#     one wins, nothing of the walk lands afterwards, playback stopped;
+#   - a URDF chosen in the file input while the walk plays is drawn with a slider per joint;
+#   - the screenshots are not blank; no uncaught JS error, console error or failed request;
+#   - with --robot=URDF: that robot chosen in the file input at the end, posed, the IK target
+#     moved (converged) and the manipulability shown; its screenshot is --save_screenshot's.
+# The URL is all it needs: the server's own --http_listen port (--http_static_dir), the stand-in
+# web/viewer/devserver.py, or any origin. Prints one line per check and "N passed, N failed".
 #
 #   /usr/bin/python3 selftest_driver.py --url=http://127.0.0.1:PORT/ [--out_dir=DIR]
-#       [--chromium=chromium] [--timeout_s=45] [--save_screenshot=docs/viewer.png]
+#       [--chromium=chromium] [--timeout_s=45] [--robot=../shared/models/urdf/panda.urdf]
+#       [--save_screenshot=docs/viewer.png]
 
 import argparse
 import base64
@@ -146,7 +152,8 @@ def drag_gizmo(cdp, where, pixels=70, steps=12):
 
 
 def post(base, method, body, content_type="application/json"):
-    req = urllib.request.Request(urllib.parse.urljoin(base, "/v1/" + method), data=body,
+    # Relative to the page, as the page calls it.
+    req = urllib.request.Request(urllib.parse.urljoin(base, "v1/" + method), data=body,
                                  headers={"Content-Type": content_type}, method="POST")
     try:
         with urllib.request.urlopen(req, timeout=10) as r:
@@ -212,7 +219,10 @@ def main():
     ap.add_argument("--upload", default=os.path.join(
         os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))),
         "samples", "two_arm.urdf"), help="the URDF chosen in the page's file input")
-    ap.add_argument("--save_screenshot", default="", help="copy the final screenshot here")
+    ap.add_argument("--robot", default="", help="a URDF (e.g. ../shared/models/urdf/panda.urdf) "
+                    "chosen in the file input at the end, posed, IK target on: the README's picture")
+    ap.add_argument("--save_screenshot", default="",
+                    help="copy the final screenshot here (the --robot one when given)")
     args = ap.parse_args()
 
     # A SIGTERM (timeout(1)) still runs the finally blocks below, so Chromium does not outlive us.
@@ -240,7 +250,7 @@ def main():
         cdp.call("Emulation.setDeviceMetricsOverride", width=1280, height=800, deviceScaleFactor=1,
                  mobile=False)
         sep = "&" if "?" in args.url else "?"
-        cdp.call("Page.navigate", url=args.url + sep + "selftest=1&pause=1")
+        cdp.call("Page.navigate", url=args.url + sep + "selftest=1&pause=1" + ("&robot=1" if args.robot else ""))
         title = ""
         while time.time() < deadline:
             title = cdp.evaluate("document.title") or ""
@@ -252,10 +262,11 @@ def main():
                     print("checkpoint %s at %.1f s" % (name, time.time() - t0), flush=True)
                     with open(os.path.join(out_dir, "viewer-%s.png" % name), "wb") as f:
                         f.write(png)
-                    if name == "upload":
+                    if name in ("upload", "robot-upload"):
                         root = cdp.call("DOM.getDocument")["root"]["nodeId"]
                         node = cdp.call("DOM.querySelector", nodeId=root, selector="#file")["nodeId"]
-                        cdp.call("DOM.setFileInputFiles", nodeId=node, files=[args.upload])
+                        cdp.call("DOM.setFileInputFiles", nodeId=node, files=[
+                            os.path.abspath(args.upload if name == "upload" else args.robot)])
                     if name == "drag":
                         drag_gizmo(cdp, json.loads(cdp.evaluate(
                             "document.getElementById('selftest').textContent"))["checkpoints"][-1])
@@ -386,16 +397,42 @@ def main():
     played = bvh.get("played") or {}
     c.check(played.get("frame", 0) >= 3 and played.get("label") == "Pause",
             "Play advanced the timeline in real time", played)
+    race = result.get("race") or {}
+    later = race.get("later") or {}
+    c.check(race.get("outcomes") == ["Superseded", "ok"] and race.get("name") == "planar_2link"
+            and race.get("sliders") == 2 and race.get("frames") == len(arm.get("frames") or [None])
+            and not race.get("motion") and not race.get("playing") and race.get("playDisabled")
+            and close(race.get("tip"), fk(0, 0), 1e-9) and later.get("name") == "planar_2link"
+            and later.get("sliders") == 2 and not later.get("motion") and close(later.get("tip"), fk(0, 0), 1e-9),
+            "two loads racing while the walk plays (walk, then planar_2link): the later wins, "
+            "the walk's late steps are dropped, playback stopped", race)
     up = result.get("upload") or {}
     c.check(up.get("name") == "two_arm" and up.get("nq", 0) >= 2 and up.get("sliders") == up.get("nq")
-            and up.get("tip") is not None, "a URDF chosen in the file input was registered and drawn", up)
+            and up.get("tip") is not None and up.get("playingBefore") is True and up.get("playing") is False
+            and up.get("motion") is False,
+            "a URDF chosen in the file input while the walk plays: registered and drawn, "
+            "a slider per joint, playback stopped", up)
     png = shots.get("bvh")
     if c.check(png is not None, "screenshot at checkpoint bvh"):
         img, colours, frac = png_stats(png)
         c.check(colours > 50 and frac > 0.02, "screenshot bvh is not blank",
                 "colours=%d non-background=%.4f" % (colours, frac))
-        if args.save_screenshot:
+        if args.save_screenshot and not args.robot:
             shutil.copyfile(os.path.join(out_dir, "viewer-bvh.png"), args.save_screenshot)
+    if args.robot:
+        robot = result.get("robot") or {}
+        rres = robot.get("result") or {}
+        rm = robot.get("manipulability") or {}
+        c.check(rres.get("converged") is True and rm.get("w", 0) > 0 and rm.get("taskRows") == 3,
+                "robot %s: IK target reached, manipulability shown (3-D task)" % os.path.basename(args.robot),
+                robot)
+        png = shots.get("robot")
+        if c.check(png is not None, "screenshot at checkpoint robot"):
+            img, colours, frac = png_stats(png)
+            c.check(colours > 50 and frac > 0.02, "screenshot robot is not blank",
+                    "colours=%d non-background=%.4f" % (colours, frac))
+            if args.save_screenshot:
+                shutil.copyfile(os.path.join(out_dir, "viewer-robot.png"), args.save_screenshot)
 
     print("self-test: %.1f s, %s requests, page-side ForwardKinematics round trip %s ms; "
           "per-method last round trip (ms): %s" % (
