@@ -64,7 +64,6 @@ std::string Metadata(const std::multimap<grpc::string_ref, grpc::string_ref>& md
   return it == md.end() ? "" : std::string(it->second.data(), it->second.size());
 }
 
-
 class CallObserver final : public grpc::experimental::Interceptor {
  public:
   CallObserver(grpc::experimental::ServerRpcInfo* info, ServiceMetrics* metrics, CallLogOptions log)

@@ -20,8 +20,8 @@
 #include <grpcpp/generic/generic_stub.h>
 
 #include "absl/status/status.h"
-#include "absl/strings/numbers.h"
 #include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "kinematics/text.h"
 #include "server/call_interceptor.h"

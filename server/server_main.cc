@@ -392,8 +392,8 @@ absl::StatusOr<std::string> StaticDir() {
   if (flag == "none" || flag.empty()) return std::string();
   if (flag != "auto") {
     if (!has_index(flag)) {
-      return absl::InvalidArgumentError(absl::StrCat("--http_static_dir=", kin::Echo(flag),
-                                                     " has no readable index.html"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("--http_static_dir=", kin::Echo(flag), " has no readable index.html"));
     }
     return flag;
   }
@@ -453,8 +453,8 @@ absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> StartHttp(
     std::rename(tmp.c_str(), port_file.c_str());
   }
   LogLine(absl::StrCat("HTTP on ", http.host, ":", *port, ": /metrics, /healthz, POST /v1/<Method>",
-                       http.static_dir.empty() ? "" : ", the viewer at / (from ",
-                       http.static_dir, ")"));
+                       http.static_dir.empty() ? "" : ", the viewer at / (from ", http.static_dir,
+                       ")"));
   return gateway;
 }
 

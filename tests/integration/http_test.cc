@@ -4,15 +4,18 @@
 // The HTTP port of the real server (--http_listen): /metrics counts what gRPC calls did (by
 // method and code, latency histogram), POST /v1/<Method> answers the same as gRPC (FK against
 // the closed form, errors with the gRPC code's HTTP status and a JSON body), and
-// --log_format=json writes one JSON object per line carrying the caller's x-request-id and
-// traceparent.
+// --log_format=json writes one JSON object per line carrying the caller's x-request-id,
+// traceparent and the call's skeleton; --channelz serves grpc.channelz.v1 (and only then).
 
 #include <google/protobuf/struct.pb.h>
+#include <google/protobuf/unknown_field_set.h>
 #include <google/protobuf/util/json_util.h>
+#include <grpcpp/generic/generic_stub.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
 
 #include <cmath>
+#include <future>
 #include <map>
 #include <string>
 #include <vector>
@@ -72,13 +75,15 @@ TEST(HttpTest, MetricsCountGrpcCallsByMethodAndCode) {
   };
   EXPECT_EQ(handled("OK"), 3) << r->body;
   EXPECT_EQ(handled("INVALID_ARGUMENT"), 1) << r->body;
-  EXPECT_EQ(testing::PrometheusSample(r->body,
-                   "grpc_server_handling_seconds_count{grpc_method=\"ForwardKinematics\","
-                   "grpc_service=\"kinematics.v1.Kinematics\",grpc_type=\"unary\"}"),
+  EXPECT_EQ(testing::PrometheusSample(
+                r->body,
+                "grpc_server_handling_seconds_count{grpc_method=\"ForwardKinematics\","
+                "grpc_service=\"kinematics.v1.Kinematics\",grpc_type=\"unary\"}"),
             4)
       << r->body;
   EXPECT_EQ(testing::PrometheusSample(r->body, "kin_cache_skeletons"), 1) << r->body;
-  EXPECT_GT(testing::PrometheusSample(r->body, "kin_process_resident_memory_bytes"), 1e6) << r->body;
+  EXPECT_GT(testing::PrometheusSample(r->body, "kin_process_resident_memory_bytes"), 1e6)
+      << r->body;
   EXPECT_TRUE(absl::StrContains(r->body, "kin_build_info{version=\"")) << r->body;
 }
 
@@ -167,10 +172,10 @@ TEST(HttpTest, JsonLogsOneObjectPerLineWithRequestIdAndTraceId) {
   v1::RegisterSkeletonResponse registered;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(reg->body, &registered).ok());
   const std::string id = registered.info().skeleton_id();
-  httplib::Result fk = http.Post(
-      "/v1/ForwardKinematics",
-      absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [0.3]}"),
-      "application/json");
+  httplib::Result fk =
+      http.Post("/v1/ForwardKinematics",
+                absl::StrCat("{\"skeleton_id\": \"", id, "\", \"configurations\": [0.3]}"),
+                "application/json");
   ASSERT_TRUE(fk);
   ASSERT_EQ(fk->status, 200) << fk->body;
   {
@@ -214,6 +219,85 @@ TEST(HttpTest, JsonLogsOneObjectPerLineWithRequestIdAndTraceId) {
   EXPECT_EQ(skeleton_of["kinematics.v1.Kinematics/RegisterSkeleton"], id) << s->log();
   EXPECT_EQ(skeleton_of["kinematics.v1.Kinematics/ForwardKinematics"], id) << s->log();
   EXPECT_EQ(skeleton_of["kinematics.v1.Kinematics/GetSkeleton"], "00ff") << s->log();
+}
+
+}  // namespace
+}  // namespace kin
+
+namespace kin {
+namespace {
+
+// The length-delimited / varint fields numbered `number` of a wire-format message, decoded
+// without its schema (channelz's .proto is not in Debian's gRPC headers). Copies: an
+// UnknownField's bytes belong to its set.
+std::vector<std::string> BytesFields(const std::string& bytes, int number) {
+  google::protobuf::UnknownFieldSet set;
+  std::vector<std::string> out;
+  if (!set.ParseFromString(bytes)) return out;
+  for (int i = 0; i < set.field_count(); ++i) {
+    const google::protobuf::UnknownField& f = set.field(i);
+    if (f.number() == number && f.type() == google::protobuf::UnknownField::TYPE_LENGTH_DELIMITED) {
+      out.push_back(f.length_delimited());
+    }
+  }
+  return out;
+}
+std::vector<uint64_t> VarintFields(const std::string& bytes, int number) {
+  google::protobuf::UnknownFieldSet set;
+  std::vector<uint64_t> out;
+  if (!set.ParseFromString(bytes)) return out;
+  for (int i = 0; i < set.field_count(); ++i) {
+    const google::protobuf::UnknownField& f = set.field(i);
+    if (f.number() == number && f.type() == google::protobuf::UnknownField::TYPE_VARINT) {
+      out.push_back(f.varint());
+    }
+  }
+  return out;
+}
+
+// grpc.channelz.v1.Channelz/GetServers with an empty request, through a generic stub.
+grpc::Status GetServers(const std::string& address, std::string* answer) {
+  grpc::GenericStub stub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+  grpc::ClientContext ctx;
+  ctx.set_deadline(testing::DeadlineIn(absl::Seconds(10)));
+  grpc::ByteBuffer request, response;
+  grpc::Slice empty("");
+  request = grpc::ByteBuffer(&empty, 1);
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&ctx, "/grpc.channelz.v1.Channelz/GetServers", grpc::StubOptions(), &request,
+                 &response, [&done](grpc::Status s) { done.set_value(std::move(s)); });
+  grpc::Status status = done.get_future().get();
+  std::vector<grpc::Slice> slices;
+  if (status.ok() && response.Dump(&slices).ok()) {
+    for (const grpc::Slice& s : slices) {
+      answer->append(reinterpret_cast<const char*>(s.begin()), s.size());
+    }
+  }
+  return status;
+}
+
+TEST(ChannelzTest, ServedOnlyBehindItsFlagAndCountsCalls) {
+  {
+    ServerProcess plain({"--preload_samples=false"});
+    ASSERT_TRUE(plain.ok()) << plain.log();
+    std::string answer;
+    EXPECT_EQ(GetServers(plain.address(), &answer).error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  }
+  ServerProcess server({"--preload_samples=false", "--channelz"});
+  ASSERT_TRUE(server.ok()) << server.log();
+  client::KinematicsClient client(server.address());
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(client.Health().ok());
+  std::string answer;
+  ASSERT_TRUE(GetServers(server.address(), &answer).ok());
+  // GetServersResponse.server (1) -> Server.data (2) -> ServerData.calls_started (2).
+  const std::vector<std::string> servers = BytesFields(answer, 1);
+  ASSERT_EQ(servers.size(), 1u) << "one gRPC server in the process";
+  const std::vector<std::string> data = BytesFields(servers[0], 2);
+  ASSERT_EQ(data.size(), 1u);
+  const std::vector<uint64_t> started = VarintFields(data[0], 2);
+  ASSERT_EQ(started.size(), 1u);
+  // The start-up probe's health checks, these three, and GetServers itself at least.
+  EXPECT_GE(started[0], 4u);
 }
 
 }  // namespace
