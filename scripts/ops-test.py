@@ -195,7 +195,8 @@ def prom_checks(live, dead, direct_sum, fk_calls_made):
         v = r[0][1] if r else -1
         return v == direct_sum, v
     v = prom_poll("%s == %d (the replicas' /metrics)" % (expr, direct_sum), sum_ok)
-    check(v >= fk_calls_made, "Prometheus: %s = %d < the %d FK calls made" % (expr, v, fk_calls_made))
+    check(v >= fk_calls_made,
+          "Prometheus: %s = %d < the %d FK calls made" % (expr, v, fk_calls_made))
 
     p99_expr = ('histogram_quantile(0.99, sum by (le) (rate(grpc_server_handling_seconds_bucket'
                 '{job="kinematics",grpc_method="%s"}[1m])))' % FK)
@@ -258,7 +259,8 @@ def main():
           "c: the replicas answered NOT_FOUND %d times, the client re-registered %d times"
           % (sum(nf.values()), rereg))
     check(sum(reg.values()) == 1 + rereg,
-          "c: %d RegisterSkeleton calls on the replicas, expected 1 + %d" % (sum(reg.values()), rereg))
+          "c: %d RegisterSkeleton calls on the replicas, expected 1 + %d"
+          % (sum(reg.values()), rereg))
     check(sum(ok.values()) == N_REREGISTER,
           "c: %d FK answered OK on the replicas, %d made" % (sum(ok.values()), N_REREGISTER))
     reached = [n for n in names if reg[n] or nf[n] or ok[n]]
@@ -409,7 +411,7 @@ def main():
     end = snapshot(survivors)
 
     # p. Prometheus after the kill: up 0 for the dead one; the survivors' sum.
-    prom_checks(survivors, [victim], fk_total(end, snames), 0)
+    prom_checks(survivors, [victim], fk_total(end, snames), N_FAILOVER - started_at_kill + 30)
     log("PASS")
 
 
