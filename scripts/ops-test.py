@@ -12,8 +12,11 @@
 # Checks, each an exact assertion (the first that fails ends the run with its message):
 #   c. re-registration: a skeleton no replica knows, registered once through nginx; FK calls
 #      through nginx all succeed and equal the closed form of the planar 2-link arm, although
-#      calls land on replicas that never saw it (their NOT_FOUND answers in /metrics equal the
-#      client's re-registrations; RegisterSkeleton calls = 1 + re-registrations).
+#      calls land on replicas that never saw it: their NOT_FOUND answers in /metrics equal the
+#      client's retries, at most one per replica that lacked it (the retry and the next 16
+#      calls carry the skeleton inline, so every replica learns it whichever answers), no
+#      RegisterSkeleton besides the first, and afterwards all three hold it (GetSkeleton OK on
+#      each, directly).
 #   b. content addressing: registering the same URDF directly on each replica, and again
 #      through nginx, returns the same id.
 #   a. spread: FK calls through nginx are answered by every replica (handled_total OK > 0 on
@@ -258,9 +261,19 @@ def main():
     check(sum(nf.values()) == rereg,
           "c: the replicas answered NOT_FOUND %d times, the client re-registered %d times"
           % (sum(nf.values()), rereg))
-    check(sum(reg.values()) == 1 + rereg,
-          "c: %d RegisterSkeleton calls on the replicas, expected 1 + %d"
-          % (sum(reg.values()), rereg))
+    check(rereg <= len(REPLICAS) - 1,
+          "c: %d retries after NOT_FOUND: more than one per replica that lacked the skeleton"
+          % rereg)
+    check(sum(reg.values()) == 1,
+          "c: %d RegisterSkeleton calls on the replicas, expected the first one only (the "
+          "retries carry the skeleton inline)" % sum(reg.values()))
+    for r in REPLICAS:
+        with new_client(r["grpc"]) as direct:
+            try:
+                direct.stub.GetSkeleton(kc.pb.GetSkeletonRequest(skeleton_id=arm.id), timeout=10)
+            except grpc.RpcError as e:
+                fail("c: replica %s does not hold the skeleton after the calls: %s"
+                     % (r["name"], e.code()))
     check(sum(ok.values()) == N_REREGISTER,
           "c: %d FK answered OK on the replicas, %d made" % (sum(ok.values()), N_REREGISTER))
     reached = [n for n in names if reg[n] or nf[n] or ok[n]]

@@ -328,24 +328,42 @@ class ReregistrationTest(ServerCase):
         self.assertEqual(ctx.exception.code(), grpc.StatusCode.NOT_FOUND)
         self.assertIn("is not registered", ctx.exception.details())
 
+    def fresh_client(self):
+        # Its own client: a window of inline calls left open by another test would hide the miss.
+        client = kc.Client(self.server.address, timeout=10)
+        self.addCleanup(client.close)
+        return client
+
     def test_unary_call_reregisters(self):
-        arm = self.client.register_urdf(TWO_LINK_URDF)
+        client = self.fresh_client()
+        arm = client.register_urdf(TWO_LINK_URDF)
         self.evict(arm)
-        before = self.client.reregistrations
-        poses = self.client.forward_kinematics(arm, [0.5, 0.5], frames=["tip"])
+        poses = client.forward_kinematics(arm, [0.5, 0.5], frames=["tip"])
         np.testing.assert_allclose(poses["tip"], two_link_tip(0.5, 0.5), atol=1e-12)
-        self.assertEqual(self.client.reregistrations, before + 1)
-        # Once back, no further re-registration.
-        self.client.compute_jacobian(arm, [0.5, 0.5], "tip")
-        self.assertEqual(self.client.reregistrations, before + 1)
+        self.assertEqual(client.reregistrations, 1)
+        # The retry carried the skeleton inline: the server holds it again, under the same id.
+        self.assertEqual(
+            self.client.stub.GetSkeleton(pb.GetSkeletonRequest(skeleton_id=arm.id),
+                                         timeout=10).info.skeleton_id, arm.id)
+        # Once back, no further retry.
+        client.compute_jacobian(arm, [0.5, 0.5], "tip")
+        self.assertEqual(client.reregistrations, 1)
+
+    def test_get_skeleton_reregisters(self):
+        # GetSkeleton cannot carry its skeleton: registered again, then retried.
+        client = self.fresh_client()
+        arm = client.register_urdf(TWO_LINK_URDF)
+        self.evict(arm)
+        self.assertEqual(client.get_skeleton(arm).info.skeleton_id, arm.id)
+        self.assertEqual(client.reregistrations, 1)
 
     def test_session_open_reregisters(self):
-        arm = self.client.register_urdf(TWO_LINK_URDF)
+        client = self.fresh_client()
+        arm = client.register_urdf(TWO_LINK_URDF)
         self.evict(arm)
-        before = self.client.reregistrations
-        with self.client.ik_session(arm, seed=[0.2, 0.5]) as session:
+        with client.ik_session(arm, seed=[0.2, 0.5]) as session:
             self.assertTrue(session.solve(kc.target("tip", [1.1, 0.6, 0])).converged)
-        self.assertEqual(self.client.reregistrations, before + 1)
+        self.assertEqual(client.reregistrations, 1)
 
     def test_disabled(self):
         arm = self.client.register_urdf(TWO_LINK_URDF)

@@ -7,8 +7,11 @@
 #   - Failures raise KinematicsError (grpc.StatusCode + the server's message).
 #   - The client remembers the source of every skeleton it registered. When the server answers
 #     NOT_FOUND with "is not registered" for such an id (evicted from the cache, a restarted or
-#     another replica), it registers the source again and retries the call once, transparently
-#     (`reregistrations` counts them), as client/kinematics_client.h does.
+#     another replica), it retries the call once with the skeleton inline (the replica that
+#     answers caches it under the same id), and sends it inline on the next INLINE_WINDOW calls
+#     of that id too, so that behind a balancer every replica learns it whichever one answers;
+#     requests without an inline_skeleton field (GetSkeleton) register it again, then retry.
+#     `reregistrations` counts the retries; as client/kinematics_client.h does.
 # Arrays are numpy: configurations (nq,) or (n, nq) in, poses (…, 4, 4), Jacobians (6, nv) out.
 # Thread-safe: one Client may be shared by threads (an IkSession may not).
 
@@ -28,6 +31,7 @@ from kinematics_client.types import (IkSolution, PathOrText, Poses, Skeleton, Sk
                                      Trajectory, read_text, skeleton_id, targets_list, vector3)
 
 NOT_REGISTERED = "is not registered"
+INLINE_WINDOW = 16  # calls of an id sent with its skeleton inline after a NOT_FOUND
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_SESSION_TIMEOUT_S = 600.0
 
@@ -62,6 +66,7 @@ class Client:
         self._lock = threading.Lock()
         self._sources: Dict[str, Any] = {}  # skeleton id -> pb.SkeletonSource that registered it
         self._reregistrations = 0
+        self._inline_left: Dict[str, int] = {}  # skeleton id -> inline calls left in its window
 
     # -- lifetime ---------------------------------------------------------------------------
 
@@ -251,8 +256,10 @@ class Client:
             missing = self._missing_ids(e, open_msg.skeleton_id)
             if not missing:
                 raise
-        self._reregister(missing, None)
-        return IkSession(self._stub, open_msg, session_timeout)
+        retry = self._with_source(open_msg, open_msg.skeleton_id, True)
+        with self._lock:
+            self._reregistrations += 1
+        return IkSession(self._stub, retry, session_timeout)
 
     # -- any RPC ----------------------------------------------------------------------------
 
@@ -261,18 +268,62 @@ class Client:
         with the full request message: deadline, KinematicsError and re-registration as the
         typed methods."""
         rpc: Callable[..., Any] = getattr(self._stub, method)
+        request_id = getattr(request, "skeleton_id", "")
         try:
-            return rpc(request, timeout=self._deadline(timeout))
+            return self._checked(rpc, self._with_source(request, request_id, False), request_id,
+                                 timeout, method)
         except grpc.RpcError as e:
             error = KinematicsError.from_rpc_error(e, method)
-        missing = self._missing_ids(error, getattr(request, "skeleton_id", ""))
+        missing = self._missing_ids(error, request_id)
         if not missing:
             raise error
-        self._reregister(missing, timeout)
+        retry = self._with_source(request, request_id, True)
+        if retry is request:
+            self._reregister(missing, timeout)
+        else:
+            with self._lock:
+                self._reregistrations += 1
         try:
-            return rpc(request, timeout=self._deadline(timeout))
+            return self._checked(rpc, retry, request_id, timeout, method)
         except grpc.RpcError as e:
             raise KinematicsError.from_rpc_error(e, method) from None
+
+    def _checked(self, rpc: Callable[..., Any], request: Any, request_id: str,
+                 timeout: Optional[float], method: str) -> Any:
+        """rpc(request); an answer to an inline skeleton must name the id it was sent for."""
+        response = rpc(request, timeout=self._deadline(timeout))
+        if (request_id and getattr(request, "skeleton_id", "") != request_id
+                and getattr(response, "skeleton_id", request_id) != request_id):
+            raise KinematicsError(
+                grpc.StatusCode.INTERNAL,
+                "%s: skeleton_id '%s' sent inline was cached as '%s' (server version mismatch?)"
+                % (method, request_id, response.skeleton_id))
+        return response
+
+    def _with_source(self, request: Any, request_id: str, after_miss: bool) -> Any:
+        """`request`, or a copy carrying its remembered skeleton inline: after a NOT_FOUND
+        (opening the window of INLINE_WINDOW calls) and inside that window."""
+        if (not self.reregister or not request_id
+                or "inline_skeleton" not in request.DESCRIPTOR.fields_by_name):
+            return request
+        with self._lock:
+            source = self._sources.get(request_id)
+            if source is None:
+                return request
+            if after_miss:
+                self._inline_left[request_id] = INLINE_WINDOW
+            else:
+                left = self._inline_left.get(request_id, 0)
+                if left <= 0:
+                    return request
+                if left == 1:
+                    del self._inline_left[request_id]
+                else:
+                    self._inline_left[request_id] = left - 1
+        copy = type(request)()
+        copy.CopyFrom(request)
+        copy.inline_skeleton.CopyFrom(source)  # the oneof: clears skeleton_id
+        return copy
 
     # -- internals --------------------------------------------------------------------------
 
