@@ -7,7 +7,6 @@
 // --log_format=json writes one JSON object per line carrying the caller's x-request-id,
 // traceparent and the call's skeleton; --channelz serves grpc.channelz.v1 (and only then).
 
-#include <google/protobuf/struct.pb.h>
 #include <google/protobuf/unknown_field_set.h>
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/generic/generic_stub.h>
@@ -40,6 +39,98 @@ std::unique_ptr<ServerProcess> HttpServer(std::vector<std::string> flags) {
   testing::ServerOptions options = testing::WithFlags(std::move(flags));
   options.http = true;
   return std::make_unique<ServerProcess>(options);
+}
+
+// ParseFlatJsonObject: a JSON object whose values are strings or numbers (a log line) into
+// `out` (strings unescaped, numbers as written); false for anything else. Written here rather
+// than parsed into google.protobuf.Struct: libprotobuf's Struct, compiled without
+// ThreadSanitizer, crashed when its map was read from this test's TSan build.
+bool ParseFlatJsonObject(absl::string_view s, std::map<std::string, std::string>* out) {
+  size_t i = 0;
+  const auto skip_space = [&] {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+  };
+  const auto read_string = [&](std::string* value) {
+    if (i >= s.size() || s[i] != '"') return false;
+    for (++i; i < s.size(); ++i) {
+      const char c = s[i];
+      if (c == '"') {
+        ++i;
+        return true;
+      }
+      if (static_cast<unsigned char>(c) < 0x20) return false;
+      if (c != '\\') {
+        value->push_back(c);
+        continue;
+      }
+      if (++i >= s.size()) return false;
+      switch (s[i]) {
+        case '"':
+        case '\\':
+        case '/': value->push_back(s[i]); break;
+        case 'n': value->push_back('\n'); break;
+        case 't': value->push_back('\t'); break;
+        case 'r': value->push_back('\r'); break;
+        case 'b': value->push_back('\b'); break;
+        case 'f': value->push_back('\f'); break;
+        case 'u': {
+          uint32_t code = 0;
+          if (i + 4 >= s.size()) return false;
+          for (int k = 1; k <= 4; ++k) {
+            const char h = s[i + k];
+            if (!absl::ascii_isxdigit(h)) return false;
+            code =
+                code * 16 + (absl::ascii_isdigit(h) ? h - '0' : absl::ascii_tolower(h) - 'a' + 10);
+          }
+          i += 4;
+          if (code >= 0x80) return false;  // the log escapes only control characters this way
+          value->push_back(static_cast<char>(code));
+          break;
+        }
+        default: return false;
+      }
+    }
+    return false;
+  };
+  skip_space();
+  if (i >= s.size() || s[i++] != '{') return false;
+  for (bool first = true;; first = false) {
+    skip_space();
+    if (i < s.size() && s[i] == '}' && first) {
+      ++i;
+      skip_space();
+      return i == s.size();
+    }
+    std::string key, value;
+    if (!read_string(&key)) return false;
+    skip_space();
+    if (i >= s.size() || s[i++] != ':') return false;
+    skip_space();
+    if (i < s.size() && s[i] == '"') {
+      if (!read_string(&value)) return false;
+    } else {
+      const size_t start = i;
+      while (i < s.size() && (absl::ascii_isdigit(s[i]) || s[i] == '-' || s[i] == '+' ||
+                              s[i] == '.' || s[i] == 'e' || s[i] == 'E')) {
+        ++i;
+      }
+      double number;
+      value = std::string(s.substr(start, i - start));
+      if (!absl::SimpleAtod(value, &number)) return false;
+    }
+    if (!out->emplace(std::move(key), std::move(value)).second) return false;  // no duplicates
+    skip_space();
+    if (i < s.size() && s[i] == ',') {
+      ++i;
+      continue;
+    }
+    if (i < s.size() && s[i] == '}') {
+      ++i;
+      skip_space();
+      return i == s.size();
+    }
+    return false;
+  }
 }
 
 constexpr char kTwoLink[] =
@@ -197,23 +288,20 @@ TEST(HttpTest, JsonLogsOneObjectPerLineWithRequestIdAndTraceId) {
   std::map<std::string, std::string> skeleton_of;  // rpc -> skeleton_id of its log line
   bool found = false;
   for (absl::string_view line : absl::StrSplit(s->log(), '\n', absl::SkipEmpty())) {
-    google::protobuf::Struct parsed;
-    ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(std::string(line), &parsed).ok())
-        << "not a JSON object: " << line;
-    const auto& f = parsed.fields();
+    std::map<std::string, std::string> f;
+    ASSERT_TRUE(ParseFlatJsonObject(line, &f)) << "not a flat JSON object: " << line;
     ASSERT_TRUE(f.count("time") && f.count("level")) << line;
-    if (f.count("rpc") && f.at("rpc").string_value() == "kinematics.v1.Kinematics/GetServerInfo") {
+    if (f.count("rpc") && f.at("rpc") == "kinematics.v1.Kinematics/GetServerInfo") {
       found = true;
-      EXPECT_EQ(f.at("code").string_value(), "OK") << line;
-      EXPECT_EQ(f.at("request_id").string_value(), "req-42") << line;
-      EXPECT_EQ(f.at("trace_id").string_value(), "4bf92f3577b34da6a3ce929d0e0e4736") << line;
-      EXPECT_TRUE(absl::StartsWith(f.at("peer").string_value(), "http:127.0.0.1:")) << line;
-      EXPECT_GE(f.at("latency_ms").number_value(), 0) << line;
+      EXPECT_EQ(f.at("code"), "OK") << line;
+      EXPECT_EQ(f.at("request_id"), "req-42") << line;
+      EXPECT_EQ(f.at("trace_id"), "4bf92f3577b34da6a3ce929d0e0e4736") << line;
+      EXPECT_TRUE(absl::StartsWith(f.at("peer"), "http:127.0.0.1:")) << line;
+      double latency_ms = -1;
+      EXPECT_TRUE(absl::SimpleAtod(f.at("latency_ms"), &latency_ms) && latency_ms >= 0) << line;
       EXPECT_EQ(f.count("skeleton_id"), 0) << line;  // a call about no skeleton names none
     }
-    if (f.count("rpc") && f.count("skeleton_id")) {
-      skeleton_of[f.at("rpc").string_value()] = f.at("skeleton_id").string_value();
-    }
+    if (f.count("rpc") && f.count("skeleton_id")) skeleton_of[f.at("rpc")] = f.at("skeleton_id");
   }
   EXPECT_TRUE(found) << s->log();
   EXPECT_EQ(skeleton_of["kinematics.v1.Kinematics/RegisterSkeleton"], id) << s->log();
