@@ -177,95 +177,103 @@ void HttpGateway::Route() {
                                            ": the JSON API takes POST with the request as JSON")),
                     kJson);
   });
-  http.Post(R"(/v1/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string name = req.matches[1];
-    const pb::ServiceDescriptor* service =
-        pb::DescriptorPool::generated_pool()->FindServiceByName(kService);
-    const pb::MethodDescriptor* method =
-        service == nullptr ? nullptr : service->FindMethodByName(name);
-    if (method == nullptr) {
-      // As gRPC answers an unknown method.
-      SetError(res, grpc::StatusCode::UNIMPLEMENTED,
-               absl::StrCat("/v1/", Echo(name), ": ", kService, " has no such method"));
-      return;
-    }
-    if (method->client_streaming() || method->server_streaming()) {
-      SetError(res, grpc::StatusCode::UNIMPLEMENTED,
-               absl::StrCat(name,
-                            " is a stream: call it over gRPC (the HTTP/JSON interface "
-                            "serves the unary RPCs)"));
-      return;
-    }
-    absl::StatusOr<absl::Duration> timeout =
-        TimeoutOf(req, options_.default_timeout, options_.max_timeout);
-    if (!timeout.ok()) {
-      SetError(res, grpc::StatusCode::INVALID_ARGUMENT, timeout.status().message());
-      return;
-    }
-    const pb::Message* prototype =
-        pb::MessageFactory::generated_factory()->GetPrototype(method->input_type());
-    std::unique_ptr<pb::Message> request(prototype->New());
-    if (!req.body.empty()) {
-      pb::util::JsonParseOptions parse;
-      parse.ignore_unknown_fields = false;
-      const pb::util::Status parsed = pb::util::JsonStringToMessage(req.body, request.get(), parse);
-      if (!parsed.ok()) {
-        SetError(res, grpc::StatusCode::INVALID_ARGUMENT,
-                 absl::StrCat(name, ": the request is not a ", method->input_type()->full_name(),
-                              " in protobuf JSON: ", Echo(std::string(parsed.message()))));
-        return;
-      }
-    }
-    std::string bytes;
-    request->SerializeToString(&bytes);
-    grpc::Slice slice(bytes);
-    grpc::ByteBuffer request_buffer(&slice, 1);
-    grpc::ByteBuffer response_buffer;
-
-    grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() +
-                     std::chrono::duration_cast<std::chrono::system_clock::duration>(
-                         absl::ToChronoNanoseconds(*timeout)));
-    if (req.has_header(kRequestIdKey))
-      ctx.AddMetadata(kRequestIdKey, req.get_header_value(kRequestIdKey));
-    if (req.has_header(kTraceparentKey)) {
-      ctx.AddMetadata(kTraceparentKey, req.get_header_value(kTraceparentKey));
-    }
-    ctx.AddMetadata(kForwardedForKey, absl::StrCat("http:", req.remote_addr, ":", req.remote_port));
-    std::promise<grpc::Status> done;
-    grpc::GenericStub stub(channel_);
-    stub.UnaryCall(&ctx, absl::StrCat("/", kService, "/", name), grpc::StubOptions(),
-                   &request_buffer, &response_buffer,
-                   [&done](grpc::Status s) { done.set_value(std::move(s)); });
-    const grpc::Status status = done.get_future().get();
-    const auto& server_md = ctx.GetServerInitialMetadata();
-    if (auto it = server_md.find(kRequestIdKey); it != server_md.end()) {
-      res.set_header(kRequestIdKey, std::string(it->second.data(), it->second.size()));
-    }
-    if (!status.ok()) {
-      SetError(res, status.error_code(), status.error_message());
-      return;
-    }
-    std::vector<grpc::Slice> slices;
-    std::string answer;
-    if (response_buffer.Dump(&slices).ok()) {
-      for (const grpc::Slice& s : slices)
-        answer.append(reinterpret_cast<const char*>(s.begin()), s.size());
-    }
-    std::unique_ptr<pb::Message> response(
-        pb::MessageFactory::generated_factory()->GetPrototype(method->output_type())->New());
-    if (!response->ParseFromString(answer)) {
-      SetError(res, grpc::StatusCode::INTERNAL, absl::StrCat(name, ": the answer did not parse"));
-      return;
-    }
-    pb::util::JsonPrintOptions print;
-    print.always_print_primitive_fields = true;
-    print.preserve_proto_field_names = true;
-    std::string json;
-    (void)pb::util::MessageToJsonString(*response, &json, print);
-    res.set_content(json, kJson);
-  });
+  http.Post(R"(/v1/([^/]+))",
+            [this](const httplib::Request& req, httplib::Response& res) { Call(req, res); });
   if (!options_.static_dir.empty()) http.set_mount_point("/", options_.static_dir);
+}
+
+grpc::Status HttpGateway::Forward(const httplib::Request& req, const std::string& name,
+                                  const std::string& bytes, absl::Duration timeout,
+                                  std::string* answer, httplib::Response& res) {
+  grpc::Slice slice(bytes);
+  grpc::ByteBuffer request_buffer(&slice, 1);
+  grpc::ByteBuffer response_buffer;
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() +
+                   std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                       absl::ToChronoNanoseconds(timeout)));
+  for (const char* key : {kRequestIdKey, kTraceparentKey}) {
+    if (req.has_header(key)) ctx.AddMetadata(key, req.get_header_value(key));
+  }
+  ctx.AddMetadata(kForwardedForKey, absl::StrCat("http:", req.remote_addr, ":", req.remote_port));
+  std::promise<grpc::Status> done;
+  grpc::GenericStub stub(channel_);
+  stub.UnaryCall(&ctx, absl::StrCat("/", kService, "/", name), grpc::StubOptions(), &request_buffer,
+                 &response_buffer, [&done](grpc::Status s) { done.set_value(std::move(s)); });
+  grpc::Status status = done.get_future().get();
+  const auto& server_md = ctx.GetServerInitialMetadata();
+  if (auto it = server_md.find(kRequestIdKey); it != server_md.end()) {
+    res.set_header(kRequestIdKey, std::string(it->second.data(), it->second.size()));
+  }
+  if (!status.ok()) return status;
+  std::vector<grpc::Slice> slices;
+  if (response_buffer.Dump(&slices).ok()) {
+    for (const grpc::Slice& s : slices) {
+      answer->append(reinterpret_cast<const char*>(s.begin()), s.size());
+    }
+  }
+  return grpc::Status::OK;
+}
+
+void HttpGateway::Call(const httplib::Request& req, httplib::Response& res) {
+  const std::string name = req.matches[1];
+  const pb::ServiceDescriptor* service =
+      pb::DescriptorPool::generated_pool()->FindServiceByName(kService);
+  const pb::MethodDescriptor* method =
+      service == nullptr ? nullptr : service->FindMethodByName(name);
+  if (method == nullptr) {
+    // As gRPC answers an unknown method.
+    SetError(res, grpc::StatusCode::UNIMPLEMENTED,
+             absl::StrCat("/v1/", Echo(name), ": ", kService, " has no such method"));
+    return;
+  }
+  if (method->client_streaming() || method->server_streaming()) {
+    SetError(res, grpc::StatusCode::UNIMPLEMENTED,
+             absl::StrCat(name,
+                          " is a stream: call it over gRPC (the HTTP/JSON interface "
+                          "serves the unary RPCs)"));
+    return;
+  }
+  absl::StatusOr<absl::Duration> timeout =
+      TimeoutOf(req, options_.default_timeout, options_.max_timeout);
+  if (!timeout.ok()) {
+    SetError(res, grpc::StatusCode::INVALID_ARGUMENT, timeout.status().message());
+    return;
+  }
+  const pb::Message* prototype =
+      pb::MessageFactory::generated_factory()->GetPrototype(method->input_type());
+  std::unique_ptr<pb::Message> request(prototype->New());
+  if (!req.body.empty()) {
+    pb::util::JsonParseOptions parse;
+    parse.ignore_unknown_fields = false;
+    const pb::util::Status parsed = pb::util::JsonStringToMessage(req.body, request.get(), parse);
+    if (!parsed.ok()) {
+      SetError(res, grpc::StatusCode::INVALID_ARGUMENT,
+               absl::StrCat(name, ": the request is not a ", method->input_type()->full_name(),
+                            " in protobuf JSON: ", Echo(std::string(parsed.message()))));
+      return;
+    }
+  }
+  std::string bytes;
+  request->SerializeToString(&bytes);
+  std::string answer;
+  const grpc::Status status = Forward(req, name, bytes, *timeout, &answer, res);
+  if (!status.ok()) {
+    SetError(res, status.error_code(), status.error_message());
+    return;
+  }
+  std::unique_ptr<pb::Message> response(
+      pb::MessageFactory::generated_factory()->GetPrototype(method->output_type())->New());
+  if (!response->ParseFromString(answer)) {
+    SetError(res, grpc::StatusCode::INTERNAL, absl::StrCat(name, ": the answer did not parse"));
+    return;
+  }
+  pb::util::JsonPrintOptions print;
+  print.always_print_primitive_fields = true;
+  print.preserve_proto_field_names = true;
+  std::string json;
+  (void)pb::util::MessageToJsonString(*response, &json, print);
+  res.set_content(json, kJson);
 }
 
 absl::StatusOr<int> HttpGateway::Start() {

@@ -33,18 +33,20 @@
 
 namespace httplib {
 class Server;
-}
+struct Request;
+struct Response;
+}  // namespace httplib
 
 namespace kin::server {
 
 struct HttpGatewayOptions {
   std::string host = "127.0.0.1";
-  int port = 0;                   // 0: a free port
-  std::string static_dir;         // "": no static files
+  int port = 0;            // 0: a free port
+  std::string static_dir;  // "": no static files
   size_t max_body_bytes = size_t{64} << 20;
   absl::Duration default_timeout = absl::Seconds(30);
   absl::Duration max_timeout = absl::Minutes(10);
-  int threads = 8;                // HTTP worker threads (each waits for its call)
+  int threads = 8;  // HTTP worker threads (each waits for its call)
 };
 
 // HttpStatusOf: the HTTP status of a gRPC code (google.rpc.Code's documented mapping).
@@ -72,6 +74,15 @@ class HttpGateway {
 
  private:
   void Route();
+  // POST /v1/<Method>: the JSON request as the method's message, through the in-process
+  // channel, the answer (or the error) as JSON.
+  void Call(const httplib::Request& req, httplib::Response& res);
+  // The serialized request `bytes` of method `name` through the in-process channel within
+  // `timeout` (request id and traceparent passed on, the answer's request id set on `res`);
+  // the answer's bytes in `answer`.
+  grpc::Status Forward(const httplib::Request& req, const std::string& name,
+                       const std::string& bytes, absl::Duration timeout, std::string* answer,
+                       httplib::Response& res);
 
   std::shared_ptr<grpc::Channel> channel_;
   ServiceMetrics* metrics_;
