@@ -10,7 +10,8 @@ accepts and ignores them):
      kinematics:latest, and podman must never try a registry.
   2. replicas -> 1: with the host network all pods share the host's ports; a second server could
      not bind the same port (podman 4.3 does create one pod per replica).
-  3. --listen=0.0.0.0:50051 -> 127.0.0.1:PORT, the probes on PORT, and no `ports:` list: podman
+  3. --listen=0.0.0.0:50051 -> 127.0.0.1:PORT, the probes on PORT, --http_listen -> 127.0.0.1:0
+     (metrics on a free port), and no `ports:` list: podman
      4.3 turns every containerPort into a host port mapping (hostPort = containerPort, on
      0.0.0.0), which it refuses under --network host; 50051 is the port a developer's own
      server most likely uses; and in the host's network namespace 0.0.0.0 would open the test
@@ -51,7 +52,9 @@ def adapt_container(c, image, port):
     c["image"] = image
     c["imagePullPolicy"] = "Never"
     c.pop("ports", None)
-    c["args"] = [f"--listen=127.0.0.1:{port}" if a.startswith("--listen=") else a
+    # The HTTP port (metrics) on a free loopback port: the host's 8080 may be taken.
+    c["args"] = [f"--listen=127.0.0.1:{port}" if a.startswith("--listen=") else
+                 "--http_listen=127.0.0.1:0" if a.startswith("--http_listen=") else a
                  for a in c.get("args", [])]
     for kind in ("startupProbe", "readinessProbe", "livenessProbe"):
         probe = c.get(kind)

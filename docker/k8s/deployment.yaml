@@ -29,6 +29,11 @@ spec:
       labels:
         app.kubernetes.io/name: kinematics
         app.kubernetes.io/component: server
+      annotations:
+        # For a Prometheus using the common pod-annotation scrape config.
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "8080"
+        prometheus.io/path: /metrics
     spec:
       # > --grace_period_ms (5 s) + the preStop delay (3 s).
       terminationGracePeriodSeconds: 15
@@ -52,6 +57,8 @@ spec:
           args:
             - --listen=0.0.0.0:50051
             - --plaintext                  # in-cluster; TLS at the mesh/ingress (or --tls_cert/--tls_key)
+            - --http_listen=0.0.0.0:8080   # /metrics, /healthz, POST /v1/<Method> (docs/operations.md)
+            - --log_format=json            # one JSON object per line, an access line per call
             - --threads=2                  # = the CPU limit below
             - --max_skeletons=1024
             - --max_cache_mb=256           # well under the memory limit
@@ -62,6 +69,9 @@ spec:
           ports:
             - name: grpc
               containerPort: 50051
+              protocol: TCP
+            - name: http
+              containerPort: 8080
               protocol: TCP
           startupProbe:
             grpc:

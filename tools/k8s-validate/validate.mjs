@@ -208,7 +208,7 @@ if (selfTest) {
     "PDB minAvailable = replicas": (ds) => {
       ds.find((d) => d.obj.kind === "PodDisruptionBudget").obj.spec.minAvailable = dep(ds).spec.replicas;
     },
-    "Service targetPort unknown": (ds) => { ds.find((d) => d.obj.kind === "Service").obj.spec.ports[0].targetPort = "http"; },
+    "Service targetPort unknown": (ds) => { ds.find((d) => d.obj.kind === "Service").obj.spec.ports[0].targetPort = "no-such-port"; },
     "Service selects nothing": (ds) => { ds.find((d) => d.obj.kind === "Service").obj.spec.selector = { app: "x" }; },
     "misspelled readinessProbe": (ds) => {
       const c = ctr(ds); c.readinesProbe = c.readinessProbe; delete c.readinessProbe;
