@@ -13,6 +13,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
@@ -64,6 +65,13 @@ std::string Metadata(const std::multimap<grpc::string_ref, grpc::string_ref>& md
   return it == md.end() ? "" : std::string(it->second.data(), it->second.size());
 }
 
+// At most 128 bytes of a caller's text in a log field (a skeleton id is 64), its length named.
+std::string Bounded(const std::string& text) {
+  constexpr size_t kMax = 128;
+  if (text.size() <= kMax) return text;
+  return absl::StrCat(text.substr(0, kMax), "... (", text.size(), " bytes)");
+}
+
 class CallObserver final : public grpc::experimental::Interceptor {
  public:
   CallObserver(grpc::experimental::ServerRpcInfo* info, ServiceMetrics* metrics, CallLogOptions log)
@@ -78,6 +86,7 @@ class CallObserver final : public grpc::experimental::Interceptor {
         request_id_ = RequestIdFrom(Metadata(*md, kRequestIdKey));
         trace_id_ = TraceIdOf(Metadata(*md, kTraceparentKey));
         forwarded_for_ = Metadata(*md, kForwardedForKey);
+        from_gateway_ = Metadata(*md, kGatewayTokenKey) == GatewayToken();
       }
     }
     if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
@@ -114,9 +123,16 @@ class CallObserver final : public grpc::experimental::Interceptor {
     line.Str("rpc", rpc)
         .Str("code", CodeName(status.error_code()))
         .Num("latency_ms", absl::ToDoubleMilliseconds(latency))
-        .Str("peer", forwarded_for_.empty() ? info_->server_context()->peer() : forwarded_for_)
         .Str("request_id", request_id_);
-    if (!skeleton_id_.empty()) line.Str("skeleton_id", skeleton_id_);
+    // The gateway's x-forwarded-for names the HTTP client; from anyone else it is only a claim.
+    const std::string peer = info_->server_context()->peer();
+    if (!forwarded_for_.empty() && from_gateway_) {
+      line.Str("peer", forwarded_for_);
+    } else {
+      line.Str("peer", peer);
+      if (!forwarded_for_.empty()) line.Str("forwarded_for", Bounded(forwarded_for_));
+    }
+    if (!skeleton_id_.empty()) line.Str("skeleton_id", Bounded(skeleton_id_));
     if (!trace_id_.empty()) line.Str("trace_id", trace_id_);
     if (!status.ok()) line.Str("msg", status.error_message());
     line.Write();
@@ -134,6 +150,7 @@ class CallObserver final : public grpc::experimental::Interceptor {
   std::string request_id_;
   std::string trace_id_;
   std::string forwarded_for_;
+  bool from_gateway_ = false;
 };
 
 }  // namespace
@@ -168,6 +185,11 @@ std::string SkeletonIdIn(const google::protobuf::Message& m, int depth) {
     }
   }
   return "";
+}
+
+const std::string& GatewayToken() {
+  static const std::string* const token = new std::string(RandomHex128());
+  return *token;
 }
 
 std::string RequestIdFrom(absl::string_view given) {

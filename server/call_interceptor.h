@@ -25,8 +25,13 @@ namespace kin::server {
 // The metadata keys the interceptor reads and writes.
 inline constexpr char kRequestIdKey[] = "x-request-id";
 inline constexpr char kTraceparentKey[] = "traceparent";
-// Set by the HTTP gateway on the calls it forwards: the HTTP client's address.
+// Set by the HTTP gateway on the calls it forwards: the HTTP client's address, trusted (logged
+// as the peer) only next to kGatewayTokenKey carrying GatewayToken().
 inline constexpr char kForwardedForKey[] = "x-forwarded-for";
+inline constexpr char kGatewayTokenKey[] = "kin-internal-gateway";
+
+// A random token made once per process: what the in-process HTTP gateway proves itself with.
+const std::string& GatewayToken();
 // Trailing metadata the service sets (ServiceOptions::annotate_skeleton_id) for the access log:
 // the skeleton the call was about. The interceptor removes it: it never reaches the caller.
 inline constexpr char kSkeletonIdTrailer[] = "kin-internal-skeleton-id";

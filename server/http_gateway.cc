@@ -9,8 +9,11 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <future>
+#include <thread>
 #include <utility>
 
 #include <google/protobuf/descriptor.h>
@@ -47,7 +50,8 @@ void SetError(httplib::Response& res, grpc::StatusCode code, absl::string_view m
 }
 
 // The call's timeout: grpc-timeout header, else ?timeout= or a timeout header (an absl
-// duration: 250ms, 2s), else `fallback`; capped at `max`.
+// duration: 250ms, 2s), else `fallback`; kInvalidArgument when not positive or over `max` (a
+// call holds one of the port's worker threads).
 absl::StatusOr<absl::Duration> TimeoutOf(const httplib::Request& req, absl::Duration fallback,
                                          absl::Duration max) {
   absl::Duration timeout = fallback;
@@ -63,7 +67,48 @@ absl::StatusOr<absl::Duration> TimeoutOf(const httplib::Request& req, absl::Dura
           absl::StrCat("timeout=", Echo(value), " is not a positive duration (e.g. 250ms, 2s)"));
     }
   }
-  return std::min(timeout, max);
+  if (timeout <= absl::ZeroDuration()) {
+    return absl::InvalidArgumentError("grpc-timeout: the timeout must be positive");
+  }
+  if (timeout > max) {
+    return absl::InvalidArgumentError(absl::StrCat("the timeout ", absl::FormatDuration(timeout),
+                                                   " is over the HTTP port's maximum of ",
+                                                   absl::FormatDuration(max)));
+  }
+  return timeout;
+}
+
+// RefuseUnsafe: what cpp-httplib 0.11 (Debian's) would mishandle, answered before anything is
+// read or served: its body limit applies to Content-Length only (a chunked or compressed body
+// is read whole), and it copies an answer once per byte range asked.
+httplib::Server::HandlerResponse RefuseUnsafe(const httplib::Request& req, httplib::Response& res) {
+  if (req.has_header("Transfer-Encoding")) {
+    res.status = 411;
+    res.set_content(ErrorJson(grpc::StatusCode::INVALID_ARGUMENT,
+                              absl::StrCat("Transfer-Encoding: ",
+                                           Echo(req.get_header_value("Transfer-Encoding")),
+                                           ": send the body with a Content-Length")),
+                    kJson);
+    return httplib::Server::HandlerResponse::Handled;
+  }
+  if (req.has_header("Content-Encoding")) {
+    res.status = 415;
+    res.set_content(
+        ErrorJson(grpc::StatusCode::INVALID_ARGUMENT,
+                  absl::StrCat("Content-Encoding: ", Echo(req.get_header_value("Content-Encoding")),
+                               ": compressed bodies are not accepted")),
+        kJson);
+    return httplib::Server::HandlerResponse::Handled;
+  }
+  if (req.has_header("Range") && req.get_header_value("Range").find(',') != std::string::npos) {
+    res.status = 416;
+    res.set_content(ErrorJson(grpc::StatusCode::OUT_OF_RANGE,
+                              absl::StrCat("Range: ", Echo(req.get_header_value("Range")),
+                                           ": one byte range at most")),
+                    kJson);
+    return httplib::Server::HandlerResponse::Handled;
+  }
+  return httplib::Server::HandlerResponse::Unhandled;
 }
 
 }  // namespace
@@ -135,10 +180,18 @@ void HttpGateway::Route() {
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
     setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof(yes));
   });
+  http.set_pre_routing_handler(RefuseUnsafe);
+  // Idle or trickling connections must not hold the workers (health checks and scrapes share
+  // them): short read / keep-alive timeouts.
+  http.set_read_timeout(10, 0);
+  http.set_write_timeout(10, 0);
+  http.set_keep_alive_timeout(2);
+  http.set_keep_alive_max_count(100);
   http.set_logger([this](const httplib::Request&, const httplib::Response& res) {
     if (metrics_ != nullptr) metrics_->HttpAnswered(res.status);
   });
-  http.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+  const size_t max_body = options_.max_body_bytes;
+  http.set_error_handler([max_body](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
     if (res.status == 413 &&
         absl::StartsWith(req.get_header_value("Content-Type"), "application/x-www-form")) {
@@ -150,8 +203,11 @@ void HttpGateway::Route() {
                                 "Content-Type: application/json"),
                       kJson);
     } else if (res.status == 413) {
-      SetError(res, grpc::StatusCode::RESOURCE_EXHAUSTED,
-               "the request body is larger than the server's --max_message_mb");
+      SetError(
+          res, grpc::StatusCode::RESOURCE_EXHAUSTED,
+          absl::StrCat("the request body (Content-Length ",
+                       Echo(req.get_header_value("Content-Length")),
+                       ") is larger than the server's --max_message_mb (", max_body, " bytes)"));
     } else if (res.status == 404) {
       SetError(res, grpc::StatusCode::NOT_FOUND,
                absl::StrCat(Echo(req.path), " is not served here"));
@@ -196,6 +252,7 @@ grpc::Status HttpGateway::Forward(const httplib::Request& req, const std::string
     if (req.has_header(key)) ctx.AddMetadata(key, req.get_header_value(key));
   }
   ctx.AddMetadata(kForwardedForKey, absl::StrCat("http:", req.remote_addr, ":", req.remote_port));
+  ctx.AddMetadata(kGatewayTokenKey, GatewayToken());
   std::promise<grpc::Status> done;
   grpc::GenericStub stub(channel_);
   stub.UnaryCall(&ctx, absl::StrCat("/", kService, "/", name), grpc::StubOptions(), &request_buffer,
@@ -207,15 +264,32 @@ grpc::Status HttpGateway::Forward(const httplib::Request& req, const std::string
   }
   if (!status.ok()) return status;
   std::vector<grpc::Slice> slices;
-  if (response_buffer.Dump(&slices).ok()) {
-    for (const grpc::Slice& s : slices) {
-      answer->append(reinterpret_cast<const char*>(s.begin()), s.size());
-    }
+  if (!response_buffer.Dump(&slices).ok()) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, name + ": the answer could not be read");
+  }
+  for (const grpc::Slice& s : slices) {
+    answer->append(reinterpret_cast<const char*>(s.begin()), s.size());
   }
   return grpc::Status::OK;
 }
 
 void HttpGateway::Call(const httplib::Request& req, httplib::Response& res) {
+  // gRPC metadata values are printable ASCII; anything else would abort the process inside
+  // gRPC when forwarded (not merely fail the call), so it is refused here, naming the header.
+  for (const char* key : {kRequestIdKey, kTraceparentKey}) {
+    if (!req.has_header(key)) continue;
+    const std::string value = req.get_header_value(key);
+    const bool printable =
+        value.size() <= 512 &&
+        std::all_of(value.begin(), value.end(), [](char c) { return c >= 0x20 && c <= 0x7e; });
+    if (!printable) {
+      SetError(res, grpc::StatusCode::INVALID_ARGUMENT,
+               absl::StrCat(key, ": ", Echo(value),
+                            " is not a header value gRPC can carry (printable ASCII, at most "
+                            "512 bytes)"));
+      return;
+    }
+  }
   const std::string name = req.matches[1];
   const pb::ServiceDescriptor* service =
       pb::DescriptorPool::generated_pool()->FindServiceByName(kService);
@@ -272,7 +346,11 @@ void HttpGateway::Call(const httplib::Request& req, httplib::Response& res) {
   print.always_print_primitive_fields = true;
   print.preserve_proto_field_names = true;
   std::string json;
-  (void)pb::util::MessageToJsonString(*response, &json, print);
+  if (!pb::util::MessageToJsonString(*response, &json, print).ok()) {
+    SetError(res, grpc::StatusCode::INTERNAL,
+             absl::StrCat(name, ": the answer could not be written as JSON"));
+    return;
+  }
   res.set_content(json, kJson);
 }
 
@@ -296,6 +374,11 @@ absl::StatusOr<int> HttpGateway::Start() {
                                                ":", options_.port, " (address in use?)"));
   }
   thread_ = std::thread([this] { http_->listen_after_bind(); });
+  // stop() is a no-op until the listening loop runs: a Stop() right after Start() (the server
+  // failing at start-up) would otherwise wait for the thread forever. Bounded: 10 s.
+  for (int i = 0; i < 10000 && !http_->is_running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   return port;
 }
 

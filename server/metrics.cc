@@ -3,6 +3,8 @@
 
 #include "server/metrics.h"
 
+#include <google/protobuf/descriptor.h>
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -14,6 +16,7 @@
 #include <prometheus/text_serializer.h>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 
@@ -154,15 +157,22 @@ ServiceMetrics::~ServiceMetrics() = default;
 
 ServiceMetrics::Method& ServiceMetrics::MethodFor(absl::string_view full_method,
                                                   absl::string_view type) {
+  // "/kinematics.v1.Kinematics/SolveIk" -> service "kinematics.v1.Kinematics", method "SolveIk".
+  // A method the process does not serve (any path a client sends is answered UNIMPLEMENTED,
+  // and seen here first) counts under "unknown": its label values are the caller's text.
+  absl::string_view path = absl::StripPrefix(full_method, "/");
+  const size_t slash = path.rfind('/');
+  const bool known =
+      slash != absl::string_view::npos &&
+      google::protobuf::DescriptorPool::generated_pool()->FindMethodByName(
+          absl::StrCat(path.substr(0, slash), ".", path.substr(slash + 1))) != nullptr;
+  const absl::string_view key = known ? full_method : absl::string_view("unknown");
   std::lock_guard<std::mutex> lock(mu_);
-  std::unique_ptr<Method>& m = methods_[full_method];
+  std::unique_ptr<Method>& m = methods_[key];
   if (m == nullptr) {
     m = std::make_unique<Method>();
-    // "/kinematics.v1.Kinematics/SolveIk" -> service "kinematics.v1.Kinematics", method "SolveIk".
-    absl::string_view path = absl::StripPrefix(full_method, "/");
-    const size_t slash = path.rfind('/');
-    const std::string service(slash == absl::string_view::npos ? "" : path.substr(0, slash));
-    const std::string method(slash == absl::string_view::npos ? path : path.substr(slash + 1));
+    const std::string service(known ? path.substr(0, slash) : "unknown");
+    const std::string method(known ? path.substr(slash + 1) : "unknown");
     m->labels = {
         {"grpc_service", service}, {"grpc_method", method}, {"grpc_type", std::string(type)}};
     m->started = &started_->Add(m->labels);

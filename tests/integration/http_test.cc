@@ -390,3 +390,103 @@ TEST(ChannelzTest, ServedOnlyBehindItsFlagAndCountsCalls) {
 
 }  // namespace
 }  // namespace kin
+
+namespace kin {
+namespace {
+
+// What a hostile HTTP or gRPC client can send: refused with a code naming the part, the server
+// alive after each, the metrics bounded.
+TEST(HttpHostileTest, RefusedWithTheirCodesAndTheServerStaysUp) {
+  auto s = HttpServer({"--preload_samples=false"});
+  ASSERT_TRUE(s->ok()) << s->log();
+  httplib::Client http("127.0.0.1", s->http_port());
+  // Header values gRPC metadata cannot carry (used to abort the server inside gRPC).
+  for (const char* value : {"a\tb", "caf\xc3\xa9"}) {
+    httplib::Result r =
+        http.Post("/v1/GetServerInfo", {{"x-request-id", value}}, "{}", "application/json");
+    ASSERT_TRUE(r) << "no answer: the server died?";
+    EXPECT_EQ(r->status, 400) << r->body;
+    EXPECT_TRUE(absl::StrContains(r->body, "x-request-id")) << r->body;
+  }
+  httplib::Result r =
+      http.Post("/v1/GetServerInfo", {{"traceparent", "00-\x01"}}, "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400) << r->body;
+  // Many byte ranges of a file (cpp-httplib 0.11 copies the answer per range).
+  r = http.Get("/", {{"Range", "bytes=0-,0-,0-,0-"}});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 416) << r->body;
+  r = http.Get("/", {{"Range", "bytes=0-9"}});  // one range is served
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 206);
+  EXPECT_EQ(r->body.size(), 10u);
+  // A chunked body (no Content-Length: the body limit would not apply) and a compressed one.
+  r = http.Post(
+      "/v1/GetServerInfo",
+      [](size_t offset, httplib::DataSink& sink) {
+        if (offset == 0) sink.write("{}", 2);
+        sink.done();
+        return true;
+      },
+      "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 411) << r->body;
+  r = http.Post("/v1/GetServerInfo", {{"Content-Encoding", "gzip"}}, "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 415) << r->body;
+  // Timeouts that are not positive or over the port's maximum.
+  r = http.Post("/v1/GetServerInfo", {{"grpc-timeout", "0m"}}, "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400) << r->body;
+  r = http.Post("/v1/GetServerInfo?timeout=11m", "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400) << r->body;
+  EXPECT_TRUE(absl::StrContains(r->body, "maximum")) << r->body;
+  // Unknown gRPC methods are counted under one "unknown" label, not one series per name.
+  for (const char* method : {"/x.Y/Random1", "/x.Y/Random2", "/nonsense"}) {
+    grpc::GenericStub stub(grpc::CreateChannel(s->address(), grpc::InsecureChannelCredentials()));
+    grpc::ClientContext ctx;
+    ctx.set_deadline(testing::DeadlineIn(absl::Seconds(10)));
+    grpc::Slice empty("");
+    grpc::ByteBuffer request(&empty, 1), response;
+    std::promise<grpc::Status> done;
+    stub.UnaryCall(&ctx, method, grpc::StubOptions(), &request, &response,
+                   [&done](grpc::Status st) { done.set_value(std::move(st)); });
+    EXPECT_EQ(done.get_future().get().error_code(), grpc::StatusCode::UNIMPLEMENTED) << method;
+  }
+  const std::string metrics = testing::HttpGetOrEmpty(s->http_port(), "/metrics");
+  EXPECT_FALSE(absl::StrContains(metrics, "Random1")) << metrics;
+  EXPECT_FALSE(absl::StrContains(metrics, "nonsense")) << metrics;
+  EXPECT_TRUE(absl::StrContains(metrics, "grpc_method=\"unknown\"")) << metrics;
+  httplib::Result health = http.Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_EQ(s->Stop(), 0);
+}
+
+// A gRPC caller's own x-forwarded-for is logged as what it is, not as the peer.
+TEST(HttpHostileTest, ForwardedForFromAGrpcCallerIsNotThePeer) {
+  auto s = HttpServer({"--preload_samples=false", "--log_format=json"});
+  ASSERT_TRUE(s->ok()) << s->log();
+  auto stub = v1::Kinematics::NewStub(
+      grpc::CreateChannel(s->address(), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("x-forwarded-for", "http:10.9.8.7:1");
+  v1::GetServerInfoRequest req;
+  v1::GetServerInfoResponse resp;
+  ASSERT_TRUE(stub->GetServerInfo(&ctx, req, &resp).ok());
+  s->Stop();
+  bool found = false;
+  for (absl::string_view line : absl::StrSplit(s->log(), '\n', absl::SkipEmpty())) {
+    std::map<std::string, std::string> f;
+    ASSERT_TRUE(ParseFlatJsonObject(line, &f)) << line;
+    if (f["rpc"] != "kinematics.v1.Kinematics/GetServerInfo") continue;
+    found = true;
+    EXPECT_TRUE(absl::StartsWith(f["peer"], "ipv4:127.0.0.1:")) << line;
+    EXPECT_EQ(f["forwarded_for"], "http:10.9.8.7:1") << line;
+  }
+  EXPECT_TRUE(found) << s->log();
+}
+
+}  // namespace
+}  // namespace kin
