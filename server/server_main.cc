@@ -14,6 +14,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
@@ -629,6 +630,9 @@ int main(int argc, char** argv) {
   absl::ParseCommandLine(argc, argv);
   if (absl::Status format = SetLogFormatFromFlag(); !format.ok()) return Fail(format);
   g_argv0 = argc > 0 ? argv[0] : "";
+  // A peer that closes its socket while an answer is written is an error on that connection
+  // (EPIPE), never a reason for the process to die.
+  std::signal(SIGPIPE, SIG_IGN);
   const sigset_t stop_signals = BlockStopSignals();
 
   absl::StatusOr<Options> options = ParseOptions();
