@@ -41,7 +41,7 @@ target_link_libraries(kin_server PUBLIC prometheus-cpp::core)
 # server_info.cc reads kin_git_revision.h, rewritten at each build when the revision changed.
 add_dependencies(kin_server kin_git_revision)
 
-add_executable(kinematics-server server_main.cc)
+add_executable(kinematics-server server_main.cc http_start.cc)
 target_link_libraries(kinematics-server PRIVATE kin_server kin_skeleton_file gRPC::grpc++_reflection
                       gRPC::grpcpp_channelz
                       absl::flags absl::flags_parse absl::flags_usage absl::flags_config)

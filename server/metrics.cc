@@ -160,6 +160,12 @@ ServiceMetrics::Method& ServiceMetrics::MethodFor(absl::string_view full_method,
   // "/kinematics.v1.Kinematics/SolveIk" -> service "kinematics.v1.Kinematics", method "SolveIk".
   // A method the process does not serve (any path a client sends is answered UNIMPLEMENTED,
   // and seen here first) counts under "unknown": its label values are the caller's text.
+  {
+    // The hot path: a method seen before (the descriptor lookup below runs once per method).
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = methods_.find(full_method);
+    if (it != methods_.end()) return *it->second;
+  }
   absl::string_view path = absl::StripPrefix(full_method, "/");
   const size_t slash = path.rfind('/');
   const bool known =

@@ -6,8 +6,6 @@
 // let calls in flight finish within --grace_period_ms, exit 0. main reads top to bottom: options
 // from the flags, credentials, build the server, preload, port file, serve until a signal, stop.
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
@@ -50,6 +48,7 @@
 #include "proto/skeleton_file.h"
 #include "server/call_interceptor.h"
 #include "server/http_gateway.h"
+#include "server/http_start.h"
 #include "server/log.h"
 #include "server/metrics.h"
 #include "server/service.h"
@@ -107,14 +106,7 @@ ABSL_FLAG(bool, log_errors, true, "Log one line per failed call (text format).")
 ABSL_FLAG(std::string, log_format, "text",
           "text (one line per event) or json (one JSON object per line, and an access-log line "
           "per call: rpc, code, latency_ms, peer, request_id, trace_id).");
-ABSL_FLAG(std::string, http_listen, "",
-          "The HTTP port (metrics, JSON API, viewer): PORT (on 127.0.0.1) or HOST:PORT; empty: "
-          "off. A reachable address needs --plaintext (no TLS on this port).");
 ABSL_FLAG(std::string, http_port_file, "", "Write the HTTP port bound to this file.");
-ABSL_FLAG(std::string, http_static_dir, "auto",
-          "Static files served at / on the HTTP port (the viewer): a directory; auto: the "
-          "viewer installed with the server (PREFIX/share/kinematics/viewer, or the source "
-          "tree's web/viewer/dist for a build-tree binary) when present; none: no files.");
 ABSL_FLAG(bool, channelz, false,
           "Serve grpc.channelz.v1.Channelz (connection and call statistics) on the gRPC port.");
 ABSL_FLAG(int, testing_stall_register_ms, 0,
@@ -135,23 +127,6 @@ namespace {
 
 using kin::server::LogLine;
 namespace v1 = ::kinematics::v1;
-
-// True for addresses only this machine can reach: 127.0.0.0/8, ::1, localhost, Unix sockets.
-bool IsLoopbackAddress(absl::string_view listen) {
-  if (absl::StartsWith(listen, "unix:") || absl::StartsWith(listen, "unix-abstract:")) {
-    return true;
-  }
-  const size_t colon = listen.rfind(':');
-  absl::string_view host = colon == absl::string_view::npos ? listen : listen.substr(0, colon);
-  if (!absl::ConsumePrefix(&host, "ipv4:")) absl::ConsumePrefix(&host, "ipv6:");
-  if (absl::StartsWith(host, "[") && absl::EndsWith(host, "]")) {
-    host = host.substr(1, host.size() - 2);
-  }
-  if (host == "localhost" || host == "::1") return true;
-  in_addr v4{};
-  const std::string h(host);
-  return inet_pton(AF_INET, h.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
-}
 
 // ExitCode: 2 for a usage error (a flag or a file that is wrong), 1 for a failure to start.
 int ExitCode(const absl::Status& status) {
@@ -281,7 +256,7 @@ absl::StatusOr<Credentials> MakeCredentials(const std::string& listen) {
     return absl::InvalidArgumentError(
         "--plaintext and --tls_cert / --tls_key contradict each other; give one");
   }
-  if (!tls && !absl::GetFlag(FLAGS_plaintext) && !IsLoopbackAddress(listen)) {
+  if (!tls && !absl::GetFlag(FLAGS_plaintext) && !kin::server::IsLoopbackAddress(listen)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "--listen=", listen,
         " is reachable from other machines and no --tls_cert / --tls_key "
@@ -381,84 +356,6 @@ absl::Status SetLogFormatFromFlag() {
   return absl::OkStatus();
 }
 
-// StaticDir: the directory --http_static_dir names ("" for none). `auto` looks for the viewer
-// beside the binary: installed (BIN/../share/kinematics/viewer), then in the source tree the
-// binary was built from (KIN_SOURCE_VIEWER_DIR), and is "" when neither holds an index.html.
-// kInvalidArgument for a named directory without an index.html.
-absl::StatusOr<std::string> StaticDir() {
-  const std::string flag = absl::GetFlag(FLAGS_http_static_dir);
-  const auto has_index = [](const std::string& dir) {
-    return ::access((dir + "/index.html").c_str(), R_OK) == 0;
-  };
-  if (flag == "none" || flag.empty()) return std::string();
-  if (flag != "auto") {
-    if (!has_index(flag)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("--http_static_dir=", kin::Echo(flag), " has no readable index.html"));
-    }
-    return flag;
-  }
-  std::vector<std::string> candidates;
-  char exe[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-  if (n > 0) {
-    std::string bin(exe, static_cast<size_t>(n));
-    bin.resize(bin.rfind('/'));
-    candidates.push_back(bin + "/../share/kinematics/viewer");
-  }
-  candidates.push_back(KIN_SOURCE_VIEWER_DIR);
-  for (const std::string& dir : candidates) {
-    if (has_index(dir)) return dir;
-  }
-  return std::string();
-}
-
-// StartHttp: the HTTP gateway of --http_listen (null when the flag is empty), forwarding to
-// `server` through its in-process channel. kInvalidArgument for an address that does not parse
-// or is reachable without --plaintext; kUnavailable when it cannot listen.
-absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> StartHttp(
-    grpc::Server& server, const Options& options, kin::server::ServiceMetrics* metrics) {
-  std::string listen = absl::GetFlag(FLAGS_http_listen);
-  if (listen.empty()) return nullptr;
-  if (listen.find(':') == std::string::npos) listen = absl::StrCat("127.0.0.1:", listen);
-  const size_t colon = listen.rfind(':');
-  kin::server::HttpGatewayOptions http;
-  http.host = listen.substr(0, colon);
-  if (!absl::SimpleAtoi(listen.substr(colon + 1), &http.port) || http.port < 0 ||
-      http.port > 65535 || http.host.empty()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--http_listen=", kin::Echo(absl::GetFlag(FLAGS_http_listen)),
-                     " is not PORT or HOST:PORT"));
-  }
-  if (!IsLoopbackAddress(listen) && !absl::GetFlag(FLAGS_plaintext)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "--http_listen=", listen,
-        " is reachable from other machines and the HTTP port has no TLS: pass --plaintext to "
-        "serve it anyway (behind a TLS-terminating proxy), or listen on 127.0.0.1"));
-  }
-  absl::StatusOr<std::string> static_dir = StaticDir();
-  if (!static_dir.ok()) return static_dir.status();
-  http.static_dir = *std::move(static_dir);
-  http.max_body_bytes = options.service.max_message_bytes;
-  grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(static_cast<int>(options.service.max_message_bytes));
-  args.SetMaxSendMessageSize(static_cast<int>(options.service.max_message_bytes));
-  auto gateway = std::make_unique<kin::server::HttpGateway>(
-      server.InProcessChannel(args), metrics, [] { return g_serving.load(); }, http);
-  absl::StatusOr<int> port = gateway->Start();
-  if (!port.ok()) return port.status();
-  const std::string port_file = absl::GetFlag(FLAGS_http_port_file);
-  if (!port_file.empty()) {
-    const std::string tmp = port_file + ".tmp";
-    { std::ofstream(tmp) << *port << "\n"; }
-    std::rename(tmp.c_str(), port_file.c_str());
-  }
-  LogLine(absl::StrCat("HTTP on ", http.host, ":", *port, ": /metrics, /healthz, POST /v1/<Method>",
-                       http.static_dir.empty() ? "" : ", the viewer at / (from ", http.static_dir,
-                       ")"));
-  return gateway;
-}
-
 // SetServing: the health status of "" and of kinematics.v1.Kinematics (and of /healthz).
 void SetServing(grpc::Server& server, bool serving) {
   g_serving.store(serving);
@@ -521,9 +418,9 @@ absl::StatusOr<Preloaded> Preload(kin::server::KinematicsCore& core) {
   return preloaded;
 }
 
-// WritePortFile: the port bound, into --port_file when set (written aside, then renamed).
-void WritePortFile(int port) {
-  const std::string port_file = absl::GetFlag(FLAGS_port_file);
+// WritePortFile: the port bound, into `port_file` (--port_file, --http_port_file) when set
+// (written aside, then renamed: a reader never sees a partial file).
+void WritePortFile(const std::string& port_file, int port) {
   if (port_file.empty()) return;
   const std::string tmp = port_file + ".tmp";
   { std::ofstream(tmp) << port << "\n"; }
@@ -670,20 +567,23 @@ int main(int argc, char** argv) {
   absl::StatusOr<std::unique_ptr<grpc::Server>> server =
       BuildServer(*options, listen, *credentials, &service, &port, &metrics);
   if (!server.ok()) return Fail(server.status());
-  absl::StatusOr<std::unique_ptr<kin::server::HttpGateway>> http =
-      StartHttp(**server, *options, &metrics);
+  absl::StatusOr<kin::server::HttpPort> http = kin::server::StartHttpPort(
+      **server, options->service.max_message_bytes, absl::GetFlag(FLAGS_plaintext), &metrics,
+      [] { return g_serving.load(); });
   if (!http.ok()) return Fail(http.status());
+  // Before the gRPC port file: whoever waits for that one may read this one at once.
+  WritePortFile(absl::GetFlag(FLAGS_http_port_file), http->port);
 
   SetServing(**server, false);  // until the skeletons are preloaded
   absl::StatusOr<Preloaded> preloaded = Preload(service.core());
   if (!preloaded.ok()) return Fail(preloaded.status());
   SetServing(**server, true);
-  WritePortFile(port);
+  WritePortFile(absl::GetFlag(FLAGS_port_file), port);
   LogReady(*options, listen, port, *credentials, *preloaded);
 
   int signal_number = 0;
   sigwait(&stop_signals, &signal_number);
   Stop(signal_number, stop_signals, **server, service, pool, cache);
-  if (*http != nullptr) (*http)->Stop();
+  if (http->gateway != nullptr) http->gateway->Stop();
   return 0;
 }

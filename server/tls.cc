@@ -3,7 +3,11 @@
 
 #include "server/tls.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include <memory>
+#include <string>
 
 #include <openssl/bio.h>
 #include <openssl/err.h>
@@ -11,7 +15,9 @@
 #include <openssl/pem.h>
 #include <openssl/x509.h>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/strip.h"
 
 namespace kin::server {
 namespace {
@@ -93,6 +99,22 @@ absl::Status CheckPemCertificates(const std::string& pem, absl::string_view flag
                                                    " of the bundle does not parse"));
   }
   return absl::OkStatus();
+}
+
+bool IsLoopbackAddress(absl::string_view listen) {
+  if (absl::StartsWith(listen, "unix:") || absl::StartsWith(listen, "unix-abstract:")) {
+    return true;
+  }
+  const size_t colon = listen.rfind(':');
+  absl::string_view host = colon == absl::string_view::npos ? listen : listen.substr(0, colon);
+  if (!absl::ConsumePrefix(&host, "ipv4:")) absl::ConsumePrefix(&host, "ipv6:");
+  if (absl::StartsWith(host, "[") && absl::EndsWith(host, "]")) {
+    host = host.substr(1, host.size() - 2);
+  }
+  if (host == "localhost" || host == "::1") return true;
+  in_addr v4{};
+  const std::string h(host);
+  return inet_pton(AF_INET, h.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
 }
 
 }  // namespace kin::server

@@ -29,6 +29,12 @@ absl::Status CheckTlsKeyPair(const std::string& cert_pem, const std::string& key
 absl::Status CheckPemCertificates(const std::string& pem, absl::string_view flag,
                                   absl::string_view path);
 
+// IsLoopbackAddress
+//
+// True for listen addresses only this machine can reach: 127.0.0.0/8, ::1, localhost, Unix
+// sockets (a listener anywhere else needs TLS or the --plaintext flag).
+bool IsLoopbackAddress(absl::string_view listen);
+
 }  // namespace kin::server
 
 #endif  // KINEMATICS_SERVER_TLS_H_

@@ -319,29 +319,25 @@ namespace {
 // The length-delimited / varint fields numbered `number` of a wire-format message, decoded
 // without its schema (channelz's .proto is not in Debian's gRPC headers). Copies: an
 // UnknownField's bytes belong to its set.
-std::vector<std::string> BytesFields(const std::string& bytes, int number) {
+template <typename Value, typename Get>
+std::vector<Value> FieldsOf(const std::string& bytes, int number,
+                            google::protobuf::UnknownField::Type type, Get get) {
   google::protobuf::UnknownFieldSet set;
-  std::vector<std::string> out;
+  std::vector<Value> out;
   if (!set.ParseFromString(bytes)) return out;
   for (int i = 0; i < set.field_count(); ++i) {
     const google::protobuf::UnknownField& f = set.field(i);
-    if (f.number() == number && f.type() == google::protobuf::UnknownField::TYPE_LENGTH_DELIMITED) {
-      out.push_back(f.length_delimited());
-    }
+    if (f.number() == number && f.type() == type) out.push_back(get(f));
   }
   return out;
 }
+std::vector<std::string> BytesFields(const std::string& bytes, int number) {
+  return FieldsOf<std::string>(bytes, number, google::protobuf::UnknownField::TYPE_LENGTH_DELIMITED,
+                               [](const auto& f) { return f.length_delimited(); });
+}
 std::vector<uint64_t> VarintFields(const std::string& bytes, int number) {
-  google::protobuf::UnknownFieldSet set;
-  std::vector<uint64_t> out;
-  if (!set.ParseFromString(bytes)) return out;
-  for (int i = 0; i < set.field_count(); ++i) {
-    const google::protobuf::UnknownField& f = set.field(i);
-    if (f.number() == number && f.type() == google::protobuf::UnknownField::TYPE_VARINT) {
-      out.push_back(f.varint());
-    }
-  }
-  return out;
+  return FieldsOf<uint64_t>(bytes, number, google::protobuf::UnknownField::TYPE_VARINT,
+                            [](const auto& f) { return f.varint(); });
 }
 
 // grpc.channelz.v1.Channelz/GetServers with an empty request, through a generic stub.
